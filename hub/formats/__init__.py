@@ -1,0 +1,1 @@
+"""Readers and writers for the motion file formats of our sources and our users."""

@@ -1,0 +1,1 @@
+"""motionhub model_zoo."""
