@@ -318,7 +318,9 @@ def write_bvh(
             raise MotionValueError(f"End Site {sk.names[sk.parents[j]]} has a child ({sk.names[j]}); BVH cannot store that")
     with_positions = motion.local_translations is not None
     local = axes.T @ quat_to_matrix(motion.rotations) @ axes
-    translations = np.einsum("ji,tkj->tki", axes, motion.translations()) / scale
+    translations = motion.translations().copy()
+    translations[:, 0] = motion.root_positions
+    translations = np.einsum("ji,tkj->tki", axes, translations) / scale
     offsets = (sk.offsets @ axes) / scale
 
     out = ["HIERARCHY"]
