@@ -90,6 +90,14 @@ class Motion:
 
         return forward_kinematics(self.skeleton, self.rotations, self.root_positions, self.local_translations)[0]
 
+    def depth_first(self) -> "Motion":
+        """The same motion with joints in depth-first order (a no-op when already so)."""
+        order = self.skeleton.depth_first_order()
+        if order == list(range(self.skeleton.num_joints)):
+            return self
+        lt = None if self.local_translations is None else self.local_translations[:, order]
+        return replace(self, skeleton=self.skeleton.reordered(order), rotations=self.rotations[:, order], local_translations=lt)
+
     def slice(self, start: int, stop: int) -> "Motion":
         """Frames [start, stop) as a new Motion."""
         lt = None if self.local_translations is None else self.local_translations[start:stop].copy()

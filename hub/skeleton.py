@@ -163,6 +163,29 @@ class Skeleton:
             )
         return axis
 
+    def depth_first_order(self) -> list[int]:
+        """Joint indices in depth-first order, children in index order (the order BVH files use)."""
+        order: list[int] = []
+
+        def visit(j: int) -> None:
+            order.append(j)
+            for c in self.children(j):
+                visit(c)
+
+        visit(0)
+        return order
+
+    def reordered(self, order: list[int]) -> "Skeleton":
+        """The same skeleton with joints in ``order`` (a permutation that keeps parents first)."""
+        new_index = {old: new for new, old in enumerate(order)}
+        return Skeleton(
+            names=tuple(self.names[j] for j in order),
+            parents=tuple(-1 if self.parents[j] < 0 else new_index[self.parents[j]] for j in order),
+            offsets=self.offsets[order],
+            end_sites=tuple(self.end_sites[j] for j in order),
+            left_right=self.left_right,
+        )
+
     # -- storage -----------------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {

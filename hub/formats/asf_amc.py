@@ -112,13 +112,11 @@ def read_asf(path: str | Path) -> AsfSkeleton:
     return asf
 
 
-def _ordered_bones(asf: AsfSkeleton) -> list[str]:
-    order, frontier = [], ["root"]
-    while frontier:
-        name = frontier.pop(0)
-        kids = [b for b in asf.bones if asf.parent.get(b) == name]
-        order += kids
-        frontier += kids
+def _depth_first(asf: AsfSkeleton, name: str = "root") -> list[str]:
+    """Bones below ``name`` in depth-first file order (BVH's order, so a BVH round trip keeps it)."""
+    order = []
+    for child in (b for b in asf.bones if asf.parent.get(b) == name):
+        order += [child] + _depth_first(asf, child)
     return order
 
 
@@ -141,7 +139,7 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
     """Read a CMU ASF skeleton and AMC motion into a Motion (Z up, metres)."""
     asf = read_asf(asf_path)
     amc_path = Path(amc_path)
-    bones = _ordered_bones(asf)
+    bones = _depth_first(asf)
     channel = {"root": asf.root_order, **{b: asf.bones[b]["dof"] for b in bones}}
     frames: list[dict[str, np.ndarray]] = []
     for n, raw in enumerate(read_text(amc_path).splitlines(), start=1):
@@ -171,11 +169,8 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
     scale = asf.metres_per_unit
     values = {b: np.stack([f[b] for f in frames]) if channel[b] else np.zeros((T, 0)) for b in channel}
 
-    names = ["root"]
-    parents = [-1]
-    offsets = [np.zeros(3)]
-    local = [None]
-    end_sites = [False]
+    names, parents, offsets, local, end_sites = ["root"], [-1], [np.zeros(3)], [None], [False]
+    identity = np.tile(np.eye(3), (T, 1, 1))
     for b in bones:
         bone, parent = asf.bones[b], asf.parent[b]
         names.append(b)
@@ -185,13 +180,12 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
         ax = np.radians(bone["axis"]) if asf.degrees else bone["axis"]
         c = euler_to_matrix(ax[None], bone["axis_order"].lower())[0]
         local.append(c @ _dof_matrix(bone["dof"], values[b], asf.degrees) @ c.T)
-    for b in bones:
-        if not any(asf.parent.get(k) == b for k in bones):
+        if not any(asf.parent.get(k) == b for k in bones):  # a leaf: its end is an End Site
             names.append(f"{b}_end")
-            parents.append(names.index(b))
-            offsets.append(asf.bones[b]["length"] * asf.bones[b]["direction"])
+            parents.append(len(names) - 2)
+            offsets.append(bone["length"] * bone["direction"])
             end_sites.append(True)
-            local.append(np.tile(np.eye(3), (T, 1, 1)))
+            local.append(identity)
     root_vals = values["root"]
     pos_idx = [asf.root_order.index(f"t{a}") for a in "xyz"]
     root_rot = [d for d in asf.root_order if d.startswith("r")]

@@ -106,7 +106,7 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Joint]:
             bad = [c for c in channels if c not in _POS and c not in _ROT]
             if bad:
                 raise SourceFormatError(f"joint {name} has unknown channel {bad[0]!r}", path=tokens.path, line=cline)
-            joints.append(_Joint(name, stack[-1] if stack else -1, offset, channels, line=line))
+            joints.append(_Joint(name, stack[-1] if stack else -1, offset, channels, line=cline))
             stack.append(len(joints) - 1)
         elif tok == "End":
             tokens.expect("Site")

@@ -9,7 +9,8 @@ converted to Z up, left +Y by (x, y, z) -> (x, -z, y).
 
 Choice: the humanoid has no head joint; an End Site ``head`` is added at the ``neck`` body's
 attach point (the centre of the head shape in ``BodyDefs``), so an HMD can be placed on it.
-The frame rate is 1 / the first frame's duration (the last frame's is 0 in some clips).
+The frame rate is 1 / the first frame's duration (the last frame's is 0 in some clips). Joints
+are returned in depth-first order (as BVH stores them), not the character file's order.
 """
 
 from __future__ import annotations
@@ -122,4 +123,4 @@ def read_deepmimic(path: str | Path, character: str | Path | None = None) -> Mot
             "units": "m",
             "units_reason": "DeepMimic uses metres",
         },
-    )
+    ).depth_first()
