@@ -7,8 +7,9 @@ joints, nothing for ``fixed`` joints. The character file (``characters/humanoid3
 skeleton: ``Parent`` and ``AttachX/Y/Z`` offsets in metres. Axes: Y up, forward +X, right +Z;
 converted to Z up, left +Y by (x, y, z) -> (x, -z, y).
 
-Choice: the humanoid has no head joint; an End Site ``head`` is added at the ``neck`` body's
-attach point (the centre of the head shape in ``BodyDefs``), so an HMD can be placed on it.
+Choice: the humanoid has no head joint; an End Site is added at the ``neck`` body's
+attach point (the centre of the head shape in ``BodyDefs``), named ``neck_end`` as BVH names
+End Sites, so an HMD can be placed on it.
 The frame rate is 1 / the first frame's duration (the last frame's is 0 in some clips). Joints
 are returned in depth-first order (as BVH stores them), not the character file's order.
 """
@@ -102,7 +103,7 @@ def read_deepmimic(path: str | Path, character: str | Path | None = None) -> Mot
     offsets = [np.array([j["AttachX"], j["AttachY"], j["AttachZ"]], float) for j in joints]
     end_sites = [False] * len(joints)
     if head_offset is not None:
-        names.append("head")
+        names.append("neck_end")
         parents.append(names.index("neck"))
         offsets.append(head_offset)
         end_sites.append(True)
