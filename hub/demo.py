@@ -104,6 +104,19 @@ def _ramp(t: np.ndarray, start: float, end: float) -> np.ndarray:
     return x * x * (3 - 2 * x)
 
 
+def _step_cycle(phase: np.ndarray, stride: float, duty: float) -> tuple[np.ndarray, np.ndarray]:
+    """Foot offset ahead of its hip (m) and lift (0..1) over a gait cycle.
+
+    Stance (phase < duty): the foot moves back at the body's speed (offset from +stride/2 to
+    -stride/2), so it stays put on the ground; swing: it returns forward while lifted.
+    """
+    stance = phase < duty
+    u = np.where(stance, phase / duty, (phase - duty) / (1 - duty))
+    offset = np.where(stance, stride / 2 - stride * u, -stride / 2 + stride * (u * u * (3 - 2 * u)))
+    lift = np.where(stance, 0.0, np.sin(np.pi * u))
+    return offset, lift
+
+
 def demo_dog(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
     """A procedural dog clip: one of ``DEMO_DOG_CLIPS``."""
     if clip not in DEMO_DOG_CLIPS:
@@ -111,25 +124,26 @@ def demo_dog(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
     n = int(round(seconds * fps))
     t = np.arange(n) / fps
     pose = _Pose(dog_skeleton(), n)
+    pose.pitch("Hips", 0.1)  # the front legs are shorter: tip the body forward so all four paws reach the ground
     pose.pitch("Neck", -0.5)
     pose.pitch("Head", 0.6)
     pose.pitch("Tail", -0.4)
     pose.pitch("Tail1", 0.2 * np.sin(2 * np.pi * 1.5 * t))
     for side in ("Left", "Right"):  # standing posture: slightly bent joints
         pose.pitch(f"{side}Arm", 0.15), pose.pitch(f"{side}ForeArm", -0.25), pose.pitch(f"{side}Hand", 0.1)
-        pose.pitch(f"{side}UpLeg", -0.35), pose.pitch(f"{side}Leg", 0.7), pose.pitch(f"{side}Foot", -0.35)
+        pose.pitch(f"{side}UpLeg", -0.45), pose.pitch(f"{side}Leg", 0.7), pose.pitch(f"{side}Foot", -0.35)
     forward = np.zeros(n)
     if clip in ("walk", "trot"):
-        freq, speed, amp = (1.6, 0.9, 0.35) if clip == "walk" else (2.6, 2.0, 0.45)
+        freq, speed, duty = (1.6, 0.9, 0.7) if clip == "walk" else (2.6, 2.0, 0.5)
         phases = {"LeftUpLeg": 0.0, "LeftArm": 0.25, "RightUpLeg": 0.5, "RightArm": 0.75}
         if clip == "trot":
             phases = {"LeftArm": 0.0, "RightUpLeg": 0.0, "RightArm": 0.5, "LeftUpLeg": 0.5}
         for joint, phase in phases.items():
-            angle = 2 * np.pi * (freq * t + phase)
+            offset, lift = _step_cycle((freq * t + phase) % 1.0, speed / freq * duty, duty)
             lower = joint.replace("UpLeg", "Leg").replace("Arm", "ForeArm")
-            pose.pitch(joint, -amp * np.sin(angle))  # swing
-            flex = np.maximum(0.0, np.cos(angle)) * 0.8  # bend during the forward swing
-            pose.pitch(lower, flex if "Leg" in joint else -flex)
+            reach = 0.33 if "Arm" in joint else 0.448  # joint to toe: forearm + paw, or thigh + shank + foot
+            pose.pitch(joint, -np.arctan2(offset, reach))  # swing the paw to ``offset`` ahead of the joint
+            pose.pitch(lower, 0.9 * lift if "Leg" in joint else -0.9 * lift)  # fold the leg to lift the paw
         forward = speed * t
     elif clip in ("sit", "paw_raise"):
         s = _ramp(t, 0.5, 1.7) if clip == "sit" else np.ones(n)
@@ -137,7 +151,7 @@ def demo_dog(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
         pose.pitch("Spine1", 0.15 * s)
         for side in ("Left", "Right"):
             pose.pitch(f"{side}Arm", 0.55 * s), pose.pitch(f"{side}ForeArm", 0.1 * s)
-            pose.pitch(f"{side}UpLeg", -1.6 * s), pose.pitch(f"{side}Leg", 1.9 * s), pose.pitch(f"{side}Foot", -0.9 * s)
+            pose.pitch(f"{side}UpLeg", -1.6 * s), pose.pitch(f"{side}Leg", 1.9 * s), pose.pitch(f"{side}Foot", 0.05 * s)
         if clip == "paw_raise":
             lift = _ramp(t, 0.6, 1.0) - _ramp(t, 1.6, 2.0) + _ramp(t, 2.4, 2.8) - _ramp(t, 3.4, 3.8)
             pose.pitch("LeftArm", -1.9 * lift), pose.pitch("LeftForeArm", 1.1 * lift)
@@ -155,13 +169,14 @@ def demo_human(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motio
         pose.roll(f"{side}Arm", -s * 1.35)
     forward = np.zeros(n)
     if clip == "walk":
-        angle = 2 * np.pi * 0.9 * t
-        for side, phase in (("Left", 0.0), ("Right", np.pi)):
-            pose.pitch(f"{side}UpLeg", -0.4 * np.sin(angle + phase))
-            pose.pitch(f"{side}Leg", 0.6 * np.maximum(0.0, np.sin(angle + phase + np.pi / 2)))
-            pose.pitch(f"{side}Arm", 0.35 * np.sin(angle + phase))  # arms swing against the legs
+        freq, speed, duty = 0.9, 1.2, 0.6
+        for side, phase in (("Left", 0.0), ("Right", 0.5)):
+            offset, lift = _step_cycle((freq * t + phase) % 1.0, speed / freq * duty, duty)
+            pose.pitch(f"{side}UpLeg", -np.arctan2(offset, 0.9) - 0.5 * lift)
+            pose.pitch(f"{side}Leg", 1.0 * lift)
+            pose.pitch(f"{side}Arm", 0.6 * np.arctan2(offset, 0.9))  # arms swing against the legs
             pose.pitch(f"{side}ForeArm", -0.3)
-        forward = 1.2 * t
+        forward = speed * t
     elif clip == "sit_down":
         s = _ramp(t, 0.8, 2.4)
         pose.pitch("Spine", 0.25 * s)

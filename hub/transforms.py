@@ -74,10 +74,16 @@ def resample(motion: Motion, fps: float) -> Motion:
     u = np.where(np.abs(u - nearest) < 1e-6, nearest, u)
     i0 = np.minimum(np.floor(u).astype(int), motion.num_frames - 2)
     w = u - i0
-    lerp = lambda a: a[i0] + (a[i0 + 1] - a[i0]) * w.reshape(-1, *([1] * (a.ndim - 1)))  # noqa: E731
+    exact = u == np.round(u)
+    src = np.round(u).astype(int)
+
+    def lerp(a: np.ndarray) -> np.ndarray:
+        out = a[i0] + (a[i0 + 1] - a[i0]) * w.reshape(-1, *([1] * (a.ndim - 1)))
+        out[exact] = a[src[exact]]
+        return out
+
     rotations = slerp(motion.rotations[i0], motion.rotations[i0 + 1], w[:, None, None])
-    exact = w == 0
-    rotations[exact] = motion.rotations[i0[exact]]
+    rotations[exact] = motion.rotations[src[exact]]
     lt = None if motion.local_translations is None else lerp(motion.local_translations)
     return replace(motion, fps=fps, root_positions=lerp(motion.root_positions), rotations=rotations, local_translations=lt, meta=dict(motion.meta))
 
