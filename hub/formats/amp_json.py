@@ -145,7 +145,9 @@ def write_amp_json(
 
     Choice: the velocity columns are recomputed as forward differences, the last frame repeating
     the previous one (the sources' convention for the last frame is not documented); angular
-    velocity is the base-frame rotation vector between consecutive frames divided by the frame time.
+    velocity is the base-frame rotation vector of R_i^T R_{i+1} divided by the frame time (the
+    sources' own angular velocities differ from it by less than 0.03 rad/s in 99 % of frames, the rounding of their
+    5-decimal quaternions; no other convention fits them better).
     """
     _leg_permutation(CANONICAL_LEG_ORDER, leg_order)
     cols = [motion.root_positions, motion.root_rotations, _reorder(motion.joint_angles, CANONICAL_LEG_ORDER, leg_order)]

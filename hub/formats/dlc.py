@@ -103,11 +103,12 @@ def read_dlc_csv(path: str | Path) -> Keypoints2D:
             break
     kinds = [r[0] for r in header]
     if kinds not in (["scorer", "bodyparts", "coords"], ["scorer", "individuals", "bodyparts", "coords"]):
-        got = rows[len(header)][0] if len(rows) > len(header) and rows[len(header)] else "(nothing)"
+        bad = 0 if kinds[:1] != ["scorer"] else len(header)
+        got = rows[bad][0] if len(rows) > bad and rows[bad] else "(nothing)"
         raise SourceFormatError(
-            f"not a DeepLabCut CSV: header rows must be scorer, [individuals,] bodyparts, coords; row {len(header) + 1} starts with {got!r}",
+            f"not a DeepLabCut CSV: header rows must be scorer, [individuals,] bodyparts, coords; row {bad + 1} starts with {got!r}",
             path=path,
-            line=len(header) + 1,
+            line=bad + 1,
         )
     width = len(header[0])
     for k, row in enumerate(header):
