@@ -1,0 +1,83 @@
+"""The motionhub command line, run as a user runs it (a subprocess of the installed console script)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hub.formats import read_bvh
+from hub.formats.positions_csv import read_positions_csv
+from tests.conftest import shared_path
+
+MOTIONHUB = [str(Path(sys.executable).with_name("motionhub"))]
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(MOTIONHUB + list(args), capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("command", [[], ["motion"], ["motion", "info"], ["motion", "export"], ["demo"]])
+def test_every_command_has_help(command):
+    result = run(*command, "--help")
+    assert result.returncode == 0 and "usage: motionhub" in result.stdout
+
+
+def test_motion_info_reports_frames_fps_joints_duration_units():
+    result = run("motion", "info", str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")), "--json")
+    assert result.returncode == 0, result.stderr
+    import json
+
+    info = json.loads(result.stdout)
+    assert (info["frames"], info["fps"], info["joints"], info["end_sites"], info["units"]) == (155, 60, 21, 6, "cm")
+    assert abs(info["duration_s"] - 154 / 60) < 1e-3
+
+
+def test_motion_export_positions_csv_and_bvh(tmp_path):
+    src = shared_path("human/cmu_subject131/131_01.bvh")
+    out = tmp_path / "walk.csv"
+    assert run("motion", "export", str(src), "--to", "positions-csv", "--out", str(out)).returncode == 0
+    names, times, positions = read_positions_csv(out)
+    motion = read_bvh(src)
+    assert names == list(motion.skeleton.names) and np.abs(positions - motion.positions()).max() < 1e-6
+    assert abs(times[1] - 1 / 120) < 1e-6
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[:5] == ["frame", "time_s", "Hips_x", "Hips_y", "Hips_z"]
+    bvh = tmp_path / "walk.bvh"
+    assert run("motion", "export", str(src), "--to", "bvh", "--out", str(bvh)).returncode == 0
+    assert np.abs(read_bvh(bvh).positions() - motion.positions()).max() < 1e-6
+
+
+def test_motion_export_amp_json_between_leg_orders(tmp_path):
+    src = shared_path("quadruped/amp_for_hardware/zerenluo123_a1/datasets/mocap_motions_a1/trot0.txt")
+    out = tmp_path / "trot0_fr.txt"
+    result = run("motion", "export", str(src), "--leg-order", "FL_FR_RL_RR", "--to", "amp-json", "--out-leg-order", "FR_FL_RR_RL", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert run("motion", "info", str(out), "--leg-order", "FR_FL_RR_RL").returncode == 0
+
+
+def test_bad_input_is_one_clear_line_and_leaves_no_file(tmp_path):
+    bad = tmp_path / "broken.bvh"
+    bad.write_text(shared_path("human/cmu_subject131/131_01.bvh").read_text()[:-5000])
+    out = tmp_path / "out.csv"
+    result = run("motion", "export", str(bad), "--to", "positions-csv", "--out", str(out))
+    assert result.returncode == 1
+    assert result.stderr.startswith("error: broken.bvh:") and "Traceback" not in result.stderr
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["broken.bvh"]
+
+
+def test_export_of_a_skeleton_motion_to_amp_json_explains_why_not(tmp_path):
+    result = run("motion", "export", str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")), "--to", "amp-json", "--out", str(tmp_path / "x.txt"))
+    assert result.returncode == 1 and "retargeting onto a robot" in result.stderr
+    assert not (tmp_path / "x.txt").exists()
+
+
+def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
+    import os
+
+    env = dict(os.environ, MOTIONHUB_SHARED_DATA=str(tmp_path / "absent"))
+    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo")], capture_output=True, text=True, env=env, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "procedural demo motions" in result.stderr
+    assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
