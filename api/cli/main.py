@@ -13,10 +13,10 @@ import argparse
 import logging
 import sys
 
-from api.cli import demo, motion
+from api.cli import datasets, demo, motion
 from hub.errors import MotionhubError
 
-NOUNS = (motion, demo)
+NOUNS = (motion, datasets, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -35,7 +35,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.DEBUG if args.debug else logging.INFO, format="%(message)s")
+    logging.basicConfig(level=logging.DEBUG if args.debug else logging.WARNING, format="%(message)s")
+    logging.getLogger("motionhub").setLevel(logging.DEBUG if args.debug else logging.INFO)
+    # motionhub datasets are state-only: lerobot's warning that torchcodec (a video decoder) cannot
+    # load its FFmpeg libraries on this machine does not apply to them.
+    logging.getLogger("lerobot.utils.import_utils").setLevel(logging.DEBUG if args.debug else logging.ERROR)
     try:
         return int(args.handler(args) or 0)
     except MotionhubError as exc:

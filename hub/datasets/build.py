@@ -1,0 +1,108 @@
+"""Building a dataset into the hub store: atomically, idempotently, with progress.
+
+Output tree (``$MOTIONHUB_HOME/datasets/motionhub/<name>/``)::
+
+    meta/info.json, meta/stats.json, meta/tasks.parquet, meta/episodes/...   (lerobot)
+    data/chunk-000/file-000.parquet                                           (lerobot)
+    meta/skeleton.json      the kinematic tree (hub.skeleton.Skeleton.to_json)
+    meta/motionhub.json     kind, sources and licences, per-episode provenance, build command
+    README.md               the dataset card (datasets_cards/<name>.md + a generated build summary)
+
+Everything is written into ``$MOTIONHUB_HOME/tmp/`` first, validated, then renamed into place.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from hub.constants import CARD_FILE, MOTIONHUB_META_FILE, SKELETON_FILE
+from hub.datasets.lerobot_io import write_episodes
+from hub.datasets.spec import DatasetSpec
+from hub.errors import MotionhubError
+from hub.paths import REPO_ROOT
+from hub.store import HubStore
+
+__all__ = ["build_dataset", "card_path", "BuildError"]
+
+log = logging.getLogger("motionhub.datasets")
+
+
+class BuildError(MotionhubError, RuntimeError):
+    """A build failed; nothing was written to the store."""
+
+
+def card_path(name: str) -> Path:
+    return REPO_ROOT / "datasets_cards" / f"{name}.md"
+
+
+def _summary(spec: DatasetSpec, seconds: float) -> str:
+    info = spec.episode_info
+    frames = sum(e["frames"] for e in info)
+    by_task: dict[str, int] = {}
+    for e in info:
+        by_task[e["task"]] = by_task.get(e["task"], 0) + e["frames"]
+    lines = [
+        "",
+        "## Build summary (generated)",
+        "",
+        f"- Built from: {'the procedural demo motions (NOT captured motion)' if spec.from_demo else 'the real source data'}",
+        f"- Command: `motionhub {' '.join(sys.argv[1:]) if sys.argv[0].endswith('motionhub') else 'datasets build ' + spec.name}`",
+        f"- Episodes: {len(info)}, frames: {frames}, fps: {spec.fps}, duration: {frames / spec.fps / 60:.1f} min",
+        f"- Build time: {seconds:.0f} s",
+        "",
+        "| task | frames |",
+        "|---|---|",
+    ] + [f"| {t} | {n} |" for t, n in sorted(by_task.items())]
+    return "\n".join(lines) + "\n"
+
+
+def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> Path:
+    """Write ``spec`` into the store and return the dataset folder. Replaces an earlier build."""
+    from hub.datasets.validate import validate_dataset
+
+    final = store.dataset_dir(spec.repo_id)
+    start = time.perf_counter()
+    card = card_path(spec.name)
+    try:
+        with store.staging(final) as tmp:
+            episodes = tqdm(spec.episodes, desc=f"building {spec.name}", unit="episode", disable=None)
+            write_episodes(tmp, spec.repo_id, spec.fps, spec.features, episodes, robot_type=spec.robot_type, mode=mode)
+            spec.skeleton.to_json(tmp / SKELETON_FILE)
+            meta = {
+                "format": "motionhub.dataset/1",
+                "kind": spec.kind,
+                "name": spec.name,
+                "from_demo": spec.from_demo,
+                "publishable": all(s.publishable for s in spec.sources.values()),
+                "sources": {k: asdict(s) for k, s in spec.sources.items()},
+                "episodes": [{"episode_index": i, **e} for i, e in enumerate(spec.episode_info)],
+                **spec.extra_meta,
+            }
+            (tmp / MOTIONHUB_META_FILE).write_text(json.dumps(meta, indent=1, default=_json_default) + "\n")
+            text = card.read_text() if card.exists() else f"# {spec.repo_id}\n"
+            (tmp / CARD_FILE).write_text(text.rstrip() + "\n" + _summary(spec, time.perf_counter() - start))
+            report = validate_dataset(tmp)
+            if not report.ok:
+                raise BuildError(f"the built {spec.name} failed validation, nothing was written:\n{report.text()}")
+    except MotionhubError:
+        raise
+    except Exception as exc:  # a reader or lerobot failed mid-build: say that the store is untouched
+        raise BuildError(f"building {spec.name} failed ({type(exc).__name__}: {exc}); nothing was written to {store.root}") from exc
+    log.info("built %s: %d episodes in %.0f s -> %s", spec.repo_id, len(spec.episode_info), time.perf_counter() - start, final)
+    return final
+
+
+def _json_default(value):
+    if isinstance(value, (np.integer, np.floating)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(type(value))

@@ -1,0 +1,126 @@
+"""``motionhub/dog-mocap``: the MANN dog motion capture (Zhang et al. 2018) as a LeRobot dataset.
+
+One episode per BVH clip plus its mirrored copy (``episode.mirrored``), 60 fps, task = the clip's
+motion type from ``clips.csv`` (``dog_sit_stand00`` -> ``sit_stand``). Per frame:
+
+| key | shape | what |
+|---|---|---|
+| observation.state | 129 | Dog Code pose (5.0.1): 21 joints x 6D local rotation (Hips in the root-centric frame) + Hips position (m, root-centric) |
+| observation.root_trajectory | 6 | ground position x, y (m, world), heading (rad), planar velocity forward, left (m/s), yaw rate (rad/s) |
+| observation.joint_positions | 81 | all 27 points (21 joints + 6 End Sites), m, root-centric |
+| observation.foot_contacts | 4 | 1 where a toe is within 5 cm of the ground and slower than 0.4 m/s (LF, RF, LH, RH) |
+| episode.mirrored | 1 | 1 for the mirrored copy of a clip |
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from hub.constants import DATASET_REPO_IDS
+from hub.datasets.lerobot_io import Episode, state_feature
+from hub.datasets.pose_features import ROOT_TRAJECTORY_NAMES, contacts, pose_names, pose_vector, position_names, root_centric_pose, root_trajectory
+from hub.datasets.spec import DatasetSpec, Source
+from hub.demo import DEMO_DOG_CLIPS, demo_dog, dog_skeleton
+from hub.errors import SourceFormatError
+from hub.formats import read_bvh
+from hub.motion import Motion
+from hub.transforms import mirror
+
+__all__ = ["dog_mocap_spec", "DOG_FEET", "motion_type"]
+
+NAME = "dog-mocap"
+FPS = 60
+DOG_FEET = ["LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end"]
+MANN = Source(
+    key="mann-dog",
+    name="AI4Animation MANN dog motion capture (via Roudovic/MyMANN @ 5ce2364)",
+    licence="CC BY-NC 4.0",
+    citation="He Zhang, Sebastian Starke, Taku Komura, Jun Saito. Mode-Adaptive Neural Networks for Quadruped Motion Control. ACM TOG 37(4), SIGGRAPH 2018.",
+)
+DEMO = Source(key="demo", name="motionhub procedural demo motions (not captured motion)", licence="CC0-1.0", citation="motionhub hub/demo.py")
+
+
+def motion_type(clip_name: str) -> str:
+    """``dog_sit_stand00`` -> ``sit_stand``; the task of a clip."""
+    return re.sub(r"\d+$", "", re.sub(r"^dog_", "", clip_name)) or "unknown"
+
+
+def read_clips_csv(source: Path) -> list[dict]:
+    path = source / "clips.csv"
+    if not path.exists():
+        raise SourceFormatError("clips.csv not found: the dog mocap folder must hold clips.csv and the <clip>.bvh.gz files", path=path)
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    for n, row in enumerate(rows, start=2):
+        for key in ("file", "clip", "clip_name_motion_imitation"):
+            if key not in row:
+                raise SourceFormatError(f"missing column {key!r}", path=path, line=1, field=key)
+        if not (source / row["file"]).exists():
+            raise SourceFormatError(f"names {row['file']}, which is not in {source}", path=path, line=n, field="file")
+    return rows
+
+
+def episode_frames(motion: Motion, mirrored: bool) -> dict[str, np.ndarray]:
+    world = motion.positions()
+    pose = root_centric_pose(motion)
+    return {
+        "observation.state": pose_vector(motion, pose),
+        "observation.root_trajectory": root_trajectory(pose, motion.fps),
+        "observation.joint_positions": pose.positions.reshape(motion.num_frames, -1),
+        "observation.foot_contacts": contacts(motion, DOG_FEET, world),
+        "episode.mirrored": np.full((motion.num_frames, 1), int(mirrored)),
+    }
+
+
+def features(skeleton) -> dict:
+    return {
+        "observation.state": state_feature(pose_names(skeleton)),
+        "observation.root_trajectory": state_feature(ROOT_TRAJECTORY_NAMES),
+        "observation.joint_positions": state_feature(position_names(skeleton)),
+        "observation.foot_contacts": state_feature([f"{f}.contact" for f in DOG_FEET]),
+        "episode.mirrored": state_feature(["mirrored"], dtype="int64"),
+    }
+
+
+def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> DatasetSpec:
+    """The dataset from the BVH folder ``source`` (all clips of clips.csv, or ``clips``), or the demo motions."""
+    if source is None:
+        skeleton = dog_skeleton()
+        items = [(name, lambda name=name: demo_dog(name), {"clip": f"demo_{name}", "file": "hub/demo.py", "source": "demo"}, name) for name in DEMO_DOG_CLIPS]
+    else:
+        rows = read_clips_csv(source)
+        if clips:
+            unknown = sorted(set(clips) - {r["clip"] for r in rows})
+            if unknown:
+                raise SourceFormatError(f"clips {unknown} are not in clips.csv", path=source / "clips.csv")
+            rows = [r for r in rows if r["clip"] in clips]
+        skeleton = read_bvh(source / rows[0]["file"]).skeleton
+        items = [
+            (r["clip"], lambda r=r: read_bvh(source / r["file"]), {"clip": r["clip"], "file": r["file"], "source": MANN.key,
+             "clip_name_motion_imitation": r["clip_name_motion_imitation"]}, motion_type(r["clip_name_motion_imitation"]))
+            for r in rows
+        ]  # fmt: skip
+    spec = DatasetSpec(
+        name=NAME, repo_id=DATASET_REPO_IDS[NAME], kind=NAME, robot_type="dog", fps=FPS, features=features(skeleton),
+        skeleton=skeleton, episodes=iter(()), sources={"demo": DEMO} if source is None else {MANN.key: MANN}, from_demo=source is None,
+        extra_meta={"feet": DOG_FEET, "root_frame": "Dog Code 5.0.1; smoothing sigma 0.1 s", "contacts": "height < 0.05 m and planar speed < 0.4 m/s"},
+    )  # fmt: skip
+
+    def episodes() -> Iterator[Episode]:
+        for clip, load, info, task in items:
+            motion = load()
+            if motion.fps != FPS:
+                raise SourceFormatError(f"clip {clip} is at {motion.fps} fps; the dog mocap is 60 fps", path=info["file"])
+            if motion.skeleton.names != skeleton.names:
+                raise SourceFormatError(f"clip {clip} has a different hierarchy than {items[0][0]}", path=info["file"])
+            for mirrored, m in ((False, motion), (True, mirror(motion))):
+                spec.episode_info.append({**info, "task": task, "mirrored": mirrored, "frames": m.num_frames, "licence": spec.sources[info["source"]].licence})
+                yield Episode(task=task, frames=episode_frames(m, mirrored))
+
+    spec.episodes = episodes()
+    return spec

@@ -1,0 +1,98 @@
+"""The local hub store: ``MOTIONHUB_HOME`` (default ``~/.cache/motionhub``).
+
+Layout::
+
+    $MOTIONHUB_HOME/
+      datasets/<org>/<name>/      a LeRobot v3.0 dataset root (meta/, data/, README.md)
+      models/<org>/<name>/        a model repository (config.json, model.safetensors, README.md)
+      tmp/                        builds in progress (renamed into place when complete)
+
+A built dataset loads with ``LeRobotDataset(repo_id, root=store.dataset_dir(repo_id))`` and no network.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+from hub.constants import DEFAULT_HOME, ENV_HOME
+from hub.errors import MotionhubError
+
+__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id"]
+
+_REPO_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,95}/[A-Za-z0-9][A-Za-z0-9_.-]{0,95}$")
+
+
+class RepoNotFoundError(MotionhubError, FileNotFoundError):
+    """A repository is not in the store. Carries ``repo_id``."""
+
+    def __init__(self, repo_id: str, kind: str, store: Path) -> None:
+        self.repo_id = repo_id
+        super().__init__(f"{kind} {repo_id!r} is not in the hub store {store}; build it with: motionhub {kind}s build {repo_id.split('/')[-1]}")
+
+
+def validate_repo_id(repo_id: str) -> str:
+    """``org/name`` with letters, digits, ``-``, ``_`` and ``.``, no ``..``; raise ValueError otherwise."""
+    if not isinstance(repo_id, str) or not _REPO_ID.match(repo_id) or ".." in repo_id:
+        raise ValueError(f"invalid repo id {repo_id!r}: expected 'org/name' (letters, digits, '-', '_', '.')")
+    return repo_id
+
+
+def hub_home() -> Path:
+    """``$MOTIONHUB_HOME`` or ``~/.cache/motionhub``."""
+    return Path(os.environ.get(ENV_HOME) or DEFAULT_HOME).expanduser()
+
+
+class HubStore:
+    """Dataset and model repositories on disk."""
+
+    def __init__(self, root: str | Path | None = None) -> None:
+        self.root = Path(root).expanduser() if root else hub_home()
+
+    def dataset_dir(self, repo_id: str) -> Path:
+        return self.root / "datasets" / validate_repo_id(repo_id)
+
+    def model_dir(self, repo_id: str) -> Path:
+        return self.root / "models" / validate_repo_id(repo_id)
+
+    def existing_dataset_dir(self, repo_id: str) -> Path:
+        path = self.dataset_dir(repo_id)
+        if not (path / "meta" / "info.json").exists():
+            raise RepoNotFoundError(repo_id, "dataset", self.root)
+        return path
+
+    def list_datasets(self) -> list[str]:
+        base = self.root / "datasets"
+        return sorted(f"{p.parent.name}/{p.name}" for p in base.glob("*/*") if (p / "meta" / "info.json").exists())
+
+    def list_models(self) -> list[str]:
+        base = self.root / "models"
+        return sorted(f"{p.parent.name}/{p.name}" for p in base.glob("*/*") if (p / "config.json").exists())
+
+    @contextmanager
+    def staging(self, final: Path) -> Iterator[Path]:
+        """A fresh folder to build in; moved onto ``final`` only if the block succeeds.
+
+        The old content of ``final`` (if any) is replaced in two renames, so readers see either the
+        old or the new repository, never a half-written one; on failure nothing is left behind.
+        """
+        tmp = self.root / "tmp" / f"{final.name}-{uuid.uuid4().hex[:8]}"
+        tmp.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            yield tmp
+            final.parent.mkdir(parents=True, exist_ok=True)
+            old = None
+            if final.exists():
+                old = tmp.with_name(tmp.name + ".old")
+                final.rename(old)
+            tmp.rename(final)
+            if old is not None:
+                shutil.rmtree(old)
+        finally:
+            if tmp.exists():
+                shutil.rmtree(tmp)
