@@ -57,18 +57,10 @@ def dog_skeleton() -> Skeleton:
 
 
 def human_skeleton() -> Skeleton:
-    """A 1.75 m humanoid in T-pose (arms along +-Y, legs down -Z, facing +X)."""
-    spec = [("Hips", None, (0, 0, 0), False), ("Spine", "Hips", (0, 0, 0.1), False), ("Chest", "Spine", (0, 0, 0.2), False),
-            ("Neck", "Chest", (0, 0, 0.22), False), ("Head", "Neck", (0, 0, 0.1), False), ("Head_end", "Head", (0, 0, 0.18), True)]
-    for side, s in (("Left", 1), ("Right", -1)):
-        spec += [(f"{side}Shoulder", "Chest", (0, s * 0.04, 0.18), False), (f"{side}Arm", f"{side}Shoulder", (0, s * 0.14, 0), False),
-                 (f"{side}ForeArm", f"{side}Arm", (0, s * 0.28, 0), False), (f"{side}Hand", f"{side}ForeArm", (0, s * 0.25, 0), False),
-                 (f"{side}Hand_end", f"{side}Hand", (0, s * 0.08, 0), True)]
-    for side, s in (("Left", 1), ("Right", -1)):
-        spec += [(f"{side}UpLeg", "Hips", (0, s * 0.09, -0.05), False), (f"{side}Leg", f"{side}UpLeg", (0, 0, -0.42), False),
-                 (f"{side}Foot", f"{side}Leg", (0, 0, -0.41), False), (f"{side}Toe", f"{side}Foot", (0.13, 0, -0.06), False),
-                 (f"{side}Toe_end", f"{side}Toe", (0.05, 0, 0), True)]
-    return _skeleton(spec)  # fmt: skip
+    """The canonical human of ``motionhub/human-vr-tracks`` (``hub.human_body.canonical_human``)."""
+    from hub.human_body import canonical_human
+
+    return canonical_human()
 
 
 class _Pose:
