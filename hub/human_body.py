@@ -244,8 +244,11 @@ def retarget_to_canonical(motion: Motion, mapping: dict[str, PointSpec]) -> Moti
     rotations = matrix_to_quat(local)
     rotations[:, list(np.nonzero(canon.end_sites)[0])] = quat_identity()
 
-    legs = [("LeftUpLeg", "LeftFoot"), ("RightUpLeg", "RightFoot")]
-    source_leg = np.median([np.linalg.norm(targets[:, canon.index(a)] - targets[:, canon.index(b)], axis=-1) for a, b in legs])
+    # Leg length = thigh + shank (pose-independent, unlike hip-to-ankle distance), median over frames.
+    def segment(a: str, b: str) -> np.ndarray:
+        return np.linalg.norm(targets[:, canon.index(a)] - targets[:, canon.index(b)], axis=-1)
+
+    source_leg = float(np.median([segment(f"{s}UpLeg", f"{s}Leg") + segment(f"{s}Leg", f"{s}Foot") for s in ("Left", "Right")]))
     canon_leg = float(np.linalg.norm(canon.offsets[canon.index("LeftLeg")]) + np.linalg.norm(canon.offsets[canon.index("LeftFoot")]))
     scale = canon_leg / source_leg
     root = targets[:, 0] * scale

@@ -58,6 +58,11 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
         f"- Episodes: {len(info)}, frames: {frames}, fps: {spec.fps}, duration: {frames / spec.fps / 60:.1f} min",
         f"- Build time: {seconds:.0f} s",
         "",
+        "",
+        "Sources and licences of this build:",
+        "",
+    ] + [f"- {s.name}: {s.licence}{'' if s.publishable else ' (must never be published)'}. {s.citation}" for s in spec.sources.values()] + [
+        "",
         "| task | frames |",
         "|---|---|",
     ] + [f"| {t} | {n} |" for t, n in sorted(by_task.items())]
@@ -92,9 +97,11 @@ def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> 
             report = validate_dataset(tmp)
             if not report.ok:
                 raise BuildError(f"the built {spec.name} failed validation, nothing was written:\n{report.text()}")
-    except MotionhubError:
+    except BuildError:
         raise
-    except Exception as exc:  # a reader or lerobot failed mid-build: say that the store is untouched
+    except MotionhubError as exc:  # a source file is malformed: its error names the file and line
+        raise BuildError(f"building {spec.name} failed: {exc}; nothing was written to {store.root}") from exc
+    except Exception as exc:  # lerobot or the disk failed mid-build
         raise BuildError(f"building {spec.name} failed ({type(exc).__name__}: {exc}); nothing was written to {store.root}") from exc
     log.info("built %s: %d episodes in %.0f s -> %s", spec.repo_id, len(spec.episode_info), time.perf_counter() - start, final)
     return final

@@ -12,7 +12,10 @@ from __future__ import annotations
 import json
 import logging
 import os
+import shutil
 from pathlib import Path
+
+import httpx
 
 from hub.constants import CODEBASE_VERSION, MOTIONHUB_META_FILE
 from hub.errors import MotionhubError
@@ -50,7 +53,7 @@ def push_dataset(root: Path, repo_id: str, *, allow_unpublishable: bool = False,
         api.create_repo(repo_id, repo_type="dataset", exist_ok=True, private=private)
         commit = api.upload_folder(folder_path=root, repo_id=repo_id, repo_type="dataset", commit_message=f"motionhub: upload {root.name}")
         api.create_tag(repo_id, tag=CODEBASE_VERSION, repo_type="dataset", exist_ok=True)
-    except OSError as exc:  # connection errors and HTTP errors of huggingface_hub are OSErrors
+    except (OSError, httpx.HTTPError) as exc:  # huggingface_hub's HTTP errors, and httpx's connection errors
         raise MotionhubError(f"push to {api.endpoint} failed: {exc}. Check HF_ENDPOINT and HF_TOKEN.") from exc
     return str(getattr(commit, "commit_url", commit))
 
@@ -63,10 +66,8 @@ def pull_dataset(repo_id: str, store: HubStore, *, revision: str | None = None) 
     try:
         with store.staging(final) as tmp:
             snapshot_download(repo_id, repo_type="dataset", revision=revision, local_dir=tmp)
-            for leftover in tmp.glob(".cache"):
-                import shutil
-
+            for leftover in tmp.glob(".cache"):  # huggingface_hub's download bookkeeping
                 shutil.rmtree(leftover)
-    except OSError as exc:
+    except (OSError, httpx.HTTPError) as exc:
         raise MotionhubError(f"pull of {repo_id} failed: {exc}. Check the repo id, HF_ENDPOINT and HF_TOKEN.") from exc
     return final

@@ -11,7 +11,7 @@ Conventions handled (see ``../shared/data/*/SOURCES.md``):
   Namco's position channels on every joint are per-frame translations). ReActIdle's root channels
   are a displacement *from* its OFFSET: pass ``root_offset="add"``.
 - End Sites become points of the skeleton named ``<parent>_end``.
-- Units: detected from the skeleton's size (``hub.formats.units.detect_units``) or given.
+- Units: detected from the size of the figure in the first frame (``hub.formats.units.detect_units``) or given.
 - gzip input is read transparently.
 """
 
@@ -27,6 +27,7 @@ import numpy as np
 from hub.errors import MotionValueError, SourceFormatError
 from hub.formats.units import detect_units
 from hub.io import Y_UP_TO_Z_UP, atomic_write_text, read_text, unit_scale
+from hub.kinematics import forward_kinematics_matrices
 from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
@@ -237,11 +238,6 @@ def read_bvh(
     names = tuple(j.name for j in joints)
     parents = tuple(j.parent for j in joints)
     raw_offsets = np.stack([j.offset for j in joints])
-    if units is None:
-        units, reason = detect_units(raw_offsets, parents, names)
-    else:
-        reason = "given"
-    scale = unit_scale(units)
     axes = Y_UP_TO_Z_UP if up == "y" else np.eye(3)
 
     T, J = data.shape[0], len(joints)
@@ -261,6 +257,12 @@ def read_bvh(
         if order is not None:
             angles = np.radians(block[:, [k for k, c in enumerate(joint.channels) if c in _ROT]])
             local[:, j] = euler_to_matrix(angles, order)
+    if units is None:
+        first = Skeleton(names, parents, raw_offsets)
+        units, reason = detect_units(forward_kinematics_matrices(first, local[:1], translations[:1, 0], translations[:1])[0][0], names)
+    else:
+        reason = "given"
+    scale = unit_scale(units)
     local = axes @ local @ axes.T
     translations = np.einsum("ij,tkj->tki", axes, translations) * scale
     skeleton = Skeleton(

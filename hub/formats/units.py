@@ -11,30 +11,29 @@ __all__ = ["detect_units", "CMU_JOINT_NAMES"]
 # Joint names of the CMU BVH conversions (cgspeed, bvh11): their unit is CMU's 1/0.45 inch.
 CMU_JOINT_NAMES = {"LHipJoint", "RHipJoint", "lowerback", "lhipjoint", "rhipjoint"}
 
-# A real creature's rest-pose extent (largest distance between two of its joints) in metres.
+# A real creature's size (largest distance between two of its joints) in metres.
 _PLAUSIBLE_EXTENT_M = (0.3, 3.0)
 
 
-def rest_extent(offsets: np.ndarray, parents: tuple[int, ...]) -> float:
-    """Largest distance between two joints of the rest pose (all rotations identity), file units."""
-    pos = np.zeros_like(offsets)
-    for j in range(1, len(parents)):
-        pos[j] = pos[parents[j]] + offsets[j]
-    return float(np.linalg.norm(pos[:, None] - pos[None], axis=-1).max())
+def extent(points: np.ndarray) -> float:
+    """Largest distance between two of the points (J, 3), in file units: the size of the figure."""
+    return float(np.linalg.norm(points[:, None] - points[None], axis=-1).max())
 
 
-def detect_units(offsets: np.ndarray, parents: tuple[int, ...], names: tuple[str, ...]) -> tuple[str, str]:
-    """(unit, reason): the unit that makes the skeleton a plausible size.
+def detect_units(points: np.ndarray, names: tuple[str, ...]) -> tuple[str, str]:
+    """(unit, reason): the unit that makes the figure a plausible size.
 
-    Rule: CMU joint names with an extent that is plausible in CMU units -> "cmu"; otherwise the
-    first of m, cm, mm whose scaled extent lies in 0.3..3 m. Inches are never guessed (pass the
-    unit explicitly).
+    ``points`` are the joint positions of the first frame in file units, the root left out:
+    unlike the rest pose, a posed figure does not carry trajectory offsets (Bandai Namco's Hips
+    OFFSET is -452 cm in some clips, and its joint_Root stays at the origin while Hips moves). Rule: CMU joint names with an extent plausible in CMU units -> "cmu"; otherwise
+    the first of m, cm, mm whose scaled extent lies in 0.3..3 m. Inches are never guessed (pass
+    the unit explicitly).
     """
-    extent = rest_extent(offsets, parents)
+    size = extent(points[1:] if len(points) > 2 else points)  # not the root: Bandai's joint_Root stays at the origin
     lo, hi = _PLAUSIBLE_EXTENT_M
-    if CMU_JOINT_NAMES & set(names) and lo <= extent * UNITS["cmu"] <= hi:
-        return "cmu", f"CMU joint names and a rest extent of {extent:.1f} units ({extent * UNITS['cmu']:.2f} m in CMU units)"
+    if CMU_JOINT_NAMES & set(names) and lo <= size * UNITS["cmu"] <= hi:
+        return "cmu", f"CMU joint names and a figure {size:.1f} units across ({size * UNITS['cmu']:.2f} m in CMU units)"
     for unit in ("m", "cm", "mm"):
-        if lo <= extent * UNITS[unit] <= hi:
-            return unit, f"rest extent {extent:.3g} {unit} = {extent * UNITS[unit]:.2f} m"
-    return "m", f"rest extent {extent:.3g} fits no unit; assuming metres"
+        if lo <= size * UNITS[unit] <= hi:
+            return unit, f"first frame {size:.3g} {unit} across = {size * UNITS[unit]:.2f} m"
+    return "m", f"a figure {size:.3g} units across fits no unit; assuming metres"

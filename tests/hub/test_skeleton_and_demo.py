@@ -49,13 +49,14 @@ def test_units_detected_for_every_bvh_source():
     cases = {
         "quadruped/ai4animation_mann_dog_bvh/D1_003_KAN01_001.bvh.gz": "cm",
         "human/bandai_namco/dataset-1/dataset-1_bow_normal_001.bvh": "cm",
+        "human/bandai_namco/dataset-1/dataset-1_dash_active_001.bvh": "cm",  # its Hips OFFSET is -452 cm: the rest pose misleads
         "human/cmu_subject131/131_02.bvh": "cmu",
         "human/reactidle/002_genuine.bvh": "m",
         "human/sparseposer_skeletons/male_184_97.txt": "m",
     }
     for relative, unit in cases.items():
         assert read_bvh(shared_path(relative)).meta["units"] == unit, relative
-    assert detect_units(np.array([[0, 0, 0], [0, 1700.0, 0]]), (-1, 0), ("a", "b"))[0] == "mm"
+    assert detect_units(np.array([[0, 0, 0], [0, 1700.0, 0]]), ("a", "b"))[0] == "mm"
 
 
 @pytest.mark.parametrize("clip", DEMO_DOG_CLIPS)
