@@ -23,6 +23,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_motion_core.py
+	$(VENV)/bin/python benchmarks/bench_dataset_write.py
+	$(VENV)/bin/python benchmarks/bench_dataset_build.py --writers fast plain
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -8,9 +8,8 @@ toe touches the ground (z = 0).
   standing rest pose (legs down -Z, spine along +X). Clips: ``walk`` (four-beat lateral
   sequence), ``trot`` (diagonal pairs), ``sit`` (stand -> sit), ``paw_raise`` (sitting, the left
   front paw lifted twice).
-- Human: a 27-point humanoid (Hips, Spine, Chest, Neck, Head, Left/Right Shoulder, Arm, ForeArm,
-  Hand, UpLeg, Leg, Foot, Toe, with End Sites), 1.75 m tall, T-pose rest. Clips: ``walk``,
-  ``sit_down``, ``arm_raise``.
+- Human: the canonical human of ``motionhub/human-vr-tracks`` (``hub.human_body``: 21 joints +
+  5 End Sites, 1.75 m, T-pose rest). Clips: ``walk``, ``sit_down``, ``arm_raise``.
 
 These are not captured motion: anything built from them says so (``meta["source"] = "demo"``).
 """
@@ -19,26 +18,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from hub.human_body import canonical_human
 from hub.motion import Motion
 from hub.rotations import euler_to_quat, quat_identity
-from hub.skeleton import Skeleton, infer_left_right
+from hub.skeleton import Skeleton
 
 __all__ = ["dog_skeleton", "human_skeleton", "demo_dog", "demo_human", "DEMO_DOG_CLIPS", "DEMO_HUMAN_CLIPS"]
 
 DEMO_FPS = 60
 DEMO_DOG_CLIPS = ("walk", "trot", "sit", "paw_raise")
 DEMO_HUMAN_CLIPS = ("walk", "sit_down", "arm_raise")
-
-
-def _skeleton(spec: list[tuple[str, str | None, tuple[float, float, float], bool]]) -> Skeleton:
-    names = [s[0] for s in spec]
-    return Skeleton(
-        names=tuple(names),
-        parents=tuple(-1 if p is None else names.index(p) for _, p, _, _ in spec),
-        offsets=np.array([o for _, _, o, _ in spec]),
-        end_sites=tuple(e for *_, e in spec),
-        left_right=infer_left_right(names),
-    )
 
 
 def dog_skeleton() -> Skeleton:
@@ -53,13 +42,11 @@ def dog_skeleton() -> Skeleton:
         spec += [(f"{side}UpLeg", "Hips", (-0.06, s * 0.048, -0.077), False), (f"{side}Leg", f"{side}UpLeg", (0, 0, -0.16), False),
                  (f"{side}Foot", f"{side}Leg", (0, 0, -0.18), False), (f"{side}Foot_end", f"{side}Foot", (0, 0, -0.108), True)]
     spec += [("Tail", "Hips", (-0.068, 0, 0.007), False), ("Tail1", "Tail", (-0.12, 0, 0), False), ("Tail1_end", "Tail1", (-0.12, 0, 0), True)]
-    return _skeleton(spec)  # fmt: skip
+    return Skeleton.from_spec(spec)  # fmt: skip
 
 
 def human_skeleton() -> Skeleton:
     """The canonical human of ``motionhub/human-vr-tracks`` (``hub.human_body.canonical_human``)."""
-    from hub.human_body import canonical_human
-
     return canonical_human()
 
 

@@ -1,4 +1,4 @@
-"""Batched rotation fitting: Kabsch alignment and the shortest-arc (swing) rotation."""
+"""Batched rotation fitting: the shortest-arc (swing) rotation."""
 
 from __future__ import annotations
 
@@ -6,23 +6,7 @@ import numpy as np
 
 from hub.rotations import quat_to_matrix
 
-__all__ = ["kabsch", "swing"]
-
-
-def kabsch(rest: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) proper rotations R minimising sum_i |R rest_i - target_i|^2.
-
-    Args:
-        rest: (..., N, 3) vectors in the body frame.
-        target: (..., N, 3) the same vectors observed in the world.
-    """
-    h = np.einsum("...ni,...nj->...ij", rest, target)
-    u, _, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(np.swapaxes(vt, -1, -2) @ np.swapaxes(u, -1, -2)))
-    fix = np.zeros(h.shape)
-    fix[..., 0, 0] = fix[..., 1, 1] = 1.0
-    fix[..., 2, 2] = np.where(d == 0, 1.0, d)
-    return np.swapaxes(vt, -1, -2) @ fix @ np.swapaxes(u, -1, -2)
+__all__ = ["swing"]
 
 
 def swing(u: np.ndarray, v: np.ndarray) -> np.ndarray:

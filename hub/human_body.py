@@ -31,7 +31,7 @@ from hub.geometry import swing
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.rotations import matrix_to_quat, quat_identity
-from hub.skeleton import Skeleton, infer_left_right
+from hub.skeleton import Skeleton
 
 __all__ = ["canonical_human", "TRACKERS", "Tracker", "tracker_poses", "retarget_to_canonical", "SOURCE_MAPS", "PointSpec"]
 
@@ -48,14 +48,7 @@ def canonical_human() -> Skeleton:
         spec += [(f"{side}UpLeg", "Hips", (0, s * 0.09, -0.05), False), (f"{side}Leg", f"{side}UpLeg", (0, 0, -0.42), False),
                  (f"{side}Foot", f"{side}Leg", (0, 0, -0.41), False), (f"{side}Toe", f"{side}Foot", (0.13, 0, -0.06), False),
                  (f"{side}Toe_end", f"{side}Toe", (0.05, 0, 0), True)]
-    names = [s[0] for s in spec]
-    return Skeleton(
-        names=tuple(names),
-        parents=tuple(-1 if p is None else names.index(p) for _, p, _, _ in spec),
-        offsets=np.array([o for _, _, o, _ in spec], dtype=np.float64),
-        end_sites=tuple(e for *_, e in spec),
-        left_right=infer_left_right(names),
-    )  # fmt: skip
+    return Skeleton.from_spec(spec)  # fmt: skip
 
 
 # -- trackers ----------------------------------------------------------------------------------------

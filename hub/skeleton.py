@@ -102,6 +102,19 @@ class Skeleton:
             raise MotionValueError("invalid skeleton: " + "; ".join(problems))
         object.__setattr__(self, "_index", index)
 
+    @classmethod
+    def from_spec(cls, spec: list[tuple[str, str | None, tuple[float, float, float], bool]]) -> "Skeleton":
+        """A skeleton from rows (name, parent name or None, offset in metres, is End Site), parents first;
+        the left/right map is inferred from the names."""
+        names = [row[0] for row in spec]
+        return cls(
+            names=tuple(names),
+            parents=tuple(-1 if parent is None else names.index(parent) for _, parent, _, _ in spec),
+            offsets=np.array([offset for _, _, offset, _ in spec], dtype=np.float64),
+            end_sites=tuple(end for *_, end in spec),
+            left_right=infer_left_right(names),
+        )
+
     # -- structure ---------------------------------------------------------------------------
     @property
     def num_joints(self) -> int:

@@ -23,12 +23,13 @@ import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.lerobot_io import Episode, state_feature
-from hub.datasets.pose_features import ROOT_TRAJECTORY_NAMES, contacts, pose_names, pose_vector, position_names, root_centric_pose, root_trajectory
+from hub.datasets.pose_features import ROOT_TRAJECTORY_NAMES, contacts, pose_names, pose_vector, position_names, root_trajectory
 from hub.datasets.spec import DatasetSpec, Source
 from hub.demo import DEMO_DOG_CLIPS, demo_dog, dog_skeleton
 from hub.errors import SourceFormatError
 from hub.formats import read_bvh
 from hub.motion import Motion
+from hub.root_frame import to_root_centric
 from hub.transforms import mirror
 
 __all__ = ["dog_mocap_spec", "DOG_FEET", "motion_type"]
@@ -67,7 +68,7 @@ def read_clips_csv(source: Path) -> list[dict]:
 
 def episode_frames(motion: Motion, mirrored: bool) -> dict[str, np.ndarray]:
     world = motion.positions()
-    pose = root_centric_pose(motion)
+    pose = to_root_centric(motion)
     return {
         "observation.state": pose_vector(motion, pose),
         "observation.root_trajectory": root_trajectory(pose, motion.fps),

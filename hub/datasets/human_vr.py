@@ -33,11 +33,12 @@ from hub.datasets.pose_features import pose_names, position_names
 from hub.datasets.spec import DatasetSpec, Source
 from hub.demo import DEMO_HUMAN_CLIPS, demo_human
 from hub.formats import read_asf_amc, read_bvh, read_deepmimic, read_h36m_expmap, read_vr_csv
+from hub.errors import SourceFormatError
 from hub.formats.vr_csv import VrTracks
 from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_canonical, tracker_poses
-from hub.kinematics import forward_kinematics, forward_kinematics_matrices
+from hub.kinematics import forward_kinematics
 from hub.motion import Motion
-from hub.rotations import matrix_to_rot6d, quat_to_matrix, quat_to_rot6d, rot6d_to_matrix
+from hub.rotations import matrix_to_rot6d, quat_to_matrix, quat_to_rot6d
 from hub.transforms import resample, slerp
 
 __all__ = ["human_vr_spec", "SOURCES", "check_human_vr", "expected_frames"]
@@ -95,15 +96,16 @@ def _stem(path: Path) -> str:
 
 
 def _bandai_clips(root: Path) -> list[Clip]:
-    labels = {n: [l.strip().split("_", 1)[1] for l in (root / "cfg" / f"dataset-{n}_{kind}_label.txt").read_text().split()] for n, kind in
-              ((1, "content"), (2, "content"))}  # fmt: skip
-    styles = {n: [l.strip().split("_", 1)[1] for l in (root / "cfg" / f"dataset-{n}_style_label.txt").read_text().split()] for n in (1, 2)}
+    def labels(n: int, kind: str) -> list[str]:  # cfg/dataset-2_content_label.txt: "dataset-2_walk" per line
+        return [line.split("_", 1)[1] for line in (root / "cfg" / f"dataset-{n}_{kind}_label.txt").read_text().split()]
+
+    contents, styles = ({n: labels(n, kind) for n in (1, 2)} for kind in ("content", "style"))
     clips = []
     for folder in ("dataset-1", "dataset-2", "dataset-2-takes"):
         for path in sorted((root / folder).glob("*.bvh*")):
             n = 1 if folder == "dataset-1" else 2
             label = json.loads(path.with_name(_stem(path) + ".json").read_text())
-            clips.append(Clip(f"bandai_namco/{folder}/{_stem(path)}", "bandai-namco", labels[n][label["content"]], lambda p=path: read_bvh(p),
+            clips.append(Clip(f"bandai_namco/{folder}/{_stem(path)}", "bandai-namco", contents[n][label["content"]], lambda p=path: read_bvh(p),
                               "bandai", style=styles[n][label["style"]], file=str(path)))  # fmt: skip
     return clips
 
@@ -207,8 +209,6 @@ def human_vr_spec(source: Path | None, *, clips: list[str] | None = None) -> Dat
         if clips:
             items = [c for c in items if any(fnmatch.fnmatch(c.id, pattern) for pattern in clips)]
         if not items:
-            from hub.errors import SourceFormatError
-
             raise SourceFormatError(f"no clips found{' matching ' + ', '.join(clips) if clips else ''}", path=source)
     used = {c.source for c in items}
     spec = DatasetSpec(
@@ -242,7 +242,7 @@ def human_vr_spec(source: Path | None, *, clips: list[str] | None = None) -> Dat
 
 def check_human_vr(report, skeleton, frames: dict, features: dict, meta: dict) -> None:
     """Validation of the human-vr-tracks kind (called by ``hub.datasets.validate``)."""
-    from hub.datasets.validate import _check_kinematics
+    from hub.datasets.validate import check_kinematics, pose_fk
 
     expected = features and features.get("reference.pose", {}).get("names") == pose_names(skeleton)
     report.add("feature names follow meta/skeleton.json", bool(expected), "")
@@ -251,13 +251,9 @@ def check_human_vr(report, skeleton, frames: dict, features: dict, meta: dict) -
     report.add("masks are 0 or 1", bool(np.isin(tmask, (0, 1)).all() and np.isin(frames["reference.mask"], (0, 1)).all()), "")
     if not expected or not body.any():
         return
-    _check_kinematics(report, skeleton, frames["reference.pose"][body], frames["reference.joint_positions"][body], "reference body")
+    check_kinematics(report, skeleton, frames["reference.pose"][body], frames["reference.joint_positions"][body], "reference body")
     n = int(body.sum())
-    state = frames["reference.pose"][body].astype(np.float64)
-    rotating = np.nonzero(skeleton.rotating)[0]
-    mats = np.tile(np.eye(3), (n, skeleton.num_joints, 1, 1))
-    mats[:, rotating] = rot6d_to_matrix(state[:, : 6 * len(rotating)].reshape(n, len(rotating), 6))
-    pos, world = forward_kinematics_matrices(skeleton, mats, state[:, -3:])
+    pos, world = pose_fk(skeleton, frames["reference.pose"][body])
     t_pos, t_rot = tracker_poses(skeleton, pos, world)
     stored = frames["observation.trackers"][body].reshape(n, len(TRACKERS), 9).astype(np.float64)
     err_p = float(np.abs(stored[..., :3] - t_pos).max())

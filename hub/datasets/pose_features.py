@@ -10,7 +10,7 @@ import numpy as np
 
 from hub.contacts import foot_contacts
 from hub.motion import Motion
-from hub.root_frame import RootCentricPose, to_root_centric
+from hub.root_frame import RootCentricPose
 from hub.rotations import quat_to_rot6d
 from hub.skeleton import Skeleton
 
@@ -18,9 +18,9 @@ __all__ = [
     "pose_names",
     "position_names",
     "ROOT_TRAJECTORY_NAMES",
-    "root_centric_pose",
     "root_trajectory",
     "pose_vector",
+    "contacts",
 ]
 
 ROOT_TRAJECTORY_NAMES = ["root.x", "root.y", "root.heading", "root.velocity.forward", "root.velocity.left", "root.yaw_rate"]
@@ -34,10 +34,6 @@ def pose_names(skeleton: Skeleton) -> list[str]:
 
 def position_names(skeleton: Skeleton) -> list[str]:
     return [f"{n}.{a}" for n in skeleton.names for a in "xyz"]
-
-
-def root_centric_pose(motion: Motion) -> RootCentricPose:
-    return to_root_centric(motion)
 
 
 def pose_vector(motion: Motion, pose: RootCentricPose) -> np.ndarray:

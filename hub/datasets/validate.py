@@ -21,7 +21,7 @@ from hub.kinematics import forward_kinematics_matrices
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 
-__all__ = ["ValidationReport", "validate_dataset", "read_frames", "fk_from_pose"]
+__all__ = ["ValidationReport", "validate_dataset", "read_frames", "fk_from_pose", "pose_fk", "check_kinematics"]
 
 FK_TOLERANCE_M = 1e-4
 TIMESTAMP_TOLERANCE_S = 1e-4
@@ -67,16 +67,22 @@ def read_frames(root: Path, files: list[Path] | None = None) -> dict[str, np.nda
     return out
 
 
-def fk_from_pose(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
-    """Positions (N, J, 3) from the Dog Code pose vector (6D local rotations + root position)."""
+def pose_fk(skeleton: Skeleton, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (N, J, 3) and world rotations (N, J, 3, 3) from a pose vector (6D local rotations + root position)."""
     rotating = np.nonzero(skeleton.rotating)[0]
+    state = np.asarray(state, dtype=np.float64)
     n = state.shape[0]
     mats = np.tile(np.eye(3), (n, skeleton.num_joints, 1, 1))
-    mats[:, rotating] = rot6d_to_matrix(state[:, : 6 * len(rotating)].reshape(n, len(rotating), 6).astype(np.float64))
-    return forward_kinematics_matrices(skeleton, mats, state[:, -3:].astype(np.float64))[0]
+    mats[:, rotating] = rot6d_to_matrix(state[:, : 6 * len(rotating)].reshape(n, len(rotating), 6))
+    return forward_kinematics_matrices(skeleton, mats, state[:, -3:])
 
 
-def _check_kinematics(report: ValidationReport, skeleton: Skeleton, rotations: np.ndarray, positions: np.ndarray, what: str) -> None:
+def fk_from_pose(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
+    """Positions (N, J, 3) from a pose vector (``pose_fk``)."""
+    return pose_fk(skeleton, state)[0]
+
+
+def check_kinematics(report: ValidationReport, skeleton: Skeleton, rotations: np.ndarray, positions: np.ndarray, what: str) -> None:
     """Stored positions (N, J*3) against FK of stored rotations, and constant bone lengths."""
     stored = positions.reshape(len(positions), skeleton.num_joints, 3).astype(np.float64)
     fk = fk_from_pose(skeleton, rotations)
@@ -177,7 +183,7 @@ def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames
         wrong = [k for k, names in expected.items() if features.get(k, {}).get("names") != names]
         report.add("feature names follow meta/skeleton.json", not wrong, f"differ: {wrong}" if wrong else "")
         if not wrong:
-            _check_kinematics(report, skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose")
+            check_kinematics(report, skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose")
     elif kind == "human-vr-tracks":
         from hub.datasets.human_vr import check_human_vr
 

@@ -77,7 +77,9 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
     import os
 
     env = dict(os.environ, MOTIONHUB_SHARED_DATA=str(tmp_path / "absent"))
-    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo")], capture_output=True, text=True, env=env, timeout=120)
+    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo"), "--home", str(tmp_path / "hub")], capture_output=True, text=True, env=env, timeout=300)
     assert result.returncode == 0, result.stderr
     assert "procedural demo motions" in result.stderr
     assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
+    assert "motionhub/dog-mocap" in result.stderr and "validate OK" in result.stderr
+    assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == ["dog-mocap", "human-vr-tracks"]
