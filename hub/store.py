@@ -23,7 +23,7 @@ from typing import Iterator
 from hub.constants import DEFAULT_HOME, ENV_HOME
 from hub.errors import MotionhubError
 
-__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id"]
+__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id", "content_revision"]
 
 _REPO_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,95}/[A-Za-z0-9][A-Za-z0-9_.-]{0,95}$")
 
@@ -41,6 +41,19 @@ def validate_repo_id(repo_id: str) -> str:
     if not isinstance(repo_id, str) or not _REPO_ID.match(repo_id) or ".." in repo_id:
         raise ValueError(f"invalid repo id {repo_id!r}: expected 'org/name' (letters, digits, '-', '_', '.')")
     return repo_id
+
+
+def content_revision(root: Path) -> str:
+    """A content hash of a repository folder (sha256 over its files' paths and bytes, sorted), hex."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*") if p.is_file() and ".cache" not in p.parts):
+        digest.update(str(path.relative_to(root)).encode() + b"\0")
+        with path.open("rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                digest.update(block)
+    return digest.hexdigest()
 
 
 def hub_home() -> Path:

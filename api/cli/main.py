@@ -13,10 +13,10 @@ import argparse
 import logging
 import sys
 
-from api.cli import datasets, demo, motion
+from api.cli import datasets, demo, eval, motion
 from hub.errors import MotionhubError
 
-NOUNS = (motion, datasets, demo)
+NOUNS = (motion, datasets, eval, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

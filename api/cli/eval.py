@@ -1,0 +1,64 @@
+"""``motionhub eval``: run evaluation suites and look at their Rerun reports.
+
+Examples:
+    motionhub eval list
+    motionhub eval run datasets --out out/eval/datasets
+    motionhub eval view out/eval/datasets/report.rrd
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+from pathlib import Path
+
+from hub.errors import MotionhubError
+from hub.store import HubStore
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    noun = sub.add_parser("eval", help="run evaluation suites and view their reports", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
+    lst = verbs.add_parser("list", help="list the evaluation suites")
+    lst.set_defaults(handler=run_list)
+    run = verbs.add_parser("run", help="run a suite: writes results.json, results.md and report.rrd")
+    run.add_argument("suite", help="suite name (see: motionhub eval list)")
+    run.add_argument("--out", type=Path, help="output folder (default out/eval/SUITE)")
+    run.add_argument("--home", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
+    run.set_defaults(handler=run_suite)
+    view = verbs.add_parser("view", help="open a .rrd report in the Rerun viewer (or print how to)")
+    view.add_argument("file", type=Path, help="a report.rrd")
+    view.set_defaults(handler=run_view)
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from eval.suites import SUITES
+
+    for name, fn in SUITES.items():
+        print(f"{name:12s} {(fn.__doc__ or '').strip().splitlines()[0] if fn.__doc__ else ''}")
+    return 0
+
+
+def run_suite(args: argparse.Namespace) -> int:
+    from eval.reports import write_report
+    from eval.suites import SUITES
+
+    if args.suite not in SUITES:
+        raise MotionhubError(f"unknown suite {args.suite!r}; available: {', '.join(SUITES)}")
+    result = SUITES[args.suite](HubStore(args.home))
+    paths = write_report(result, args.out or Path("out/eval") / args.suite)
+    print(paths["markdown"].read_text())
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0 if all(result.checks.values()) else 1
+
+
+def run_view(args: argparse.Namespace) -> int:
+    if not args.file.exists():
+        raise MotionhubError(f"{args.file} does not exist; run a suite first: motionhub eval run datasets")
+    if not os.environ.get("DISPLAY"):
+        print(f"no display here: open the report elsewhere with: rerun {args.file}  (or pip install rerun-sdk; rerun {args.file.name})")
+        return 0
+    subprocess.Popen(["rerun", str(args.file)])
+    print(f"opened {args.file} in the Rerun viewer")
+    return 0

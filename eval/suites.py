@@ -1,0 +1,204 @@
+"""Evaluation suites: ``motionhub eval run SUITE``. A suite is a function of the hub store that
+returns results (a nested dict of figures), table rows and what to draw in the Rerun report;
+later model issues register theirs in ``SUITES``.
+
+``datasets`` (this module): sanity figures of the built datasets and a check that the
+GMM-Mahalanobis score orders motions as it should.
+- Split: the dog clips sorted by name, every 5th held out (both the clip and its mirror), the
+  GMMs fitted on the rest and stored in the hub store (``motionhub/dog-gmm-*``).
+- Scores of the held-out clips: as captured; with noise on every joint rotation (each local
+  rotation composed with a random rotation whose rotation vector is N(0, 0.1 rad) per axis,
+  i.e. about 10 degrees); and "stiff": the front legs locked straight (ForeArm and Hand local
+  rotations set to the rest pose, which is straight for the MANN skeleton) so that they swing
+  only at the shoulder, as a naive IK animation would move them. Expected: real < noisy, stiff.
+- Foot skating of the mocap (dog paws; human toe tips), synchrony of a motion with itself.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from eval.gmm import GMMConfig, PoseGMM, pose_features, windows_of
+from eval.metrics import foot_skating
+from eval.synchrony import limb_synchrony
+from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
+from hub.datasets.validate import read_frames
+from hub.datasets.view import episode_world_positions
+from hub.errors import MotionhubError
+from hub.rotations import axis_angle_to_matrix, matrix_to_rot6d, rot6d_to_matrix
+from hub.skeleton import Skeleton
+from hub.store import HubStore, RepoNotFoundError, content_revision
+
+__all__ = ["SUITES", "SuiteResult", "register_suite", "DatasetsSuiteConfig"]
+
+log = logging.getLogger("motionhub.eval")
+
+
+@dataclass
+class SuiteResult:
+    """What a suite hands to the report: figures, a table, and motions and series to draw."""
+
+    name: str
+    results: dict
+    rows: list[tuple[str, float | str, str]]  # (metric, value, unit)
+    skeletons: list[dict] = field(default_factory=list)  # {"path", "skeleton", "positions" (T, J, 3), "fps", "trackers"?}
+    series: dict[str, np.ndarray] = field(default_factory=dict)  # plot path -> (T,) values at ``series_fps``
+    series_fps: int = 60
+    revisions: dict[str, str] = field(default_factory=dict)
+    checks: dict[str, bool] = field(default_factory=dict)
+
+
+SUITES: dict[str, Callable[..., SuiteResult]] = {}
+
+
+def register_suite(name: str):
+    def wrap(fn):
+        SUITES[name] = fn
+        return fn
+
+    return wrap
+
+
+@dataclass
+class DatasetsSuiteConfig:
+    holdout_every: int = 5
+    noise_rad: float = 0.1
+    seed: int = 0
+    max_samples: int = 50_000
+    max_window_samples: int = 10_000
+    max_iter: int = 100
+
+
+def _episodes_of(frames: dict, episode: int) -> dict[str, np.ndarray]:
+    rows = np.flatnonzero(frames["episode_index"] == episode)
+    rows = rows[np.argsort(frames["frame_index"][rows])]
+    return {k: v[rows] for k, v in frames.items()}
+
+
+def perturb(state: np.ndarray, names: list[str], *, noise_rad: float = 0.0, stiff: bool = False, seed: int = 0) -> np.ndarray:
+    """Dog Code poses (T, 129) with noise on every joint rotation and/or the front legs locked straight."""
+    out = np.array(state, dtype=np.float64)
+    joints = sorted({n.split(".")[0] for n in names if ".rot6d." in n}, key=lambda j: names.index(f"{j}.rot6d.0"))
+    rng = np.random.default_rng(seed)
+    for joint in joints:
+        cols = [names.index(f"{joint}.rot6d.{k}") for k in range(6)]
+        mats = rot6d_to_matrix(out[:, cols])
+        if noise_rad:
+            mats = mats @ axis_angle_to_matrix(rng.normal(0.0, noise_rad, size=(len(out), 3)))
+        if stiff and any(joint == f"{side}{part}" for side in ("Left", "Right") for part in ("ForeArm", "Hand")):
+            mats = np.tile(np.eye(3), (len(out), 1, 1))
+        out[:, cols] = matrix_to_rot6d(mats)
+    return out
+
+
+def _fit_gmms(store: HubStore, frames: dict, names: list[str], train: list[int], revision: str, cfg: DatasetsSuiteConfig) -> dict[str, PoseGMM]:
+    gmms = {}
+    for part in ("half", "full"):
+        per_episode = [pose_features(_episodes_of(frames, e)["observation.state"], names, part) for e in train]
+        part_names = per_episode[0][1]
+        for window in (1, 5):  # windows are consecutive 60 fps mocap frames (window_fps 60, Dog Code's time scale)
+            samples = np.concatenate([f if window == 1 else windows_of(f, window) for f, _ in per_episode])
+            feature_names = part_names if window == 1 else [f"{n}@t{k}" for k in range(window) for n in part_names]
+            config = GMMConfig(part=part, window=window, seed=cfg.seed, max_iter=cfg.max_iter,
+                               max_samples=cfg.max_samples if window == 1 else cfg.max_window_samples,
+                               feature_names=feature_names, dataset_revision=revision, train_episodes=[int(e) for e in train])  # fmt: skip
+            log.info("fitting %s on %d samples", config.name, min(len(samples), config.max_samples))
+            gmm = PoseGMM.fit(samples, config)
+            gmm.save_pretrained(store.model_dir(f"motionhub/{config.name}"))
+            gmms[config.name] = gmm
+    return gmms
+
+
+@register_suite("datasets")
+def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> SuiteResult:
+    cfg = cfg or DatasetsSuiteConfig()
+    dog_root = store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    meta = json.loads((dog_root / MOTIONHUB_META_FILE).read_text())
+    info = json.loads((dog_root / "meta/info.json").read_text())
+    names = info["features"]["observation.state"]["names"]
+    skeleton = Skeleton.from_json(dog_root / "meta/skeleton.json")
+    frames = read_frames(dog_root)
+    revisions = {DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root)}
+    clips = sorted({e["clip"] for e in meta["episodes"]})
+    if len(clips) < 2:
+        raise MotionhubError("the datasets suite needs a dog-mocap build with at least 2 clips (one is held out)")
+    held = {c for i, c in enumerate(clips) if i % cfg.holdout_every == cfg.holdout_every - 1} or {clips[-1]}
+    test = [e["episode_index"] for e in meta["episodes"] if e["clip"] in held]
+    train = [e["episode_index"] for e in meta["episodes"] if e["clip"] not in held]
+    gmms = _fit_gmms(store, frames, names, train, revisions[DATASET_REPO_IDS["dog-mocap"]], cfg)
+
+    results: dict = {"split": {"held_out_clips": sorted(held), "train_episodes": len(train), "test_episodes": len(test)},
+                     "gmm": {}, "noise_rad": cfg.noise_rad}  # fmt: skip
+    rows: list[tuple[str, float | str, str]] = []
+    checks: dict[str, bool] = {}
+    states = {"real": [], "noisy": [], "stiff": []}
+    for e in test:
+        state = _episodes_of(frames, e)["observation.state"]
+        states["real"].append(state)
+        states["noisy"].append(perturb(state, names, noise_rad=cfg.noise_rad, seed=cfg.seed + e))
+        states["stiff"].append(perturb(state, names, stiff=True))
+    for name, gmm in gmms.items():
+        scores = {v: float(np.mean(np.concatenate([gmm.score_motion(s, names) for s in states[v]]))) for v in states}
+        results["gmm"][name] = {**scores, "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
+                                "fitted_samples": gmm.config.fitted_samples}  # fmt: skip
+        checks[f"{name}: real < noisy and real < stiff"] = scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"]
+        rows += [(f"{name} score, held-out {v}", round(s, 3), "Mahalanobis") for v, s in scores.items()]
+
+    # Foot skating and self-synchrony of the mocap.
+    feet = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
+    world = [episode_world_positions("dog-mocap", _episodes_of(frames, e), skeleton.num_joints) for e in test]
+    skate = foot_skating(np.concatenate([w[:, feet] for w in world]), info["fps"])
+    sync = limb_synchrony(world[0][:, feet[0]], info["fps"], world[0][:, feet[0]], info["fps"])
+    results["dog_foot_skating"] = {"fraction": skate, "height_m": 0.05, "speed_mps": 0.5}
+    results["dog_self_synchrony"] = sync.as_dict()
+    checks["self-synchrony is perfect"] = sync.precision == 1.0 and sync.recall == 1.0 and sync.median_lag_s == 0.0
+    rows += [("dog paw skating (held-out mocap; < 5 cm and > 0.5 m/s)", round(skate, 4), "fraction of contact frames"),
+             ("dog front-left paw synchrony with itself: precision / recall", f"{sync.precision:.2f} / {sync.recall:.2f}", ""),
+             ("dog front-left paw synchrony with itself: median lag", sync.median_lag_s, "s")]  # fmt: skip
+
+    first = _episodes_of(frames, test[0])
+    gmm = gmms["dog-gmm-half-pose"]
+    series = {f"metrics/gmm_half_pose/{v}": gmm.score_motion(states[v][0], names) for v in states}
+    stiff_world = episode_world_positions("dog-mocap", {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])}, skeleton.num_joints)
+    drawn = [{"path": "world/dog/real", "skeleton": skeleton, "positions": world[0], "fps": info["fps"]},
+             {"path": "world/dog/stiff", "skeleton": skeleton, "positions": stiff_world + np.array([0.0, 1.0, 0.0]), "fps": info["fps"]}]  # fmt: skip
+    _human_figures(store, results, rows, drawn, revisions)
+    return SuiteResult("datasets", results, rows, drawn, series, info["fps"], revisions, checks)
+
+
+def _fk_positions(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
+    from hub.datasets.validate import fk_from_pose
+
+    return fk_from_pose(skeleton, state).reshape(len(state), -1)
+
+
+def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revisions: dict) -> None:
+    try:
+        root = store.existing_dataset_dir(DATASET_REPO_IDS["human-vr-tracks"])
+    except RepoNotFoundError:
+        log.info("human-vr-tracks is not built: its figures are skipped")
+        return
+    skeleton = Skeleton.from_json(root / "meta/skeleton.json")
+    frames = read_frames(root)
+    revisions[DATASET_REPO_IDS["human-vr-tracks"]] = content_revision(root)
+    body = frames["reference.mask"].reshape(-1) > 0.5
+    toes = [skeleton.index("LeftToe_end"), skeleton.index("RightToe_end")]
+    skates = []
+    for e in np.unique(frames["episode_index"][body]):
+        ep = _episodes_of(frames, e)
+        if len(ep["frame_index"]) > 2:
+            skates.append((len(ep["frame_index"]), foot_skating(ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3)[:, toes], 30)))
+    frac = float(np.average([s for _, s in skates], weights=[n for n, _ in skates]))
+    mask = frames["observation.tracker_mask"][~body]
+    results["human_foot_skating"] = {"fraction": frac, "height_m": 0.05, "speed_mps": 0.5}
+    results["human_vr_tracker_coverage"] = mask.mean(axis=0).tolist() if len(mask) else []
+    rows.append(("human toe skating (retargeted mocap)", round(frac, 4), "fraction of contact frames"))
+    ep = _episodes_of(frames, int(frames["episode_index"][body][0]))
+    drawn.append({"path": "world/human", "skeleton": skeleton, "positions": ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3),
+                  "fps": 30, "trackers": ep["observation.trackers"].reshape(-1, 6, 9)[:, :, :3]})  # fmt: skip
