@@ -2,8 +2,9 @@
 
 The recording holds, static: a text document (the command, motionhub and rerun-sdk versions,
 dataset revisions, the results table) and the Z-up view coordinates; then on the ``frame`` and
-``time`` timelines every drawn skeleton at its own fps (joints, bones, VR trackers) and every
-metric series as scalar plots; a blueprint lays the 3D view and the plots side by side.
+``time`` timelines every drawn skeleton at its own fps (joints, bones, VR trackers), every URDF
+robot (its meshes, joint transforms and base pose, through rerun's URDF loader) and every metric
+series as scalar plots; a blueprint lays the 3D view and the plots side by side.
 """
 
 from __future__ import annotations
@@ -41,6 +42,25 @@ def _log_skeleton(rec, rr, item: dict) -> None:
             rec.log(f"{item['path']}/trackers", rr.Points3D(trackers[i], radii=0.025, colors=[0, 200, 80]))
 
 
+def _log_robot(rec, rr, item: dict) -> None:
+    """A URDF robot (meshes resolved through ``package_path``) moved by its joint angles and base pose."""
+    import os
+
+    import rerun.urdf as rru
+
+    if item.get("package_path"):
+        os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join(filter(None, [str(item["package_path"]), os.environ.get("ROS_PACKAGE_PATH")]))
+    tree = rru.UrdfTree.from_file_path(item["urdf"], entity_path_prefix=item["path"])
+    tree.log_urdf_to_recording(rec)
+    n = len(item["angles"])
+    times = [rr.TimeColumn("frame", sequence=np.arange(n)), rr.TimeColumn("time", duration=np.arange(n) / item["fps"])]
+    for k, name in enumerate(item["joints"]):
+        rec.send_columns(f"{item['path']}/joint_transforms/{name}", indexes=times,
+                         columns=tree.get_joint_by_name(name).compute_transform_columns(item["angles"][:, k]))  # fmt: skip
+    rec.send_columns(item["path"], indexes=times,
+                     columns=rr.Transform3D.columns(translation=item["base_positions"], quaternion=item["base_rotations"]))  # fmt: skip
+
+
 def write_report(result: SuiteResult, out: Path, *, command: str | None = None) -> dict[str, Path]:
     """Write the three report files into ``out``; returns their paths."""
     import rerun as rr
@@ -64,7 +84,7 @@ def write_report(result: SuiteResult, out: Path, *, command: str | None = None) 
         f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n{table}",
         media_type=rr.MediaType.MARKDOWN), static=True)  # fmt: skip
     for item in result.skeletons:
-        _log_skeleton(rec, rr, item)
+        (_log_robot if "urdf" in item else _log_skeleton)(rec, rr, item)
     for path, values in result.series.items():
         values = np.asarray(values, dtype=np.float64)
         rec.send_columns(path, indexes=[rr.TimeColumn("frame", sequence=np.arange(len(values))),

@@ -103,11 +103,14 @@ def test_bad_input_is_named(fn, args):
 
 
 def _stepping(fps: float, period: float, phase: float, seconds: float = 4.0) -> np.ndarray:
-    """A paw that lifts 10 cm for the first 40 % of each period."""
+    """A paw that lifts 10 cm and moves 0.4 m forward in the first 40 % of each period, planted otherwise."""
     t = np.arange(int(seconds * fps)) / fps
-    u = ((t - phase) / period) % 1.0
-    z = np.where(u < 0.4, 0.1 * np.sin(np.pi * u / 0.4), 0.0)
-    return np.stack([0.5 * t, np.zeros_like(t), z], axis=1)
+    cycles = (t - phase) / period
+    u = cycles % 1.0
+    swing = u < 0.4
+    z = np.where(swing, 0.1 * np.sin(np.pi * u / 0.4), 0.0)
+    x = 0.4 * (np.floor(cycles) + np.where(swing, u / 0.4, 1.0))
+    return np.stack([x, np.zeros_like(t), z], axis=1)
 
 
 def test_step_events_and_synchrony_hand_case():
@@ -117,6 +120,7 @@ def test_step_events_and_synchrony_hand_case():
     same = limb_synchrony(paw, 60, paw, 60)
     assert (same.precision, same.recall, same.median_lag_s) == (1.0, 1.0, 0.0)
     late = limb_synchrony(paw, 60, _stepping(30, 1.0, 0.05), 30)
-    assert late.precision == 1.0 and late.recall == 1.0 and late.median_lag_s == pytest.approx(0.05, abs=1 / 30)
+    # every source event is matched; the target, starting in stance, has one extra lift-off at 0.05 s
+    assert late.recall == 1.0 and late.target_events == late.source_events + 1 and late.median_lag_s == pytest.approx(0.05, abs=1 / 30)
     off = limb_synchrony(paw, 60, _stepping(60, 1.0, 0.5), 60)
     assert off.precision == 0.0 and off.recall == 0.0  # half a period out of phase: nothing within 100 ms

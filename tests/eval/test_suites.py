@@ -16,7 +16,7 @@ from hub.datasets.build import build_dataset
 from hub.store import HubStore
 from tests.conftest import shared_path
 
-DOG_CLIPS = ["D1_003_KAN01_001", "D1_007_KAN01_001", "D1_009_KAN01_002", "D1_010_KAN01_002", "D1_086_KAN01_001"]
+DOG_CLIPS = ["D1_003_KAN01_001", "D1_007_KAN01_001", "D1_009_KAN01_002", "D1_010_KAN01_002", "D1_049_KAN01_001"]
 HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "xr_motion_samples/who_is_alyx__fixed_cutout"]
 QUICK = DatasetsSuiteConfig(max_samples=8000, max_window_samples=1500, max_iter=40)
 MOTIONHUB = [str(Path(sys.executable).with_name("motionhub"))]
@@ -36,7 +36,7 @@ def result(store):
 
 
 def test_gmm_orders_real_noisy_and_stiff_motion(result):
-    assert result.results["split"]["held_out_clips"] == ["D1_086_KAN01_001"]  # the 5th clip by name
+    assert result.results["split"]["held_out_clips"] == ["D1_049_KAN01_001"]  # the 5th clip by name
     for name, scores in result.results["gmm"].items():
         assert scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"], (name, scores)
     assert all(result.checks.values()), result.checks
@@ -55,6 +55,7 @@ def test_sanity_figures(result):
     assert 0.0 <= result.results["dog_foot_skating"]["fraction"] < 0.2
     assert 0.0 <= result.results["human_foot_skating"]["fraction"] < 0.3
     assert result.results["human_vr_tracker_coverage"][3:] == [0.0, 0.0, 0.0]
+    assert 0.0 <= result.results["aliengo_video_foot_skating"]["fraction"] < 0.5
 
 
 def test_report_files_and_recording(result, tmp_path):
@@ -67,7 +68,7 @@ def test_report_files_and_recording(result, tmp_path):
     assert "| dog-gmm-half-pose score, held-out real |" in paths["markdown"].read_text()
     store = RrdReader(str(paths["rrd"])).store()
     entities = store.schema().entity_paths()
-    for path in ("/world/dog/real/joints", "/world/dog/stiff/bones", "/world/human/trackers", "/metrics/gmm_half_pose/real", "/report"):
+    for path in ("/world/dog/real/joints", "/world/dog/stiff/bones", "/world/human/trackers", "/metrics/gmm_half_pose/real", "/report", "/world/aliengo"):
         assert path in entities, path
     frames = len(result.series["metrics/gmm_half_pose/real"])
     assert frames == result.skeletons[0]["positions"].shape[0]
