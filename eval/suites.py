@@ -28,7 +28,7 @@ from eval.gmm import GMMConfig, PoseGMM, pose_features, windows_of
 from eval.metrics import foot_skating
 from eval.synchrony import limb_synchrony
 from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
-from hub.datasets.validate import read_frames
+from hub.datasets.validate import fk_from_pose, read_frames
 from hub.datasets.view import episode_world_positions
 from hub.errors import MotionhubError
 from hub.rotations import axis_angle_to_matrix, matrix_to_rot6d, rot6d_to_matrix
@@ -174,8 +174,6 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
 
 
 def _fk_positions(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
-    from hub.datasets.validate import fk_from_pose
-
     return fk_from_pose(skeleton, state).reshape(len(state), -1)
 
 
