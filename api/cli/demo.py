@@ -3,8 +3,13 @@
 1. Builds each dataset that is missing from the hub store ($MOTIONHUB_HOME): from ../shared/data
    where present, otherwise from the procedural demo motions (and says so); validates it and
    prints its summary and how to load it with lerobot.
-2. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
+2. Fits the GMM-Mahalanobis scores if the store has none (a lighter fit than
+   ``motionhub eval run datasets``, which makes the reported ones).
+3. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
    CSV under --out and reads the BVH back to check the round trip.
+4. Starts the service, downloads a dataset from it with the unchanged ``snapshot_download``
+   (HF_ENDPOINT pointing at it), scores a dog motion over HTTP, prints the URLs and keeps serving
+   until interrupted (``--no-serve`` stops after the checks).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from hub.constants import DATASET_REPO_IDS
 from hub.datasets import DATASETS, dataset_spec
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
+from hub.errors import MotionhubError
 from hub.demo import DEMO_DOG_CLIPS, DEMO_HUMAN_CLIPS, demo_dog, demo_human
 from hub.formats import read_bvh, write_bvh, write_positions_csv
 from hub.paths import shared_data_dir
@@ -32,6 +38,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the newcomer demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the converted files (default out/demo)")
     p.add_argument("--home", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
+    p.add_argument("--host", default="127.0.0.1", help="service address (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="service port (default 8000)")
+    p.add_argument("--no-serve", action="store_true", help="stop after the checks instead of serving until interrupted")
     p.set_defaults(handler=run_demo)
 
 
@@ -59,9 +68,74 @@ def _datasets(store: HubStore) -> None:
         log.info('  load it: LeRobotDataset("%s", root="%s")', repo_id, root)
 
 
+def _gmms(store: HubStore) -> None:
+    from api.scoring_service import GMM_METRICS
+    from eval.suites import DatasetsSuiteConfig, datasets_suite
+
+    if all((store.model_dir(f"motionhub/{repo}") / "config.json").exists() for repo in GMM_METRICS.values()):
+        log.info("GMM-Mahalanobis fits: already in %s", store.root)
+        return
+    log.info("fitting the GMM-Mahalanobis scores (light demo fit; the reported ones: motionhub eval run datasets)")
+    result = datasets_suite(store, DatasetsSuiteConfig(max_samples=10_000, max_window_samples=2_000, max_iter=40))
+    for name, scores in result.results["gmm"].items():
+        log.info("  %s: held-out real %.2f < noisy %.2f, stiff %.2f", name, scores["real"], scores["noisy"], scores["stiff"])
+
+
+def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
+    import json
+    import os
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    import httpx
+    import uvicorn
+
+    from api.main import create_app
+    from api.settings import Settings
+    from hub.datasets.validate import read_frames
+
+    server = uvicorn.Server(uvicorn.Config(create_app(Settings(home=store.root)), host=host, port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    url = f"http://{host}:{port}"
+    for _ in range(300):
+        try:
+            if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
+                break
+        except httpx.HTTPError:
+            time.sleep(0.1)
+    else:
+        raise MotionhubError(f"the service did not start on {url}; is the port taken? try --port")
+    script = "from huggingface_hub import snapshot_download; print(snapshot_download('motionhub/dog-mocap', repo_type='dataset'))"
+    env = {**os.environ, "HF_ENDPOINT": url, "HF_HUB_DISABLE_PROGRESS_BARS": "1"}
+    env.pop("HF_HUB_OFFLINE", None)
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
+    if done.returncode != 0:
+        raise MotionhubError(f"snapshot_download from the service failed: {done.stderr[-500:]}")
+    log.info("snapshot_download('motionhub/dog-mocap', repo_type='dataset') with HF_ENDPOINT=%s -> %s", url, done.stdout.strip().splitlines()[-1])
+    frames = read_frames(store.dataset_dir("motionhub/dog-mocap"))
+    poses = frames["observation.state"][frames["episode_index"] == 0][:120]
+    reply = httpx.post(f"{url}/v1/eval/score", json={"motion": {"fps": 60, "poses": poses.tolist()}}, timeout=60).json()
+    log.info("POST %s/v1/eval/score (120 dog poses) -> %s", url, json.dumps({k: round(v.get("mean", v.get("value", 0.0)), 3) for k, v in reply["scores"].items()}))
+    log.info("service: %s/docs (OpenAPI), %s/v1/datasets, %s/v1/reports/%s (Rerun report of that call)", url, url, url, reply["report_id"])
+    log.info("use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"", url)
+    if keep:
+        log.info("serving until interrupted (Ctrl-C)")
+        try:
+            while thread.is_alive():
+                thread.join(timeout=1.0)
+        except KeyboardInterrupt:
+            pass
+    server.should_exit = True
+    thread.join(timeout=10)
+
+
 def run_demo(args: argparse.Namespace) -> int:
     store = HubStore(args.home)
     _datasets(store)
+    _gmms(store)
     for name, motion in _clips():
         s = summarize(motion)
         log.info("%s: %d frames at %s fps, %d joints + %d end sites, %s", name, s["frames"], s["fps"], s["joints"], s["end_sites"], s["units"])
@@ -71,4 +145,5 @@ def run_demo(args: argparse.Namespace) -> int:
         err = np.abs(read_bvh(bvh, units="cm").positions() - motion.positions()).max()
         log.info("  wrote %s and %s; BVH round trip max error %.2e m", bvh, csv, err)
     log.info("datasets in %s: %s", store.root, ", ".join(store.list_datasets()))
+    _serve(store, args.host, args.port, keep=not args.no_serve)
     return 0

@@ -13,10 +13,10 @@ import argparse
 import logging
 import sys
 
-from api.cli import datasets, demo, eval, motion
+from api.cli import datasets, demo, eval, motion, serve
 from hub.errors import MotionhubError
 
-NOUNS = (motion, datasets, eval, demo)
+NOUNS = (motion, datasets, eval, serve, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,7 +18,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(MOTIONHUB + list(args), capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.parametrize("command", [[], ["motion"], ["motion", "info"], ["motion", "export"], ["demo"]])
+@pytest.mark.parametrize("command", [[], ["motion"], ["motion", "info"], ["motion", "export"], ["demo"], ["serve"], ["eval"], ["datasets"]])
 def test_every_command_has_help(command):
     result = run(*command, "--help")
     assert result.returncode == 0 and "usage: motionhub" in result.stdout
@@ -77,9 +77,13 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
     import os
 
     env = dict(os.environ, MOTIONHUB_SHARED_DATA=str(tmp_path / "absent"))
-    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo"), "--home", str(tmp_path / "hub")], capture_output=True, text=True, env=env, timeout=300)
+    from tests.api.conftest import _free_port
+
+    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo"), "--home", str(tmp_path / "hub"), "--no-serve", "--port", str(_free_port())],
+                            capture_output=True, text=True, env=env, timeout=600)  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "procedural demo motions" in result.stderr
     assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
     assert "motionhub/dog-mocap" in result.stderr and "validate OK" in result.stderr
     assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == ["dog-mocap", "human-vr-tracks"]
+    assert "snapshot_download('motionhub/dog-mocap'" in result.stderr and "/v1/eval/score (120 dog poses) -> {" in result.stderr

@@ -1,0 +1,82 @@
+"""The motionhub service: ``create_app(settings)`` mounts the routers and the error handlers.
+
+    motionhub serve --host 127.0.0.1 --port 8000 --home ~/.cache/motionhub
+
+Routes: the Hugging Face read API (``api/routes/hf_compat.py``), the catalogue, scoring, health.
+A client's mistake never gets a 5xx: motionhub's own errors become 4xx with the field and the
+reason, and bodies above ``max_body_bytes`` get 413 before they are read.
+"""
+
+from __future__ import annotations
+
+from contextlib import asynccontextmanager
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+
+from api.repos import RepoIndex
+from api.routes import catalogue, hf_compat, scoring
+from api.scoring_service import Scorer
+from api.schemas import Health, Ready
+from api.settings import Settings
+from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+from hub.store import HubStore
+
+__all__ = ["create_app", "create_app_from_env"]
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    settings = settings or Settings()
+    store = HubStore(settings.home)
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI):
+        from threadpoolctl import threadpool_limits
+
+        # Requests run in parallel threads; one BLAS thread each keeps them from oversubscribing the cores.
+        app.state.blas_limit = threadpool_limits(1)
+        app.state.index = RepoIndex(store).refresh()
+        app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
+        app.state.ready = True
+        yield
+
+    app = FastAPI(title="motionhub", version="0.1.0", lifespan=lifespan,
+                  description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.")  # fmt: skip
+    app.state.settings, app.state.ready = settings, False
+
+    @app.middleware("http")
+    async def limit_body(request: Request, call_next):
+        length = request.headers.get("content-length")
+        if length is not None and (not length.isdigit() or int(length) > settings.max_body_bytes):
+            return JSONResponse({"detail": f"request body over the limit of {settings.max_body_bytes} bytes"}, status_code=413)
+        return await call_next(request)
+
+    @app.exception_handler(MotionhubError)
+    async def motionhub_error(request: Request, exc: MotionhubError) -> JSONResponse:
+        status = 422 if isinstance(exc, (MotionValueError, SourceFormatError)) else 409
+        return JSONResponse({"detail": str(exc)}, status_code=status)
+
+    @app.get("/health", response_model=Health, tags=["health"])
+    def read_health() -> Health:
+        """Liveness."""
+        return Health(status="ok")
+
+    @app.get("/ready", response_model=Ready, tags=["health"], responses={503: {"description": "the store is not loaded yet"}})
+    def read_ready(request: Request):
+        """Ready once the store is indexed and the scorer loaded."""
+        if not request.app.state.ready:
+            return JSONResponse({"detail": "loading the hub store"}, status_code=503)
+        index, scorer = request.app.state.index, request.app.state.scorer
+        return Ready(ready=True, datasets=len(index.of_kind("datasets")), models=len(index.of_kind("models")), metrics=scorer.available)
+
+    app.include_router(catalogue.router)
+    app.include_router(scoring.router)
+    app.include_router(hf_compat.router)
+    return app
+
+
+def create_app_from_env() -> FastAPI:
+    """The app for ``uvicorn --factory`` with several workers: settings from MOTIONHUB_HOME and MOTIONHUB_MAX_BODY_BYTES."""
+    import os
+
+    return create_app(Settings(home=os.environ.get("MOTIONHUB_HOME") or None, max_body_bytes=int(os.environ.get("MOTIONHUB_MAX_BODY_BYTES", 32 * 1024 * 1024))))

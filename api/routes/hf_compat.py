@@ -1,0 +1,151 @@
+"""The Hugging Face Hub read API over the hub store, as ``huggingface_hub`` and ``lerobot`` call it.
+
+Errors use the Hub's own format so that ``huggingface_hub`` raises its typed errors with our
+text: an ``X-Error-Code`` header (``RepoNotFound``, ``RevisionNotFound``, ``EntryNotFound``), a
+body ``{"error": ...}`` and ``X-Request-Id``. Only indexed files are served (``api.repos``).
+"""
+
+from __future__ import annotations
+
+import mimetypes
+import uuid
+from enum import Enum
+
+from fastapi import APIRouter, Request
+from fastapi.responses import FileResponse, JSONResponse
+
+from api.deps import IndexDep
+from api.repos import Repo
+from api.schemas import errors
+from hub.store import validate_repo_id
+
+router = APIRouter(tags=["huggingface-hub compatible"])
+
+
+class RepoKind(str, Enum):
+    datasets = "datasets"
+    models = "models"
+
+
+def hub_error(status: int, code: str, message: str) -> JSONResponse:
+    header = message.encode("ascii", "backslashreplace").decode("ascii")  # headers are latin-1: client input may not be
+    return JSONResponse({"error": message}, status_code=status, headers={"X-Error-Code": code, "X-Error-Message": header, "X-Request-Id": uuid.uuid4().hex})
+
+
+def _repo(index, kind: str, org: str, name: str, revision: str | None = None) -> Repo | JSONResponse:
+    repo_id = f"{org}/{name}"
+    try:
+        validate_repo_id(repo_id)
+    except ValueError:
+        return hub_error(404, "RepoNotFound", f"Repository Not Found: {repo_id!r} is not a valid repo id")
+    repo = index.get(kind, repo_id)
+    if repo is None:
+        return hub_error(404, "RepoNotFound", f"Repository Not Found: {kind[:-1]} {repo_id} is not in this motionhub store")
+    if revision is not None and not repo.resolves(revision):
+        return hub_error(404, "RevisionNotFound", f"Revision Not Found: {repo_id} has revision 'main' ({repo.sha}) and tags {list(repo.tags)}, not {revision!r}")
+    return repo
+
+
+def _info(repo: Repo, request: Request) -> dict:
+    return {
+        "id": repo.repo_id,
+        "_id": repo.sha,
+        "author": repo.repo_id.split("/")[0],
+        "sha": repo.sha,
+        "lastModified": repo.last_modified,
+        "private": False,
+        "gated": False,
+        "disabled": False,
+        "downloads": 0,
+        "likes": 0,
+        "tags": list(repo.tags) + (["LeRobot"] if repo.kind == "datasets" else ["motionhub"]),
+        "siblings": [{"rfilename": f.path, "size": f.size, "blobId": f.sha256[:40]} for f in repo.files.values()],
+        "usedStorage": sum(f.size for f in repo.files.values()),
+    }
+
+
+@router.get("/api/{kind}/{org}/{name}", summary="Repository info at main", response_model=None, responses=errors(404, hub=True))
+def read_repo_info(kind: RepoKind, org: str, name: str, index: IndexDep, request: Request) -> dict | JSONResponse:
+    """Repository info (``sha``, ``siblings``) at its only revision."""
+    repo = _repo(index, kind.value, org, name, "main")
+    return repo if isinstance(repo, JSONResponse) else _info(repo, request)
+
+
+@router.get("/api/{kind}/{org}/{name}/revision/{revision:path}", summary="Repository info at a revision", response_model=None, responses=errors(404, hub=True))
+def read_repo_revision(kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, request: Request) -> dict | JSONResponse:
+    """Repository info at ``revision`` (main, the sha, or a tag such as v3.0)."""
+    repo = _repo(index, kind.value, org, name, revision)
+    return repo if isinstance(repo, JSONResponse) else _info(repo, request)
+
+
+@router.get("/api/{kind}/{org}/{name}/refs", summary="Branches and tags", response_model=None, responses=errors(404, hub=True))
+def read_repo_refs(kind: RepoKind, org: str, name: str, index: IndexDep) -> dict | JSONResponse:
+    """The ``main`` branch and the tags (LeRobot datasets carry their codebase version, ``v3.0``)."""
+    repo = _repo(index, kind.value, org, name)
+    if isinstance(repo, JSONResponse):
+        return repo
+    return {
+        "branches": [{"name": "main", "ref": "refs/heads/main", "targetCommit": repo.sha}],
+        "tags": [{"name": t, "ref": f"refs/tags/{t}", "targetCommit": repo.sha} for t in repo.tags],
+        "converts": [],
+        "pullRequests": [],
+    }
+
+
+@router.get("/api/{kind}/{org}/{name}/tree/{revision}", summary="List the repository root", response_model=None, responses=errors(404, hub=True))
+@router.get("/api/{kind}/{org}/{name}/tree/{revision}/{path:path}", summary="List a folder", response_model=None, responses=errors(404, hub=True))
+def read_repo_tree(kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, path: str = "", recursive: bool = False) -> list | JSONResponse:
+    """Files and folders under ``path`` (all of them with ``recursive=true``)."""
+    repo = _repo(index, kind.value, org, name, revision)
+    if isinstance(repo, JSONResponse):
+        return repo
+    prefix = path.strip("/")
+    if prefix and not any(p.startswith(prefix + "/") for p in repo.files):
+        if prefix in repo.files:
+            f = repo.files[prefix]
+            return [{"type": "file", "oid": f.sha256[:40], "size": f.size, "path": f.path}]
+        return hub_error(404, "EntryNotFound", f"Entry Not Found: {prefix!r} is not in {repo.repo_id}")
+    entries, folders = [], set()
+    for rel, f in repo.files.items():
+        if prefix and not rel.startswith(prefix + "/"):
+            continue
+        rest = rel[len(prefix) + 1 :] if prefix else rel
+        parts = rest.split("/")
+        if len(parts) == 1 or recursive:
+            entries.append({"type": "file", "oid": f.sha256[:40], "size": f.size, "path": rel})
+        for depth in range(1, len(parts) if recursive else min(len(parts), 2)):
+            folder = "/".join(([prefix] if prefix else []) + parts[:depth])
+            if folder not in folders:
+                folders.add(folder)
+                entries.append({"type": "directory", "oid": repo.sha, "size": 0, "path": folder})
+    return sorted(entries, key=lambda e: (e["type"] != "directory", e["path"]))
+
+
+def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
+    repo = _repo(index, kind, org, name, revision)
+    if isinstance(repo, JSONResponse):
+        return repo
+    f = repo.files.get(path)
+    if f is None:
+        return hub_error(404, "EntryNotFound", f"Entry Not Found: {path!r} is not in {repo.repo_id} at {revision}")
+    media = mimetypes.guess_type(f.path)[0] or "application/octet-stream"
+    headers = {"ETag": f'"{f.sha256}"', "X-Repo-Commit": repo.sha, "Accept-Ranges": "bytes", "Cache-Control": "no-cache"}
+    return FileResponse(f.absolute, media_type=media, headers=headers, stat_result=None)
+
+
+FILE_RESPONSES = {200: {"content": {"application/octet-stream": {}}, "description": "The file; Range requests give 206"}, 206: {"description": "Partial content"},
+                  **errors(404, 416, hub=True)}
+
+
+@router.api_route("/datasets/{org}/{name}/resolve/{revision}/{path:path}", methods=["GET", "HEAD"], summary="Download a dataset file",
+                  response_model=None, responses=FILE_RESPONSES)  # fmt: skip
+def resolve_dataset_file(org: str, name: str, revision: str, path: str, index: IndexDep):
+    """A dataset file, with ``ETag``, ``X-Repo-Commit``, ``Content-Length`` and Range support."""
+    return _resolve(index, "datasets", org, name, revision, path)
+
+
+@router.api_route("/{org}/{name}/resolve/{revision}/{path:path}", methods=["GET", "HEAD"], summary="Download a model file",
+                  response_model=None, responses=FILE_RESPONSES)  # fmt: skip
+def resolve_model_file(org: str, name: str, revision: str, path: str, index: IndexDep):
+    """A model file, with ``ETag``, ``X-Repo-Commit``, ``Content-Length`` and Range support."""
+    return _resolve(index, "models", org, name, revision, path)

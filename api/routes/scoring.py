@@ -1,0 +1,66 @@
+"""``POST /v1/eval/score`` and ``GET /v1/reports/{id}``."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import FileResponse
+from pydantic import ValidationError
+
+from api.deps import ScorerDep
+from api.schemas import ScoreRequest, ScoreResponse, errors
+
+router = APIRouter(prefix="/v1", tags=["scoring"])
+REPORTS = Path(tempfile.gettempdir()) / "motionhub-reports"
+
+BODY_DOC = {
+    "requestBody": {
+        "content": {
+            "application/json": {"schema": ScoreRequest.model_json_schema(ref_template="#/components/schemas/{model}")},
+            "text/plain": {"schema": {"type": "string"}, "description": "a BVH of the MANN dog skeleton"},
+            "application/vnd.apache.parquet": {"schema": {"type": "string", "format": "binary"}, "description": "a LeRobot-style parquet with observation.state"},
+        },
+        "required": True,
+    }
+}
+
+
+@router.post("/eval/score", response_model=ScoreResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
+async def create_score(request: Request, scorer: ScorerDep, metrics: Annotated[str | None, Query(description="comma-separated metrics (default gmm_half_pose,gmm_full_pose)")] = None) -> ScoreResponse:
+    """Score a motion (JSON poses, a BVH upload or a parquet) with the evaluation module."""
+    body = await request.body()
+    kind = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    wanted = [m.strip() for m in metrics.split(",") if m.strip()] if metrics else None
+    if kind == "application/json":
+        try:
+            req = ScoreRequest.model_validate_json(body or b"null")  # parsed and validated in pydantic-core
+        except ValidationError as exc:
+            if any(e["type"] == "json_invalid" for e in exc.errors()):
+                raise HTTPException(422, detail=f"body: not valid JSON ({exc.errors()[0]['msg']})") from None
+            raise HTTPException(422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]) from None
+        poses, fps = scorer.poses_from_json(req.motion.poses, req.motion.names), req.motion.fps
+        wanted = wanted or req.metrics
+    elif kind in ("text/plain", "application/x-bvh", "text/x-bvh"):
+        poses, fps = scorer.poses_from_bvh(body)
+    elif kind in ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream"):
+        poses, fps = scorer.poses_from_parquet(body)
+        fps = fps or 60.0
+    else:
+        raise HTTPException(415, detail=f"content-type {kind!r}: send application/json, text/plain (BVH) or application/vnd.apache.parquet")
+    report_id, scores = await run_in_threadpool(scorer.score, poses, fps, wanted)  # numpy releases the GIL: requests overlap
+    return ScoreResponse(report_id=report_id, frames=len(poses), fps=fps, scores=scores)
+
+
+@router.get("/reports/{report_id}", response_class=FileResponse, responses={200: {"content": {"application/octet-stream": {}}, "description": "a Rerun .rrd"}, **errors(404)})
+def read_report(report_id: str, scorer: ScorerDep) -> FileResponse:
+    """The Rerun recording of a scoring call (dog skeleton and per-frame scores)."""
+    if not (len(report_id) == 32 and all(c in "0123456789abcdef" for c in report_id)):
+        raise HTTPException(404, detail=f"report {report_id!r} not found")
+    path = scorer.report(report_id, REPORTS)
+    if path is None:
+        raise HTTPException(404, detail=f"report {report_id} not found (reports are kept for the last {scorer.max_reports} calls)")
+    return FileResponse(path, media_type="application/octet-stream", filename=f"{report_id}.rrd")

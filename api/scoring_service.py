@@ -1,0 +1,175 @@
+"""Scoring motions with the evaluation module, for ``POST /v1/eval/score``.
+
+A motion arrives as Dog Code poses (JSON arrays), a BVH of the MANN dog skeleton, or a
+LeRobot-style parquet with ``observation.state``; it is scored with the fitted GMMs found in the
+hub store (``motionhub/dog-gmm-*``) and with jitter of its FK positions. The request is kept
+(bounded, oldest dropped) so that ``GET /v1/reports/{id}`` can render its Rerun report on demand.
+"""
+
+from __future__ import annotations
+
+import io
+import tempfile
+import threading
+import uuid
+from collections import OrderedDict
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from eval.gmm import PoseGMM
+from eval.metrics import jitter
+from eval.reports import write_report
+from eval.suites import SuiteResult
+from hub.constants import DATASET_REPO_IDS
+from hub.datasets.pose_features import pose_names, pose_vector
+from hub.datasets.validate import fk_from_pose
+from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+from hub.root_frame import to_root_centric
+from hub.skeleton import Skeleton
+from hub.store import HubStore, RepoNotFoundError
+
+__all__ = ["Scorer", "ScoredMotion", "GMM_METRICS"]
+
+GMM_METRICS = {
+    "gmm_half_pose": "dog-gmm-half-pose",
+    "gmm_half_window": "dog-gmm-half-window5-60fps",
+    "gmm_full_pose": "dog-gmm-full-pose",
+    "gmm_full_window": "dog-gmm-full-window5-60fps",
+}
+METRICS = (*GMM_METRICS, "jitter")
+# Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
+DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
+
+
+@dataclass
+class ScoredMotion:
+    poses: np.ndarray  # (T, 129)
+    fps: float
+    scores: dict
+
+
+class Scorer:
+    """Loads the dog skeleton and the GMM fits from the store once; scores motions."""
+
+    def __init__(self, store: HubStore, *, max_frames: int, max_reports: int) -> None:
+        self.store, self.max_frames, self.max_reports = store, max_frames, max_reports
+        self.gmms: dict[str, PoseGMM] = {}
+        self.skeleton: Skeleton | None = None
+        self.names: list[str] = []
+        self._reports: OrderedDict[str, ScoredMotion] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def load(self) -> "Scorer":
+        try:
+            root = self.store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+            self.skeleton = Skeleton.from_json(root / "meta/skeleton.json")
+        except RepoNotFoundError:
+            from hub.demo import dog_skeleton
+
+            self.skeleton = dog_skeleton()
+        self.names = pose_names(self.skeleton)
+        for metric, repo in GMM_METRICS.items():
+            path = self.store.model_dir(f"motionhub/{repo}")
+            if (path / "config.json").exists():
+                self.gmms[metric] = PoseGMM.from_pretrained(path)
+        return self
+
+    @property
+    def available(self) -> list[str]:
+        return [m for m in METRICS if m in self.gmms or m == "jitter"]
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def poses_from_json(self, poses: list[list[float]], names: list[str] | None) -> np.ndarray:
+        array = np.asarray(poses, dtype=np.float64)
+        if array.ndim != 2 or array.shape[0] == 0:
+            raise MotionValueError(f"motion.poses must be a non-empty list of poses (T, {len(self.names)}), got shape {array.shape}")
+        if names is not None and names != self.names:
+            missing = [n for n in self.names if n not in names]
+            if missing:
+                raise MotionValueError(f"motion.names lacks {missing[:5]}{' ...' if len(missing) > 5 else ''}; names must be dog-mocap's observation.state names")
+            array = array[:, [names.index(n) for n in self.names]] if array.shape[1] == len(names) else array
+        if array.shape[1] != len(self.names):
+            raise MotionValueError(f"motion.poses must have {len(self.names)} numbers per pose (dog-mocap observation.state), got {array.shape[1]}")
+        return array
+
+    def poses_from_bvh(self, data: bytes) -> tuple[np.ndarray, float]:
+        from hub.formats import read_bvh
+
+        with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
+            f.write(data)
+            f.flush()
+            try:
+                motion = read_bvh(f.name)
+            except SourceFormatError as exc:
+                raise SourceFormatError(str(exc).replace(Path(f.name).name, "uploaded BVH")) from None
+        if motion.skeleton.names != self.skeleton.names:
+            raise MotionValueError(f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})")
+        return pose_vector(motion, to_root_centric(motion)), float(motion.fps)
+
+    def poses_from_parquet(self, data: bytes) -> tuple[np.ndarray, float | None]:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(io.BytesIO(data))
+        except (pa.ArrowInvalid, OSError) as exc:
+            raise MotionValueError(f"the body is not a readable parquet file ({exc})") from None
+        if "observation.state" not in table.column_names:
+            raise MotionValueError(f"the parquet has no 'observation.state' column (columns: {table.column_names[:8]})")
+        col = table.column("observation.state").combine_chunks()
+        poses = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), -1).astype(np.float64)
+        fps = None
+        if "timestamp" in table.column_names and len(table) > 1:
+            ts = table.column("timestamp").to_numpy()
+            fps = float(1.0 / np.median(np.diff(ts)))
+        return poses, fps
+
+    # -- scoring ----------------------------------------------------------------------------------
+    def score(self, poses: np.ndarray, fps: float, metrics: list[str] | None) -> tuple[str, dict]:
+        metrics = metrics or [m for m in DEFAULT_METRICS if m in self.gmms] or self.available
+        unknown = [m for m in metrics if m not in METRICS]
+        if unknown:
+            raise MotionValueError(f"unknown metrics {unknown}; available: {self.available}")
+        missing = [m for m in metrics if m in GMM_METRICS and m not in self.gmms]
+        if missing:
+            raise MotionhubError(f"metrics {missing} need fitted GMMs in the store; run: motionhub eval run datasets")
+        if not np.isfinite(poses).all():
+            row = int(np.argwhere(~np.isfinite(poses))[0][0])
+            raise MotionValueError(f"motion.poses has NaN or infinite values (first at pose {row})")
+        if len(poses) > self.max_frames:
+            raise MotionValueError(f"motion has {len(poses)} poses; this service scores at most {self.max_frames}")
+        if not 0 < fps <= 1000:
+            raise MotionValueError(f"motion.fps must be in (0, 1000], got {fps}")
+        scores: dict = {}
+        for m in metrics:
+            if m == "jitter":
+                if len(poses) < 4:
+                    raise MotionValueError("jitter needs at least 4 poses")
+                scores[m] = {"value": jitter(fk_from_pose(self.skeleton, poses), fps), "unit": "m/s^3"}
+                continue
+            gmm = self.gmms[m]
+            if gmm.config.window > 1 and len(poses) < gmm.config.window:
+                raise MotionValueError(f"{m} needs at least {gmm.config.window} poses")
+            values = gmm.score_motion(poses, self.names)
+            scores[m] = {"mean": float(values.mean()), "per_frame": [round(float(v), 4) for v in values], "unit": "Mahalanobis",
+                         "model": f"motionhub/{gmm.config.name}", "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None}  # fmt: skip
+        report_id = uuid.uuid4().hex
+        with self._lock:
+            self._reports[report_id] = ScoredMotion(poses, fps, scores)
+            while len(self._reports) > self.max_reports:
+                self._reports.popitem(last=False)
+        return report_id, scores
+
+    def report(self, report_id: str, out_dir: Path) -> Path | None:
+        with self._lock:
+            scored = self._reports.get(report_id)
+        if scored is None:
+            return None
+        positions = fk_from_pose(self.skeleton, scored.poses)
+        series = {f"metrics/{m}": np.asarray(s["per_frame"]) for m, s in scored.scores.items() if "per_frame" in s}
+        rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
+        result = SuiteResult("score", scored.scores, rows, [{"path": "world/dog", "skeleton": self.skeleton, "positions": positions, "fps": scored.fps}],
+                             series, int(round(scored.fps)))  # fmt: skip
+        return write_report(result, out_dir / report_id, command="POST /v1/eval/score")["rrd"]

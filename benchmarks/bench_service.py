@@ -1,0 +1,139 @@
+"""A bounded load test of the service on loopback: ``resolve`` of a 10 MB file and ``POST /v1/eval/score``.
+
+The service runs as its own process (``motionhub serve``) over a temporary store holding the GMM
+fits of $MOTIONHUB_HOME (run ``motionhub eval run datasets`` first) and a 10 MB file; this script
+is the second process, sending a fixed number of requests from ``--concurrency`` threads.
+
+    python benchmarks/bench_service.py [--home ~/.cache/motionhub] [--concurrency 8] [--downloads 100] [--scores 400]
+
+Goals (issue 6): resolve of a 10 MB file above 200 MB/s; p99 of a scoring call on 600 dog poses
+under 50 ms at concurrency 8.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import httpx  # noqa: E402
+import numpy as np  # noqa: E402
+
+from api.scoring_service import GMM_METRICS  # noqa: E402
+from hub.store import HubStore  # noqa: E402
+
+
+def _percentile(values: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values) * 1000, q))
+
+
+def _load(url: str, requests: list[tuple[str, str, dict]], concurrency: int) -> tuple[float, list[float], int]:
+    """Send the requests from ``concurrency`` threads; returns wall time, per-request latencies, bytes received."""
+    clients = [httpx.Client(base_url=url, timeout=60) for _ in range(concurrency)]
+    latencies: list[float] = []
+    received = 0
+
+    def send(i: int) -> tuple[float, int]:
+        method, path, kwargs = requests[i]
+        t = time.perf_counter()
+        r = clients[i % concurrency].request(method, path, **kwargs)
+        r.raise_for_status()
+        return time.perf_counter() - t, len(r.content)
+
+    start = time.perf_counter()
+    with ThreadPoolExecutor(concurrency) as pool:
+        for latency, size in pool.map(send, range(len(requests))):
+            latencies.append(latency)
+            received += size
+    wall = time.perf_counter() - start
+    for c in clients:
+        c.close()
+    return wall, latencies, received
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--home", type=Path)
+    parser.add_argument("--concurrency", type=int, default=8)
+    parser.add_argument("--downloads", type=int, default=100)
+    parser.add_argument("--scores", type=int, default=400)
+    parser.add_argument("--workers", type=int, default=2, help="service worker processes")
+    args = parser.parse_args()
+    home = HubStore(args.home)
+    missing = [r for r in GMM_METRICS.values() if not (home.model_dir(f"motionhub/{r}") / "config.json").exists()]
+    if missing:
+        sys.exit(f"{home.root} lacks the GMM fits {missing}; run: motionhub eval run datasets")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    print(f"command: python {' '.join(sys.argv)}  (service: {args.workers} worker processes)")
+    with tempfile.TemporaryDirectory(prefix="mh-serve-") as tmp:
+        store = HubStore(tmp)
+        for repo in GMM_METRICS.values():
+            shutil.copytree(home.model_dir(f"motionhub/{repo}"), store.model_dir(f"motionhub/{repo}"))
+        blob = store.model_dir("bench/blob")
+        blob.mkdir(parents=True)
+        (blob / "config.json").write_text("{}")
+        (blob / "blob.bin").write_bytes(np.random.default_rng(0).bytes(10 * 1024 * 1024))
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            port = s.getsockname()[1]
+        motionhub = str(Path(sys.executable).with_name("motionhub"))
+        server = subprocess.Popen([motionhub, "serve", "--port", str(port), "--home", tmp, "--workers", str(args.workers)],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        url = f"http://127.0.0.1:{port}"
+        try:
+            for _ in range(600):
+                try:
+                    if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
+                        break
+                except httpx.HTTPError:
+                    time.sleep(0.1)
+            from hub.datasets.pose_features import pose_names
+            from hub.demo import demo_dog, dog_skeleton
+            from hub.datasets.pose_features import pose_vector
+            from hub.root_frame import to_root_centric
+
+            walk = demo_dog("walk", seconds=10.0)
+            poses = pose_vector(walk, to_root_centric(walk))[:600].tolist()
+            assert len(pose_names(dog_skeleton())) == len(poses[0])
+            wall, lat, size = _load(url, [("GET", "/bench/blob/resolve/main/blob.bin", {})] * args.downloads, args.concurrency)
+            print(f"resolve 10 MB x {args.downloads} at concurrency {args.concurrency}: {size / wall / 1e6:,.0f} MB/s, "
+                  f"p50 {_percentile(lat, 50):.0f} ms, p99 {_percentile(lat, 99):.0f} ms   [goal > 200 MB/s]")  # fmt: skip
+            body = json.dumps({"motion": {"fps": 60, "poses": poses}}).encode()  # encoded once: measure the server, not the client
+            post = {"content": body, "headers": {"content-type": "application/json"}}
+            _load(url, [("POST", "/v1/eval/score", post)] * 16, args.concurrency)  # warm-up
+            wall, lat, _ = _load(url, [("POST", "/v1/eval/score", post)] * args.scores, args.concurrency)
+            print(f"POST /v1/eval/score, 600 dog poses as JSON ({len(body) // 1024} KiB), default metrics (half and full pose GMM), x {args.scores} at concurrency {args.concurrency}: "
+                  f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
+            import io
+
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            buf = io.BytesIO()
+            pq.write_table(pa.table({"observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(poses, np.float32).ravel()), 129)}), buf)
+            as_parquet = {"content": buf.getvalue(), "headers": {"content-type": "application/vnd.apache.parquet"}}
+            wall, lat, _ = _load(url, [("POST", "/v1/eval/score", as_parquet)] * args.scores, args.concurrency)
+            print(f"POST /v1/eval/score, the same 600 poses as parquet ({len(buf.getvalue()) // 1024} KiB), x {args.scores} at concurrency {args.concurrency}: "
+                  f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
+            every = "/v1/eval/score?metrics=gmm_half_pose,gmm_half_window,gmm_full_pose,gmm_full_window,jitter"
+            wall, lat, _ = _load(url, [("POST", every, post)] * (args.scores // 4), args.concurrency)
+            print(f"POST {every}, 600 dog poses, x {args.scores // 4} at concurrency {args.concurrency}: "
+                  f"{args.scores // 4 / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms")  # fmt: skip
+        finally:
+            server.terminate()
+            server.wait(timeout=20)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,74 @@
+"""A real uvicorn process on a loopback port, serving a small store built from real data."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+
+from eval.gmm import GMMConfig, PoseGMM, pose_features
+from hub.datasets import dataset_spec
+from hub.datasets.build import build_dataset
+from hub.datasets.validate import read_frames
+from hub.store import HubStore
+from tests.conftest import shared_path
+
+DOG_CLIPS = ["D1_010_KAN01_002", "D1_007_KAN01_001"]
+HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "h36m_expmap/S8/sittingdown_1", "xr_motion_samples/who_is_alyx__fixed_cutout"]
+MOTIONHUB = str(Path(sys.executable).with_name("motionhub"))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def served_store(tmp_path_factory) -> HubStore:
+    store = HubStore(tmp_path_factory.mktemp("served"))
+    dog = build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
+    build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
+    info_names = __import__("json").loads((dog / "meta/info.json").read_text())["features"]["observation.state"]["names"]
+    frames = read_frames(dog)
+    features, names = pose_features(frames["observation.state"], info_names, "half")
+    gmm = PoseGMM.fit(features, GMMConfig(part="half", feature_names=names, max_iter=50))
+    gmm.save_pretrained(store.model_dir(f"motionhub/{gmm.config.name}"))
+    return store
+
+
+def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:
+    port = _free_port()
+    proc = subprocess.Popen([MOTIONHUB, "serve", "--port", str(port), "--home", str(store.root), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env={**os.environ, "MOTIONHUB_HOME": str(store.root)})  # fmt: skip
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
+                return proc, url
+        except httpx.HTTPError:
+            time.sleep(0.2)
+    proc.kill()
+    raise RuntimeError(f"motionhub serve did not become ready: {proc.stdout.read().decode()[-2000:]}")
+
+
+@pytest.fixture(scope="session")
+def server(served_store):
+    proc, url = start_server(served_store)
+    yield url
+    proc.terminate()
+    proc.wait(timeout=20)
+
+
+@pytest.fixture(scope="session")
+def dog_poses(served_store) -> np.ndarray:
+    frames = read_frames(served_store.dataset_dir("motionhub/dog-mocap"))
+    return frames["observation.state"][frames["episode_index"] == 0]
