@@ -153,7 +153,7 @@ class Scorer:
             if gmm.config.window > 1 and len(poses) < gmm.config.window:
                 raise MotionValueError(f"{m} needs at least {gmm.config.window} poses")
             values = gmm.score_motion(poses, self.names)
-            scores[m] = {"mean": float(values.mean()), "per_frame": [round(float(v), 4) for v in values], "unit": "Mahalanobis",
+            scores[m] = {"mean": float(values.mean()), "per_frame": np.round(values.astype(np.float64), 4).tolist(), "unit": "Mahalanobis",
                          "model": f"motionhub/{gmm.config.name}", "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None}  # fmt: skip
         report_id = uuid.uuid4().hex
         with self._lock:

@@ -123,6 +123,7 @@ def main() -> None:
             buf = io.BytesIO()
             pq.write_table(pa.table({"observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(poses, np.float32).ravel()), 129)}), buf)
             as_parquet = {"content": buf.getvalue(), "headers": {"content-type": "application/vnd.apache.parquet"}}
+            _load(url, [("POST", "/v1/eval/score", as_parquet)] * 16, args.concurrency)  # warm-up (each worker imports pyarrow)
             wall, lat, _ = _load(url, [("POST", "/v1/eval/score", as_parquet)] * args.scores, args.concurrency)
             print(f"POST /v1/eval/score, the same 600 poses as parquet ({len(buf.getvalue()) // 1024} KiB), x {args.scores} at concurrency {args.concurrency}: "
                   f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
