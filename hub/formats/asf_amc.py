@@ -35,7 +35,6 @@ class AsfSkeleton:
         self.length_unit = 1.0  # ASF units per inch factor ("length 0.45")
         self.degrees = True
         self.root_order: list[str] = []
-        self.root_axis = "XYZ"
         self.bones: dict[str, dict] = {}
         self.parent: dict[str, str] = {}
 
@@ -75,8 +74,6 @@ def read_asf(path: str | Path) -> AsfSkeleton:
         elif section == "root":
             if tok[0] == "order":
                 asf.root_order = [t.lower() for t in tok[1:]]
-            elif tok[0] == "axis":
-                asf.root_axis = tok[1].upper()
         elif section == "bonedata":
             if tok[0] == "begin":
                 bone = {"line": n, "dof": [], "axis": np.zeros(3), "axis_order": "XYZ"}
@@ -189,8 +186,8 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
     root_vals = values["root"]
     pos_idx = [asf.root_order.index(f"t{a}") for a in "xyz"]
     root_rot = [d for d in asf.root_order if d.startswith("r")]
-    c_root = euler_to_matrix(np.zeros((1, 3)), "xyz")[0]
-    local[0] = c_root @ _dof_matrix(root_rot, root_vals[:, [asf.root_order.index(d) for d in root_rot]], asf.degrees) @ c_root.T
+    # The root's :root axis / orientation / position are zero in CMU's ASF files, so its rotation is its dofs alone.
+    local[0] = _dof_matrix(root_rot, root_vals[:, [asf.root_order.index(d) for d in root_rot]], asf.degrees)
     mats = np.stack(local, axis=1)
     axes = Y_UP_TO_Z_UP
     mats = axes @ mats @ axes.T
