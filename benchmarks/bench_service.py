@@ -2,7 +2,7 @@
 
 The service runs as its own process (``motionhub serve``) over a temporary store holding the GMM
 fits of $MOTIONHUB_HOME (run ``motionhub eval run datasets`` first) and a 10 MB file; this script
-is the second process, sending a fixed number of requests from ``--concurrency`` threads.
+is the second process, keeping ``--concurrency`` requests in flight from one asyncio client.
 
     python benchmarks/bench_service.py [--home ~/.cache/motionhub] [--concurrency 8] [--downloads 100] [--scores 400]
 
@@ -22,7 +22,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -39,27 +38,31 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def _load(url: str, requests: list[tuple[str, str, dict]], concurrency: int) -> tuple[float, list[float], int]:
-    """Send the requests from ``concurrency`` threads; returns wall time, per-request latencies, bytes received."""
-    clients = [httpx.Client(base_url=url, timeout=60) for _ in range(concurrency)]
-    latencies: list[float] = []
-    received = 0
+    """Send the requests with ``concurrency`` in flight (one asyncio client: little client CPU); wall time, latencies, bytes."""
+    import asyncio
 
-    def send(i: int) -> tuple[float, int]:
-        method, path, kwargs = requests[i]
-        t = time.perf_counter()
-        r = clients[i % concurrency].request(method, path, **kwargs)
-        r.raise_for_status()
-        return time.perf_counter() - t, len(r.content)
+    async def run() -> tuple[float, list[float], int]:
+        latencies: list[float] = []
+        received = 0
+        queue = list(range(len(requests)))
+        limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
+        async with httpx.AsyncClient(base_url=url, timeout=60, limits=limits) as client:
 
-    start = time.perf_counter()
-    with ThreadPoolExecutor(concurrency) as pool:
-        for latency, size in pool.map(send, range(len(requests))):
-            latencies.append(latency)
-            received += size
-    wall = time.perf_counter() - start
-    for c in clients:
-        c.close()
-    return wall, latencies, received
+            async def worker() -> None:
+                nonlocal received
+                while queue:
+                    method, path, kwargs = requests[queue.pop()]
+                    t = time.perf_counter()
+                    r = await client.request(method, path, **kwargs)
+                    r.raise_for_status()
+                    latencies.append(time.perf_counter() - t)
+                    received += len(r.content)
+
+            start = time.perf_counter()
+            await asyncio.gather(*(worker() for _ in range(concurrency)))
+            return time.perf_counter() - start, latencies, received
+
+    return asyncio.run(run())
 
 
 def main() -> None:
