@@ -29,6 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import httpx  # noqa: E402
 import numpy as np  # noqa: E402
 
+from api.readiness import wait_until_ready  # noqa: E402
 from api.scoring_service import GMM_METRICS  # noqa: E402
 from hub.store import HubStore  # noqa: E402
 
@@ -95,15 +96,10 @@ def main() -> None:
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
         url = f"http://127.0.0.1:{port}"
         try:
-            for _ in range(600):
-                try:
-                    if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
-                        break
-                except httpx.HTTPError:
-                    time.sleep(0.1)
-            from hub.datasets.pose_features import pose_names
+            if not wait_until_ready(url, timeout_s=60):
+                sys.exit(f"motionhub serve did not become ready on {url}")
+            from hub.datasets.pose_features import pose_names, pose_vector
             from hub.demo import demo_dog, dog_skeleton
-            from hub.datasets.pose_features import pose_vector
             from hub.root_frame import to_root_centric
 
             walk = demo_dog("walk", seconds=10.0)

@@ -87,12 +87,12 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     import subprocess
     import sys
     import threading
-    import time
 
     import httpx
     import uvicorn
 
     from api.main import create_app
+    from api.readiness import wait_until_ready
     from api.settings import Settings
     from hub.datasets.validate import read_frames
 
@@ -100,13 +100,7 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     url = f"http://{host}:{port}"
-    for _ in range(300):
-        try:
-            if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
-                break
-        except httpx.HTTPError:
-            time.sleep(0.1)
-    else:
+    if not wait_until_ready(url, timeout_s=30):
         raise MotionhubError(f"the service did not start on {url}; is the port taken? try --port")
     script = "from huggingface_hub import snapshot_download; print(snapshot_download('motionhub/dog-mocap', repo_type='dataset'))"
     env = {**os.environ, "HF_ENDPOINT": url, "HF_HUB_DISABLE_PROGRESS_BARS": "1"}

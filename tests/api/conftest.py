@@ -6,13 +6,12 @@ import os
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
-import httpx
 import numpy as np
 import pytest
 
+from api.readiness import wait_until_ready
 from eval.gmm import GMMConfig, PoseGMM, pose_features
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
@@ -49,13 +48,8 @@ def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:
     proc = subprocess.Popen([MOTIONHUB, "serve", "--port", str(port), "--home", str(store.root), *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env={**os.environ, "MOTIONHUB_HOME": str(store.root)})  # fmt: skip
     url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(f"{url}/ready", timeout=1).status_code == 200:
-                return proc, url
-        except httpx.HTTPError:
-            time.sleep(0.2)
+    if wait_until_ready(url, timeout_s=60):
+        return proc, url
     proc.kill()
     raise RuntimeError(f"motionhub serve did not become ready: {proc.stdout.read().decode()[-2000:]}")
 
