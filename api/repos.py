@@ -1,22 +1,21 @@
 """An index of the repositories in the hub store, as the Hugging Face read API presents them.
 
-Each repository gets a commit sha (the first 40 hex digits of its content hash, so it changes
-exactly when the content does), its file list with sizes and sha256 ETags, and its tags (``v3.0``
-for LeRobot datasets). Only files inside the repository folder are indexed: symlinks that leave
+Each repository gets a commit sha (``hub.store.revision_of``: the revision that evaluation
+reports and GMM configs record, so it changes exactly when the content does), its file list
+with sizes and sha256 ETags, and its tags (``v3.0`` for LeRobot datasets). Only files inside the repository folder are indexed: symlinks that leave
 it, hidden bookkeeping (``.cache``) and anything else are not served, so a request can only ever
 name an indexed file.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 from hub.constants import CODEBASE_VERSION
-from hub.store import HubStore
+from hub.store import HubStore, repo_files, revision_of
 
 __all__ = ["RepoFile", "Repo", "RepoIndex"]
 
@@ -51,32 +50,16 @@ class Repo:
         return readme.absolute.read_text() if readme else ""
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def _index_repo(kind: str, repo_id: str, root: Path) -> Repo:
-    real_root = root.resolve()
-    files: dict[str, RepoFile] = {}
-    for path in sorted(root.rglob("*")):
-        rel = path.relative_to(root)
-        if any(part.startswith(".") for part in rel.parts) or not path.is_file():
-            continue
-        if not path.resolve().is_relative_to(real_root):  # a symlink out of the repository
-            continue
-        files[rel.as_posix()] = RepoFile(rel.as_posix(), path, path.stat().st_size, _sha256(path))
-    combined = hashlib.sha256("".join(f"{p}\0{f.sha256}\n" for p, f in files.items()).encode()).hexdigest()
+    raw = repo_files(root)
+    files = {rel: RepoFile(rel, path, size, sha) for rel, (path, size, sha) in raw.items()}
     tags: tuple[str, ...] = ()
     if kind == "datasets" and "meta/info.json" in files:
         version = json.loads(files["meta/info.json"].absolute.read_text()).get("codebase_version", CODEBASE_VERSION)
         tags = (version,)
     mtime = max((f.absolute.stat().st_mtime for f in files.values()), default=0.0)
     modified = datetime.fromtimestamp(mtime, timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"  # the Hub's format
-    return Repo(kind, repo_id, root, combined[:40], files, tags, modified)
+    return Repo(kind, repo_id, root, revision_of(raw), files, tags, modified)
 
 
 class RepoIndex:

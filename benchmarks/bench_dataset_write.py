@@ -78,8 +78,10 @@ def main() -> None:
 
         for mode in ("plain", "fast"):
             spec.skeleton.to_json(work / f"{mode}-0/meta/skeleton.json")
+            (work / f"{mode}-0/meta/motionhub.json").write_text(json.dumps({"kind": spec.kind, "name": spec.name}))
             ds = LeRobotDataset(spec.repo_id, root=work / f"{mode}-0")
-            print(f"{mode}: LeRobotDataset loads {len(ds)} frames, {ds.num_episodes} episodes")
+            ok = validate_dataset(work / f"{mode}-0").ok
+            print(f"{mode}: LeRobotDataset loads {len(ds)} frames, {ds.num_episodes} episodes; validate {'OK' if ok else 'FAILED'}")
     finally:
         shutil.rmtree(work)
 

@@ -12,6 +12,7 @@ A built dataset loads with ``LeRobotDataset(repo_id, root=store.dataset_dir(repo
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import shutil
@@ -23,7 +24,7 @@ from typing import Iterator
 from hub.constants import DEFAULT_HOME, ENV_HOME
 from hub.errors import MotionhubError
 
-__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id", "content_revision"]
+__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id", "content_revision", "repo_files", "revision_of"]
 
 _REPO_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,95}/[A-Za-z0-9][A-Za-z0-9_.-]{0,95}$")
 
@@ -43,17 +44,37 @@ def validate_repo_id(repo_id: str) -> str:
     return repo_id
 
 
-def content_revision(root: Path) -> str:
-    """A content hash of a repository folder (sha256 over its files' paths and bytes, sorted), hex."""
-    import hashlib
-
+def file_sha256(path: Path) -> str:
     digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*") if p.is_file() and ".cache" not in p.parts):
-        digest.update(str(path.relative_to(root)).encode() + b"\0")
-        with path.open("rb") as f:
-            for block in iter(lambda: f.read(1 << 20), b""):
-                digest.update(block)
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
     return digest.hexdigest()
+
+
+def repo_files(root: Path) -> dict[str, tuple[Path, int, str]]:
+    """The files of a repository folder: relative '/' path -> (path, size, sha256).
+
+    Hidden entries (``.cache``) and symlinks that leave the folder are not part of a repository.
+    """
+    real_root = root.resolve()
+    files = {}
+    for path in sorted(root.rglob("*")):
+        rel = path.relative_to(root)
+        if any(part.startswith(".") for part in rel.parts) or not path.is_file() or not path.resolve().is_relative_to(real_root):
+            continue
+        files[rel.as_posix()] = (path, path.stat().st_size, file_sha256(path))
+    return files
+
+
+def revision_of(files: dict[str, tuple[Path, int, str]]) -> str:
+    """A repository's revision: 40 hex digits of the sha256 over its files' paths and hashes."""
+    return hashlib.sha256("".join(f"{p}\0{sha}\n" for p, (_, _, sha) in files.items()).encode()).hexdigest()[:40]
+
+
+def content_revision(root: Path) -> str:
+    """The revision of a repository folder (``revision_of(repo_files(root))``); the service reports the same sha."""
+    return revision_of(repo_files(root))
 
 
 def hub_home() -> Path:

@@ -15,6 +15,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from hub.store import content_revision
 from tests.api.conftest import start_server
 from tests.conftest import shared_path
 
@@ -60,6 +61,7 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store):
     assert [t["name"] for t in refs["tags"]] == ["v3.0"]
     info = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/revision/v3.0").json()
     assert info["sha"] == refs["branches"][0]["targetCommit"] and "meta/info.json" in {s["rfilename"] for s in info["siblings"]}
+    assert info["sha"] == content_revision(served_store.dataset_dir("motionhub/dog-mocap"))  # the revision eval records
     tree = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/meta").json()
     assert {"meta/info.json", "meta/episodes"} <= {e["path"] for e in tree}
     head = httpx.head(f"{server}/datasets/motionhub/dog-mocap/resolve/main/meta/info.json")

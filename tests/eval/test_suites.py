@@ -5,7 +5,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from eval.gmm import PoseGMM
@@ -13,7 +12,7 @@ from eval.reports import write_report
 from eval.suites import DatasetsSuiteConfig, datasets_suite
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
-from hub.store import HubStore
+from hub.store import HubStore, content_revision
 from tests.conftest import shared_path
 
 DOG_CLIPS = ["D1_003_KAN01_001", "D1_007_KAN01_001", "D1_009_KAN01_002", "D1_010_KAN01_002", "D1_049_KAN01_001"]
@@ -45,7 +44,7 @@ def test_gmm_orders_real_noisy_and_stiff_motion(result):
 
 def test_fits_are_stored_as_reproducible_model_repos(result, store):
     gmm = PoseGMM.from_pretrained(store.model_dir("motionhub/dog-gmm-half-pose"))
-    assert gmm.config.dataset_revision == result.revisions["motionhub/dog-mocap"]
+    assert gmm.config.dataset_revision == result.revisions["motionhub/dog-mocap"] == content_revision(store.dataset_dir("motionhub/dog-mocap"))
     assert gmm.config.seed == 0 and gmm.config.train_episodes and len(gmm.config.feature_names) == 48
     assert "CC BY-NC 4.0" in (store.model_dir("motionhub/dog-gmm-half-pose") / "README.md").read_text()
 
