@@ -223,6 +223,10 @@ def retarget_to_canonical(motion: Motion, mapping: dict[str, PointSpec]) -> Moti
     """The motion of ``motion`` on the canonical human (see the module docstring)."""
     canon = canonical_human()
     src = motion.skeleton
+    needed = {name for spec in mapping.values() for name in ([spec] if isinstance(spec, str) else [x for x in spec[1:] if isinstance(x, str)])}
+    missing = sorted(needed - set(src.names))
+    if missing:
+        raise MotionValueError(f"the skeleton cannot be mapped onto the canonical human: it lacks the joints {missing}")
     pos, world = forward_kinematics(src, motion.rotations, motion.root_positions, motion.local_translations)
     targets = _targets(mapping, canon, src, pos, world)
     frame_idx = [src.index(_frame_joint(mapping[n])) for n in canon.names]
