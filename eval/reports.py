@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from eval.suites import SuiteResult
+from hub.rerun_robot import log_urdf_robot
 
 __all__ = ["write_report", "markdown_table"]
 
@@ -43,22 +44,8 @@ def _log_skeleton(rec, rr, item: dict) -> None:
 
 
 def _log_robot(rec, rr, item: dict) -> None:
-    """A URDF robot (meshes resolved through ``package_path``) moved by its joint angles and base pose."""
-    import os
-
-    import rerun.urdf as rru
-
-    if item.get("package_path"):
-        os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join(filter(None, [str(item["package_path"]), os.environ.get("ROS_PACKAGE_PATH")]))
-    tree = rru.UrdfTree.from_file_path(item["urdf"], entity_path_prefix=item["path"])
-    tree.log_urdf_to_recording(rec)
-    n = len(item["angles"])
-    times = [rr.TimeColumn("frame", sequence=np.arange(n)), rr.TimeColumn("time", duration=np.arange(n) / item["fps"])]
-    for k, name in enumerate(item["joints"]):
-        rec.send_columns(f"{item['path']}/joint_transforms/{name}", indexes=times,
-                         columns=tree.get_joint_by_name(name).compute_transform_columns(item["angles"][:, k]))  # fmt: skip
-    rec.send_columns(item["path"], indexes=times,
-                     columns=rr.Transform3D.columns(translation=item["base_positions"], quaternion=item["base_rotations"]))  # fmt: skip
+    log_urdf_robot(rec, item["path"], item["urdf"], item["joints"], item["angles"], item["base_positions"], item["base_rotations"], item["fps"],
+                   package_path=item.get("package_path"))  # fmt: skip
 
 
 def write_report(result: SuiteResult, out: Path, *, command: str | None = None) -> dict[str, Path]:

@@ -3,6 +3,7 @@
 Examples:
     motionhub datasets build dog-mocap --source ../shared/data/quadruped/ai4animation_mann_dog_bvh
     motionhub datasets build human-vr-tracks --source ../shared/data/human
+    motionhub datasets build icub-retargets --source ../shared/data/human
     motionhub datasets list
     motionhub datasets info dog-mocap
     motionhub datasets validate ~/.cache/motionhub/datasets/motionhub/dog-mocap

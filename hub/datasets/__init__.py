@@ -37,9 +37,16 @@ def _human(source: Path | None, clips: list[str] | None) -> DatasetSpec:
     return human_vr_spec(source, clips=clips)
 
 
+def _icub(source: Path | None, clips: list[str] | None) -> DatasetSpec:
+    from hub.datasets.icub_retargets import icub_retargets_spec
+
+    return icub_retargets_spec(source, clips=clips)
+
+
 DATASETS: dict[str, tuple[Callable[[Path | None, list[str] | None], DatasetSpec], str]] = {
     "dog-mocap": (_dog, "quadruped/ai4animation_mann_dog_bvh"),
     "human-vr-tracks": (_human, "human"),
+    "icub-retargets": (_icub, "human"),
 }
 
 

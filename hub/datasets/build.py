@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 import sys
 import time
 from dataclasses import asdict
@@ -81,6 +82,8 @@ def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> 
             episodes = tqdm(spec.episodes, desc=f"building {spec.name}", unit="episode", disable=None)
             write_episodes(tmp, spec.repo_id, spec.fps, spec.features, episodes, robot_type=spec.robot_type, mode=mode)
             spec.skeleton.to_json(tmp / SKELETON_FILE)
+            for name, path in spec.extra_files.items():
+                shutil.copyfile(path, tmp / name)
             meta = {
                 "format": "motionhub.dataset/1",
                 "kind": spec.kind,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Iterator
 
 from hub.datasets.lerobot_io import Episode
@@ -32,6 +33,7 @@ class DatasetSpec:
         episodes: a generator of episodes; ``episode_info`` gets one dict per episode as it runs
             (clip, source key, file, mirrored, ...).
         from_demo: True when built from the procedural demo motions, not captured data.
+        extra_files: files copied into the dataset (path inside the dataset -> source file).
     """
 
     name: str
@@ -46,3 +48,4 @@ class DatasetSpec:
     from_demo: bool
     episode_info: list[dict] = field(default_factory=list)
     extra_meta: dict = field(default_factory=dict)
+    extra_files: dict[str, Path] = field(default_factory=dict)

@@ -133,7 +133,7 @@ def validate_dataset(path: str | Path) -> ValidationReport:
     frames = read_frames(root, files)
     _check_frames(report, frames, episodes, info)
     if skeleton is not None and meta.get("kind") and frames:
-        _check_kind(report, meta, skeleton, frames, features)
+        _check_kind(report, meta, skeleton, frames, features, root)
     return report
 
 
@@ -174,7 +174,7 @@ def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: 
     report.add("no NaN or infinite values", not nan, f"in {', '.join(f'{k} (row {int(np.argwhere(~np.isfinite(frames[k]))[0][0])})' for k in nan)}" if nan else "")
 
 
-def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames: dict, features: dict) -> None:
+def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames: dict, features: dict, root: Path) -> None:
     from hub.datasets.pose_features import pose_names, position_names
 
     kind = meta["kind"]
@@ -188,5 +188,9 @@ def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames
         from hub.datasets.human_vr import check_human_vr
 
         check_human_vr(report, skeleton, frames, features, meta)
+    elif kind == "icub-retargets":
+        from hub.datasets.icub_retargets import check_icub
+
+        check_icub(report, frames, features, meta, root)
     else:
         report.add("known dataset kind", False, f"kind {kind!r}")

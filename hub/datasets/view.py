@@ -2,8 +2,10 @@
 
 The skeleton (from ``meta/skeleton.json``) moves on the ``frame`` and ``time`` timelines at the
 dataset's own fps; VR trackers are drawn as points with their forward axes. Dog episodes are
-put back in the world with their root trajectory. The recording holds a text document with the
-dataset, episode, task, licence and the rerun-sdk version.
+put back in the world with their root trajectory. iCub episodes show the robot with its meshes
+(``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base pose, with the
+source human 1 m to its left, and plot the feet contacts and the link-orientation errors. The
+recording holds a text document with the dataset, episode, task, licence and the rerun-sdk version.
 """
 
 from __future__ import annotations
@@ -16,11 +18,13 @@ import numpy as np
 from hub.constants import MOTIONHUB_META_FILE, SKELETON_FILE
 from hub.datasets.validate import read_frames
 from hub.errors import MotionhubError
-from hub.rotations import rot6d_to_matrix
 from hub.root_frame import yaw_matrix
+from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 
 __all__ = ["episode_world_positions", "record_episode"]
+
+HUMAN_BESIDE_ROBOT = np.array([0.0, 1.0, 0.0])  # icub-retargets: the source human is drawn 1 m to the robot's left
 
 
 def _episode(root: Path, episode: int) -> tuple[dict, dict, dict]:
@@ -41,7 +45,8 @@ def episode_world_positions(kind: str, frames: dict, num_points: int) -> np.ndar
         traj = frames["observation.root_trajectory"].astype(np.float64)
         origin = np.stack([traj[:, 0], traj[:, 1], np.zeros(len(traj))], axis=1)
         return np.einsum("tij,tkj->tki", yaw_matrix(traj[:, 2]), local) + origin[:, None]
-    return frames["reference.joint_positions"].reshape(-1, num_points, 3).astype(np.float64)
+    positions = frames["reference.joint_positions"].reshape(-1, num_points, 3).astype(np.float64)
+    return positions + HUMAN_BESIDE_ROBOT if kind == "icub-retargets" else positions
 
 
 def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
@@ -80,10 +85,22 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
             forward = rot6d_to_matrix(t[:, 3:])[:, :, 0] * 0.1
             rec.log("world/trackers", rr.Points3D(t[ok, :3], radii=0.025, labels=[n for n, k in zip(names, ok) if k]))
             rec.log("world/trackers/forward", rr.Arrows3D(origins=t[ok, :3], vectors=forward[ok]))
-        if "observation.foot_contacts" in frames:
-            for k, value in enumerate(frames["observation.foot_contacts"][i]):
+        for key in ("observation.foot_contacts", "observation.feet_contacts"):
+            for k, value in enumerate(frames.get(key, [[]] * (i + 1))[i]):
                 rec.log(f"plots/contacts/{k}", rr.Scalars(float(value)))
+        if "retarget.orientation_error_deg" in frames:
+            rec.log("plots/orientation_error_deg", rr.Scalars(frames["retarget.orientation_error_deg"][i].astype(np.float64)))
         if "observation.root_trajectory" in frames:
             rec.log("plots/speed", rr.Scalars(float(np.hypot(*frames["observation.root_trajectory"][i, 3:5]))))
+    if meta["kind"] == "icub-retargets":
+        from hub.datasets.icub_retargets import URDF_FILE
+        from hub.icub import ADHERENT_JOINTS, ICub, mesh_model
+        from hub.rerun_robot import log_urdf_robot
+
+        robot, (urdf, package_path) = ICub(root / URDF_FILE), mesh_model()
+        # the mesh model writes its limits with fewer digits, and float32 storage rounds: keep inside by 1e-5 rad
+        angles = np.clip(frames["observation.state"].astype(np.float64), robot.lower + 1e-5, robot.upper - 1e-5)
+        log_urdf_robot(rec, "world/icub", urdf, list(ADHERENT_JOINTS), angles, frames["observation.base_position"].astype(np.float64),
+                       frames["observation.base_orientation"].astype(np.float64), fps, package_path=package_path)  # fmt: skip
     rec.flush()
     return out

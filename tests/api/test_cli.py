@@ -85,5 +85,5 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
     assert "procedural demo motions" in result.stderr
     assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
     assert "motionhub/dog-mocap" in result.stderr and "validate OK" in result.stderr
-    assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == ["dog-mocap", "human-vr-tracks"]
+    assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == ["dog-mocap", "human-vr-tracks", "icub-retargets"]
     assert "snapshot_download('motionhub/dog-mocap'" in result.stderr and "/v1/eval/score (120 dog poses) -> {" in result.stderr

@@ -1,0 +1,218 @@
+"""``motionhub/icub-retargets``: human walking retargeted onto the 32-DoF iCub, as ADHERENT's data.
+
+Every walking clip of ``../shared/data/human`` (Bandai Namco walks in all styles with their extra
+takes, turns left and right, backward and sideways walks; CMU 131 start-walk-stop; the upright
+walking stretches of CMU 14 between its sitting phases; the DeepMimic walk), each also mirrored
+(left and right swapped, the base orientation mirrored), retargeted by ``hub.icub_retarget``
+(WBGR + kinematically feasible base) onto ``iCubGazeboSimpleCollisionsV2_5_xsens.urdf``.
+Runs, jogs, hops and dashes are left out: their flight phases break the one-contact assumption
+of the feasible-base step (paper section VI). The DeepMimic AMASS-derived idle-to-walk clips are
+left out too, so that the dataset stays publishable.
+
+| key | shape | what |
+|---|---|---|
+| observation.state | 32 | joint positions, rad, ADHERENT order (``hub.icub.ADHERENT_JOINTS``) |
+| observation.joint_velocities | 32 | rad/s, (s[i] - s[i-1]) * fps as in ADHERENT's features (frame 0 copies frame 1) |
+| observation.base_position | 3 | ``root_link`` origin, m, world (Z up, ground z = 0) |
+| observation.base_orientation | 4 | ``root_link`` orientation, quaternion x y z w (its +x points backwards) |
+| observation.feet_contacts | 2 | left, right: 1 when the foot's lowest vertex is within 5 mm of the ground |
+| reference.joint_positions | 78 | the source human on the canonical skeleton (26 points, m, world; ``meta/skeleton.json``) |
+| retarget.orientation_error_deg | 12 | per matched link: angle between the robot link and its target |
+| retarget.ik_converged | 1 | 0 where the IK had not converged (the frame is kept, flagged and counted) |
+
+Tasks are the walking type (``forward``, ``turn-left``, ``turn-right``, ``backward``,
+``sideways-left``, ``sideways-right``, ``start-walk-stop``, ``walk-about``); a mirrored copy
+takes the mirrored type. ``meta/icub.urdf`` is the URDF it was retargeted to.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+from hub.constants import DATASET_REPO_IDS
+from hub.datasets.human_vr import SOURCES as HUMAN_SOURCES
+from hub.datasets.human_vr import Clip, _clips
+from hub.datasets.lerobot_io import Episode, state_feature
+from hub.datasets.pose_features import position_names
+from hub.datasets.spec import DatasetSpec
+from hub.demo import demo_human
+from hub.errors import MotionhubError, SourceFormatError
+from hub.human_body import SOURCE_MAPS, canonical_human, retarget_to_canonical
+from hub.icub import ADHERENT_JOINTS, FOOT_BOX, ICub, adherent_urdf
+from hub.icub_retarget import TARGET_SEGMENTS, WBGR, IcubMotion, RetargetConfig
+from hub.motion import Motion
+from hub.transforms import mirror, resample
+
+__all__ = ["icub_retargets_spec", "icub_frames", "check_icub", "walking_clips", "URDF_FILE", "canonical_walk"]
+
+NAME = "icub-retargets"
+URDF_FILE = "meta/icub.urdf"
+CONFIG = RetargetConfig()
+# (source, source task) -> walking type
+WALKING = {("bandai-namco", "walk"): "forward", ("bandai-namco", "walk-turn-left"): "turn-left", ("bandai-namco", "walk-turn-right"): "turn-right",
+           ("bandai-namco", "walk-back"): "backward", ("bandai-namco", "walk-left"): "sideways-left", ("bandai-namco", "walk-right"): "sideways-right",
+           ("cmu-131", "start-walk-stop"): "start-walk-stop", ("cmu-14", "sit"): "walk-about", ("deepmimic", "walk"): "forward"}  # fmt: skip
+MIRRORED = {"turn-left": "turn-right", "turn-right": "turn-left", "sideways-left": "sideways-right", "sideways-right": "sideways-left"}
+UPRIGHT = 0.9  # CMU 14: upright = hips above 90 % of the clip's standing height (95th percentile)
+MIN_STRETCH_S = 1.0
+
+
+def walking_clips(source: Path, patterns: list[str] | None = None) -> list[Clip]:
+    """The walking clips of the human folder ``source`` (optionally those matching ``patterns``), task = walking type."""
+    clips = [c for c in _clips(source) if (c.source, c.task) in WALKING]
+    for c in clips:
+        c.task = WALKING[(c.source, c.task)]
+    if patterns:
+        clips = [c for c in clips if any(fnmatch.fnmatch(c.id, p) for p in patterns)]
+    if not clips:
+        raise SourceFormatError(f"no walking clips found{' matching ' + ', '.join(patterns) if patterns else ''}", path=source)
+    return clips
+
+
+def upright_stretches(human: Motion) -> list[tuple[int, int]]:
+    """[start, stop) frame ranges of at least ``MIN_STRETCH_S`` where the hips are upright."""
+    z = human.root_positions[:, 2]
+    up = np.r_[False, z > UPRIGHT * np.percentile(z, 95), False]
+    edges = np.flatnonzero(np.diff(up.astype(int)))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= MIN_STRETCH_S * human.fps]
+
+
+def icub_frames(result: IcubMotion, human: Motion) -> dict[str, np.ndarray]:
+    n = len(result.joints)
+    velocities = np.diff(result.joints, axis=0, prepend=result.joints[:1]) * result.fps
+    if n > 1:
+        velocities[0] = velocities[1]
+    return {
+        "observation.state": result.joints,
+        "observation.joint_velocities": velocities,
+        "observation.base_position": result.base_position,
+        "observation.base_orientation": result.base_quaternion,
+        "observation.feet_contacts": result.contacts,
+        "reference.joint_positions": human.positions().reshape(n, -1),
+        "retarget.orientation_error_deg": result.orientation_error_deg,
+        "retarget.ik_converged": result.converged.astype(np.float64)[:, None],
+    }
+
+
+def features() -> dict:
+    return {
+        "observation.state": state_feature(list(ADHERENT_JOINTS)),
+        "observation.joint_velocities": state_feature([f"{j}.vel" for j in ADHERENT_JOINTS]),
+        "observation.base_position": state_feature(["x", "y", "z"]),
+        "observation.base_orientation": state_feature(["qx", "qy", "qz", "qw"]),
+        "observation.feet_contacts": state_feature(["left", "right"]),
+        "reference.joint_positions": state_feature(position_names(canonical_human())),
+        "retarget.orientation_error_deg": state_feature(list(TARGET_SEGMENTS)),
+        "retarget.ik_converged": state_feature(["converged"]),
+    }
+
+
+def quality(result: IcubMotion, human: Motion) -> dict:
+    """Per-episode figures stored in ``meta/motionhub.json`` and quoted by the card."""
+    path = np.linalg.norm(np.diff(result.base_position[:, :2], axis=0), axis=1).sum()
+    human_path = np.linalg.norm(np.diff(human.root_positions[:, :2], axis=0), axis=1).sum()
+    duration = (len(result.joints) - 1) / result.fps
+    return {"ik_failed_frames": int((~result.converged).sum()), "ik_iterations_median": float(np.median(result.iterations)),
+            "orientation_error_deg_median": float(np.median(result.orientation_error_deg)),
+            "orientation_error_deg_p95": float(np.percentile(result.orientation_error_deg, 95)),
+            "base_height_m": float(np.median(result.base_position[:, 2])), "walking_speed_mps": float(path / duration),
+            "human_speed_mps": float(human_path / duration), "lowest_vertex_m": float(result.vertices[..., 2].min())}  # fmt: skip
+
+
+def canonical_walk(motion: Motion, mapping: str | None) -> Motion:
+    """A source motion on the canonical human at the dataset rate."""
+    body = motion if mapping is None else retarget_to_canonical(motion, SOURCE_MAPS[mapping])
+    return resample(body, CONFIG.fps) if round(body.fps) != CONFIG.fps else body
+
+
+def icub_retargets_spec(source: Path | None, *, clips: list[str] | None = None, urdf: Path | None = None) -> DatasetSpec:
+    """The dataset from the human folder ``source`` (all walking clips, or those matching ``clips``), or the demo walk."""
+    urdf = Path(urdf) if urdf else adherent_urdf()
+    robot = ICub(urdf)
+    wbgr = WBGR(robot, CONFIG)
+    if source is None:
+        items = [Clip("demo/walk", "demo", "forward", lambda: demo_human("walk"), None, file="hub/demo.py")]
+    else:
+        items = walking_clips(source, clips)
+    used = {c.source for c in items}
+    spec = DatasetSpec(
+        name=NAME, repo_id=DATASET_REPO_IDS[NAME], kind=NAME, robot_type="icub", fps=CONFIG.fps, features=features(), skeleton=canonical_human(),
+        episodes=iter(()), sources={k: HUMAN_SOURCES[k] for k in HUMAN_SOURCES if k in used}, from_demo=source is None,
+        extra_meta={"joint_names": list(ADHERENT_JOINTS), "urdf": URDF_FILE, "urdf_source": urdf.name, "base_frame": "root_link (+x backwards, +z up)",
+                    "world": "Z up, ground z = 0, metres", "foot_box": FOOT_BOX, "orientation_targets": list(TARGET_SEGMENTS),
+                    "retarget_config": CONFIG.__dict__, "robot_licence": "BSD-3-Clause (ami-iit/paper_viceconte_2021_ral_adherent @ a06d4ba)"},
+        extra_files={URDF_FILE: urdf},
+    )  # fmt: skip
+
+    def episodes() -> Iterator[Episode]:
+        for clip in items:
+            try:
+                body = canonical_walk(clip.load(), clip.mapping)
+            except MotionhubError as exc:
+                raise SourceFormatError(f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)) from None
+            stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
+            for k, (start, stop) in enumerate(stretches):
+                part = body.slice(start, stop)
+                for mirrored in (False, True):
+                    human = mirror(part) if mirrored else part
+                    result = wbgr.retarget(human)
+                    task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
+                    info = {"clip": clip.id, "source": clip.source, "task": task, "mirrored": mirrored, "licence": HUMAN_SOURCES[clip.source].licence,
+                            "frames": len(result.joints), "source_frames": [start, stop], **clip.info, **quality(result, human)}  # fmt: skip
+                    spec.episode_info.append(info)
+                    yield Episode(task=task, frames=icub_frames(result, human))
+
+    spec.episodes = episodes()
+    return spec
+
+
+def check_icub(report, frames: dict, features: dict, meta: dict, root: Path) -> None:
+    """Validation of the icub-retargets kind: names, limits, feet on the ground, a fixed contact point."""
+    names_ok = features.get("observation.state", {}).get("names") == list(ADHERENT_JOINTS)
+    report.add("joint names are ADHERENT's 32 in order", names_ok, "")
+    try:
+        robot = ICub(root / URDF_FILE)
+    except SourceFormatError as exc:
+        report.add(f"{URDF_FILE} loads", False, str(exc))
+        return
+    order = np.argsort(frames["index"], kind="stable")
+    frames = {k: v[order] for k, v in frames.items()}
+    joints = frames["observation.state"].astype(np.float64)
+    outside = (joints < robot.lower - 1e-6) | (joints > robot.upper + 1e-6)
+    report.add("every joint within its URDF limits in every frame", not outside.any(),
+               f"{int(outside.any(axis=1).sum())} frames outside, first joint {ADHERENT_JOINTS[int(np.argwhere(outside)[0][1])]}" if outside.any() else f"{len(joints)} frames")  # fmt: skip
+    vertices = world_vertices(robot, joints, frames["observation.base_position"], frames["observation.base_orientation"])
+    lowest = float(vertices[..., 2].min())
+    report.add("no foot below the ground by more than 1 cm", lowest > -0.01, f"lowest foot vertex {lowest * 1000:.1f} mm")
+    held, switched = support_motion(vertices, frames["episode_index"], frames["observation.feet_contacts"])
+    worst = float(held.max()) if len(held) else 0.0
+    rise = f"; where another vertex of the foot takes over, the robot rises by p99 {np.percentile(switched, 99) * 1000:.1f} mm, max {switched.max() * 1000:.1f} mm" if len(switched) else ""
+    report.add("in single support the contact point moves < 5 mm per frame", worst < 0.005, f"max {worst * 1000:.2g} mm over {len(held)} frames{rise}")
+
+
+def world_vertices(robot: ICub, joints: np.ndarray, base_position: np.ndarray, base_quaternion: np.ndarray) -> np.ndarray:
+    """(T, 8, 3) foot-rectangle corners in the world from stored joints and root_link poses (pinocchio FK)."""
+    from hub.rotations import quat_to_matrix
+
+    root_in_urdf = robot.placements(np.zeros(32), [robot.base_id])[0]
+    rot = quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root_in_urdf.rotation.T  # URDF root in the world
+    origin = np.asarray(base_position, dtype=np.float64) - rot @ root_in_urdf.translation
+    local = np.stack([robot.foot_vertices(q) for q in joints])
+    return np.einsum("tij,tkj->tki", rot, local) + origin[:, None]
+
+
+def support_motion(vertices: np.ndarray, episode: np.ndarray, contacts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Motion (m) of the previous frame's contact point in single support on the same foot, split into
+    frames where it stays the contact point (held: zero by construction) and frames where another vertex
+    of that foot becomes the lowest (re-anchoring: the robot rises by the new vertex's depth below ground)."""
+    support = np.argmin(vertices[..., 2], axis=1)
+    t = np.arange(1, len(vertices))
+    single = (contacts[1:].sum(axis=1) == 1) & (contacts[:-1].sum(axis=1) == 1)
+    same_foot = (episode[1:] == episode[:-1]) & (support[1:] // 4 == support[:-1] // 4) & single
+    moved = np.linalg.norm(vertices[t, support[:-1]] - vertices[t - 1, support[:-1]], axis=-1)
+    held = support[1:] == support[:-1]
+    return moved[same_foot & held], moved[same_foot & ~held]

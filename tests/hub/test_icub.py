@@ -1,0 +1,232 @@
+"""iCub retargeting (WBGR + feasible base) on real walking clips, and the icub-retargets dataset."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from hub.datasets import dataset_spec
+from hub.datasets.build import build_dataset
+from hub.datasets.icub_retargets import URDF_FILE, canonical_walk, support_motion, world_vertices
+from hub.datasets.validate import read_frames, validate_dataset
+from hub.datasets.view import record_episode
+from hub.errors import MotionValueError, SourceFormatError
+from hub.formats import read_bvh
+from hub.icub import ADHERENT_JOINTS, ICub, mesh_model, with_data_frames
+from hub.icub_retarget import TARGET_SEGMENTS, WBGR, RetargetConfig
+from hub.rotations import quat_to_matrix
+from hub.store import HubStore
+from hub.transforms import mirror
+from tests.conftest import shared_path
+
+WALK = "bandai_namco/dataset-2/dataset-2_walk_normal_001"
+TURN = "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001"
+
+
+@pytest.fixture(scope="module")
+def robot() -> ICub:
+    return ICub(shared_path("icub/adherent/iCubGazeboSimpleCollisionsV2_5_xsens.urdf"))
+
+
+@pytest.fixture(scope="module")
+def wbgr(robot) -> WBGR:
+    return WBGR(robot)
+
+
+def _human(clip: str):
+    return canonical_walk(read_bvh(shared_path(f"human/{clip}.bvh")), "bandai")
+
+
+@pytest.fixture(scope="module")
+def walk(wbgr):
+    human = _human(WALK)
+    return human, wbgr.retarget(human)
+
+
+@pytest.fixture(scope="module")
+def turn(wbgr):
+    human = _human(TURN)
+    return human, wbgr.retarget(human)
+
+
+def _heading(quaternions: np.ndarray) -> np.ndarray:
+    forward = -quat_to_matrix(quaternions)[:, :, 0]  # root_link +x points backwards
+    return np.unwrap(np.arctan2(forward[:, 1], forward[:, 0]))
+
+
+# -- the robot model -------------------------------------------------------------------------------
+def test_model_has_adherent_joints_and_limits(robot):
+    assert robot.model.nq == 32 and len(robot.q_index) == 32
+    knee = ADHERENT_JOINTS.index("l_knee")
+    assert np.degrees([robot.lower[knee], robot.upper[knee]]) == pytest.approx([-124.0, 4.0], abs=0.05)
+    roll = ADHERENT_JOINTS.index("r_shoulder_roll")
+    assert np.degrees([robot.lower[roll], robot.upper[roll]]) == pytest.approx([0.0, 160.8], abs=0.05)
+
+
+def test_icub_models_with_data_frames_matches_the_adherent_urdf(robot, tmp_path):
+    """The fallback without ../shared/data: icub-models' iCubGazeboV2_5 plus the data_* frames."""
+    other = ICub(with_data_frames(mesh_model()[0], tmp_path / "icub.urdf"))
+    rng = np.random.default_rng(0)
+    frames = ["Pelvis", *TARGET_SEGMENTS]
+    for _ in range(5):
+        joints = rng.uniform(robot.lower, robot.upper)
+        a = robot.placements(joints, [robot.frame_ids[f] for f in frames])
+        a = [a[0].actInv(m) for m in a]
+        b = other.placements(joints, [other.frame_ids[f] for f in frames])
+        b = [b[0].actInv(m) for m in b]
+        assert max(np.abs(x.homogeneous - y.homogeneous).max() for x, y in zip(a, b)) < 1e-4
+
+
+def test_t_pose_reference_puts_the_arms_sideways(wbgr, robot):
+    joints, errors = wbgr.t_pose()
+    assert np.median(errors) < 1.0  # legs, torso, head meet the T-pose exactly; the arms up to the shoulder-pitch limit
+    pelvis = robot.placements(joints, [robot.frame_ids["Pelvis"]])[0]
+    for side, sign in (("l", 1), ("r", -1)):
+        shoulder, wrist = (robot.data.oMi[robot.model.getJointId(f"{side}_{j}")].translation for j in ("shoulder_yaw", "wrist_pitch"))
+        direction = pelvis.rotation.T @ (wrist - shoulder)
+        assert sign * direction[1] / np.linalg.norm(direction) > np.cos(np.radians(25))
+
+
+# -- retargeting quality on real clips -------------------------------------------------------------
+@pytest.mark.parametrize("clip", ["walk", "turn"])
+def test_retarget_quality_on_real_clips(clip, request, robot):
+    human, result = request.getfixturevalue(clip)
+    n = human.num_frames
+    assert len(result.joints) == n and np.isfinite(result.joints).all() and np.isfinite(result.base_position).all()
+    assert ((result.joints >= robot.lower) & (result.joints <= robot.upper)).all()
+    assert result.converged.mean() > 0.99
+    assert np.median(result.orientation_error_deg) < 10.0
+    assert result.vertices[..., 2].min() > -0.01
+    # the stored poses reproduce the vertices, and the support foot's contact point stays put
+    vertices = world_vertices(robot, result.joints, result.base_position, result.base_quaternion)
+    assert np.abs(vertices - result.vertices).max() < 1e-9
+    held, switched = support_motion(vertices, np.zeros(n, int), result.contacts)
+    assert len(held) > n / 4 and held.max() < 0.005
+    assert len(switched) == 0 or switched.max() < 0.005  # re-anchoring on another vertex of the foot lifts the robot a little
+    assert 0.55 < np.median(result.base_position[:, 2]) < 0.70  # root_link 0.62 m above the soles at q = 0
+    # both feet take turns: steps happen
+    assert result.contacts[:, 0].mean() > 0.3 and result.contacts[:, 1].mean() > 0.3 and (result.contacts.sum(axis=1) >= 1).all()
+
+
+def test_turn_turns_and_its_mirror_turns_the_other_way(turn, wbgr):
+    human, result = turn
+    turned = np.degrees(_heading(result.base_quaternion)[-1] - _heading(result.base_quaternion)[0])
+    assert turned > 60  # walk-turn-left: +67 to +100 deg in the source (SOURCES.md)
+    mirrored = wbgr.retarget(mirror(human))
+    assert np.degrees(_heading(mirrored.base_quaternion)[-1] - _heading(mirrored.base_quaternion)[0]) == pytest.approx(-turned, abs=3)
+    left, right = ADHERENT_JOINTS.index("l_knee"), ADHERENT_JOINTS.index("r_knee")
+    assert np.abs(mirrored.joints[:, left] - result.joints[:, right]).mean() < np.radians(3)
+
+
+def test_walking_moves_forward_at_a_walking_speed(walk):
+    _, result = walk
+    seconds = (len(result.joints) - 1) / result.fps
+    heading = _heading(result.base_quaternion)
+    displacement = result.base_position[-1, :2] - result.base_position[0, :2]
+    speed = np.linalg.norm(displacement) / seconds
+    assert 0.2 < speed < 1.2
+    assert np.cos(np.arctan2(displacement[1], displacement[0]) - np.median(heading)) > 0.9  # forward, not sideways
+
+
+# -- bad input -------------------------------------------------------------------------------------
+def test_bad_input_errors(robot, wbgr, walk, tmp_path):
+    human, _ = walk
+    bvh = read_bvh(shared_path(f"human/{WALK}.bvh"))
+    with pytest.raises(MotionValueError, match="lacks the segments"):
+        wbgr.retarget(bvh.slice(0, 10))  # a source skeleton, not the canonical human
+    with pytest.raises(MotionValueError, match="resample it to 50"):
+        wbgr.retarget(replace(human, fps=30.0))
+    broken = tmp_path / "broken.urdf"
+    broken.write_text("<robot name='x'><link name='a'/>")
+    with pytest.raises(SourceFormatError, match="broken.urdf"):
+        ICub(broken)
+    bare = tmp_path / "bare.urdf"
+    bare.write_text(mesh_model()[0].read_text())
+    with pytest.raises(SourceFormatError, match="data_Pelvis"):
+        ICub(bare)
+
+
+def test_ik_that_does_not_converge_is_flagged_and_counted_never_dropped(robot, walk):
+    human, _ = walk
+    result = WBGR(robot, RetargetConfig(max_iterations=1)).retarget(human.slice(0, 40))
+    assert len(result.joints) == 40 and (~result.converged).sum() > 0 and np.isfinite(result.joints).all()
+
+
+# -- the dataset -----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def icub_root(tmp_path_factory) -> Path:
+    spec = dataset_spec("icub-retargets", shared_path("human"), clips=[WALK, TURN])
+    return build_dataset(spec, HubStore(tmp_path_factory.mktemp("hub")))
+
+
+def test_dataset_builds_loads_and_validates(icub_root):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    report = validate_dataset(icub_root)
+    assert report.ok, report.text()
+    dataset = LeRobotDataset("motionhub/icub-retargets", root=icub_root)
+    assert dataset.meta.total_episodes == 4 and dataset.fps == 50
+    assert dataset.meta.features["observation.state"]["names"] == list(ADHERENT_JOINTS)
+    assert set(dataset.meta.tasks.index) == {"forward", "turn-left", "turn-right"}
+    assert ICub(icub_root / URDF_FILE).model.nq == 32
+    frame = dataset[0]
+    assert frame["observation.state"].shape == (32,) and frame["observation.base_orientation"].shape == (4,)
+
+
+def test_validate_catches_a_joint_beyond_its_limit(icub_root, tmp_path):
+    import shutil
+
+    copy = tmp_path / "icub"
+    shutil.copytree(icub_root, copy)
+    path = next((copy / "data").glob("*/*.parquet"))
+    table = pq.read_table(path)
+    frames = read_frames(copy)
+    state = frames["observation.state"].copy()
+    state[5, ADHERENT_JOINTS.index("l_knee")] = np.radians(30)  # the knee bends backwards
+    import pyarrow as pa
+
+    column = pa.FixedSizeListArray.from_arrays(pa.array(state.reshape(-1).astype(np.float32)), 32)
+    pq.write_table(table.set_column(table.column_names.index("observation.state"), "observation.state", column), path)
+    report = validate_dataset(copy)
+    assert not report.ok and "outside, first joint l_knee" in report.text()
+
+
+def test_view_shows_the_robot_beside_the_human(icub_root, tmp_path):
+    from rerun.experimental import RrdReader
+
+    out = record_episode(icub_root, 1, tmp_path / "icub.rrd")
+    paths = RrdReader(str(out)).store().schema().entity_paths()
+    assert "/world/skeleton/joints" in paths and any(p.startswith("/world/icub/") for p in paths)
+
+
+def test_demo_build_without_shared_data(tmp_path, monkeypatch, caplog):
+    monkeypatch.setenv("MOTIONHUB_SHARED_DATA", str(tmp_path / "absent"))
+    with caplog.at_level(logging.WARNING):
+        spec = dataset_spec("icub-retargets")
+        root = build_dataset(spec, HubStore(tmp_path / "hub"))
+    assert spec.from_demo and any("icub-models" in r.message for r in caplog.records)
+    assert validate_dataset(root).ok
+
+
+def test_a_clip_with_missing_joints_fails_the_build_naming_the_file(tmp_path):
+    import json
+    import shutil
+
+    from hub.datasets.build import BuildError
+
+    bandai = shared_path("human/bandai_namco")
+    source = tmp_path / "human" / "bandai_namco"
+    shutil.copytree(bandai / "cfg", source / "cfg")
+    (source / "dataset-2").mkdir()
+    clip = Path(WALK).name
+    (source / "dataset-2" / f"{clip}.bvh").write_text((bandai / "dataset-2" / f"{clip}.bvh").read_text().replace("LowerLeg_L", "Shin_L"))
+    (source / "dataset-2" / f"{clip}.json").write_text(json.dumps(json.loads((bandai / "dataset-2" / f"{clip}.json").read_text())))
+    store = HubStore(tmp_path / "hub")
+    with pytest.raises(BuildError, match=rf"{clip}.bvh.*lacks the joints \['LowerLeg_L'\]"):
+        build_dataset(dataset_spec("icub-retargets", source.parent), store)
+    assert not store.dataset_dir("motionhub/icub-retargets").exists()
