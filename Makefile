@@ -25,6 +25,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_motion_core.py
 	$(VENV)/bin/python benchmarks/bench_dataset_write.py
 	$(VENV)/bin/python benchmarks/bench_dataset_build.py --writers fast plain
+	$(VENV)/bin/python benchmarks/bench_icub_retarget.py
 	$(VENV)/bin/python benchmarks/bench_eval.py
 	$(VENV)/bin/python benchmarks/bench_service.py
 

@@ -1,6 +1,6 @@
 """Full builds of the datasets from ../shared/data, timed, into a temporary hub store.
 
-    python benchmarks/bench_dataset_build.py [--datasets dog-mocap human-vr-tracks] [--writers fast plain]
+    python benchmarks/bench_dataset_build.py [--datasets dog-mocap human-vr-tracks icub-retargets] [--writers fast plain]
 
 Prints per build: episodes, frames, wall time, frames/s, and whether ``validate`` passes.
 """
@@ -26,7 +26,7 @@ from hub.store import HubStore  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--datasets", nargs="+", default=["dog-mocap", "human-vr-tracks"])
+    parser.add_argument("--datasets", nargs="+", default=["dog-mocap", "human-vr-tracks", "icub-retargets"])
     parser.add_argument("--writers", nargs="+", default=["fast"], choices=["fast", "plain"])
     args = parser.parse_args()
     logging.getLogger("lerobot.utils.import_utils").setLevel(logging.ERROR)  # torchcodec (video) is irrelevant here
