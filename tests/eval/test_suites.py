@@ -67,7 +67,7 @@ def test_report_files_and_recording(result, tmp_path):
     assert "| dog-gmm-half-pose score, held-out real |" in paths["markdown"].read_text()
     store = RrdReader(str(paths["rrd"])).store()
     entities = store.schema().entity_paths()
-    for path in ("/world/dog/real/joints", "/world/dog/stiff/bones", "/world/human/trackers", "/metrics/gmm_half_pose/real", "/report", "/world/aliengo"):
+    for path in ("/world/dog/real/joints", "/world/dog/stiff/bones", "/world/human/trackers", "/metrics/gmm_half_pose/real", "/report", "/world/aliengo", "/world/aliengo/base"):
         assert path in entities, path
     frames = len(result.series["metrics/gmm_half_pose/real"])
     assert frames == result.skeletons[0]["positions"].shape[0]

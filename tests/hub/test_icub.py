@@ -201,7 +201,15 @@ def test_view_shows_the_robot_beside_the_human(icub_root, tmp_path):
 
     out = record_episode(icub_root, 1, tmp_path / "icub.rrd")
     paths = RrdReader(str(out)).store().schema().entity_paths()
-    assert "/world/skeleton/joints" in paths and any(p.startswith("/world/icub/") for p in paths)
+    assert "/world/skeleton/joints" in paths and "/world/icub/base" in paths
+    assert sum(p.startswith("/world/iCub/visual_geometries/") for p in paths) > 30  # the meshes, in the world's space
+    frames = {}
+    for chunk in RrdReader(str(out)).stream().collect().stream():
+        if chunk.entity_path in ("/world/iCub", "/world/icub/base"):
+            frames.update({k: v[0] for k, v in chunk.to_record_batch().to_pydict().items() if "frame" in k})
+    # the root link's frame, which the meshes hang from, is attached to the world by the stored base pose
+    assert frames["CoordinateFrame:frame"] == frames["Transform3D:child_frame"] == ["icub/root_link"]
+    assert frames["Transform3D:parent_frame"] == ["tf#/world"]
 
 
 def test_demo_build_without_shared_data(tmp_path, monkeypatch, caplog):
