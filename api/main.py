@@ -44,12 +44,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.")  # fmt: skip
     app.state.settings, app.state.ready = settings, False
 
-    @app.middleware("http")
-    async def limit_body(request: Request, call_next):
-        length = request.headers.get("content-length")
-        if length is not None and (not length.isdigit() or int(length) > settings.max_body_bytes):
-            return JSONResponse({"detail": f"request body over the limit of {settings.max_body_bytes} bytes"}, status_code=413)
-        return await call_next(request)
+    app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
 
     @app.exception_handler(MotionhubError)
     async def motionhub_error(request: Request, exc: MotionhubError) -> JSONResponse:
@@ -73,6 +68,50 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(scoring.router)
     app.include_router(hf_compat.router)
     return app
+
+
+class _BodyTooLarge(Exception):
+    pass
+
+
+class BodyLimit:
+    """413 for a request body over ``max_bytes``: from its Content-Length, or counted as a chunked body arrives.
+
+    A plain ASGI middleware (not ``BaseHTTPMiddleware``, whose per-request task and stream cost a
+    millisecond or more per call)."""
+
+    def __init__(self, app, max_bytes: int) -> None:
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        length = dict(scope["headers"]).get(b"content-length")
+        if length is not None and (not length.isdigit() or int(length) > self.max_bytes):
+            return await self._refuse(send)
+        received, started = 0, False
+
+        async def counted_receive():
+            nonlocal received
+            message = await receive()
+            received += len(message.get("body", b""))
+            if received > self.max_bytes:
+                raise _BodyTooLarge
+            return message
+
+        async def tracked_send(message) -> None:
+            nonlocal started
+            started = started or message["type"] == "http.response.start"
+            await send(message)
+
+        try:
+            await self.app(scope, counted_receive, tracked_send)
+        except _BodyTooLarge:
+            if not started:
+                await self._refuse(send)
+
+    async def _refuse(self, send) -> None:
+        await JSONResponse({"detail": f"request body over the limit of {self.max_bytes} bytes"}, status_code=413)({"type": "http"}, None, send)
 
 
 def create_app_from_env() -> FastAPI:

@@ -8,7 +8,6 @@ hub store (``motionhub/dog-gmm-*``) and with jitter of its FK positions. The req
 
 from __future__ import annotations
 
-import io
 import tempfile
 import threading
 import uuid
@@ -62,6 +61,8 @@ class Scorer:
         self._lock = threading.Lock()
 
     def load(self) -> "Scorer":
+        import pyarrow.parquet  # noqa: F401  (imported here, not on the first parquet request: 0.3 s)
+
         try:
             root = self.store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
             self.skeleton = Skeleton.from_json(root / "meta/skeleton.json")
@@ -112,12 +113,14 @@ class Scorer:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        try:
-            table = pq.read_table(io.BytesIO(data))
+        try:  # ParquetFile over the bytes: half the cost of read_table; the request threads already share the cores
+            parquet = pq.ParquetFile(pa.BufferReader(data))
+            wanted = [c for c in ("observation.state", "timestamp") if c in parquet.schema_arrow.names]
+            table = parquet.read(columns=wanted, use_threads=False)
         except (pa.ArrowInvalid, OSError) as exc:
             raise MotionValueError(f"the body is not a readable parquet file ({exc})") from None
         if "observation.state" not in table.column_names:
-            raise MotionValueError(f"the parquet has no 'observation.state' column (columns: {table.column_names[:8]})")
+            raise MotionValueError(f"the parquet has no 'observation.state' column (columns: {parquet.schema_arrow.names[:8]})")
         col = table.column("observation.state").combine_chunks()
         poses = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), -1).astype(np.float64)
         fps = None

@@ -8,7 +8,7 @@ from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Query, Request
 from fastapi.concurrency import run_in_threadpool
-from fastapi.responses import FileResponse
+from fastapi.responses import FileResponse, Response
 from pydantic import ValidationError
 
 from api.deps import ScorerDep
@@ -16,6 +16,7 @@ from api.schemas import ScoreRequest, ScoreResponse, errors
 
 router = APIRouter(prefix="/v1", tags=["scoring"])
 REPORTS = Path(tempfile.gettempdir()) / "motionhub-reports"
+INLINE_POSES = 2000
 
 BODY_DOC = {
     "requestBody": {
@@ -30,7 +31,7 @@ BODY_DOC = {
 
 
 @router.post("/eval/score", response_model=ScoreResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
-async def create_score(request: Request, scorer: ScorerDep, metrics: Annotated[str | None, Query(description="comma-separated metrics (default gmm_half_pose,gmm_full_pose)")] = None) -> ScoreResponse:
+async def create_score(request: Request, scorer: ScorerDep, metrics: Annotated[str | None, Query(description="comma-separated metrics (default gmm_half_pose,gmm_full_pose)")] = None) -> Response:
     """Score a motion (JSON poses, a BVH upload or a parquet) with the evaluation module."""
     body = await request.body()
     kind = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
@@ -51,8 +52,13 @@ async def create_score(request: Request, scorer: ScorerDep, metrics: Annotated[s
         fps = fps or 60.0
     else:
         raise HTTPException(415, detail=f"content-type {kind!r}: send application/json, text/plain (BVH) or application/vnd.apache.parquet")
-    report_id, scores = await run_in_threadpool(scorer.score, poses, fps, wanted)  # numpy releases the GIL: requests overlap
-    return ScoreResponse(report_id=report_id, frames=len(poses), fps=fps, scores=scores)
+    if len(poses) <= INLINE_POSES:  # a few ms: cheaper than the hand-off to a thread
+        report_id, scores = scorer.score(poses, fps, wanted)
+    else:  # long motions in a thread (numpy releases the GIL), so that the event loop keeps serving
+        report_id, scores = await run_in_threadpool(scorer.score, poses, fps, wanted)
+    # Serialized by pydantic-core in one call: FastAPI's generic path (jsonable_encoder over every per-frame number) costs milliseconds.
+    body = ScoreResponse(report_id=report_id, frames=len(poses), fps=fps, scores=scores).model_dump_json()
+    return Response(content=body, media_type="application/json")
 
 
 @router.get("/reports/{report_id}", response_class=FileResponse, responses={200: {"content": {"application/octet-stream": {}}, "description": "a Rerun .rrd"}, **errors(404)})

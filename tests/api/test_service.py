@@ -194,6 +194,13 @@ def test_body_limit_gives_413(served_store):
     try:
         r = httpx.post(f"{url}/v1/eval/score", content=b"x" * (1024 * 1024), headers={"content-type": "text/plain"})
         assert r.status_code == 413 and "over the limit" in r.json()["detail"]
+
+        def chunks():  # no Content-Length: the limit is counted as the body arrives
+            for _ in range(16):
+                yield b"x" * 65536
+
+        r = httpx.post(f"{url}/v1/eval/score", content=chunks(), headers={"content-type": "text/plain"})
+        assert r.status_code == 413 and "over the limit" in r.json()["detail"]
     finally:
         proc.terminate()
         proc.wait(timeout=20)
