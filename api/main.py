@@ -15,7 +15,8 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from api.repos import RepoIndex
-from api.routes import catalogue, hf_compat, scoring
+from api.mapping_service import MappingService
+from api.routes import catalogue, hf_compat, mapping, scoring
 from api.scoring_service import Scorer
 from api.schemas import Health, Ready
 from api.settings import Settings
@@ -37,6 +38,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.blas_limit = threadpool_limits(1)
         app.state.index = RepoIndex(store).refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
+        app.state.mapping = MappingService(store).load()
         app.state.ready = True
         yield
 
@@ -66,6 +68,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(catalogue.router)
     app.include_router(scoring.router)
+    app.include_router(mapping.router)
     app.include_router(hf_compat.router)
     return app
 

@@ -33,7 +33,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run_list(args: argparse.Namespace) -> int:
-    from eval.suites import SUITES
+    from eval.registry import SUITES
 
     for name, fn in SUITES.items():
         print(f"{name:12s} {(fn.__doc__ or '').strip().splitlines()[0] if fn.__doc__ else ''}")
@@ -42,7 +42,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 def run_suite(args: argparse.Namespace) -> int:
     from eval.reports import write_report
-    from eval.suites import SUITES
+    from eval.registry import SUITES
 
     if args.suite not in SUITES:
         raise MotionhubError(f"unknown suite {args.suite!r}; available: {', '.join(SUITES)}")

@@ -13,10 +13,10 @@ import argparse
 import logging
 import sys
 
-from api.cli import datasets, demo, eval, motion, serve
+from api.cli import datasets, demo, eval, mapping, models, motion, serve
 from hub.errors import MotionhubError
 
-NOUNS = (motion, datasets, eval, serve, demo)
+NOUNS = (motion, datasets, models, mapping, eval, serve, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,36 @@
+"""Dog Code for the service: the model of the store (``motionhub/dogcode``), loaded once per worker."""
+
+from __future__ import annotations
+
+from hub.errors import MotionhubError
+from hub.skeleton import Skeleton
+from hub.store import HubStore
+
+__all__ = ["MappingService", "NoModelError"]
+
+
+class NoModelError(MotionhubError):
+    """The store has no Dog Code checkpoint (409: train one first)."""
+
+
+class MappingService:
+    def __init__(self, store: HubStore, repo_id: str = "motionhub/dogcode") -> None:
+        self.store, self.repo_id = store, repo_id
+        self.mapper = None
+        self.revision: str | None = None
+
+    def load(self) -> "MappingService":
+        from hub.store import revision_of
+        from model_zoo.dogcode.inference import Mapper, load_model
+
+        path = self.store.model_dir(self.repo_id)
+        if (path / "config.json").exists():
+            model = load_model(path)
+            self.mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
+            self.revision = revision_of(path)
+        return self
+
+    def require(self):
+        if self.mapper is None:
+            raise NoModelError(f"{self.repo_id} is not in the store; train it with: motionhub models train dogcode")
+        return self.mapper

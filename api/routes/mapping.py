@@ -1,0 +1,124 @@
+"""``POST /v1/map/human-to-quadruped`` and ``WS /v1/map/stream``: Dog Code over HTTP and WebSocket."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import tempfile
+from typing import Annotated
+
+import numpy as np
+from fastapi import APIRouter, Depends, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.concurrency import run_in_threadpool
+from pydantic import BaseModel, Field, ValidationError
+
+from api.mapping_service import MappingService
+from api.schemas import errors
+from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+
+router = APIRouter(prefix="/v1/map", tags=["mapping"])
+
+
+class TrackerSequence(BaseModel):
+    fps: float = Field(description="frames per second of the tracker samples", gt=0, le=1000)
+    trackers: list[list[list[float]]] = Field(description="frames x 6 devices (headset, left_controller, right_controller, pelvis, left_foot, right_foot) "
+                                                          "x [x, y, z (m, world, Z up), qx, qy, qz, qw]")  # fmt: skip
+
+
+class DogMotionResponse(BaseModel):
+    fps: int = Field(description="frames per second of the dog motion (20: the model's rate)")
+    names: list[str] = Field(description="pose vector names (dog-mocap's observation.state)")
+    poses: list[list[float]] = Field(description="root-centric pose per frame: local 6D rotations, then the hips position (m)")
+    joint_positions: list[list[list[float]]] = Field(description="world positions of the 27 dog points per frame (m, Z up)")
+    root: list[list[float]] = Field(description="per frame: root x, y (m, world) and heading (rad)")
+    sitting: list[float] = Field(description="limb-control state per frame: 0 the human's legs drive the front paws, 1 the arms (blended)")
+    model: str
+    revision: str | None
+
+
+def get_mapping(request: Request) -> MappingService:
+    return request.app.state.mapping
+
+
+MappingDep = Annotated[MappingService, Depends(get_mapping)]
+BODY_DOC = {"requestBody": {"content": {
+    "application/json": {"schema": TrackerSequence.model_json_schema(ref_template="#/components/schemas/{model}")},
+    "text/plain": {"schema": {"type": "string"}, "description": "a full-body human BVH (a skeleton motionhub maps)"}}, "required": True}}  # fmt: skip
+
+
+def _trackers_of_bvh(body: bytes):
+    from hub.formats import read_bvh
+    from model_zoo.dogcode.inputs import trackers_from_motion
+
+    with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
+        f.write(body)
+        f.flush()
+        try:
+            motion = read_bvh(f.name)
+        except SourceFormatError as exc:
+            raise SourceFormatError(str(exc).replace(f.name, "uploaded BVH")) from None
+    return trackers_from_motion(motion)
+
+
+@router.post("/human-to-quadruped", response_model=DogMotionResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
+async def map_human_to_quadruped(request: Request, mapping: MappingDep):
+    """Map a tracker sequence (JSON) or a full-body human BVH to dog motion (Dog Code)."""
+    from model_zoo.dogcode.inference import dog_motion_to_motion
+    from model_zoo.dogcode.inputs import trackers_from_array
+
+    mapper = mapping.require()
+    body = await request.body()
+    kind = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    if kind == "application/json":
+        try:
+            req = TrackerSequence.model_validate_json(body or b"null")
+        except ValidationError as exc:
+            raise HTTPException(422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]) from None
+        positions, rotations, fps = trackers_from_array(req.trackers, req.fps)
+    elif kind in ("text/plain", "application/x-bvh", "text/x-bvh"):
+        positions, rotations, fps = await run_in_threadpool(_trackers_of_bvh, body)
+    else:
+        raise HTTPException(415, detail=f"content-type {kind!r}: send application/json (trackers) or text/plain (BVH)")
+    dog = await run_in_threadpool(mapper.map, positions, rotations, fps)
+    world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
+    payload = {"fps": dog.fps, "names": dog.names, "poses": dog.poses.round(6).tolist(), "joint_positions": world.round(5).tolist(),
+               "root": np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(), "sitting": dog.sitting.round(4).tolist(),
+               "model": mapping.repo_id, "revision": mapping.revision}  # fmt: skip
+    return DogMotionResponse.model_construct(**payload)
+
+
+@router.websocket("/stream")
+async def map_stream(websocket: WebSocket) -> None:
+    """One live session per connection: send ``{"t": s, "trackers": [[x, y, z, qx, qy, qz, qw] x 6]}``
+    at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting"}`` per
+    frame; a frame that cannot be used gets ``{"error": ...}`` and the session goes on."""
+    from model_zoo.dogcode.inference import OnlineMapper
+    from model_zoo.dogcode.inputs import trackers_from_array
+
+    await websocket.accept()
+    try:
+        mapper = websocket.app.state.mapping.require()
+    except MotionhubError as exc:
+        await websocket.send_json({"error": str(exc)})
+        await websocket.close(code=1011)
+        return
+    online = OnlineMapper(mapper)
+    try:
+        while True:
+            text = await websocket.receive_text()
+            try:
+                message = json.loads(text)
+                if not isinstance(message, dict) or "t" not in message or "trackers" not in message:
+                    raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
+                positions, rotations, _ = trackers_from_array([message["trackers"]], 1.0)
+                online.push(float(message["t"]), positions[0], rotations[0])
+            except (json.JSONDecodeError, MotionValueError, TypeError, ValueError) as exc:
+                await websocket.send_json({"error": str(exc)})
+                continue
+            pose = online.pose()
+            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4)})
+            await asyncio.sleep(0)
+    except WebSocketDisconnect:
+        pass
+    finally:
+        online.close()

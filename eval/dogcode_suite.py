@@ -1,0 +1,137 @@
+"""``motionhub eval run dogcode-table1``: Dog Code's Table 1, limb synchrony and foot skating.
+
+On the held-out human clips (``DogCodeConfig.test_clips``: never used in training, named in the
+output), each method maps the six trackers to dog motion: IK (R alone: its front legs, the neutral
+standing body from the dog mocap, the head by IK), Ours, NoCB, NoR, NoRNoCB (the checkpoints
+``motionhub/dogcode[-variant]`` of the store). The GMM-Mahalanobis scores of the ``datasets`` suite's
+fits are averaged per frame (pose rows) or per window of 5 frames (window rows); "half pose" is the
+front legs. Choice: mapped frames are 20 fps in the human's time, which is 60 fps in the dog's (the
+dog data was slowed down x 3 for training), so windows of 5 mapped frames are scored against the
+GMM of 5-frame windows of 60 fps dog mocap.
+
+Synchrony: step events (lift-off, touch-down) of each human foot against the dog front paw it
+drives (the human's left foot -> the dog's left front paw), on the standing frames, matched within
+100 ms. Foot skating: of Ours' four paws, beside the dog mocap's own.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import numpy as np
+
+from eval.gmm import PoseGMM
+from eval.metrics import foot_skating
+from eval.suites import SuiteResult, register_suite
+from eval.synchrony import limb_synchrony
+from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
+from hub.datasets.validate import fk_from_pose, read_frames
+from hub.datasets.view import episode_world_positions
+from hub.errors import MotionhubError
+from hub.skeleton import Skeleton
+from hub.store import HubStore, RepoNotFoundError, content_revision, revision_of
+from model_zoo.dogcode.configuration import VARIANTS, DogCodeConfig
+from model_zoo.dogcode.data import load_human
+from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.retargeter import human_joints
+from model_zoo.dogcode.training import repo_id
+
+__all__ = ["dogcode_table1"]
+
+log = logging.getLogger("motionhub.eval")
+ROWS = {"half_pose": "dog-gmm-half-pose", "half_pose_window": "dog-gmm-half-window5-60fps",
+        "full_pose": "dog-gmm-full-pose", "full_pose_window": "dog-gmm-full-window5-60fps"}  # fmt: skip
+METHODS = {"IK": None, "Ours": "ours", "NoCB": "nocb", "NoR": "nor", "NoRNoCB": "nornocb"}
+PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
+
+
+def _gmms(store: HubStore) -> dict[str, PoseGMM]:
+    out = {}
+    for row, name in ROWS.items():
+        path = store.model_dir(f"motionhub/{name}")
+        if not (path / "config.json").exists():
+            raise MotionhubError(f"{path} is missing: fit the GMMs first with: motionhub eval run datasets")
+        out[row] = PoseGMM.from_pretrained(path)
+    return out
+
+
+def _world(skeleton: Skeleton, dog) -> np.ndarray:
+    motion = dog_motion_to_motion(dog, skeleton)
+    return motion.positions()
+
+
+@register_suite("dogcode-table1")
+def dogcode_table1(store: HubStore) -> SuiteResult:
+    """Dog Code Table 1 (IK, Ours, NoCB, NoR, NoRNoCB x half/full pose, per pose and window), synchrony, skating."""
+    dog_root = store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    human_root = store.existing_dataset_dir(DATASET_REPO_IDS["human-vr-tracks"])
+    skeleton = Skeleton.from_json(dog_root / "meta/skeleton.json")
+    names = json.loads((dog_root / "meta/info.json").read_text())["features"]["observation.state"]["names"]
+    gmms = _gmms(store)
+    models, revisions = {}, {DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root), DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human_root)}
+    for method, variant in METHODS.items():
+        if variant is None:
+            continue
+        path = store.model_dir(repo_id(variant))
+        if not (path / "config.json").exists():
+            raise RepoNotFoundError(f"{repo_id(variant)} is not in {store.root}; train it with: motionhub models train dogcode --variant {variant}")
+        models[method] = load_model(path)
+        revisions[repo_id(variant)] = revision_of(path)
+    ours = models["Ours"]
+    cfg = DogCodeConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in ours.config.items()})
+    mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}
+    clips = load_human(human_root, cfg, mappers["IK"].retargeter, test=True)
+    if not clips:
+        raise MotionhubError(f"none of the test clips {cfg.test_clips} is in {human_root}")
+    mapped = {m: [mapper.map(c.positions, c.rotations, c.fps, body=c.body) for c in clips] for m, mapper in mappers.items()}
+    table = {row: {m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]]))) for m in METHODS} for row in ROWS}
+    frames = sum(len(c.positions) for c in clips)
+    results: dict = {"table": table, "test_clips": [c.clip for c in clips], "test_frames_20fps": frames, "test_seconds": frames / cfg.fps,
+                     "human_frames_at_60fps": int(round(frames / cfg.fps * 60)), "checkpoints": revisions}  # fmt: skip
+    results["ratios_ours_over_ik"] = {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS}
+    results["paper_ratios_ours_over_ik"] = PAPER_RATIOS
+    rows = [(f"{row}: {m}", round(v, 2), "Mahalanobis") for row, vals in table.items() for m, v in vals.items()]
+
+    # Synchrony of the human feet with the dog's front paws (standing frames), and foot skating.
+    paws = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
+    sync, worlds = {}, [_world(skeleton, d) for d in mapped["Ours"]]
+    for side, paw in (("left", paws[0]), ("right", paws[1])):
+        events = []
+        for clip, dog, world in zip(clips, mapped["Ours"], worlds):
+            standing = dog.sitting < 0.5
+            if standing.sum() < cfg.fps:
+                continue
+            ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"][standing]
+            events.append(limb_synchrony(ankle, cfg.fps, world[standing, paw], cfg.fps, tolerance_s=0.1, source_baseline="low", target_baseline="low"))
+        sync[side] = {"precision": float(np.mean([e.precision for e in events])), "recall": float(np.mean([e.recall for e in events])),
+                      "median_lag_s": float(np.nanmedian([e.median_lag_s for e in events])), "matched": int(sum(e.matched for e in events)),
+                      "human_events": int(sum(e.source_events for e in events)), "dog_events": int(sum(e.target_events for e in events))}  # fmt: skip
+    results["synchrony_ours"] = sync
+    skate_ours = foot_skating(np.concatenate([w[:, paws] for w in worlds]), cfg.fps)
+    dog_frames = read_frames(dog_root)
+    dog_world = episode_world_positions("dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints)
+    skate_mocap = foot_skating(dog_world[:, paws], 60)
+    results["foot_skating"] = {"ours": skate_ours, "dog_mocap_episode_0": skate_mocap}
+    for side, s in sync.items():
+        rows.append((f"synchrony {side} foot -> front paw (Ours): precision / recall", f"{s['precision']:.2f} / {s['recall']:.2f}", "within 100 ms"))
+    rows += [("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"), ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames")]
+    checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
+    checks.update({f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"] for row in ROWS})
+    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync.values())
+
+    first = clips[0]
+    human_world = fk_from_pose(_canonical(), first.body)
+    drawn = [{"path": "world/human", "skeleton": _canonical(), "positions": human_world, "fps": cfg.fps, "trackers": first.positions}]
+    for k, m in enumerate(METHODS):
+        world = _world(skeleton, mapped[m][0]) + np.array([0.0, -1.0 - k, 0.0])
+        drawn.append({"path": f"world/dog/{m}", "skeleton": skeleton, "positions": world, "fps": cfg.fps})
+    series = {f"metrics/{row}/{m}": gmms[row].score_motion(mapped[m][0].poses, names) for row in ("half_pose", "full_pose") for m in METHODS}
+    series["metrics/sitting"] = mapped["Ours"][0].sitting
+    return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks)
+
+
+def _canonical():
+    from hub.human_body import canonical_human
+
+    return canonical_human()

@@ -1,0 +1,57 @@
+"""The model card of a Dog Code checkpoint (Hugging Face README with YAML front matter)."""
+
+from __future__ import annotations
+
+import json
+
+__all__ = ["model_card"]
+
+VARIANT_TEXT = {"ours": "Dog Code: R + shared FSQ codebook", "nocb": "ablation NoCB: no FSQ codebook",
+                "nor": "ablation NoR: no rule-based retargeter (the human's limb rotations into E^I)", "nornocb": "ablation NoRNoCB: neither"}  # fmt: skip
+
+
+def model_card(config: dict, training: dict) -> str:
+    variant = config["variant"]
+    return f"""---
+license: cc-by-nc-4.0
+library_name: motionhub
+tags:
+- dogcode
+- motion-retargeting
+- quadruped
+- virtual-reality
+datasets:
+- motionhub/dog-mocap
+- motionhub/human-vr-tracks
+---
+
+# motionhub/dogcode{'' if variant == 'ours' else '-' + variant}
+
+{VARIANT_TEXT[variant]}. Maps a VR user's six tracker poses (headset, two controllers, pelvis, two
+feet) to motion of the MANN dog, after Egan et al., *Dog Code: Human to Quadruped Embodiment using
+Shared Codebooks* (motionhub `model_zoo/dogcode/`). Use it with `motionhub map FILE --out OUT.bvh`,
+`POST /v1/map/human-to-quadruped` or `WS /v1/map/stream`.
+
+## Data and licence
+
+Trained on `motionhub/dog-mocap` (D^Q: the MANN dog motion capture of Zhang, Starke, Komura and
+Saito, SIGGRAPH 2018, CC BY-NC 4.0) and `motionhub/human-vr-tracks` (D^H: Bandai Namco, CC BY-NC
+4.0; CMU mocap; Human3.6M, research only; ReActIdle, MIT; DeepMimic, MIT / CC BY-NC 4.0), so the
+checkpoint is **CC BY-NC 4.0, for non-commercial use**, and, because D^H holds Human3.6M clips,
+it must stay inside the project (not published) unless retrained without them. Dataset revisions:
+{', '.join(f'{k} {v[:12]}' for k, v in training['dataset_revisions'].items())}.
+
+## Training
+
+Preset `{training['preset']}` on {training['machine']}: {training['seconds']:.0f} s;
+{training['dog_windows']} dog windows, {training['intermediate_windows']} intermediate windows
+(60 frames, 10 overlap, 20 fps; mirrored copies included).
+
+Losses (first -> last generator step): {', '.join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ('rec', 'fk', 'ee', 'lc', 'adv') if k in training['last_losses'])}.
+
+## Configuration
+
+```json
+{json.dumps(config, indent=1)}
+```
+"""

@@ -1,0 +1,77 @@
+"""Dog Code configurations: the paper's (section 5) and a CPU budget one, for each Table 1 variant.
+
+``variant``: ``ours`` (R + shared FSQ codebook), ``nocb`` (no FSQ: the encoders' outputs are used
+as they are), ``nor`` (no R: the human's leg or arm rotations go into E^I directly), ``nornocb``.
+
+Rates (choice, from section 5.0.1): windows of 60 frames at 20 fps (3 s) for the human side; the
+dog mocap (60 fps) is "slowed down by a factor of three", i.e. its 60 fps frames are read as 20 fps
+frames, so a dog window is 1 s of real dog motion. Mapped dog motion comes out at 20 fps.
+
+The budget preset keeps the architecture's shape (kernel 11, strides, L = 3, n = 4, the losses) and
+the optimiser with narrower layers, a smaller batch and fewer steps; its figures are in
+``model_zoo/dogcode/README.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+
+__all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
+
+VARIANTS = ("ours", "nocb", "nor", "nornocb")
+DOG_TASKS = ("walk", "run", "turn", "walk_run", "sit", "sit_stand", "sit_walk", "beg", "shake")  # locomotion, idle, sitting, paw raising
+
+
+@dataclass(frozen=True)
+class DogCodeConfig:
+    variant: str = "ours"
+    window: int = 60
+    overlap: int = 10
+    fps: int = 20
+    dog_slowdown: int = 3
+    kernel: int = 11
+    encoder_hidden: int = 128
+    decoder_hidden: int = 256
+    levels: int = 3  # L
+    latent: int = 4  # n, per chain
+    discriminator_hidden: tuple[int, ...] = (128, 64, 32)
+    chain_dim: int = 24  # 4 joints x 6D per front leg
+    rear_dim: int = 69  # Hips, Spine, Spine1, rear legs, tail: 11 joints x 6D + hips position
+    learning_rate: float = 1e-4
+    batch_size: int = 64
+    steps: int = 100_000  # generator + discriminator steps of the joint autoencoders (alternating)
+    rear_steps: int = 40_000
+    weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 1.0, "ee": 1.0, "lc": 0.1, "adv": 0.1})
+    seed: int = 0
+    dog_tasks: tuple[str, ...] = DOG_TASKS
+    test_clips: tuple[str, ...] = ("cmu_subject14/14_30", "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+                                   "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001", "reactidle/003_genuine")  # fmt: skip
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+
+    @property
+    def uses_codebook(self) -> bool:
+        return self.variant in ("ours", "nor")
+
+    @property
+    def uses_retargeter(self) -> bool:
+        return self.variant in ("ours", "nocb")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+PRESETS = {
+    "paper": DogCodeConfig(),
+    # Minutes on 2 CPU cores: narrower convolutions (the paper's 128 / 256 units cost 0.6 s per step
+    # here), a smaller batch, fewer steps; kernel, strides, FSQ, losses and optimiser as the paper.
+    "budget": DogCodeConfig(encoder_hidden=64, decoder_hidden=96, batch_size=32, steps=1_600, rear_steps=600),
+}
+
+
+def preset(name: str, variant: str = "ours", **overrides) -> DogCodeConfig:
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+    return replace(PRESETS[name], variant=variant, **overrides)

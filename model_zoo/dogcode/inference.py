@@ -1,0 +1,231 @@
+"""Mapping human motion to dog motion with a trained Dog Code model (paper eq. 2, section 5.0.4).
+
+Offline (``Mapper.map``): trackers -> 20 fps -> R -> windows of 60 frames (10 overlap; the last
+window ends at the last frame) -> E^I -> D^Q (front legs) and D^Qrear (hips, spine, rear legs,
+tail); overlapping frames are cross-faded linearly; the head comes from R's IK. The dog's root
+follows the human's root scaled by R's size ratio.
+
+Online (``OnlineMapper``): tracker frames arrive at any rate; a background thread, at 20 Hz,
+resamples the last 3 s to 20 fps (the first frame repeated when less has arrived), maps that one
+window and keeps its last frame as the target; ``pose(t)`` returns the target with an
+inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose shown and the
+new target is decayed to zero with a half-life of ``half_life_s``, in the pose vector's space (6D
+columns re-orthonormalised on output).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from hub.errors import MotionValueError
+from hub.human_body import TRACKERS
+from hub.motion import Motion
+from hub.rotations import matrix_to_quat, matrix_to_rot6d, rot6d_to_matrix
+from hub.root_frame import yaw_matrix
+from hub.skeleton import Skeleton
+from model_zoo.dogcode.data import front_columns, rear_columns, resample_tracks
+from model_zoo.dogcode.modeling import DogCode
+from model_zoo.dogcode.retargeter import Retargeter
+
+__all__ = ["DogMotion", "Mapper", "OnlineMapper", "load_model", "dog_motion_to_motion"]
+
+
+@dataclass
+class DogMotion:
+    """Mapped dog motion at ``fps``: root-centric poses (T, 129), root on the ground, limb-control state."""
+
+    fps: int
+    poses: np.ndarray
+    root_xy: np.ndarray  # (T, 2) m, world
+    heading: np.ndarray  # (T,) rad
+    sitting: np.ndarray  # (T,) 0 = legs drive the front paws, 1 = arms (blended)
+    names: list[str]
+
+
+def load_model(path: str | Path) -> DogCode:
+    """A saved Dog Code model (config.json + model.safetensors), loaded strictly."""
+    model = DogCode.from_pretrained(str(path), strict=True)
+    return model.eval()
+
+
+def _orthonormal(poses: np.ndarray) -> np.ndarray:
+    n = (poses.shape[-1] - 3) // 6
+    rot = matrix_to_rot6d(rot6d_to_matrix(poses[..., : 6 * n].reshape(*poses.shape[:-1], n, 6)))
+    return np.concatenate([rot.reshape(*poses.shape[:-1], 6 * n), poses[..., -3:]], axis=-1)
+
+
+class Mapper:
+    """Human trackers -> dog motion with ``model`` (None: R alone, the IK baseline)."""
+
+    def __init__(self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None) -> None:
+        self.model = model
+        neutral = model.neutral_pose.numpy().astype(np.float64) if model is not None else neutral
+        self.retargeter = Retargeter(skeleton, neutral)
+        self.names = self.retargeter.names
+        self.front, self.rear = front_columns(self.names), rear_columns(self.names)
+        self.window, self.overlap, self.fps = (model.config["window"], model.config["overlap"], model.config["fps"]) if model is not None else (60, 10, 20)
+        self.uses_retargeter = model is None or model.config["variant"] in ("ours", "nocb")
+
+    def _network(self, intermediate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Front (T, 48) and rear (T, 69) for a sequence of at least one window, windows cross-faded."""
+        from hub.transforms import window_bounds
+
+        n = len(intermediate)
+        bounds = window_bounds(n, self.window, self.overlap)
+        with torch.no_grad():
+            batch = torch.as_tensor(np.stack([intermediate[a:b] for a, b in bounds]), dtype=torch.float32)
+            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_front(batch))
+        out_f, out_r, weight = np.zeros((n, front.shape[-1])), np.zeros((n, rear.shape[-1])), np.zeros((n, 1))
+        ramp = np.minimum(1.0, (np.arange(self.window) + 1) / (self.overlap + 1))
+        fade = np.minimum(ramp, ramp[::-1])[:, None]  # linear in and out over the overlap
+        for k, (a, b) in enumerate(bounds):
+            w = fade.copy()
+            if a == 0:
+                w[: self.overlap] = 1.0
+            if b == n:
+                w[-self.overlap :] = 1.0
+            out_f[a:b] += w * front[k]
+            out_r[a:b] += w * rear[k]
+            weight[a:b] += w
+        return out_f / weight, out_r / weight
+
+    def map(self, positions: np.ndarray, rotations: np.ndarray, fps: float, body: np.ndarray | None = None) -> DogMotion:
+        """Map trackers (T, 6, 3) and (T, 6, 3, 3) at ``fps``; ``body`` (canonical reference pose at 20 fps) only for NoR."""
+        if not np.isfinite(fps) or fps <= 0:
+            raise MotionValueError(f"fps must be a positive number, got {fps}")
+        if fps != self.fps:
+            positions, rotations = resample_tracks(positions, rotations, fps, self.fps)
+        if len(positions) < self.window:
+            raise MotionValueError(f"the sequence is {len(positions)} frames at {self.fps} fps; Dog Code needs at least one window of {self.window} frames "
+                                   f"({self.window / self.fps:.0f} s)")  # fmt: skip
+        r = self.retargeter.retarget(positions, rotations, self.fps)
+        poses = r.poses.copy()
+        if self.model is not None:
+            if self.uses_retargeter:
+                intermediate = r.poses[:, self.front]
+            else:
+                from model_zoo.dogcode.data import human_chains
+
+                if body is None:
+                    raise MotionValueError("the NoR variants read the full-body human pose: pass body")
+                intermediate = human_chains(body[: len(r.poses)], r.sitting)
+            front, rear = self._network(intermediate)
+            poses[:, self.front], poses[:, self.rear] = front, rear
+        return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names)
+
+
+def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
+    """A world-space Motion on the dog skeleton (for BVH export): the root-centric pose put on its root."""
+    n = int(skeleton.rotating.sum())
+    local = np.tile(np.eye(3), (len(dog.poses), skeleton.num_joints, 1, 1))
+    local[:, skeleton.rotating] = rot6d_to_matrix(dog.poses[:, : 6 * n].reshape(-1, n, 6))
+    yaw = yaw_matrix(dog.heading)
+    local[:, 0] = yaw @ local[:, 0]
+    root = np.einsum("tij,tj->ti", yaw, dog.poses[:, -3:]) + np.concatenate([dog.root_xy, np.zeros((len(dog.poses), 1))], axis=1)
+    return Motion(skeleton, float(dog.fps), root, matrix_to_quat(local), meta={"mapped_by": "motionhub dogcode"})
+
+
+class OnlineMapper:
+    """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done."""
+
+    def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0) -> None:
+        self.mapper, self.rate_hz, self.half_life_s = mapper, rate_hz, half_life_s
+        self.samples: deque = deque()
+        self.history_s = history_s + 0.5
+        self._lock = threading.Lock()
+        self._target: np.ndarray | None = None
+        self._offset = np.zeros(len(mapper.names))
+        self._since = 0.0
+        self._shown: np.ndarray | None = None
+        self.sitting = 0.0
+        self.update_seconds: list[float] = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online")
+        self._thread.start()
+
+    def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> None:
+        """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3)."""
+        positions, rotations = np.asarray(positions, dtype=np.float64), np.asarray(rotations, dtype=np.float64)
+        if positions.shape != (len(TRACKERS), 3) or rotations.shape != (len(TRACKERS), 3, 3):
+            raise MotionValueError(f"a tracker frame is positions (6, 3) and rotations (6, 3, 3), got {positions.shape} and {rotations.shape}")
+        if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
+            k = int(np.argwhere(~(np.isfinite(positions).all(-1) & np.isfinite(rotations).all((-1, -2))))[0][0])
+            raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN): all six are needed")
+        with self._lock:
+            if self.samples and t <= self.samples[-1][0]:
+                raise MotionValueError(f"frame time {t} is not after the previous one ({self.samples[-1][0]})")
+            self.samples.append((float(t), positions, rotations))
+            while self.samples and self.samples[-1][0] - self.samples[0][0] > self.history_s:
+                self.samples.popleft()
+
+    def window(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The last 60 frames at 20 fps ending at the newest sample (first frame repeated to fill), or None."""
+        with self._lock:
+            if not self.samples:
+                return None
+            times = np.array([s[0] for s in self.samples])
+            pos = np.stack([s[1] for s in self.samples])
+            rot = np.stack([s[2] for s in self.samples])
+        fps, n = self.mapper.fps, self.mapper.window
+        grid = times[-1] - np.arange(n)[::-1] / fps
+        grid = np.maximum(grid, times[0])
+        i = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 1)
+        j = np.minimum(i + 1, len(times) - 1)
+        span = np.where(j > i, times[j] - times[i], 1.0)
+        w = np.clip((grid - times[i]) / span, 0.0, 1.0)[:, None]
+        from hub.transforms import slerp
+        from hub.rotations import quat_to_matrix
+
+        positions = pos[i] + (pos[j] - pos[i]) * w[:, :, None]
+        rotations = quat_to_matrix(slerp(matrix_to_quat(rot[i]), matrix_to_quat(rot[j]), w[:, :, None]))
+        return positions, rotations
+
+    def update(self) -> bool:
+        """Map the current window once (what the thread does at 20 Hz); False when no frame has arrived."""
+        win = self.window()
+        if win is None:
+            return False
+        start = time.perf_counter()
+        dog = self.mapper.map(win[0], win[1], float(self.mapper.fps))
+        target = dog.poses[-1]
+        now = time.monotonic()
+        with self._lock:
+            shown = self._current(now)
+            self._offset = np.zeros_like(target) if shown is None else shown - target
+            self._target, self._since, self.sitting = target, now, float(dog.sitting[-1])
+        self.update_seconds.append(time.perf_counter() - start)
+        return True
+
+    def _current(self, now: float) -> np.ndarray | None:
+        if self._target is None:
+            return None
+        decay = 0.5 ** ((now - self._since) / self.half_life_s)
+        return self._target + decay * self._offset
+
+    def pose(self) -> np.ndarray | None:
+        """The pose to show now (129,), inertialized, or None before the first update."""
+        with self._lock:
+            current = self._current(time.monotonic())
+        return None if current is None else _orthonormal(current[None])[0]
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_time = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                self.update()
+            except MotionValueError:
+                pass  # a frame that cannot be mapped yet: the next update tries again
+            next_time += period
+            self._stop.wait(max(0.0, next_time - time.monotonic()))
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)

@@ -1,0 +1,65 @@
+"""What Dog Code takes in: six tracker poses, from a tracker JSON document or a full-body human motion.
+
+Tracker JSON (the body of ``POST /v1/map/human-to-quadruped`` and of ``motionhub map FILE.json``)::
+
+    {"fps": 30, "trackers": [[[x, y, z, qx, qy, qz, qw] x 6 devices] per frame]}
+
+devices in the order headset, left_controller, right_controller, pelvis, left_foot, right_foot;
+metres, world Z up; quaternions x y z w. A full-body motion (BVH of a supported human skeleton) is
+retargeted onto the canonical human and its trackers are read off it (``hub.human_body``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hub.errors import MotionValueError
+from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_canonical, tracker_poses
+from hub.kinematics import forward_kinematics
+from hub.motion import Motion
+from hub.rotations import quat_to_matrix
+
+__all__ = ["trackers_from_array", "trackers_from_motion"]
+
+
+def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
+    """(positions (T, 6, 3), rotations (T, 6, 3, 3), fps) from a (T, 6, 7) array-like; errors name the field."""
+    try:
+        fps = float(fps)
+    except (TypeError, ValueError):
+        raise MotionValueError(f"fps must be a number, got {fps!r}") from None
+    if not np.isfinite(fps) or not 0 < fps <= 1000:
+        raise MotionValueError(f"fps must be in (0, 1000], got {fps}")
+    try:
+        array = np.asarray(trackers, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise MotionValueError("trackers must be numbers: frames x 6 devices x [x, y, z, qx, qy, qz, qw]") from None
+    if array.ndim != 3 or array.shape[1:] != (len(TRACKERS), 7):
+        raise MotionValueError(f"trackers must have shape (frames, 6, 7) (devices {', '.join(t.name for t in TRACKERS)}), got {array.shape}")
+    bad = ~np.isfinite(array).all(axis=-1)
+    if bad.any():
+        t, k = np.argwhere(bad)[0]
+        raise MotionValueError(f"trackers[{t}][{k}] ({TRACKERS[k].name}) is missing (NaN or infinite): all six devices are needed in every frame")
+    norms = np.linalg.norm(array[..., 3:], axis=-1)
+    if (norms < 1e-6).any():
+        t, k = np.argwhere(norms < 1e-6)[0]
+        raise MotionValueError(f"trackers[{t}][{k}] has a zero quaternion")
+    return array[..., :3], quat_to_matrix(array[..., 3:] / norms[..., None]), fps
+
+
+def _mapping_for(motion: Motion) -> str:
+    names = set(motion.skeleton.names)
+    for key, mapping in SOURCE_MAPS.items():
+        needed = {s if isinstance(s, str) else s[1] for s in mapping.values()}
+        if needed <= names:
+            return key
+    raise MotionValueError(f"the skeleton ({len(names)} joints, first {sorted(names)[:4]}) is none of the human skeletons motionhub maps: {', '.join(SOURCE_MAPS)}")
+
+
+def trackers_from_motion(motion: Motion) -> tuple[np.ndarray, np.ndarray, float]:
+    """The six trackers of a full-body human motion (any skeleton of ``SOURCE_MAPS``, or the canonical one)."""
+    canon = canonical_human()
+    body = motion if motion.skeleton == canon else retarget_to_canonical(motion, SOURCE_MAPS[_mapping_for(motion)])
+    pos, world = forward_kinematics(canon, body.rotations, body.root_positions)
+    positions, rotations = tracker_poses(canon, pos, world)
+    return positions, rotations, float(body.fps)

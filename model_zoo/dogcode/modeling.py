@@ -1,0 +1,141 @@
+"""Dog Code networks (paper sections 3.2, 3.3 and 5.0.2): FSQ, encoders, decoders, discriminators.
+
+- ``FSQ``: each of the n latent channels is bounded by floor(L/2) tanh and rounded, with
+  straight-through gradients: exactly L^n codes per chain (81 for L = 3, n = 4).
+- ``ChainEncoder`` x 2 per domain (E^I, E^Q): three 1D convolutions over time (kernel 11, 128 hidden,
+  the first two with stride 2 and ELU): a 60-frame window becomes 15 latent frames.
+- ``Decoder`` (D^I, D^Q, D^Qrear): linear upsampling x2 before each of the first two of three
+  convolutions (256 hidden, ELU).
+- ``Discriminator`` (C^I, C^Q, C^Qrear): per-frame MLP 128-64-32-1 with ELU; it returns logits and the
+  losses use ``binary_cross_entropy_with_logits``, the sigmoid of the paper folded in for stability.
+
+``DogCode`` holds them all with the data normalisation and the neutral dog pose as buffers, and
+saves as ``PyTorchModelHubMixin`` (config.json + model.safetensors).
+"""
+
+from __future__ import annotations
+
+import torch
+from huggingface_hub import PyTorchModelHubMixin
+from torch import nn
+from torch.nn import functional as F
+
+__all__ = ["FSQ", "ChainEncoder", "Decoder", "Discriminator", "DogCode"]
+
+
+class FSQ(nn.Module):
+    """Finite scalar quantisation (Mentzer et al. 2024) for odd L: z -> round(floor(L/2) tanh z)."""
+
+    def __init__(self, levels: int) -> None:
+        super().__init__()
+        if levels < 2:
+            raise ValueError("FSQ needs L >= 2")
+        self.levels = levels
+        self.half = (levels - 1) / 2  # floor(L/2) for odd L; for even L the grid is shifted by 1/2 (the paper's "slight adjustment")
+        self.offset = 0.0 if levels % 2 else 0.5
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        bounded = self.half * torch.tanh(z) - self.offset
+        return bounded + (torch.round(bounded) - bounded).detach() + self.offset
+
+    def codes(self, z: torch.Tensor) -> torch.Tensor:
+        """Integer code index per latent frame (..., n) -> (...,) in [0, L^n)."""
+        digits = torch.round(self.half * torch.tanh(z) - self.offset + self.half).long()
+        base = self.levels ** torch.arange(z.shape[-1], device=z.device)
+        return (digits * base).sum(-1)
+
+
+def _conv(c_in: int, c_out: int, kernel: int, stride: int = 1) -> nn.Conv1d:
+    return nn.Conv1d(c_in, c_out, kernel, stride=stride, padding=kernel // 2)
+
+
+class ChainEncoder(nn.Module):
+    def __init__(self, c_in: int, hidden: int, latent: int, kernel: int) -> None:
+        super().__init__()
+        self.net = nn.Sequential(_conv(c_in, hidden, kernel, 2), nn.ELU(), _conv(hidden, hidden, kernel, 2), nn.ELU(), _conv(hidden, latent, kernel))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, T) -> (B, n, T / 4)
+        return self.net(x)
+
+
+class Decoder(nn.Module):
+    def __init__(self, c_in: int, hidden: int, c_out: int, kernel: int) -> None:
+        super().__init__()
+        up = nn.Upsample(scale_factor=2, mode="linear", align_corners=False)
+        self.net = nn.Sequential(up, _conv(c_in, hidden, kernel), nn.ELU(), nn.Upsample(scale_factor=2, mode="linear", align_corners=False),
+                                 _conv(hidden, hidden, kernel), nn.ELU(), _conv(hidden, c_out, kernel))  # fmt: skip
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:  # (B, 2n, T / 4) -> (B, C, T)
+        return self.net(z)
+
+
+class Discriminator(nn.Module):
+    def __init__(self, c_in: int, hidden: tuple[int, ...]) -> None:
+        super().__init__()
+        layers, width = [], c_in
+        for h in hidden:
+            layers += [nn.Linear(width, h), nn.ELU()]
+            width = h
+        self.net = nn.Sequential(*layers, nn.Linear(width, 1))
+
+    def forward(self, frames: torch.Tensor) -> torch.Tensor:  # (..., C) -> (...,) logits
+        return self.net(frames)[..., 0]
+
+
+class Domain(nn.Module):
+    """One domain's autoencoder: an encoder per front chain, FSQ (or none), a decoder, a discriminator."""
+
+    def __init__(self, chain_dim: int, cfg: dict, quantize: bool) -> None:
+        super().__init__()
+        k, n = cfg["kernel"], cfg["latent"]
+        self.encoders = nn.ModuleList([ChainEncoder(chain_dim, cfg["encoder_hidden"], n, k) for _ in range(2)])
+        self.fsq = FSQ(cfg["levels"]) if quantize else None
+        self.decoder = Decoder(2 * n, cfg["decoder_hidden"], 2 * chain_dim, k)
+        self.discriminator = Discriminator(2 * chain_dim, tuple(cfg["discriminator_hidden"]))
+        self.chain_dim = chain_dim
+
+    def encode(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, T, 2 * chain_dim) normalised -> (B, 2n, T / 4) latent (quantised when FSQ is on)."""
+        x = x.transpose(1, 2)
+        z = [enc(x[:, k * self.chain_dim : (k + 1) * self.chain_dim]) for k, enc in enumerate(self.encoders)]
+        if self.fsq is not None:
+            z = [self.fsq(c.transpose(1, 2)).transpose(1, 2) for c in z]
+        return torch.cat(z, dim=1)
+
+    def decode(self, z: torch.Tensor) -> torch.Tensor:
+        return self.decoder(z).transpose(1, 2)
+
+
+class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["dogcode", "motion-retargeting", "quadruped"],
+              license="cc-by-nc-4.0", repo_url="https://github.com/motionhub"):  # fmt: skip
+    """E^I, D^I, C^I (intermediate domain), E^Q, D^Q, C^Q (dog front legs), D^Qrear, C^Qrear, buffers."""
+
+    def __init__(self, config: dict, skeleton: dict, input_dim: int = 48) -> None:
+        super().__init__()
+        self.config, self.skeleton = dict(config), skeleton
+        quantize = config["variant"] in ("ours", "nor")
+        chain = config["chain_dim"]
+        self.intermediate = Domain(input_dim // 2, config, quantize)
+        self.dog = Domain(chain, config, quantize)
+        self.rear_decoder = Decoder(2 * config["latent"], config["decoder_hidden"], config["rear_dim"], config["kernel"])
+        self.rear_discriminator = Discriminator(2 * chain + config["rear_dim"], tuple(config["discriminator_hidden"]))
+        for name, size in (("i_mean", input_dim), ("i_std", input_dim), ("q_mean", 2 * chain), ("q_std", 2 * chain),
+                           ("rear_mean", config["rear_dim"]), ("rear_std", config["rear_dim"]), ("neutral_pose", 6 * 21 + 3)):  # fmt: skip
+            self.register_buffer(name, torch.ones(size) if name.endswith("std") else torch.zeros(size))
+
+    def set_normalisation(self, i: torch.Tensor, q: torch.Tensor, rear: torch.Tensor, neutral: torch.Tensor) -> None:
+        for key, data in (("i", i), ("q", q), ("rear", rear)):
+            getattr(self, f"{key}_mean").copy_(data.mean(0))
+            getattr(self, f"{key}_std").copy_(data.std(0).clamp_min(1e-3))
+        self.neutral_pose.copy_(neutral)
+
+    # -- the mapping ------------------------------------------------------------------------------
+    def map_front(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """m^I windows (B, T, 48), unnormalised -> (dog front legs (B, T, 48), rear + hips (B, T, 69)), unnormalised."""
+        z = self.intermediate.encode((intermediate - self.i_mean) / self.i_std)
+        front = self.dog.decode(z) * self.q_std + self.q_mean
+        rear = self.rear_decoder(z).transpose(1, 2) * self.rear_std + self.rear_mean
+        return front, rear
+
+    def forward(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.map_front(intermediate)

@@ -1,0 +1,234 @@
+"""Dog Code's rule-based retargeter R (paper section 3.1): six VR tracker poses -> the dog's front legs.
+
+R works from what a VR system reports: headset, two controllers, pelvis, two feet (the order of
+``hub.human_body.TRACKERS``), as positions (m, world, Z up) and rotation matrices. Its choices
+(the paper only names FK of the chain shape, IK for the end effector and a hip-height switch):
+
+- **Human joints from the trackers**: each device's fixed offset from its joint (the mounting of
+  ``TRACKERS``) is removed: hips, ankles, head and wrists; the hip joints sit at the canonical
+  pelvis offsets, the shoulders 0.14 m below the head joint and 0.18 m to each side of the pelvis
+  heading. Everything is expressed in the human's root frame (ground projection of the hips,
+  heading of the pelvis tracker).
+- **Limb vector -> paw target**: in the standing state a front paw (the dog's ``*Hand`` joint)
+  goes to its neutral position plus ``scale`` x (ankle - hip - the standing leg), in the sitting
+  state plus ``scale_arm`` x (wrist - shoulder - a resting arm). ``scale`` = dog front leg / human
+  leg, so a human step becomes a dog step of the dog's size, and the root trajectory is scaled by
+  the same ratio so that the paws do not slide.
+- **IK**: the dog's scapula (``*Shoulder``) keeps its neutral rotation; humerus and radius meet the
+  paw target by analytic two-bone IK, the elbow bending towards a pole 1 m out along its neutral bend
+  (dogs' elbows point backwards, unlike a human knee), the paw target no higher than the shoulder
+  joint; the paw keeps its neutral angle to the forearm.
+- **State switch with hysteresis and a blend** (the paper's stated limitation): sitting when the
+  pelvis falls below ``sit_below`` x its standing height, standing again above ``stand_above`` x;
+  the two solutions are blended by slerp over ``blend_s`` seconds.
+- **Head by IK**: the human head's rotation relative to the pelvis heading, at most ``head_limit``,
+  turns the dog's head from its neutral orientation.
+
+The rest of the body is the neutral standing pose (``neutral_pose``, from the dog mocap), which is
+also the IK baseline of Table 1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hub.datasets.pose_features import pose_names
+from hub.errors import MotionValueError
+from hub.geometry import swing
+from hub.human_body import TRACKERS
+from hub.kinematics import forward_kinematics_matrices
+from hub.rotations import matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
+from hub.root_frame import yaw_matrix
+from hub.skeleton import Skeleton
+from hub.transforms import slerp
+from scipy.ndimage import gaussian_filter1d
+
+__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "human_joints", "FRONT_CHAINS", "neutral_pose"]
+
+FRONT_CHAINS = {"left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"), "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand")}
+TRACKER_INDEX = {t.name: k for k, t in enumerate(TRACKERS)}
+HUMAN_LEG_M = 0.83  # canonical hip-to-ankle (hub.human_body: thigh 0.42 + shank 0.41)
+HUMAN_ARM_M = 0.53  # canonical shoulder-to-wrist (0.28 + 0.25)
+
+
+@dataclass(frozen=True)
+class RetargeterConfig:
+    standing_pelvis_m: float = 0.95  # pelvis tracker height of the canonical human standing (updated online by the highest seen)
+    sit_below: float = 0.72
+    stand_above: float = 0.82
+    blend_s: float = 0.3
+    standing_leg: tuple[float, float, float] = (0.0, 0.0, -0.80)  # ankle - hip of a standing human, root frame
+    resting_arm: tuple[float, float, float] = (0.20, 0.0, -0.42)  # wrist - shoulder with the hands on the thighs, seated
+    head_limit_deg: float = 60.0
+    smoothing_s: float = 0.1  # the root frame's smoothing, as hub.root_frame
+
+
+@dataclass
+class Retargeted:
+    """R's output at the input rate: full dog poses (T, 129: neutral body, R's front legs, head by IK)."""
+
+    poses: np.ndarray
+    sitting: np.ndarray  # (T,) the arm-driven weight in [0, 1] (0 legs, 1 arms), after the blend
+    state: np.ndarray  # (T,) 0 standing, 1 sitting (before the blend)
+    root_xy: np.ndarray  # (T, 2) the dog's root on the ground (the human's, scaled), world
+    heading: np.ndarray  # (T,) radians
+
+
+def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """The neutral standing pose (129,) from dog-mocap poses: frames slower than 0.1 m/s whose hips are
+    within 5 cm of the median hips height while moving faster than 0.5 m/s (so neither lying, sitting
+    nor begging on the hind legs); rotations are the chordal mean of their 6D, the hips the median."""
+    height = poses[:, -1]
+    moving = speed > 0.5
+    reference = np.median(height[moving]) if moving.any() else np.median(height)
+    keep = (speed < 0.1) & (np.abs(height - reference) < 0.05)
+    if keep.sum() < 10:
+        raise MotionValueError("too few standing frames to take a neutral pose from")
+    n = int(skeleton.rotating.sum())
+    mats = rot6d_to_matrix(poses[keep, : 6 * n].reshape(-1, n, 6)).mean(axis=0)
+    u, _, vt = np.linalg.svd(mats)
+    mean = u @ vt
+    return np.concatenate([matrix_to_rot6d(mean).reshape(-1), np.median(poses[keep, -3:], axis=0)])
+
+
+def human_joints(positions: np.ndarray, rotations: np.ndarray) -> dict[str, np.ndarray]:
+    """Joint positions (T, 3) from tracker positions (T, 6, 3) and rotations (T, 6, 3, 3) (module docstring)."""
+    def joint(name: str) -> np.ndarray:
+        k = TRACKER_INDEX[name]
+        return positions[:, k] - rotations[:, k] @ np.asarray(TRACKERS[k].offset)
+
+    hips, head = joint("pelvis"), joint("headset")
+    pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
+    yaw = yaw_matrix(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
+    out = {"hips": hips, "head": head}
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        out[f"{side}_hip"] = hips + pelvis @ np.array([0.0, sign * 0.09, -0.05])
+        out[f"{side}_ankle"] = joint(f"{side}_foot")
+        out[f"{side}_shoulder"] = head + yaw @ np.array([0.0, sign * 0.18, -0.14])
+        out[f"{side}_wrist"] = joint(f"{side}_controller")
+    return out
+
+
+class Retargeter:
+    """R for one dog skeleton and neutral pose."""
+
+    def __init__(self, skeleton: Skeleton, neutral: np.ndarray, config: RetargeterConfig = RetargeterConfig()) -> None:
+        self.skeleton, self.config = skeleton, config
+        self.names = pose_names(skeleton)
+        self.rotating = np.nonzero(skeleton.rotating)[0]
+        self.neutral = np.asarray(neutral, dtype=np.float64)
+        n = len(self.rotating)
+        local = np.tile(np.eye(3), (skeleton.num_joints, 1, 1))
+        local[self.rotating] = rot6d_to_matrix(self.neutral[: 6 * n].reshape(n, 6))
+        self.local0 = local
+        pos, world = forward_kinematics_matrices(skeleton, local[None], self.neutral[None, -3:])
+        self.pos0, self.world0 = pos[0], world[0]
+        i = skeleton.index
+        leg = np.linalg.norm(skeleton.offsets[i("LeftForeArm")]) + np.linalg.norm(skeleton.offsets[i("LeftHand")])
+        self.scale = float((leg + np.linalg.norm(skeleton.offsets[i("LeftHand_end")])) / HUMAN_LEG_M)
+        self.scale_arm = float(leg / HUMAN_ARM_M)
+
+    # -- per chain --------------------------------------------------------------------------------
+    def _chain(self, side: str, target: np.ndarray) -> np.ndarray:
+        """(T, 3, 3, 3) world rotations of Arm, ForeArm, Hand meeting the paw ``target`` (T, 3), root frame."""
+        sk, i = self.skeleton, self.skeleton.index
+        _, arm, fore, hand = (i(n) for n in FRONT_CHAINS[side])
+        a, e0, h0 = self.pos0[arm], self.pos0[fore], self.pos0[hand]
+        l1, l2 = np.linalg.norm(sk.offsets[fore]), np.linalg.norm(sk.offsets[hand])
+        target = target.copy()
+        target[:, 2] = np.minimum(target[:, 2], a[2] - 0.02)  # a dog raises its paw up to shoulder height, not above
+        reach = target - a
+        dist = np.clip(np.linalg.norm(reach, axis=-1, keepdims=True), 0.3 * (l1 + l2), 0.999 * (l1 + l2))
+        axis = reach / np.maximum(np.linalg.norm(reach, axis=-1, keepdims=True), 1e-9)
+        # The elbow bends towards a pole 1 m out along the neutral bend: exact at the neutral pose, and never
+        # degenerate when the paw is pulled in along the upper arm (a bend taken from the elbow itself would flip).
+        reach0 = (h0 - a) / np.linalg.norm(h0 - a)
+        neutral_bend = (e0 - a) - np.dot(e0 - a, reach0) * reach0
+        pole = e0 + neutral_bend / np.linalg.norm(neutral_bend) - a
+        bend = pole - np.sum(pole * axis, axis=-1, keepdims=True) * axis
+        bend /= np.maximum(np.linalg.norm(bend, axis=-1, keepdims=True), 1e-9)
+        along = (dist**2 + l1**2 - l2**2) / (2 * dist)
+        elbow = a + axis * along + bend * np.sqrt(np.maximum(l1**2 - along**2, 0.0))
+        wrist = a + axis * dist
+        w_arm = swing(np.broadcast_to(e0 - a, elbow.shape), elbow - a) @ self.world0[arm]
+        w_fore = w_arm @ self.local0[fore]
+        w_fore = swing(np.einsum("tij,j->ti", w_fore, sk.offsets[hand]), wrist - elbow) @ w_fore
+        return np.stack([w_arm, w_fore, w_fore @ self.local0[hand]], axis=1)
+
+    def _locals(self, side: str, world: np.ndarray) -> np.ndarray:
+        """(T, 3, 4) local quaternions of Arm, ForeArm, Hand from their world rotations."""
+        shoulder = self.world0[self.skeleton.index(FRONT_CHAINS[side][0])]
+        parents = np.concatenate([np.broadcast_to(shoulder, world[:, :1].shape), world[:, :2]], axis=1)
+        return matrix_to_quat(np.swapaxes(parents, -1, -2) @ world)
+
+    # -- states -----------------------------------------------------------------------------------
+    def states(self, pelvis_height: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
+        """Sitting state (T,) with hysteresis and the blended arm weight (T,)."""
+        cfg = self.config
+        standing = max(cfg.standing_pelvis_m, 1e-3)
+        state = np.zeros(len(pelvis_height))
+        weight = np.zeros(len(pelvis_height))
+        sitting, w = False, 0.0
+        step = 1.0 / max(cfg.blend_s * fps, 1.0)
+        for t, h in enumerate(pelvis_height):
+            standing = max(standing, h)
+            if sitting and h > cfg.stand_above * standing:
+                sitting = False
+            elif not sitting and h < cfg.sit_below * standing:
+                sitting = True
+            if t == 0:
+                w = float(sitting)
+            w = min(w + step, 1.0) if sitting else max(w - step, 0.0)
+            state[t], weight[t] = float(sitting), w
+        return state, weight
+
+    # -- the whole mapping ------------------------------------------------------------------------
+    def retarget(self, positions: np.ndarray, rotations: np.ndarray, fps: float) -> Retargeted:
+        """R of a tracker sequence: positions (T, 6, 3) m, rotations (T, 6, 3, 3), at ``fps``."""
+        if positions.ndim != 3 or positions.shape[1:] != (len(TRACKERS), 3) or rotations.shape != (*positions.shape, 3):
+            raise MotionValueError(f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}")
+        if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
+            row, k = np.argwhere(~np.isfinite(positions).all(axis=-1) | ~np.isfinite(rotations).all(axis=(-1, -2)))[0]
+            raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
+        cfg = self.config
+        joints = human_joints(positions, rotations)
+        pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
+        sigma = cfg.smoothing_s * fps
+        heading = np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
+        origin = joints["hips"][:, :2]
+        if len(heading) > 1 and sigma > 0:
+            heading = gaussian_filter1d(heading, sigma, mode="nearest")
+            origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
+        to_root = np.swapaxes(yaw_matrix(heading), -1, -2)
+
+        def local(v: np.ndarray) -> np.ndarray:
+            return np.einsum("tij,tj->ti", to_root, v)
+
+        state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
+        n = len(self.rotating)
+        quats = np.tile(matrix_to_quat(self.local0), (len(positions), 1, 1))
+        for side in ("left", "right"):
+            hand0 = self.pos0[self.skeleton.index(FRONT_CHAINS[side][3])]
+            legs = hand0 + self.scale * (local(joints[f"{side}_ankle"] - joints[f"{side}_hip"]) - np.asarray(cfg.standing_leg))
+            arms = hand0 + self.scale_arm * (local(joints[f"{side}_wrist"] - joints[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
+            q_leg, q_arm = self._locals(side, self._chain(side, legs)), self._locals(side, self._chain(side, arms))
+            idx = [self.skeleton.index(j) for j in FRONT_CHAINS[side][1:]]
+            quats[:, idx] = slerp(q_leg, q_arm, weight[:, None, None])
+        head_rel = to_root @ rotations[:, TRACKER_INDEX["headset"]]
+        angle = np.linalg.norm(matrix_to_axis_angle(head_rel), axis=-1, keepdims=True)
+        limit = np.radians(cfg.head_limit_deg)
+        head_rel = _scaled_rotation(head_rel, np.minimum(1.0, limit / np.maximum(angle, 1e-9)))
+        i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
+        w_head = head_rel @ self.world0[i_head]
+        quats[:, i_head] = matrix_to_quat(self.world0[i_neck].T @ w_head)
+        rot6d = matrix_to_rot6d(quat_to_matrix(quats[:, self.rotating])).reshape(len(positions), 6 * n)
+        poses = np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (len(positions), 3))], axis=1)
+        return Retargeted(poses=poses, sitting=weight, state=state, root_xy=origin * self.scale, heading=heading)
+
+
+def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    from hub.rotations import axis_angle_to_matrix
+
+    return axis_angle_to_matrix(matrix_to_axis_angle(m) * factor)

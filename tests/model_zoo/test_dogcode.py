@@ -1,0 +1,181 @@
+"""Dog Code on small real subsets: FSQ, the rule-based retargeter, training steps, checkpoints, mapping."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from hub.datasets import dataset_spec
+from hub.datasets.build import build_dataset
+from hub.errors import MotionValueError
+from hub.store import HubStore
+from model_zoo.dogcode.configuration import preset
+from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
+from model_zoo.dogcode.inference import Mapper, OnlineMapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.modeling import FSQ
+from model_zoo.dogcode.retargeter import Retargeter
+from model_zoo.dogcode.training import Trainer, save_model
+from tests.conftest import shared_path
+
+DOG_CLIPS = ["D1_007_KAN01_001", "D1_001_KAN01_001"]
+HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "h36m_expmap/S8/sittingdown_1", "cmu_subject14/14_30"]
+TINY = dict(encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=40, rear_steps=10)
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory) -> HubStore:
+    store = HubStore(tmp_path_factory.mktemp("dogcode"))
+    build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
+    build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
+    return store
+
+
+@pytest.fixture(scope="module")
+def data(store):
+    cfg = preset("budget", **TINY)
+    dog = load_dog(store.dataset_dir("motionhub/dog-mocap"), cfg)
+    retargeter = Retargeter(dog.skeleton, dog.neutral)
+    clips = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg, retargeter)
+    test = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg, retargeter, test=True)
+    return cfg, dog, retargeter, clips, test
+
+
+# -- FSQ -------------------------------------------------------------------------------------------
+def test_fsq_has_exactly_l_to_the_n_codes_and_passes_gradients():
+    fsq = FSQ(3)
+    z = (torch.randn(20000, 4) * 3).requires_grad_()
+    codes = fsq.codes(z)
+    assert len(torch.unique(codes)) == 3**4 and int(codes.min()) == 0 and int(codes.max()) == 80
+    q = fsq(z)
+    assert set(torch.unique(q).tolist()) == {-1.0, 0.0, 1.0}
+    q.sum().backward()
+    assert z.grad is not None and (z.grad.abs() > 0).float().mean() > 0.5  # straight-through: tanh's gradient
+
+
+# -- the rule-based retargeter ---------------------------------------------------------------------
+def test_retargeter_switches_to_the_arms_on_a_real_sitting_clip_within_the_blend(data):
+    cfg, dog, retargeter, _, test = data
+    clip = next(c for c in test if c.clip == "cmu_subject14/14_30")
+    r = retargeter.retarget(clip.positions, clip.rotations, clip.fps)
+    assert 0.4 < r.state.mean() < 0.8  # CMU 14: seated about 63 % of the time (SOURCES.md)
+    switches = np.flatnonzero(np.diff(r.state))
+    assert 3 <= len(switches) <= 5  # sits down, stands up, sits again, starts to stand: no chattering
+    step = 1.0 / (retargeter.config.blend_s * clip.fps)
+    assert np.abs(np.diff(r.sitting)).max() <= step + 1e-9  # the blend weight never jumps
+    # while the blend runs, the front legs move per frame no more than in ordinary motion (a 6D step of 0.5 is about 30 deg)
+    front = r.poses[:, front_columns(retargeter.names)]
+    jumps = np.abs(np.diff(front, axis=0)).max(axis=1)
+    blending = (r.sitting[1:] > 0) & (r.sitting[1:] < 1) | (np.diff(r.state) != 0)
+    assert blending.sum() >= 3 * retargeter.config.blend_s * clip.fps and jumps[blending].max() < 0.5
+
+
+def test_retargeter_walk_moves_the_paws_in_step_and_mirrors(data):
+    cfg, dog, retargeter, clips, test = data
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    r = retargeter.retarget(walk.positions, walk.rotations, walk.fps)
+    assert r.state.max() == 0  # a walk never switches to the arms
+    pos = dog_motion_to_motion(Mapper(None, dog.skeleton, dog.neutral).map(walk.positions, walk.rotations, walk.fps), dog.skeleton).positions()
+    paws = pos[:, [dog.skeleton.index("LeftHand_end"), dog.skeleton.index("RightHand_end")], 2]
+    assert (paws.max(axis=0) - paws.min(axis=0) > 0.04).all()  # both paws lift
+    assert np.corrcoef(paws[:, 0], paws[:, 1])[0, 1] < 0  # alternately, like the human feet
+    m_pos, m_rot = mirror_tracks(walk.positions, walk.rotations)
+    mirrored = retargeter.retarget(m_pos, m_rot, walk.fps)
+    left, right = (front_columns(retargeter.names)[k * 24 : (k + 1) * 24] for k in (0, 1))
+    assert np.abs(mirrored.root_xy[:, 1] + r.root_xy[:, 1]).max() < 1e-6
+    # the mirrored walk's left paw does what the original's right paw did (6D of a mirrored rotation: signs flip per component)
+    assert np.corrcoef(np.abs(mirrored.poses[:, left]).ravel(), np.abs(r.poses[:, right]).ravel())[0, 1] > 0.95
+
+
+def test_retargeter_needs_all_six_trackers(data):
+    _, _, retargeter, clips, _ = data
+    positions = clips[0].positions.copy()
+    positions[5, 3] = np.nan
+    with pytest.raises(MotionValueError, match="pelvis is missing.*frame 5"):
+        retargeter.retarget(positions, clips[0].rotations, 20.0)
+
+
+# -- training --------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def trained(data):
+    cfg, dog, retargeter, clips, _ = data
+    trainer = Trainer(cfg, dog, intermediate_windows(clips, retargeter, cfg), retargeter)
+    return trainer
+
+
+def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
+    torch.manual_seed(1)
+    mi, mq = trained.i[:16], trained.q[:16]
+    with torch.no_grad():
+        before = {k: float(v) for k, v in trained.autoencoder_losses(mi, mq).items()}
+    for step in range(0, 60, 2):  # generator steps only, on the fixed batch
+        losses = trained.autoencoder_losses(mi, mq)
+        trained.opt_ae.zero_grad()
+        losses["total"].backward()
+        trained.opt_ae.step()
+    with torch.no_grad():
+        after = {k: float(v) for k, v in trained.autoencoder_losses(mi, mq).items()}
+    for key in ("rec", "fk", "ee", "adv", "total"):
+        assert after[key] < before[key], (key, before[key], after[key])
+    assert np.isfinite(list(after.values())).all()
+    rear_before = float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"])
+    for step in range(0, 20, 2):
+        trained.step_rear(step)
+    assert float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"]) < rear_before
+
+
+def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
+    cfg, dog, _, clips, _ = data
+    from model_zoo.dogcode.training import TrainingLog
+
+    record = TrainingLog(steps=[0], losses=[{"rec": 1.0, "total": 1.0}], seconds=1.0)
+    path = save_model(trained.model, tmp_path / "dogcode", record, {"dog_windows": 1, "intermediate_windows": 1, "human_clips": []},
+                      preset_name="budget", dataset_revisions={"motionhub/dog-mocap": "0" * 40})  # fmt: skip
+    assert {"config.json", "model.safetensors", "README.md"} <= {p.name for p in path.iterdir()}
+    assert "cc-by-nc-4.0" in (path / "README.md").read_text()
+    loaded = load_model(path)
+    x = trained.i[:2]
+    trained.model.eval()
+    with torch.no_grad():
+        a, b = trained.model.map_front(x), loaded.map_front(x)
+    assert all(torch.allclose(u, v) for u, v in zip(a, b))
+
+
+# -- mapping ---------------------------------------------------------------------------------------
+def test_mapper_gives_20fps_dog_motion_and_refuses_short_input(trained, data):
+    cfg, dog, _, _, test = data
+    mapper = Mapper(trained.model.eval(), dog.skeleton)
+    clip = test[0]
+    out = mapper.map(clip.positions, clip.rotations, clip.fps)
+    assert out.fps == 20 and out.poses.shape == (len(clip.positions), 129) and np.isfinite(out.poses).all()
+    motion = dog_motion_to_motion(out, dog.skeleton)
+    assert motion.num_frames == len(out.poses)
+    with pytest.raises(MotionValueError, match="at least one window of 60 frames"):
+        mapper.map(clip.positions[:30], clip.rotations[:30], 20.0)
+    with pytest.raises(MotionValueError, match="fps must be a positive"):
+        mapper.map(clip.positions, clip.rotations, 0.0)
+
+
+def test_online_mapper_updates_and_inertializes(trained, data):
+    cfg, dog, _, _, test = data
+    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), rate_hz=1000.0)  # the test drives update() itself
+    online.close()
+    clip = test[0]
+    assert online.pose() is None and not online.update()
+    for k in range(70):
+        online.push(k / 20.0, clip.positions[k], clip.rotations[k])
+    assert online.update()
+    first = online.pose()
+    for k in range(70, 80):
+        online.push(k / 20.0, clip.positions[k], clip.rotations[k])
+    online.update()
+    target = online._target
+    shown = online.pose()
+    assert np.abs(shown - first).max() < np.abs(target - first).max() + 1e-6  # the new target is reached smoothly, not in a jump
+    time.sleep(0.6)  # 6 half-lives
+    assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
+    with pytest.raises(MotionValueError, match="not after"):
+        online.push(1.0, clip.positions[0], clip.rotations[0])
