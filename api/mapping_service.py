@@ -20,14 +20,14 @@ class MappingService:
         self.revision: str | None = None
 
     def load(self) -> "MappingService":
-        from hub.store import revision_of
+        from hub.store import content_revision
         from model_zoo.dogcode.inference import Mapper, load_model
 
         path = self.store.model_dir(self.repo_id)
         if (path / "config.json").exists():
             model = load_model(path)
             self.mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
-            self.revision = revision_of(path)
+            self.revision = content_revision(path)
         return self
 
     def require(self):

@@ -30,7 +30,7 @@ from hub.datasets.validate import fk_from_pose, read_frames
 from hub.datasets.view import episode_world_positions
 from hub.errors import MotionhubError
 from hub.skeleton import Skeleton
-from hub.store import HubStore, RepoNotFoundError, content_revision, revision_of
+from hub.store import HubStore, RepoNotFoundError, content_revision
 from model_zoo.dogcode.configuration import VARIANTS, DogCodeConfig
 from model_zoo.dogcode.data import load_human
 from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion, load_model
@@ -77,7 +77,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         if not (path / "config.json").exists():
             raise RepoNotFoundError(f"{repo_id(variant)} is not in {store.root}; train it with: motionhub models train dogcode --variant {variant}")
         models[method] = load_model(path)
-        revisions[repo_id(variant)] = revision_of(path)
+        revisions[repo_id(variant)] = content_revision(path)
     ours = models["Ours"]
     cfg = DogCodeConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in ours.config.items()})
     mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}

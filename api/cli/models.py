@@ -15,7 +15,7 @@ from pathlib import Path
 
 from hub.constants import DATASET_REPO_IDS
 from hub.errors import MotionhubError
-from hub.store import HubStore, revision_of
+from hub.store import HubStore, content_revision
 
 log = logging.getLogger("motionhub.models")
 
@@ -52,8 +52,8 @@ def run_train(args: argparse.Namespace) -> int:
             model, record, info = train(cfg, dog, human, progress=lambda step, total, losses: bar.update(1))
         final = store.model_dir(repo_id(variant))
         with store.staging(final) as tmp:
-            save_model(model, tmp, record, info, preset_name=args.preset, dataset_revisions={DATASET_REPO_IDS["dog-mocap"]: revision_of(dog),
-                       DATASET_REPO_IDS["human-vr-tracks"]: revision_of(human)})  # fmt: skip
+            save_model(model, tmp, record, info, preset_name=args.preset, dataset_revisions={DATASET_REPO_IDS["dog-mocap"]: content_revision(dog),
+                       DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human)})  # fmt: skip
         print(f"trained {repo_id(variant)} ({args.preset}) in {record.seconds:.0f} s -> {final}")
     return 0
 

@@ -77,13 +77,17 @@ class Retargeted:
 
 
 def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np.ndarray:
-    """The neutral standing pose (129,) from dog-mocap poses: frames slower than 0.1 m/s whose hips are
+    """The neutral standing pose (129,) from dog-mocap poses: frames slower than 0.1 m/s (or the slowest
+    tenth where no frame is that slow) whose hips are
     within 5 cm of the median hips height while moving faster than 0.5 m/s (so neither lying, sitting
     nor begging on the hind legs); rotations are the chordal mean of their 6D, the hips the median."""
     height = poses[:, -1]
     moving = speed > 0.5
     reference = np.median(height[moving]) if moving.any() else np.median(height)
-    keep = (speed < 0.1) & (np.abs(height - reference) < 0.05)
+    upright = np.abs(height - reference) < 0.05
+    if upright.sum() < 10:
+        raise MotionValueError("too few standing frames to take a neutral pose from")
+    keep = upright & (speed <= max(0.1, float(np.percentile(speed[upright], 10))))  # the slowest, where the data has no idling
     if keep.sum() < 10:
         raise MotionValueError("too few standing frames to take a neutral pose from")
     n = int(skeleton.rotating.sum())

@@ -145,7 +145,7 @@ class Trainer:
         self.opt_disc.zero_grad()
         loss.backward()
         self.opt_disc.step()
-        return {"disc": float(loss)}
+        return {"disc": float(loss.detach())}
 
     def rear_losses(self, mi: torch.Tensor, mq: torch.Tensor, rear: torch.Tensor) -> dict:
         m = self.model
@@ -171,7 +171,7 @@ class Trainer:
         self.opt_rear_disc.zero_grad()
         loss.backward()
         self.opt_rear_disc.step()
-        return {"rear_disc": float(loss)}
+        return {"rear_disc": float(loss.detach())}
 
     def fit(self, progress=None) -> TrainingLog:
         record, start = TrainingLog(), time.perf_counter()

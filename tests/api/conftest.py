@@ -40,7 +40,18 @@ def served_store(tmp_path_factory) -> HubStore:
     features, names = pose_features(frames["observation.state"], info_names, "half")
     gmm = PoseGMM.fit(features, GMMConfig(part="half", feature_names=names, max_iter=50))
     gmm.save_pretrained(store.model_dir(f"motionhub/{gmm.config.name}"))
+    _tiny_dogcode(store)
     return store
+
+
+def _tiny_dogcode(store: HubStore) -> None:
+    """A Dog Code checkpoint trained for a few steps on the served data (the routes, not the quality, are under test)."""
+    from model_zoo.dogcode.configuration import preset
+    from model_zoo.dogcode.training import repo_id, save_model, train
+
+    cfg = preset("budget", encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=4, rear_steps=2, test_clips=())
+    model, record, info = train(cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks"))
+    save_model(model, store.model_dir(repo_id("ours")), record, info, preset_name="test", dataset_revisions={})
 
 
 def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:

@@ -83,7 +83,7 @@ def test_catalogue(server):
     assert human["publishable"] is False and any("Human3.6M" in s["licence"] for s in human["sources"].values())
     assert "observation.trackers" in human["features"] and len(human["episode_list"]) == 3 and "# motionhub/human-vr-tracks" in human["card"]
     models = httpx.get(f"{server}/v1/models").json()
-    assert [m["repo_id"] for m in models["data"]] == ["motionhub/dog-gmm-half-pose"]
+    assert sorted(m["repo_id"] for m in models["data"]) == ["motionhub/dog-gmm-half-pose", "motionhub/dogcode"]
     model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose").json()
     assert model["config"]["n_components"] == 10
     unknown = httpx.get(f"{server}/v1/datasets/motionhub/nope")
