@@ -28,6 +28,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_icub_retarget.py
 	$(VENV)/bin/python benchmarks/bench_eval.py
 	$(VENV)/bin/python benchmarks/bench_service.py
+	$(VENV)/bin/python benchmarks/bench_dogcode.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -14,11 +14,11 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
-from api.repos import RepoIndex
 from api.mapping_service import MappingService
+from api.repos import RepoIndex
 from api.routes import catalogue, hf_compat, mapping, scoring
-from api.scoring_service import Scorer
 from api.schemas import Health, Ready
+from api.scoring_service import Scorer
 from api.settings import Settings
 from hub.errors import MotionhubError, MotionValueError, SourceFormatError
 from hub.store import HubStore
@@ -36,6 +36,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
         # Requests run in parallel threads; one BLAS thread each keeps them from oversubscribing the cores.
         app.state.blas_limit = threadpool_limits(1)
+        import torch
+
+        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's sessions each run on their own thread)
         app.state.index = RepoIndex(store).refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
         app.state.mapping = MappingService(store).load()

@@ -9,9 +9,11 @@ front legs. Choice: mapped frames are 20 fps in the human's time, which is 60 fp
 dog data was slowed down x 3 for training), so windows of 5 mapped frames are scored against the
 GMM of 5-frame windows of 60 fps dog mocap.
 
-Synchrony: step events (lift-off, touch-down) of each human foot against the dog front paw it
+Synchrony: step events (lift-off, touch-down) of each human ankle against the dog front paw it
 drives (the human's left foot -> the dog's left front paw), on the standing frames, matched within
-100 ms. Foot skating: of Ours' four paws, beside the dog mocap's own.
+100 ms, pooled over the clips. Choice: a limb is down while within 5 cm of its low baseline,
+whatever its speed (height alone: the mapped paws may slide, which the skating figure reports).
+Foot skating: of Ours' four paws, beside the dog mocap's own.
 """
 
 from __future__ import annotations
@@ -25,13 +27,13 @@ from eval.gmm import PoseGMM
 from eval.metrics import foot_skating
 from eval.suites import SuiteResult, register_suite
 from eval.synchrony import limb_synchrony
-from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
+from hub.constants import DATASET_REPO_IDS
 from hub.datasets.validate import fk_from_pose, read_frames
 from hub.datasets.view import episode_world_positions
 from hub.errors import MotionhubError
 from hub.skeleton import Skeleton
 from hub.store import HubStore, RepoNotFoundError, content_revision
-from model_zoo.dogcode.configuration import VARIANTS, DogCodeConfig
+from model_zoo.dogcode.configuration import DogCodeConfig
 from model_zoo.dogcode.data import load_human
 from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.retargeter import human_joints
@@ -79,7 +81,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         models[method] = load_model(path)
         revisions[repo_id(variant)] = content_revision(path)
     ours = models["Ours"]
-    cfg = DogCodeConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in ours.config.items()})
+    cfg = DogCodeConfig.from_checkpoint(ours.config)
     mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}
     clips = load_human(human_root, cfg, mappers["IK"].retargeter, test=True)
     if not clips:
@@ -103,10 +105,13 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
             if standing.sum() < cfg.fps:
                 continue
             ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"][standing]
-            events.append(limb_synchrony(ankle, cfg.fps, world[standing, paw], cfg.fps, tolerance_s=0.1, source_baseline="low", target_baseline="low"))
-        sync[side] = {"precision": float(np.mean([e.precision for e in events])), "recall": float(np.mean([e.recall for e in events])),
-                      "median_lag_s": float(np.nanmedian([e.median_lag_s for e in events])), "matched": int(sum(e.matched for e in events)),
-                      "human_events": int(sum(e.source_events for e in events)), "dog_events": int(sum(e.target_events for e in events))}  # fmt: skip
+            events.append(limb_synchrony(ankle, cfg.fps, world[standing, paw], cfg.fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
+                                         speed=np.inf))  # fmt: skip
+        matched, human_n, dog_n = (sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events"))
+        lags = [e.median_lag_s for e in events if e.matched]
+        sync[side] = {"precision": matched / dog_n if dog_n else float("nan"), "recall": matched / human_n if human_n else float("nan"),
+                      "median_lag_s": float(np.median(lags)) if lags else float("nan"), "matched": int(matched), "human_events": int(human_n),
+                      "dog_events": int(dog_n)}  # fmt: skip
     results["synchrony_ours"] = sync
     skate_ours = foot_skating(np.concatenate([w[:, paws] for w in worlds]), cfg.fps)
     dog_frames = read_frames(dog_root)

@@ -5,11 +5,12 @@
    prints its summary and how to load it with lerobot.
 2. Fits the GMM-Mahalanobis scores if the store has none (a lighter fit than
    ``motionhub eval run datasets``, which makes the reported ones).
-3. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
+3. Trains Dog Code (``motionhub/dogcode``, the CPU budget preset: a few minutes) if the store has none.
+4. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
    CSV under --out and reads the BVH back to check the round trip.
-4. Starts the service, downloads a dataset from it with the unchanged ``snapshot_download``
-   (HF_ENDPOINT pointing at it), scores a dog motion over HTTP, prints the URLs and keeps serving
-   until interrupted (``--no-serve`` stops after the checks).
+5. Starts the service, downloads a dataset from it with the unchanged ``snapshot_download``
+   (HF_ENDPOINT pointing at it), scores a dog motion and maps a human's trackers to the dog over
+   HTTP, prints the URLs and keeps serving until interrupted (``--no-serve`` stops after the checks).
 """
 
 from __future__ import annotations
@@ -25,8 +26,8 @@ from hub.constants import DATASET_REPO_IDS
 from hub.datasets import DATASETS, dataset_spec
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
-from hub.errors import MotionhubError
 from hub.demo import DEMO_DOG_CLIPS, DEMO_HUMAN_CLIPS, demo_dog, demo_human
+from hub.errors import MotionhubError
 from hub.formats import read_bvh, write_bvh, write_positions_csv
 from hub.paths import shared_data_dir
 from hub.store import HubStore
@@ -41,6 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--host", default="127.0.0.1", help="service address (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="service port (default 8000)")
     p.add_argument("--no-serve", action="store_true", help="stop after the checks instead of serving until interrupted")
+    p.add_argument("--train-steps", type=int, help="Dog Code training steps when it must be trained (default: the budget preset's)")
     p.set_defaults(handler=run_demo)
 
 
@@ -81,6 +83,26 @@ def _gmms(store: HubStore) -> None:
         log.info("  %s: held-out real %.2f < noisy %.2f, stiff %.2f", name, scores["real"], scores["noisy"], scores["stiff"])
 
 
+def _dogcode(store: HubStore, steps: int | None) -> None:
+    from hub.store import content_revision
+    from model_zoo.dogcode.configuration import preset
+    from model_zoo.dogcode.training import repo_id, save_model, train
+
+    final = store.model_dir(repo_id("ours"))
+    if (final / "config.json").exists():
+        log.info("motionhub/dogcode: already in %s (retrain with: motionhub models train dogcode)", store.root)
+        return
+    overrides = {} if steps is None else {"steps": steps, "rear_steps": max(2, steps // 4)}
+    cfg = preset("budget", **overrides)
+    log.info("motionhub/dogcode: training the CPU budget preset (%d steps; the paper's: motionhub models train dogcode --preset paper)", cfg.steps + cfg.rear_steps)
+    dog, human = store.dataset_dir(DATASET_REPO_IDS["dog-mocap"]), store.dataset_dir(DATASET_REPO_IDS["human-vr-tracks"])
+    model, record, info = train(cfg, dog, human)
+    with store.staging(final) as tmp:
+        save_model(model, tmp, record, info, preset_name="budget" if steps is None else f"budget, {steps} steps",
+                   dataset_revisions={DATASET_REPO_IDS["dog-mocap"]: content_revision(dog), DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human)})  # fmt: skip
+    log.info("motionhub/dogcode: trained in %.0f s -> %s", record.seconds, final)
+
+
 def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     import json
     import os
@@ -114,6 +136,18 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     reply = httpx.post(f"{url}/v1/eval/score", json={"motion": {"fps": 60, "poses": poses.tolist()}}, timeout=60).json()
     log.info("POST %s/v1/eval/score (120 dog poses) -> %s", url, json.dumps({k: round(v.get("mean", v.get("value", 0.0)), 3) for k, v in reply["scores"].items()}))
     log.info("service: %s/docs (OpenAPI), %s/v1/datasets, %s/v1/reports/%s (Rerun report of that call)", url, url, url, reply["report_id"])
+    human = read_frames(store.dataset_dir("motionhub/human-vr-tracks"))
+    tracks = human["observation.trackers"][human["episode_index"] == 0].reshape(-1, 6, 9).astype(np.float64)
+    from hub.rotations import matrix_to_quat, rot6d_to_matrix
+
+    body = {"fps": 30, "trackers": np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1).round(5).tolist()}
+    mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=body, timeout=120)
+    if mapped.status_code == 200:
+        m = mapped.json()
+        log.info("POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them; "
+                 "live: ws://%s:%d/v1/map/stream", url, len(tracks), len(m["poses"]), m["fps"], 100 * np.mean(m["sitting"]), host, port)  # fmt: skip
+    else:
+        log.info("POST %s/v1/map/human-to-quadruped -> %d %s", url, mapped.status_code, mapped.text[:200])
     log.info("use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"", url)
     if keep:
         log.info("serving until interrupted (Ctrl-C)")
@@ -130,6 +164,7 @@ def run_demo(args: argparse.Namespace) -> int:
     store = HubStore(args.home)
     _datasets(store)
     _gmms(store)
+    _dogcode(store, args.train_steps)
     for name, motion in _clips():
         s = summarize(motion)
         log.info("%s: %d frames at %s fps, %d joints + %d end sites, %s", name, s["frames"], s["fps"], s["joints"], s["end_sites"], s["units"])

@@ -41,8 +41,8 @@ def run_list(args: argparse.Namespace) -> int:
 
 
 def run_suite(args: argparse.Namespace) -> int:
-    from eval.reports import write_report
     from eval.registry import SUITES
+    from eval.reports import write_report
 
     if args.suite not in SUITES:
         raise MotionhubError(f"unknown suite {args.suite!r}; available: {', '.join(SUITES)}")

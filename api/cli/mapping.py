@@ -41,7 +41,13 @@ def read_trackers(path: Path):
         if not isinstance(data, dict) or "trackers" not in data or "fps" not in data:
             raise SourceFormatError("a tracker JSON needs 'fps' and 'trackers'", path=path, field="trackers")
         return trackers_from_array(data["trackers"], data["fps"])
-    return trackers_from_motion(read_motion(path))
+    from hub.motion import Motion
+
+    motion = read_motion(path)
+    if not isinstance(motion, Motion):
+        raise SourceFormatError(f"a {type(motion).__name__} is not a full-body human motion: Dog Code needs six trackers "
+                                "(a 3-point VR recording lacks the pelvis and feet)", path=path)  # fmt: skip
+    return trackers_from_motion(motion)
 
 
 def run_map(args: argparse.Namespace) -> int:

@@ -90,8 +90,9 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
 @router.websocket("/stream")
 async def map_stream(websocket: WebSocket) -> None:
     """One live session per connection: send ``{"t": s, "trackers": [[x, y, z, qx, qy, qz, qw] x 6]}``
-    at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting"}`` per
-    frame; a frame that cannot be used gets ``{"error": ...}`` and the session goes on."""
+    at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting", "updates"
+    (network updates so far), "update_ms" (the last one's time)}`` per frame; a frame that cannot be used
+    gets ``{"error": ...}`` and the session goes on."""
     from model_zoo.dogcode.inference import OnlineMapper
     from model_zoo.dogcode.inputs import trackers_from_array
 
@@ -116,7 +117,8 @@ async def map_stream(websocket: WebSocket) -> None:
                 await websocket.send_json({"error": str(exc)})
                 continue
             pose = online.pose()
-            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4)})
+            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4),
+                                       "updates": len(online.update_seconds), "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None})  # fmt: skip
             await asyncio.sleep(0)
     except WebSocketDisconnect:
         pass

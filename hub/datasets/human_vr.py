@@ -32,8 +32,8 @@ from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import pose_names, position_names
 from hub.datasets.spec import DatasetSpec, Source
 from hub.demo import DEMO_HUMAN_CLIPS, demo_human
-from hub.formats import read_asf_amc, read_bvh, read_deepmimic, read_h36m_expmap, read_vr_csv
 from hub.errors import SourceFormatError
+from hub.formats import read_asf_amc, read_bvh, read_deepmimic, read_h36m_expmap, read_vr_csv
 from hub.formats.vr_csv import VrTracks
 from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_canonical, tracker_poses
 from hub.kinematics import forward_kinematics

@@ -14,12 +14,12 @@ the optimiser with narrower layers, a smaller batch and fewer steps; its figures
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 
 __all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
 
 VARIANTS = ("ours", "nocb", "nor", "nornocb")
-DOG_TASKS = ("walk", "run", "turn", "walk_run", "sit", "sit_stand", "sit_walk", "beg", "shake")  # locomotion, idle, sitting, paw raising
+DOG_TASKS = ("walk", "run", "turn", "walk_run", "sit", "sit_stand", "sit_walk", "shake")  # locomotion, idle, sitting, paw raising ("shake"; not "beg": on the hind legs)
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,8 @@ class DogCodeConfig:
     batch_size: int = 64
     steps: int = 100_000  # generator + discriminator steps of the joint autoencoders (alternating)
     rear_steps: int = 40_000
+    # Equal weights for rotations, FK and end effectors (FK and end-effector MSEs are in m^2); weighting those up
+    # (10, 20) tied the paws to R but left E^I's codes off the dog's, and D^Qrear decoded them into hips 1.2 m high.
     weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 1.0, "ee": 1.0, "lc": 0.1, "adv": 0.1})
     seed: int = 0
     dog_tasks: tuple[str, ...] = DOG_TASKS
@@ -61,6 +63,15 @@ class DogCodeConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_checkpoint(cls, config: dict) -> "DogCodeConfig":
+        """The config of a saved model (its config.json also holds the model's ``skeleton`` and ``input_dim``)."""
+        known = {f.name for f in fields(cls)}
+        unknown = set(config) - known - {"skeleton", "input_dim"}
+        if unknown:
+            raise ValueError(f"unknown Dog Code config keys {sorted(unknown)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items() if k in known})
 
 
 PRESETS = {

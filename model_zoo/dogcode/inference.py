@@ -27,8 +27,8 @@ import torch
 from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.motion import Motion
-from hub.rotations import matrix_to_quat, matrix_to_rot6d, rot6d_to_matrix
 from hub.root_frame import yaw_matrix
+from hub.rotations import matrix_to_quat, matrix_to_rot6d, rot6d_to_matrix
 from hub.skeleton import Skeleton
 from model_zoo.dogcode.data import front_columns, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode
@@ -180,8 +180,8 @@ class OnlineMapper:
         j = np.minimum(i + 1, len(times) - 1)
         span = np.where(j > i, times[j] - times[i], 1.0)
         w = np.clip((grid - times[i]) / span, 0.0, 1.0)[:, None]
-        from hub.transforms import slerp
         from hub.rotations import quat_to_matrix
+        from hub.transforms import slerp
 
         positions = pos[i] + (pos[j] - pos[i]) * w[:, :, None]
         rotations = quat_to_matrix(slerp(matrix_to_quat(rot[i]), matrix_to_quat(rot[j]), w[:, :, None]))

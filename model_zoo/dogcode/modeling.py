@@ -18,7 +18,6 @@ from __future__ import annotations
 import torch
 from huggingface_hub import PyTorchModelHubMixin
 from torch import nn
-from torch.nn import functional as F
 
 __all__ = ["FSQ", "ChainEncoder", "Decoder", "Discriminator", "DogCode"]
 
@@ -107,7 +106,7 @@ class Domain(nn.Module):
 
 
 class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["dogcode", "motion-retargeting", "quadruped"],
-              license="cc-by-nc-4.0", repo_url="https://github.com/motionhub"):  # fmt: skip
+              license="cc-by-nc-4.0"):  # fmt: skip
     """E^I, D^I, C^I (intermediate domain), E^Q, D^Q, C^Q (dog front legs), D^Qrear, C^Qrear, buffers."""
 
     def __init__(self, config: dict, skeleton: dict, input_dim: int = 48) -> None:

@@ -33,17 +33,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d
 
 from hub.datasets.pose_features import pose_names
 from hub.errors import MotionValueError
 from hub.geometry import swing
 from hub.human_body import TRACKERS
 from hub.kinematics import forward_kinematics_matrices
-from hub.rotations import matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
 from hub.root_frame import yaw_matrix
+from hub.rotations import matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.transforms import slerp
-from scipy.ndimage import gaussian_filter1d
 
 __all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "human_joints", "FRONT_CHAINS", "neutral_pose"]
 

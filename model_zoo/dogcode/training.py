@@ -27,7 +27,7 @@ from torch.nn import functional as F
 from hub.human_body import canonical_human
 from hub.rotations_torch import rot6d_to_matrix as rot6d_to_matrix_t
 from model_zoo.dogcode.configuration import DogCodeConfig
-from model_zoo.dogcode.data import DogData, HUMAN_LEGS, intermediate_windows, load_dog, load_human
+from model_zoo.dogcode.data import HUMAN_LEGS, DogData, intermediate_windows, load_dog, load_human
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.retargeter import FRONT_CHAINS, Retargeter
 
@@ -194,7 +194,6 @@ def _bce(logits: torch.Tensor, target: float) -> torch.Tensor:
 
 def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -> tuple[DogCode, TrainingLog, dict]:
     """Load the data, train, and return the model, its loss log and what it was trained on."""
-    torch.set_num_threads(max(1, torch.get_num_threads()))
     dog = load_dog(dog_root, cfg)
     retargeter = Retargeter(dog.skeleton, dog.neutral)
     clips = load_human(human_root, cfg, retargeter)

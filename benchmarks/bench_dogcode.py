@@ -1,0 +1,136 @@
+"""Dog Code speed: offline mapping on one core, and online updates with 8 concurrent WebSocket streams.
+
+    python benchmarks/bench_dogcode.py [--home ~/.cache/motionhub] [--streams 8] [--seconds 10]
+
+Offline: 60 s of 60 fps tracker frames (a real human-vr-tracks clip, looped) mapped by the store's
+``motionhub/dogcode`` (R, E^I, D^Q, D^Qrear) with one thread; median of 3. Online: ``motionhub
+serve`` as its own process (1 worker) and this script's asyncio client keeping ``--streams``
+WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``; the server reports per
+reply the time of its session's last 20 Hz network update.
+
+Goals (issue 7): 60 s of 60 fps human motion mapped in under 1 s on one core; online update p99
+under 10 ms, 8 concurrent streams sustained, on the 2-core development machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import platform
+import socket
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+from api.readiness import wait_until_ready  # noqa: E402
+from hub.datasets.validate import read_frames  # noqa: E402
+from hub.rotations import matrix_to_quat, rot6d_to_matrix  # noqa: E402
+from hub.skeleton import Skeleton  # noqa: E402
+from hub.store import HubStore  # noqa: E402
+from model_zoo.dogcode.data import resample_tracks  # noqa: E402
+from model_zoo.dogcode.inference import Mapper, load_model  # noqa: E402
+
+
+def _tracks(store: HubStore, seconds: float) -> tuple[np.ndarray, np.ndarray]:
+    frames = read_frames(store.existing_dataset_dir("motionhub/human-vr-tracks"))
+    rows = np.nonzero(frames["episode_index"] == 0)[0]
+    t = frames["observation.trackers"][rows].reshape(len(rows), 6, 9).astype(np.float64)
+    pos, rot = resample_tracks(t[..., :3], rot6d_to_matrix(t[..., 3:]), 30.0, 60.0)
+    reps = int(np.ceil(seconds * 60 / len(pos)))
+    n = int(seconds * 60)
+    return np.concatenate([pos] * reps)[:n], np.concatenate([rot] * reps)[:n]
+
+
+def offline(store: HubStore) -> None:
+    model = load_model(store.model_dir("motionhub/dogcode"))
+    mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
+    pos, rot = _tracks(store, 60.0)
+    torch.set_num_threads(1)
+    times = []
+    with threadpool_limits(1):
+        mapper.map(pos[:600], rot[:600], 60.0)
+        for _ in range(3):
+            start = time.perf_counter()
+            dog = mapper.map(pos, rot, 60.0)
+            times.append(time.perf_counter() - start)
+    print(f"offline: 60 s of 60 fps trackers ({len(pos)} frames) -> {len(dog.poses)} dog frames at {dog.fps} fps in "
+          f"{statistics.median(times):.3f} s (median of 3; runs {', '.join(f'{t:.3f}' for t in times)}), one thread   [goal < 1 s]")  # fmt: skip
+
+
+async def _stream(url: str, frames: np.ndarray, seconds: float) -> list[dict]:
+    import websockets
+
+    replies = []
+    async with websockets.connect(url) as ws:
+        start = time.perf_counter()
+        for k in range(int(seconds * 60)):
+            await ws.send(json.dumps({"t": k / 60.0, "trackers": frames[k % len(frames)].tolist()}))
+            replies.append(json.loads(await ws.recv()))
+            await asyncio.sleep(max(0.0, start + (k + 1) / 60.0 - time.perf_counter()))
+        replies.append({"elapsed": time.perf_counter() - start})
+    return replies
+
+
+def online(store: HubStore, streams: int, seconds: float) -> None:
+    pos, rot = _tracks(store, 30.0)
+    frames = np.concatenate([pos, matrix_to_quat(rot)], axis=-1).round(5)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = subprocess.Popen([str(Path(sys.executable).with_name("motionhub")), "serve", "--port", str(port), "--home", str(store.root)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        if not wait_until_ready(f"http://127.0.0.1:{port}", timeout_s=90):
+            sys.exit("motionhub serve did not become ready")
+
+        async def run() -> list[list[dict]]:
+            return await asyncio.gather(*(_stream(f"ws://127.0.0.1:{port}/v1/map/stream", frames[17 * k :], seconds) for k in range(streams)))
+
+        sessions = asyncio.run(run())
+    finally:
+        server.terminate()
+        server.wait(timeout=20)
+    updates, rates, lag = [], [], []
+    for replies in sessions:
+        elapsed = replies[-1]["elapsed"]
+        body = replies[:-1]
+        seen = {}
+        for r in body:
+            if r.get("update_ms") is not None:
+                seen[r["updates"]] = r["update_ms"]
+        updates += list(seen.values())
+        rates.append(max(seen) / elapsed if seen else 0.0)
+        lag.append(elapsed - seconds)
+    print(f"online: {streams} WebSocket streams x {seconds:.0f} s of 60 Hz tracker frames, 1 server worker: network update p50 "
+          f"{np.percentile(updates, 50):.2f} ms, p99 {np.percentile(updates, 99):.2f} ms over {len(updates)} updates   [goal p99 < 10 ms]")  # fmt: skip
+    print(f"online: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
+          f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--home", type=Path)
+    parser.add_argument("--streams", type=int, default=8)
+    parser.add_argument("--seconds", type=float, default=10.0)
+    args = parser.parse_args()
+    store = HubStore(args.home)
+    if not (store.model_dir("motionhub/dogcode") / "config.json").exists():
+        sys.exit(f"{store.root} has no motionhub/dogcode; train it: motionhub models train dogcode")
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}")
+    print(f"command: python {' '.join(sys.argv)}")
+    offline(store)
+    online(store, args.streams, args.seconds)
+
+
+if __name__ == "__main__":
+    main()
