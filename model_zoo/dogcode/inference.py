@@ -28,9 +28,10 @@ from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.motion import Motion
 from hub.root_frame import yaw_matrix
-from hub.rotations import matrix_to_quat, matrix_to_rot6d, rot6d_to_matrix
+from hub.rotations import matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
 from hub.skeleton import Skeleton
-from model_zoo.dogcode.data import front_columns, rear_columns, resample_tracks
+from hub.transforms import slerp, window_bounds
+from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.retargeter import Retargeter
 
@@ -75,8 +76,6 @@ class Mapper:
 
     def _network(self, intermediate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Front (T, 48) and rear (T, 69) for a sequence of at least one window, windows cross-faded."""
-        from hub.transforms import window_bounds
-
         n = len(intermediate)
         bounds = window_bounds(n, self.window, self.overlap)
         with torch.no_grad():
@@ -111,8 +110,6 @@ class Mapper:
             if self.uses_retargeter:
                 intermediate = r.poses[:, self.front]
             else:
-                from model_zoo.dogcode.data import human_chains
-
                 if body is None:
                     raise MotionValueError("the NoR variants read the full-body human pose: pass body")
                 intermediate = human_chains(body[: len(r.poses)], r.sitting)
@@ -180,8 +177,6 @@ class OnlineMapper:
         j = np.minimum(i + 1, len(times) - 1)
         span = np.where(j > i, times[j] - times[i], 1.0)
         w = np.clip((grid - times[i]) / span, 0.0, 1.0)[:, None]
-        from hub.rotations import quat_to_matrix
-        from hub.transforms import slerp
 
         positions = pos[i] + (pos[j] - pos[i]) * w[:, :, None]
         rotations = quat_to_matrix(slerp(matrix_to_quat(rot[i]), matrix_to_quat(rot[j]), w[:, :, None]))

@@ -41,7 +41,7 @@ from hub.geometry import swing
 from hub.human_body import TRACKERS
 from hub.kinematics import forward_kinematics_matrices
 from hub.root_frame import yaw_matrix
-from hub.rotations import matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
+from hub.rotations import axis_angle_to_matrix, matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.transforms import slerp
 
@@ -233,6 +233,4 @@ class Retargeter:
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:
-    from hub.rotations import axis_angle_to_matrix
-
     return axis_angle_to_matrix(matrix_to_axis_angle(m) * factor)

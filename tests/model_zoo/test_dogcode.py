@@ -120,10 +120,12 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
     for key in ("rec", "fk", "ee", "adv", "total"):
         assert after[key] < before[key], (key, before[key], after[key])
     assert np.isfinite(list(after.values())).all()
-    rear_before = float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"])
+    with torch.no_grad():
+        rear_before = float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"])
     for step in range(0, 20, 2):
         trained.step_rear(step)
-    assert float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"]) < rear_before
+    with torch.no_grad():
+        assert float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"]) < rear_before
 
 
 def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
