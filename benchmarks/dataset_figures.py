@@ -113,7 +113,7 @@ def icub_figures(root: Path, meta: dict, frames: dict, report, per_clip: bool) -
         print("| clip | task | frames | base height m | robot speed m/s | human speed m/s | orientation error median / p95 deg |\n|---|---|---|---|---|---|---|")
         for e in meta["episodes"]:
             if not e["mirrored"]:
-                print(f"| {e['clip']}{' ' + str(e['source_frames']) if e['source'] == 'cmu-14' else ''} | {e['task']} | {e['frames']} | {e['base_height_m']:.3f} | "
+                print(f"| {e['clip']}{' ' + str(e['clip_frames_50hz']) if e['source'] == 'cmu-14' else ''} | {e['task']} | {e['frames']} | {e['base_height_m']:.3f} | "
                       f"{e['walking_speed_mps']:.2f} | {e['human_speed_mps']:.2f} | {e['orientation_error_deg_median']:.1f} / {e['orientation_error_deg_p95']:.1f} |")  # fmt: skip
 
 

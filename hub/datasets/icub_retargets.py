@@ -155,14 +155,14 @@ def icub_retargets_spec(source: Path | None, *, clips: list[str] | None = None, 
             except MotionhubError as exc:
                 raise SourceFormatError(f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)) from None
             stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
-            for k, (start, stop) in enumerate(stretches):
+            for start, stop in stretches:
                 part = body.slice(start, stop)
                 for mirrored in (False, True):
                     human = mirror(part) if mirrored else part
                     result = wbgr.retarget(human)
                     task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
                     info = {"clip": clip.id, "source": clip.source, "task": task, "mirrored": mirrored, "licence": HUMAN_SOURCES[clip.source].licence,
-                            "frames": len(result.joints), "source_frames": [start, stop], **clip.info, **quality(result, human)}  # fmt: skip
+                            "frames": len(result.joints), "clip_frames_50hz": [start, stop], **clip.info, **quality(result, human)}  # fmt: skip
                     spec.episode_info.append(info)
                     yield Episode(task=task, frames=icub_frames(result, human))
 
