@@ -113,3 +113,17 @@ def test_a_vanished_stream_client_does_not_stall_others(server, trackers):
 
     assert len(asyncio.run(both())) == 30
     assert httpx.get(f"{server}/health").status_code == 200
+
+
+def test_a_broken_checkpoint_leaves_the_service_up_and_answers_409(tmp_path):
+    from api.mapping_service import MappingService, NoModelError
+    from hub.store import HubStore
+
+    store = HubStore(tmp_path)
+    path = store.model_dir("motionhub/dogcode")
+    path.mkdir(parents=True)
+    (path / "config.json").write_text("{}")
+    (path / "model.safetensors").write_bytes(b"not a checkpoint")
+    service = MappingService(store).load()
+    with pytest.raises(NoModelError, match="could not be loaded.*retrain"):
+        service.require()
