@@ -180,3 +180,30 @@ def test_online_mapper_updates_and_inertializes(trained, data):
     assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
     with pytest.raises(MotionValueError, match="not after"):
         online.push(1.0, clip.positions[0], clip.rotations[0])
+
+
+def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
+    """The suite end to end on tiny checkpoints: the structure of results.json, not the figures."""
+    import json
+
+    from eval.dogcode_suite import METHODS, ROWS, dogcode_table1
+    from eval.reports import write_report
+    from eval.suites import DatasetsSuiteConfig, datasets_suite
+    from model_zoo.dogcode.configuration import VARIANTS
+    from model_zoo.dogcode.training import repo_id, train
+
+    datasets_suite(store, DatasetsSuiteConfig(max_samples=2000, max_window_samples=500, max_iter=20))
+    for variant in VARIANTS:
+        cfg = preset("budget", variant=variant, **{**TINY, "steps": 4, "rear_steps": 2})
+        model, record, info = train(cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks"))
+        save_model(model, store.model_dir(repo_id(variant)), record, info, preset_name="test", dataset_revisions={})
+    result = dogcode_table1(store)
+    table = result.results["table"]
+    assert set(table) == set(ROWS) and all(set(v) == set(METHODS) for v in table.values())
+    assert all(np.isfinite(x) for v in table.values() for x in v.values())
+    assert result.results["test_clips"] == ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "cmu_subject14/14_30"]
+    assert set(result.results["checkpoints"]) >= {repo_id(v) for v in VARIANTS}
+    paths = write_report(result, tmp_path / "table1", command="motionhub eval run dogcode-table1")
+    saved = json.loads(paths["json"].read_text())["results"]
+    assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
+    assert paths["rrd"].stat().st_size > 0
