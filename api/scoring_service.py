@@ -8,7 +8,6 @@ hub store (``motionhub/dog-gmm-*``) and with jitter of its FK positions. The req
 
 from __future__ import annotations
 
-import tempfile
 import threading
 import uuid
 from collections import OrderedDict
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from api.uploads import read_uploaded_bvh
 from eval.gmm import PoseGMM
 from eval.metrics import jitter
 from eval.reports import write_report
@@ -24,7 +24,7 @@ from eval.suites import SuiteResult
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.pose_features import pose_names, pose_vector
 from hub.datasets.validate import fk_from_pose
-from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+from hub.errors import MotionhubError, MotionValueError
 from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore, RepoNotFoundError
@@ -96,15 +96,7 @@ class Scorer:
         return array
 
     def poses_from_bvh(self, data: bytes) -> tuple[np.ndarray, float]:
-        from hub.formats import read_bvh
-
-        with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
-            f.write(data)
-            f.flush()
-            try:
-                motion = read_bvh(f.name)
-            except SourceFormatError as exc:
-                raise SourceFormatError(str(exc).replace(Path(f.name).name, "uploaded BVH")) from None
+        motion = read_uploaded_bvh(data)
         if motion.skeleton.names != self.skeleton.names:
             raise MotionValueError(f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})")
         return pose_vector(motion, to_root_centric(motion)), float(motion.fps)

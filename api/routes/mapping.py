@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import tempfile
 from typing import Annotated
 
 import numpy as np
@@ -14,7 +13,8 @@ from pydantic import BaseModel, Field, ValidationError
 
 from api.mapping_service import MappingService
 from api.schemas import errors
-from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+from api.uploads import read_uploaded_bvh
+from hub.errors import MotionhubError, MotionValueError
 
 router = APIRouter(prefix="/v1/map", tags=["mapping"])
 
@@ -47,17 +47,9 @@ BODY_DOC = {"requestBody": {"content": {
 
 
 def _trackers_of_bvh(body: bytes):
-    from hub.formats import read_bvh
     from model_zoo.dogcode.inputs import trackers_from_motion
 
-    with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
-        f.write(body)
-        f.flush()
-        try:
-            motion = read_bvh(f.name)
-        except SourceFormatError as exc:
-            raise SourceFormatError(str(exc).replace(f.name, "uploaded BVH")) from None
-    return trackers_from_motion(motion)
+    return trackers_from_motion(read_uploaded_bvh(body))
 
 
 @router.post("/human-to-quadruped", response_model=DogMotionResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
