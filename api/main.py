@@ -44,6 +44,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.mapping = MappingService(store).load()
         app.state.ready = True
         yield
+        app.state.mapping.close()
 
     app = FastAPI(title="motionhub", version="0.1.0", lifespan=lifespan,
                   description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.")  # fmt: skip

@@ -89,13 +89,14 @@ async def map_stream(websocket: WebSocket) -> None:
     from model_zoo.dogcode.inputs import trackers_from_array
 
     await websocket.accept()
+    service = websocket.app.state.mapping
     try:
-        mapper = websocket.app.state.mapping.require()
+        mapper = service.require()
     except MotionhubError as exc:
         await websocket.send_json({"error": str(exc)})
         await websocket.close(code=1011)
         return
-    online = OnlineMapper(mapper)
+    online = OnlineMapper(mapper, scheduler=service.scheduler)
     try:
         while True:
             text = await websocket.receive_text()

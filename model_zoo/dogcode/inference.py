@@ -7,7 +7,8 @@ follows the human's root scaled by R's size ratio.
 
 Online (``OnlineMapper``): tracker frames arrive at any rate; a background thread, at 20 Hz,
 resamples the last 3 s to 20 fps (the first frame repeated when less has arrived), maps that one
-window and keeps its last frame as the target; ``pose(t)`` returns the target with an
+window and keeps its last frame as the target (in the service, one ``OnlineScheduler`` thread per
+worker does this for all its sessions in one batch); ``pose(t)`` returns the target with an
 inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose shown and the
 new target is decayed to zero with a half-life of ``half_life_s``, in the pose vector's space (6D
 columns re-orthonormalised on output).
@@ -35,7 +36,7 @@ from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, re
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.retargeter import Retargeter
 
-__all__ = ["DogMotion", "Mapper", "OnlineMapper", "load_model", "dog_motion_to_motion"]
+__all__ = ["DogMotion", "Mapper", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion"]
 
 
 @dataclass
@@ -118,6 +119,21 @@ class Mapper:
         return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names)
 
 
+    def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, float]]:
+        """The last frame's pose (129,) and arm weight of each window of exactly ``window`` frames at 20 fps,
+        R and the networks run once over all of them (the online sessions of one worker)."""
+        if any(len(p) != self.window for p, _ in windows):
+            raise MotionValueError(f"online windows must have {self.window} frames")
+        rs = self.retargeter.retarget_many(windows, float(self.fps))
+        poses = np.stack([r.poses for r in rs])
+        if self.model is not None:
+            with torch.no_grad():
+                batch = torch.as_tensor(poses[:, :, self.front], dtype=torch.float32)
+                front, rear = (x.numpy().astype(np.float64) for x in self.model.map_front(batch))
+            poses[:, :, self.front], poses[:, :, self.rear] = front, rear
+        return [(_orthonormal(p[-1:])[0], float(r.sitting[-1])) for p, r in zip(poses, rs)]
+
+
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
     """A world-space Motion on the dog skeleton (for BVH export): the root-centric pose put on its root."""
     n = int(skeleton.rotating.sum())
@@ -130,9 +146,13 @@ def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
 
 
 class OnlineMapper:
-    """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done."""
+    """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done.
 
-    def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0) -> None:
+    With a ``scheduler`` the session is updated in that scheduler's batch (one thread for all the
+    sessions of a worker); without, it runs its own 20 Hz thread."""
+
+    def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0,
+                 scheduler: "OnlineScheduler | None" = None) -> None:  # fmt: skip
         self.mapper, self.rate_hz, self.half_life_s = mapper, rate_hz, half_life_s
         self.samples: deque = deque()
         self.history_s = history_s + 0.5
@@ -140,12 +160,16 @@ class OnlineMapper:
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
-        self._shown: np.ndarray | None = None
         self.sitting = 0.0
         self.update_seconds: list[float] = []
+        self.scheduler = scheduler
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online")
-        self._thread.start()
+        self._thread = None
+        if scheduler is not None:
+            scheduler.register(self)
+        else:
+            self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online")
+            self._thread.start()
 
     def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> None:
         """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3)."""
@@ -158,7 +182,7 @@ class OnlineMapper:
         with self._lock:
             if self.samples and t <= self.samples[-1][0]:
                 raise MotionValueError(f"frame time {t} is not after the previous one ({self.samples[-1][0]})")
-            self.samples.append((float(t), positions, rotations))
+            self.samples.append((float(t), positions, matrix_to_quat(rotations)))  # quaternions once, not at every window
             while self.samples and self.samples[-1][0] - self.samples[0][0] > self.history_s:
                 self.samples.popleft()
 
@@ -169,34 +193,35 @@ class OnlineMapper:
                 return None
             times = np.array([s[0] for s in self.samples])
             pos = np.stack([s[1] for s in self.samples])
-            rot = np.stack([s[2] for s in self.samples])
+            quat = np.stack([s[2] for s in self.samples])
         fps, n = self.mapper.fps, self.mapper.window
-        grid = times[-1] - np.arange(n)[::-1] / fps
-        grid = np.maximum(grid, times[0])
+        grid = np.maximum(times[-1] - np.arange(n)[::-1] / fps, times[0])
         i = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 1)
         j = np.minimum(i + 1, len(times) - 1)
         span = np.where(j > i, times[j] - times[i], 1.0)
         w = np.clip((grid - times[i]) / span, 0.0, 1.0)[:, None]
-
         positions = pos[i] + (pos[j] - pos[i]) * w[:, :, None]
-        rotations = quat_to_matrix(slerp(matrix_to_quat(rot[i]), matrix_to_quat(rot[j]), w[:, :, None]))
+        rotations = quat_to_matrix(slerp(quat[i], quat[j], w[:, :, None]))
         return positions, rotations
 
     def update(self) -> bool:
-        """Map the current window once (what the thread does at 20 Hz); False when no frame has arrived."""
+        """Map the current window once (what the 20 Hz thread does); False when no frame has arrived."""
         win = self.window()
         if win is None:
             return False
         start = time.perf_counter()
-        dog = self.mapper.map(win[0], win[1], float(self.mapper.fps))
-        target = dog.poses[-1]
+        [(target, sitting)] = self.mapper.map_windows([win])
+        self.set_target(target, sitting, time.perf_counter() - start)
+        return True
+
+    def set_target(self, target: np.ndarray, sitting: float, seconds: float) -> None:
+        """A new network output: inertialize from the pose shown now."""
         now = time.monotonic()
         with self._lock:
             shown = self._current(now)
             self._offset = np.zeros_like(target) if shown is None else shown - target
-            self._target, self._since, self.sitting = target, now, float(dog.sitting[-1])
-        self.update_seconds.append(time.perf_counter() - start)
-        return True
+            self._target, self._since, self.sitting = target, now, sitting
+        self.update_seconds.append(seconds)
 
     def _current(self, now: float) -> np.ndarray | None:
         if self._target is None:
@@ -219,6 +244,59 @@ class OnlineMapper:
             except MotionValueError:
                 pass  # a frame that cannot be mapped yet: the next update tries again
             next_time += period
+            self._stop.wait(max(0.0, next_time - time.monotonic()))
+
+    def close(self) -> None:
+        self._stop.set()
+        if self.scheduler is not None:
+            self.scheduler.unregister(self)
+        if self._thread is not None:
+            self._thread.join(timeout=2)
+
+
+class OnlineScheduler:
+    """One 20 Hz thread that updates all registered sessions together: one R pass and one network call
+    over their windows per tick (the sessions' update time is the tick's)."""
+
+    def __init__(self, mapper: Mapper, rate_hz: float = 20.0) -> None:
+        self.mapper, self.rate_hz = mapper, rate_hz
+        self._sessions: set[OnlineMapper] = set()
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-scheduler")
+        self._thread.start()
+
+    def register(self, session: OnlineMapper) -> None:
+        with self._lock:
+            self._sessions.add(session)
+
+    def unregister(self, session: OnlineMapper) -> None:
+        with self._lock:
+            self._sessions.discard(session)
+
+    def tick(self) -> int:
+        """Update every session that has frames; returns how many were updated."""
+        with self._lock:
+            sessions = list(self._sessions)
+        start = time.perf_counter()
+        ready = [(s, w) for s in sessions if (w := s.window()) is not None]
+        if not ready:
+            return 0
+        results = self.mapper.map_windows([w for _, w in ready])
+        seconds = time.perf_counter() - start
+        for (session, _), (target, sitting) in zip(ready, results):
+            session.set_target(target, sitting, seconds)
+        return len(ready)
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate_hz
+        next_time = time.monotonic()
+        while not self._stop.is_set():
+            try:
+                self.tick()
+            except MotionValueError:
+                pass
+            next_time = max(next_time + period, time.monotonic() - period)  # never try to catch up a backlog
             self._stop.wait(max(0.0, next_time - time.monotonic()))
 
     def close(self) -> None:

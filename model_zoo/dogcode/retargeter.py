@@ -191,45 +191,63 @@ class Retargeter:
     # -- the whole mapping ------------------------------------------------------------------------
     def retarget(self, positions: np.ndarray, rotations: np.ndarray, fps: float) -> Retargeted:
         """R of a tracker sequence: positions (T, 6, 3) m, rotations (T, 6, 3, 3), at ``fps``."""
+        return self.retarget_many([(positions, rotations)], fps)[0]
+
+    def retarget_many(self, sequences: list[tuple[np.ndarray, np.ndarray]], fps: float) -> list[Retargeted]:
+        """R of several sequences at once (the online sessions): the per-frame work runs on all frames together."""
+        terms = [self._sequence_terms(p, r, fps) for p, r in sequences]
+        stacked = {k: np.concatenate([t[k] for t in terms]) for k in ("to_root", "weight", "headset")}
+        stacked.update({k: np.concatenate([t["joints"][k] for t in terms]) for k in terms[0]["joints"]})
+        poses = self._poses(stacked)
+        out, start = [], 0
+        for t in terms:
+            n = len(t["weight"])
+            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale, heading=t["heading"]))
+            start += n
+        return out
+
+    def _sequence_terms(self, positions: np.ndarray, rotations: np.ndarray, fps: float) -> dict:
+        """What depends on the whole sequence: joints, the smoothed root frame, the sitting state and blend."""
         if positions.ndim != 3 or positions.shape[1:] != (len(TRACKERS), 3) or rotations.shape != (*positions.shape, 3):
             raise MotionValueError(f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}")
         if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
             row, k = np.argwhere(~np.isfinite(positions).all(axis=-1) | ~np.isfinite(rotations).all(axis=(-1, -2)))[0]
             raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
-        cfg = self.config
         joints = human_joints(positions, rotations)
         pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
-        sigma = cfg.smoothing_s * fps
+        sigma = self.config.smoothing_s * fps
         heading = np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
         origin = joints["hips"][:, :2]
         if len(heading) > 1 and sigma > 0:
             heading = gaussian_filter1d(heading, sigma, mode="nearest")
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
-        to_root = np.swapaxes(yaw_matrix(heading), -1, -2)
+        state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
+        return {"joints": joints, "heading": heading, "origin": origin, "state": state, "weight": weight,
+                "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
+
+    def _poses(self, frames: dict) -> np.ndarray:
+        """(N, 129) dog poses, frame by frame, from the per-frame terms of ``_sequence_terms`` (any frames)."""
+        cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
 
         def local(v: np.ndarray) -> np.ndarray:
             return np.einsum("tij,tj->ti", to_root, v)
 
-        state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
-        n = len(self.rotating)
-        quats = np.tile(matrix_to_quat(self.local0), (len(positions), 1, 1))
+        n_frames, n = len(weight), len(self.rotating)
+        quats = np.tile(matrix_to_quat(self.local0), (n_frames, 1, 1))
         for side in ("left", "right"):
             hand0 = self.pos0[self.skeleton.index(FRONT_CHAINS[side][3])]
-            legs = hand0 + self.scale * (local(joints[f"{side}_ankle"] - joints[f"{side}_hip"]) - np.asarray(cfg.standing_leg))
-            arms = hand0 + self.scale_arm * (local(joints[f"{side}_wrist"] - joints[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
+            legs = hand0 + self.scale * (local(frames[f"{side}_ankle"] - frames[f"{side}_hip"]) - np.asarray(cfg.standing_leg))
+            arms = hand0 + self.scale_arm * (local(frames[f"{side}_wrist"] - frames[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
             q_leg, q_arm = self._locals(side, self._chain(side, legs)), self._locals(side, self._chain(side, arms))
             idx = [self.skeleton.index(j) for j in FRONT_CHAINS[side][1:]]
             quats[:, idx] = slerp(q_leg, q_arm, weight[:, None, None])
-        head_rel = to_root @ rotations[:, TRACKER_INDEX["headset"]]
+        head_rel = to_root @ frames["headset"]
         angle = np.linalg.norm(matrix_to_axis_angle(head_rel), axis=-1, keepdims=True)
-        limit = np.radians(cfg.head_limit_deg)
-        head_rel = _scaled_rotation(head_rel, np.minimum(1.0, limit / np.maximum(angle, 1e-9)))
+        head_rel = _scaled_rotation(head_rel, np.minimum(1.0, np.radians(cfg.head_limit_deg) / np.maximum(angle, 1e-9)))
         i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
-        w_head = head_rel @ self.world0[i_head]
-        quats[:, i_head] = matrix_to_quat(self.world0[i_neck].T @ w_head)
-        rot6d = matrix_to_rot6d(quat_to_matrix(quats[:, self.rotating])).reshape(len(positions), 6 * n)
-        poses = np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (len(positions), 3))], axis=1)
-        return Retargeted(poses=poses, sitting=weight, state=state, root_xy=origin * self.scale, heading=heading)
+        quats[:, i_head] = matrix_to_quat(self.world0[i_neck].T @ head_rel @ self.world0[i_head])
+        rot6d = matrix_to_rot6d(quat_to_matrix(quats[:, self.rotating])).reshape(n_frames, 6 * n)
+        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1)
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:
