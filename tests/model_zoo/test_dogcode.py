@@ -207,3 +207,26 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
     assert paths["rrd"].stat().st_size > 0
+
+
+def test_scheduler_updates_all_sessions_in_one_batch_like_one_at_a_time(trained, data):
+    from model_zoo.dogcode.inference import OnlineScheduler
+
+    cfg, dog, _, _, test = data
+    mapper = Mapper(trained.model.eval(), dog.skeleton)
+    scheduler = OnlineScheduler(mapper)
+    scheduler.close()  # the test ticks it itself
+    clip = test[0]
+    sessions = [OnlineMapper(mapper, scheduler=scheduler) for _ in range(3)]
+    for k, session in enumerate(sessions):
+        for f in range(40 + 10 * k):
+            session.push(f / 20.0, clip.positions[f], clip.rotations[f])
+    assert scheduler.tick() == 3
+    for session in sessions:
+        alone = OnlineMapper(mapper, rate_hz=1000.0)
+        alone.close()
+        alone.samples = session.samples.copy()
+        alone.update()
+        assert np.abs(alone._target - session._target).max() < 1e-5 and len(session.update_seconds) == 1
+    sessions[0].close()
+    assert scheduler.tick() == 2
