@@ -116,6 +116,7 @@ def _fit_gmms(store: HubStore, frames: dict, names: list[str], train: list[int],
 
 @register_suite("datasets")
 def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> SuiteResult:
+    """GMM-Mahalanobis fits of the dog mocap and their sanity checks, foot skating, synchrony, an AlienGo retarget."""
     cfg = cfg or DatasetsSuiteConfig()
     dog_root = store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
     meta = json.loads((dog_root / MOTIONHUB_META_FILE).read_text())
