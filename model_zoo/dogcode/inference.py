@@ -149,7 +149,7 @@ class OnlineMapper:
     """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done.
 
     With a ``scheduler`` the session is updated in that scheduler's batch (one thread for all the
-    sessions of a worker); without, it runs its own 20 Hz thread."""
+    sessions of a worker); without, it gets a 20 Hz scheduler of its own."""
 
     def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0,
                  scheduler: "OnlineScheduler | None" = None) -> None:  # fmt: skip
@@ -162,14 +162,9 @@ class OnlineMapper:
         self._since = 0.0
         self.sitting = 0.0
         self.update_seconds: list[float] = []
-        self.scheduler = scheduler
-        self._stop = threading.Event()
-        self._thread = None
-        if scheduler is not None:
-            scheduler.register(self)
-        else:
-            self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online")
-            self._thread.start()
+        self._own_scheduler = scheduler is None  # a session on its own gets a scheduler of its own
+        self.scheduler = OnlineScheduler(mapper, rate_hz) if scheduler is None else scheduler
+        self.scheduler.register(self)
 
     def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> None:
         """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3)."""
@@ -235,23 +230,10 @@ class OnlineMapper:
             current = self._current(time.monotonic())
         return None if current is None else _orthonormal(current[None])[0]
 
-    def _run(self) -> None:
-        period = 1.0 / self.rate_hz
-        next_time = time.monotonic()
-        while not self._stop.is_set():
-            try:
-                self.update()
-            except MotionValueError:
-                pass  # a frame that cannot be mapped yet: the next update tries again
-            next_time += period
-            self._stop.wait(max(0.0, next_time - time.monotonic()))
-
     def close(self) -> None:
-        self._stop.set()
-        if self.scheduler is not None:
-            self.scheduler.unregister(self)
-        if self._thread is not None:
-            self._thread.join(timeout=2)
+        self.scheduler.unregister(self)
+        if self._own_scheduler:
+            self.scheduler.close()
 
 
 class OnlineScheduler:
