@@ -10,14 +10,19 @@ R works from what a VR system reports: headset, two controllers, pelvis, two fee
   heading. Everything is expressed in the human's root frame (ground projection of the hips,
   heading of the pelvis tracker).
 - **Limb vector -> paw target**: in the standing state a front paw (the dog's ``*Hand`` joint)
-  goes to its neutral position plus ``scale`` x (ankle - hip - the standing leg), in the sitting
-  state plus ``scale_arm`` x (wrist - shoulder - a resting arm). ``scale`` = dog front leg / human
-  leg, so a human step becomes a dog step of the dog's size, and the root trajectory is scaled by
-  the same ratio so that the paws do not slide.
+  goes to its neutral position plus ``scale`` x (ankle - hip - a standing foot's) horizontally, and
+  to its neutral height plus ``scale`` x the ankle's height above the human's floor (the lowest
+  either ankle has been so far in the sequence): a foot on the ground puts the paw on the ground
+  whatever the pelvis does (measured from the hip, the pelvis' bob in mid-stance lifted the paw
+  by up to 5 cm); in the sitting state plus ``scale_arm`` x (wrist - shoulder - a resting arm).
+  ``scale`` = dog front leg / human leg, so a human step becomes a dog step of the dog's size, and
+  the root trajectory is scaled by the same ratio so that the paws do not slide.
 - **IK**: the dog's scapula (``*Shoulder``) keeps its neutral rotation; humerus and radius meet the
   paw target by analytic two-bone IK, the elbow bending towards a pole 1 m out along its neutral bend
   (dogs' elbows point backwards, unlike a human knee), the paw target no higher than the shoulder
-  joint; the paw keeps its neutral angle to the forearm.
+  joint; standing, the paw keeps its neutral orientation in the root frame (flat on the ground; a
+  target out of reach shortens the step at the paw's height), raised it keeps its neutral angle to
+  the forearm.
 - **State switch with hysteresis and a blend** (the paper's stated limitation): sitting when the
   pelvis falls below ``sit_below`` x its standing height, standing again above ``stand_above`` x;
   the two solutions are blended by slerp over ``blend_s`` seconds.
@@ -37,7 +42,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from hub.datasets.pose_features import pose_names
 from hub.errors import MotionValueError
-from hub.geometry import swing
+from hub.geometry import reachable_at_height, swing, two_bone
 from hub.human_body import TRACKERS
 from hub.kinematics import forward_kinematics_matrices
 from hub.root_frame import yaw_matrix
@@ -59,9 +64,10 @@ class RetargeterConfig:
     sit_below: float = 0.72
     stand_above: float = 0.82
     blend_s: float = 0.3
-    standing_leg: tuple[float, float, float] = (0.0, 0.0, -0.80)  # ankle - hip of a standing human, root frame
+    standing_foot: tuple[float, float] = (0.0, 0.0)  # ankle - hip of a standing human, horizontal, root frame
     resting_arm: tuple[float, float, float] = (0.20, 0.0, -0.42)  # wrist - shoulder with the hands on the thighs, seated
     head_limit_deg: float = 60.0
+    plant_clearance_m: float = 0.03  # a human foot this close to the floor is planted, and so is the paw it drives
     smoothing_s: float = 0.1  # the root frame's smoothing, as hub.root_frame
 
 
@@ -74,6 +80,7 @@ class Retargeted:
     state: np.ndarray  # (T,) 0 standing, 1 sitting (before the blend)
     root_xy: np.ndarray  # (T, 2) the dog's root on the ground (the human's, scaled), world
     heading: np.ndarray  # (T,) radians
+    planted: np.ndarray  # (T, 2) bool, left and right: legs drive the paw and the human foot is down (clearance < plant_clearance_m)
 
 
 def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np.ndarray:
@@ -135,37 +142,33 @@ class Retargeter:
         self.scale_arm = float(leg / HUMAN_ARM_M)
 
     # -- per chain --------------------------------------------------------------------------------
-    def _chain(self, side: str, target: np.ndarray) -> np.ndarray:
-        """(T, 3, 3, 3) world rotations of Arm, ForeArm, Hand meeting the paw ``target`` (T, 3), root frame."""
+    def _chain(self, side: str, target: np.ndarray, flat_paw: bool) -> np.ndarray:
+        """(T, 3, 3, 3) world rotations of Arm, ForeArm, Hand meeting the paw ``target`` (T, 3), root frame; the paw
+        keeps its neutral world orientation (``flat_paw``: standing, so the paw's tip is as high as the target says)
+        or its neutral angle to the forearm (a raised paw)."""
         sk, i = self.skeleton, self.skeleton.index
         _, arm, fore, hand = (i(n) for n in FRONT_CHAINS[side])
         a, e0, h0 = self.pos0[arm], self.pos0[fore], self.pos0[hand]
         l1, l2 = np.linalg.norm(sk.offsets[fore]), np.linalg.norm(sk.offsets[hand])
         target = target.copy()
         target[:, 2] = np.minimum(target[:, 2], a[2] - 0.02)  # a dog raises its paw up to shoulder height, not above
-        reach = target - a
-        dist = np.clip(np.linalg.norm(reach, axis=-1, keepdims=True), 0.3 * (l1 + l2), 0.999 * (l1 + l2))
-        axis = reach / np.maximum(np.linalg.norm(reach, axis=-1, keepdims=True), 1e-9)
+        target = reachable_at_height(a, target, 0.99 * (l1 + l2))  # clipping the distance instead lifted planted paws
         # The elbow bends towards a pole 1 m out along the neutral bend: exact at the neutral pose, and never
         # degenerate when the paw is pulled in along the upper arm (a bend taken from the elbow itself would flip).
         reach0 = (h0 - a) / np.linalg.norm(h0 - a)
         neutral_bend = (e0 - a) - np.dot(e0 - a, reach0) * reach0
-        pole = e0 + neutral_bend / np.linalg.norm(neutral_bend) - a
-        bend = pole - np.sum(pole * axis, axis=-1, keepdims=True) * axis
-        bend /= np.maximum(np.linalg.norm(bend, axis=-1, keepdims=True), 1e-9)
-        along = (dist**2 + l1**2 - l2**2) / (2 * dist)
-        elbow = a + axis * along + bend * np.sqrt(np.maximum(l1**2 - along**2, 0.0))
-        wrist = a + axis * dist
+        elbow, wrist = two_bone(a, target, l1, l2, e0 + neutral_bend / np.linalg.norm(neutral_bend) - a)
         w_arm = swing(np.broadcast_to(e0 - a, elbow.shape), elbow - a) @ self.world0[arm]
         w_fore = w_arm @ self.local0[fore]
         w_fore = swing(np.einsum("tij,j->ti", w_fore, sk.offsets[hand]), wrist - elbow) @ w_fore
-        return np.stack([w_arm, w_fore, w_fore @ self.local0[hand]], axis=1)
+        w_hand = np.broadcast_to(self.world0[hand], w_fore.shape) if flat_paw else w_fore @ self.local0[hand]
+        return np.stack([w_arm, w_fore, w_hand], axis=1)
 
     def _locals(self, side: str, world: np.ndarray) -> np.ndarray:
-        """(T, 3, 4) local quaternions of Arm, ForeArm, Hand from their world rotations."""
+        """(T, 3, 3, 3) local rotations of Arm, ForeArm, Hand from their world rotations."""
         shoulder = self.world0[self.skeleton.index(FRONT_CHAINS[side][0])]
         parents = np.concatenate([np.broadcast_to(shoulder, world[:, :1].shape), world[:, :2]], axis=1)
-        return matrix_to_quat(np.swapaxes(parents, -1, -2) @ world)
+        return np.swapaxes(parents, -1, -2) @ world
 
     # -- states -----------------------------------------------------------------------------------
     def states(self, pelvis_height: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
@@ -196,13 +199,14 @@ class Retargeter:
     def retarget_many(self, sequences: list[tuple[np.ndarray, np.ndarray]], fps: float) -> list[Retargeted]:
         """R of several sequences at once (the online sessions): the per-frame work runs on all frames together."""
         terms = [self._sequence_terms(p, r, fps) for p, r in sequences]
-        stacked = {k: np.concatenate([t[k] for t in terms]) for k in ("to_root", "weight", "headset")}
+        stacked = {k: np.concatenate([t[k] for t in terms]) for k in ("to_root", "weight", "headset", "floor")}
         stacked.update({k: np.concatenate([t["joints"][k] for t in terms]) for k in terms[0]["joints"]})
         poses = self._poses(stacked)
         out, start = [], 0
         for t in terms:
             n = len(t["weight"])
-            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale, heading=t["heading"]))
+            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale,
+                                  heading=t["heading"], planted=t["planted"]))  # fmt: skip
             start += n
         return out
 
@@ -222,31 +226,46 @@ class Retargeter:
             heading = gaussian_filter1d(heading, sigma, mode="nearest")
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
         state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
-        return {"joints": joints, "heading": heading, "origin": origin, "state": state, "weight": weight,
+        floor = np.minimum.accumulate(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]))
+        down = np.stack([joints[f"{side}_ankle"][:, 2] - floor < self.config.plant_clearance_m for side in ("left", "right")], axis=1)
+        return {"joints": joints, "heading": heading, "origin": origin, "state": state, "weight": weight, "floor": floor,
+                "planted": down & (weight[:, None] == 0.0),
                 "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
 
     def _poses(self, frames: dict) -> np.ndarray:
         """(N, 129) dog poses, frame by frame, from the per-frame terms of ``_sequence_terms`` (any frames)."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
 
-        def local(v: np.ndarray) -> np.ndarray:
+        def local_frame(v: np.ndarray) -> np.ndarray:
             return np.einsum("tij,tj->ti", to_root, v)
 
         n_frames, n = len(weight), len(self.rotating)
-        quats = np.tile(matrix_to_quat(self.local0), (n_frames, 1, 1))
+        local = np.tile(self.local0, (n_frames, 1, 1, 1))
+        blending = (weight > 0.0) & (weight < 1.0)
         for side in ("left", "right"):
             hand0 = self.pos0[self.skeleton.index(FRONT_CHAINS[side][3])]
-            legs = hand0 + self.scale * (local(frames[f"{side}_ankle"] - frames[f"{side}_hip"]) - np.asarray(cfg.standing_leg))
-            arms = hand0 + self.scale_arm * (local(frames[f"{side}_wrist"] - frames[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
-            q_leg, q_arm = self._locals(side, self._chain(side, legs)), self._locals(side, self._chain(side, arms))
-            idx = [self.skeleton.index(j) for j in FRONT_CHAINS[side][1:]]
-            quats[:, idx] = slerp(q_leg, q_arm, weight[:, None, None])
+            step = local_frame(frames[f"{side}_ankle"] - frames[f"{side}_hip"])
+            step[:, :2] -= cfg.standing_foot
+            step[:, 2] = frames[f"{side}_ankle"][:, 2] - frames["floor"]  # the foot's clearance
+            legs = hand0 + self.scale * step
+            arms = hand0 + self.scale_arm * (local_frame(frames[f"{side}_wrist"] - frames[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
+            chain = np.empty((n_frames, 3, 3, 3))
+            by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
+            m_leg, m_arm = self._locals(side, self._chain(side, legs[by_legs], True)), self._locals(side, self._chain(side, arms[by_arms], False))
+            chain[by_legs], chain[by_arms] = m_leg, m_arm
+            if blending.any():  # slerp where the blend is under way
+                q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None])
+                chain[blending] = quat_to_matrix(q)
+            local[:, [self.skeleton.index(j) for j in FRONT_CHAINS[side][1:]]] = chain
         head_rel = to_root @ frames["headset"]
-        angle = np.linalg.norm(matrix_to_axis_angle(head_rel), axis=-1, keepdims=True)
-        head_rel = _scaled_rotation(head_rel, np.minimum(1.0, np.radians(cfg.head_limit_deg) / np.maximum(angle, 1e-9)))
+        cos = np.clip((np.trace(head_rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+        beyond = np.arccos(cos) > np.radians(cfg.head_limit_deg)
+        if beyond.any():  # turned further than the dog's head may: scaled back to the limit
+            angle = np.arccos(cos[beyond])[:, None]
+            head_rel[beyond] = _scaled_rotation(head_rel[beyond], np.radians(cfg.head_limit_deg) / angle)
         i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
-        quats[:, i_head] = matrix_to_quat(self.world0[i_neck].T @ head_rel @ self.world0[i_head])
-        rot6d = matrix_to_rot6d(quat_to_matrix(quats[:, self.rotating])).reshape(n_frames, 6 * n)
+        local[:, i_head] = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
+        rot6d = matrix_to_rot6d(local[:, self.rotating]).reshape(n_frames, 6 * n)
         return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1)
 
 
