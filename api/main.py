@@ -38,7 +38,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.blas_limit = threadpool_limits(1)
         import torch
 
-        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's sessions each run on their own thread)
+        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's 20 Hz scheduler thread included)
         app.state.index = RepoIndex(store).refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
         app.state.mapping = MappingService(store).load()

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import threading
 import time
-from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from hub.datasets.validate import fk_from_pose
 from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.motion import Motion
@@ -34,9 +34,12 @@ from hub.skeleton import Skeleton
 from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode
+from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import Retargeter
 
-__all__ = ["DogMotion", "Mapper", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion"]
+__all__ = ["DogMotion", "Mapper", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
+
+PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
 
 
 @dataclass
@@ -74,6 +77,17 @@ class Mapper:
         self.front, self.rear = front_columns(self.names), rear_columns(self.names)
         self.window, self.overlap, self.fps = (model.config["window"], model.config["overlap"], model.config["fps"]) if model is not None else (60, 10, 20)
         self.uses_retargeter = model is None or model.config["variant"] in ("ours", "nocb")
+        self.skeleton, self.tips = skeleton, [skeleton.index(n) for n in PAW_TIPS]
+        self.rest_height = float(fk_from_pose(skeleton, self.retargeter.neutral[None])[0, self.tips, 2].min())
+        self.planter = PawPlanter(skeleton, self.names, self.rest_height)
+
+    def _grounded(self, poses: np.ndarray) -> np.ndarray:
+        """The poses with the hips height that stands each on its lowest paw tip, as high as in the neutral pose."""
+        lifted = poses.copy()
+        lifted[:, -1] = 0.0
+        lowest = fk_from_pose(self.skeleton, lifted)[:, self.tips, 2].min(axis=-1)
+        lifted[:, -1] = self.rest_height - lowest
+        return lifted
 
     def _network(self, intermediate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Front (T, 48) and rear (T, 69) for a sequence of at least one window, windows cross-faded."""
@@ -116,6 +130,7 @@ class Mapper:
                 intermediate = human_chains(body[: len(r.poses)], r.sitting)
             front, rear = self._network(intermediate)
             poses[:, self.front], poses[:, self.rear] = front, rear
+            poses = self.planter.plant(self._grounded(_orthonormal(poses)), r.planted, r.root_xy, r.heading)
         return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names)
 
 
@@ -125,13 +140,16 @@ class Mapper:
         if any(len(p) != self.window for p, _ in windows):
             raise MotionValueError(f"online windows must have {self.window} frames")
         rs = self.retargeter.retarget_many(windows, float(self.fps))
-        poses = np.stack([r.poses for r in rs])
+        last = np.stack([r.poses[-1] for r in rs])
         if self.model is not None:
             with torch.no_grad():
-                batch = torch.as_tensor(poses[:, :, self.front], dtype=torch.float32)
-                front, rear = (x.numpy().astype(np.float64) for x in self.model.map_front(batch))
-            poses[:, :, self.front], poses[:, :, self.rear] = front, rear
-        return [(_orthonormal(p[-1:])[0], float(r.sitting[-1])) for p, r in zip(poses, rs)]
+                batch = torch.as_tensor(np.stack([r.poses[:, self.front] for r in rs]), dtype=torch.float32)
+                front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(batch))
+            last[:, self.front], last[:, self.rear] = front, rear
+            last = self._grounded(_orthonormal(last))
+            pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
+            last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
+        return [(p, float(r.sitting[-1])) for p, r in zip(_orthonormal(last), rs)]
 
 
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
@@ -154,8 +172,8 @@ class OnlineMapper:
     def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0,
                  scheduler: "OnlineScheduler | None" = None) -> None:  # fmt: skip
         self.mapper, self.rate_hz, self.half_life_s = mapper, rate_hz, half_life_s
-        self.samples: deque = deque()
         self.history_s = history_s + 0.5
+        self._times, self._positions, self._quats = np.zeros(0), np.zeros((0, len(TRACKERS), 3)), np.zeros((0, len(TRACKERS), 4))
         self._lock = threading.Lock()
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
@@ -175,20 +193,19 @@ class OnlineMapper:
             k = int(np.argwhere(~(np.isfinite(positions).all(-1) & np.isfinite(rotations).all((-1, -2))))[0][0])
             raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN): all six are needed")
         with self._lock:
-            if self.samples and t <= self.samples[-1][0]:
-                raise MotionValueError(f"frame time {t} is not after the previous one ({self.samples[-1][0]})")
-            self.samples.append((float(t), positions, matrix_to_quat(rotations)))  # quaternions once, not at every window
-            while self.samples and self.samples[-1][0] - self.samples[0][0] > self.history_s:
-                self.samples.popleft()
+            if len(self._times) and t <= self._times[-1]:
+                raise MotionValueError(f"frame time {t} is not after the previous one ({self._times[-1]})")
+            keep = self._times > t - self.history_s  # the last history_s seconds, and this frame
+            self._times = np.append(self._times[keep], float(t))
+            self._positions = np.concatenate([self._positions[keep], positions[None]])
+            self._quats = np.concatenate([self._quats[keep], matrix_to_quat(rotations)[None]])  # quaternions once, not at every window
 
     def window(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The last 60 frames at 20 fps ending at the newest sample (first frame repeated to fill), or None."""
         with self._lock:
-            if not self.samples:
+            if not len(self._times):
                 return None
-            times = np.array([s[0] for s in self.samples])
-            pos = np.stack([s[1] for s in self.samples])
-            quat = np.stack([s[2] for s in self.samples])
+            times, pos, quat = self._times, self._positions, self._quats  # replaced, never written in place, by push
         fps, n = self.mapper.fps, self.mapper.window
         grid = np.maximum(times[-1] - np.arange(n)[::-1] / fps, times[0])
         i = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 1)

@@ -136,5 +136,19 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
         rear = self.rear_decoder(z).transpose(1, 2) * self.rear_std + self.rear_mean
         return front, rear
 
+    def map_last_frame(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The last frame of ``map_front`` (B, 48) and (B, 69), exactly, for a fraction of the decoders' work.
+
+        With padding p = kernel // 2, a decoder's last output frame reads only its last p + 1 latent
+        frames, and cropping there changes nothing it reads: the last conv reads full-rate frames
+        T - 1 - p .. T - 1, the middle one half-rate frames from 2M - p - 1 (M latent frames), the first
+        one latent frames from M - p - 1, and the crop's own left edge (zero padding, the clamped
+        upsampling) reaches no further than local frame p at either rate (tested against ``map_front``)."""
+        z = self.intermediate.encode((intermediate - self.i_mean) / self.i_std)
+        z = z[..., -(self.config["kernel"] // 2 + 1) :]
+        front = self.dog.decoder(z)[..., -1] * self.q_std + self.q_mean
+        rear = self.rear_decoder(z)[..., -1] * self.rear_std + self.rear_mean
+        return front, rear
+
     def forward(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.map_front(intermediate)

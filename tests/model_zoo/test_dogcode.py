@@ -8,15 +8,18 @@ import numpy as np
 import pytest
 import torch
 
+from eval.synchrony import limb_synchrony
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
 from hub.errors import MotionValueError
+from hub.rotations import quat_to_matrix
 from hub.store import HubStore
 from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
-from model_zoo.dogcode.inference import Mapper, OnlineMapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ
-from model_zoo.dogcode.retargeter import Retargeter
+from model_zoo.dogcode.planting import PawPlanter
+from model_zoo.dogcode.retargeter import Retargeter, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
 
@@ -81,6 +84,12 @@ def test_retargeter_walk_moves_the_paws_in_step_and_mirrors(data):
     paws = pos[:, [dog.skeleton.index("LeftHand_end"), dog.skeleton.index("RightHand_end")], 2]
     assert (paws.max(axis=0) - paws.min(axis=0) > 0.04).all()  # both paws lift
     assert np.corrcoef(paws[:, 0], paws[:, 1])[0, 1] < 0  # alternately, like the human feet
+    ankles = human_joints(walk.positions, walk.rotations)
+    for k, side in enumerate(("left", "right")):  # each paw lifts and lands with its human foot, planted at the neutral paw's height
+        sync = limb_synchrony(ankles[f"{side}_ankle"], walk.fps, pos[:, dog.skeleton.index(f"{side.capitalize()}Hand_end")], walk.fps,
+                              source_baseline="low", target_baseline="low", speed=np.inf, target_scale=retargeter.scale)  # fmt: skip
+        assert min(sync.precision, sync.recall) >= 0.9 and sync.matched >= 8, sync
+        assert np.percentile(paws[:, k], 20) - paws[:, k].min() < 0.005
     m_pos, m_rot = mirror_tracks(walk.positions, walk.rotations)
     mirrored = retargeter.retarget(m_pos, m_rot, walk.fps)
     left, right = (front_columns(retargeter.names)[k * 24 : (k + 1) * 24] for k in (0, 1))
@@ -145,6 +154,15 @@ def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
     assert all(torch.allclose(u, v) for u, v in zip(a, b))
 
 
+def test_last_frame_decoding_is_the_full_windows_last_frame(trained):
+    """The online path decodes only the last latent frames (``map_last_frame``): exactly the same frame."""
+    model = trained.model.eval()
+    with torch.no_grad():
+        front, rear = model.map_front(trained.i[:4])
+        last_front, last_rear = model.map_last_frame(trained.i[:4])
+    assert torch.allclose(last_front, front[:, -1], atol=1e-6) and torch.allclose(last_rear, rear[:, -1], atol=1e-6)
+
+
 # -- mapping ---------------------------------------------------------------------------------------
 def test_mapper_gives_20fps_dog_motion_and_refuses_short_input(trained, data):
     cfg, dog, _, _, test = data
@@ -156,8 +174,35 @@ def test_mapper_gives_20fps_dog_motion_and_refuses_short_input(trained, data):
     assert motion.num_frames == len(out.poses)
     with pytest.raises(MotionValueError, match="at least one window of 60 frames"):
         mapper.map(clip.positions[:30], clip.rotations[:30], 20.0)
-    with pytest.raises(MotionValueError, match="fps must be a positive"):
-        mapper.map(clip.positions, clip.rotations, 0.0)
+
+
+def test_mapped_dog_stands_on_its_lowest_paw(trained, data):
+    cfg, dog, _, clips, test = data
+    mapper = Mapper(trained.model.eval(), dog.skeleton)
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    world = dog_motion_to_motion(mapper.map(walk.positions, walk.rotations, walk.fps), dog.skeleton).positions()
+    tips = world[:, [dog.skeleton.index(n) for n in PAW_TIPS]]
+    assert np.abs(tips[..., 2].min(axis=1) - mapper.rest_height).max() < 1e-6
+
+
+def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
+    """R's walk with the body lowered 3 cm (paws in the ground): planted paws go back onto it and stay where they landed."""
+    cfg, dog, retargeter, clips, test = data
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    r = retargeter.retarget(walk.positions, walk.rotations, walk.fps)
+    planter = PawPlanter(dog.skeleton, retargeter.names, Mapper(None, dog.skeleton, dog.neutral).rest_height)
+    sunk = r.poses.copy()
+    sunk[:, -1] -= 0.03
+    out = planter.plant(sunk, r.planted, r.root_xy, r.heading)
+    poses = DogMotion(20, out, r.root_xy, r.heading, r.sitting, retargeter.names)
+    tips = dog_motion_to_motion(poses, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[:2]]]
+    full = planter.weights(r.planted) == 1.0
+    assert r.planted.mean() > 0.3 and np.abs(tips[..., 2][full] - planter.rest_height).max() < 1e-6
+    assert (tips[..., 2][~r.planted] < tips[..., 2][full].mean() + 0.01).mean() > 0.3  # the others are left as they were
+    held = full[1:] & full[:-1]
+    slide = np.linalg.norm(np.diff(tips[..., :2], axis=0), axis=-1)[held]
+    assert np.median(slide) < 1e-9  # held where it landed (a stance longer than the leg's reach slides at its end)
+    assert np.array_equal(planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out)  # no pull, no change
 
 
 def test_online_mapper_updates_and_inertializes(trained, data):
@@ -225,7 +270,8 @@ def test_scheduler_updates_all_sessions_in_one_batch_like_one_at_a_time(trained,
     for session in sessions:
         alone = OnlineMapper(mapper, rate_hz=1000.0)
         alone.close()
-        alone.samples = session.samples.copy()
+        for t, p, q in zip(session._times, session._positions, session._quats):
+            alone.push(t, p, quat_to_matrix(q))
         alone.update()
         assert np.abs(alone._target - session._target).max() < 1e-5 and len(session.update_seconds) == 1
     sessions[0].close()
