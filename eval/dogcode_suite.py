@@ -11,8 +11,10 @@ GMM of 5-frame windows of 60 fps dog mocap.
 
 Synchrony: step events (lift-off, touch-down) of each human ankle against the dog front paw it
 drives (the human's left foot -> the dog's left front paw), on the standing frames, matched within
-100 ms, pooled over the clips. Choice: a limb is down while within 5 cm of its low baseline,
-whatever its speed (height alone: the mapped paws may slide, which the skating figure reports).
+100 ms, pooled over the clips, for Ours and for R alone (IK). Choice: a human foot is down while
+within 5 cm of its low baseline, a paw within 5 cm x R's dog/human leg ratio (the same lift for
+the dog's size), whatever their speed (height alone: the mapped paws may slide, which the skating
+figure reports).
 Foot skating: of Ours' four paws, beside the dog mocap's own.
 """
 
@@ -97,33 +99,23 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
 
     # Synchrony of the human feet with the dog's front paws (standing frames), and foot skating.
     paws = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
-    sync, worlds = {}, [_world(skeleton, d) for d in mapped["Ours"]]
-    for side, paw in (("left", paws[0]), ("right", paws[1])):
-        events = []
-        for clip, dog, world in zip(clips, mapped["Ours"], worlds):
-            standing = dog.sitting < 0.5
-            if standing.sum() < cfg.fps:
-                continue
-            ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"][standing]
-            events.append(limb_synchrony(ankle, cfg.fps, world[standing, paw], cfg.fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
-                                         speed=np.inf))  # fmt: skip
-        matched, human_n, dog_n = (sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events"))
-        lags = [e.median_lag_s for e in events if e.matched]
-        sync[side] = {"precision": matched / dog_n if dog_n else float("nan"), "recall": matched / human_n if human_n else float("nan"),
-                      "median_lag_s": float(np.median(lags)) if lags else float("nan"), "matched": int(matched), "human_events": int(human_n),
-                      "dog_events": int(dog_n)}  # fmt: skip
-    results["synchrony_ours"] = sync
-    skate_ours = foot_skating(np.concatenate([w[:, paws] for w in worlds]), cfg.fps)
+    worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours")}
+    scale = mappers["IK"].retargeter.scale
+    sync = {m: {side: _synchrony(clips, mapped[m], worlds[m], side, paw, cfg.fps, scale) for side, paw in (("left", paws[0]), ("right", paws[1]))}
+            for m in worlds}  # fmt: skip
+    results["synchrony_ours"], results["synchrony_ik"] = sync["Ours"], sync["IK"]
+    skate_ours = foot_skating(np.concatenate([w[:, paws] for w in worlds["Ours"]]), cfg.fps)
     dog_frames = read_frames(dog_root)
     dog_world = episode_world_positions("dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints)
     skate_mocap = foot_skating(dog_world[:, paws], 60)
     results["foot_skating"] = {"ours": skate_ours, "dog_mocap_episode_0": skate_mocap}
-    for side, s in sync.items():
-        rows.append((f"synchrony {side} foot -> front paw (Ours): precision / recall", f"{s['precision']:.2f} / {s['recall']:.2f}", "within 100 ms"))
+    for method, key in (("Ours", "synchrony_ours"), ("IK", "synchrony_ik")):
+        for side, s in results[key].items():
+            rows.append((f"synchrony {side} foot -> front paw ({method}): precision / recall", f"{s['precision']:.2f} / {s['recall']:.2f}", "within 100 ms"))
     rows += [("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"), ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames")]
     checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
     checks.update({f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"] for row in ROWS})
-    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync.values())
+    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values())
 
     first = clips[0]
     human_world = fk_from_pose(_canonical(), first.body)
@@ -134,6 +126,22 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     series = {f"metrics/{row}/{m}": gmms[row].score_motion(mapped[m][0].poses, names) for row in ("half_pose", "full_pose") for m in METHODS}
     series["metrics/sitting"] = mapped["Ours"][0].sitting
     return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks)
+
+
+def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: float, scale: float) -> dict:
+    """Step events of the human's ``side`` ankle against the dog paw ``paw``, standing frames, pooled over the clips."""
+    events = []
+    for clip, dog, world in zip(clips, dogs, worlds):
+        standing = dog.sitting < 0.5
+        if standing.sum() < fps:
+            continue
+        ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"][standing]
+        events.append(limb_synchrony(ankle, fps, world[standing, paw], fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
+                                     speed=np.inf, target_scale=scale))  # fmt: skip
+    matched, human_n, dog_n = (sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events"))
+    lags = [e.median_lag_s for e in events if e.matched]
+    return {"precision": matched / dog_n if dog_n else float("nan"), "recall": matched / human_n if human_n else float("nan"),
+            "median_lag_s": float(np.median(lags)) if lags else float("nan"), "matched": int(matched), "human_events": int(human_n), "dog_events": int(dog_n)}  # fmt: skip
 
 
 def _canonical():

@@ -81,10 +81,15 @@ def _match(source: np.ndarray, target: np.ndarray, tolerance: float) -> np.ndarr
 
 
 def limb_synchrony(source: np.ndarray, source_fps: float, target: np.ndarray, target_fps: float, *, tolerance_s: float = 0.1,
-                   source_baseline: str = "ground", target_baseline: str = "ground", **thresholds) -> Synchrony:  # fmt: skip
-    """Precision, recall and median lag of the target limb's step events against the source limb's."""
+                   source_baseline: str = "ground", target_baseline: str = "ground", target_scale: float = 1.0,
+                   **thresholds) -> Synchrony:  # fmt: skip
+    """Precision, recall and median lag of the target limb's step events against the source limb's.
+
+    ``target_scale``: the target limb's length over the source's; the target's height threshold is
+    the source's times it (a dog's paw lifted 2.4 cm is what a human foot lifted 5 cm is, scale 0.48)."""
     s = step_events(source, source_fps, baseline=source_baseline, **thresholds)
-    t = step_events(target, target_fps, baseline=target_baseline, **thresholds)
+    height = thresholds.pop("height", 0.05) * target_scale
+    t = step_events(target, target_fps, baseline=target_baseline, height=height, **thresholds)
     lags = np.concatenate([_match(s[k], t[k], tolerance_s) for k in ("lift_off", "touch_down")])
     n_s = sum(len(v) for v in s.values())
     n_t = sum(len(v) for v in t.values())
