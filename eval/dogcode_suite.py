@@ -10,8 +10,9 @@ dog data was slowed down x 3 for training), so windows of 5 mapped frames are sc
 GMM of 5-frame windows of 60 fps dog mocap.
 
 Synchrony: step events (lift-off, touch-down) of each human ankle against the dog front paw it
-drives (the human's left foot -> the dog's left front paw), on the standing frames, matched within
-100 ms, pooled over the clips, for Ours and for R alone (IK). Choice: a human foot is down while
+drives (the human's left foot -> the dog's left front paw), on each stretch of at least 1 s in which
+the legs alone drive the paws (R's arm weight 0), matched within 100 ms, pooled over the clips, for
+Ours and for R alone (IK). Choice: a human foot is down while
 within 5 cm of its low baseline, a paw within 5 cm x R's dog/human leg ratio (the same lift for
 the dog's size), whatever their speed (height alone: the mapped paws may slide, which the skating
 figure reports).
@@ -129,19 +130,25 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
 
 
 def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: float, scale: float) -> dict:
-    """Step events of the human's ``side`` ankle against the dog paw ``paw``, standing frames, pooled over the clips."""
+    """Step events of the human's ``side`` ankle against the dog paw ``paw`` over each stretch of at least 1 s where the
+    legs alone drive the paws (events of one stretch are never joined to the next), pooled over the clips."""
     events = []
     for clip, dog, world in zip(clips, dogs, worlds):
-        standing = dog.sitting < 0.5
-        if standing.sum() < fps:
-            continue
-        ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"][standing]
-        events.append(limb_synchrony(ankle, fps, world[standing, paw], fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
-                                     speed=np.inf, target_scale=scale))  # fmt: skip
+        ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"]
+        for a, b in _runs(dog.sitting == 0.0):
+            if b - a >= fps:
+                events.append(limb_synchrony(ankle[a:b], fps, world[a:b, paw], fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
+                                             speed=np.inf, target_scale=scale))  # fmt: skip
     matched, human_n, dog_n = (sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events"))
     lags = [e.median_lag_s for e in events if e.matched]
     return {"precision": matched / dog_n if dog_n else float("nan"), "recall": matched / human_n if human_n else float("nan"),
             "median_lag_s": float(np.median(lags)) if lags else float("nan"), "matched": int(matched), "human_events": int(human_n), "dog_events": int(dog_n)}  # fmt: skip
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) of each run of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    return list(zip(edges[::2], edges[1::2]))
 
 
 def _canonical():

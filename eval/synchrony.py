@@ -70,7 +70,9 @@ class Synchrony:
 
 
 def _match(source: np.ndarray, target: np.ndarray, tolerance: float) -> np.ndarray:
-    """Lags (target - source) of the one-to-one matches within ``tolerance``."""
+    """Lags (target - source) of the one-to-one matches within ``tolerance`` (inclusive: event times are whole frames,
+    and 2 frames at 20 fps, 3.15 - 3.05 in floating point, are within 100 ms)."""
+    tolerance = tolerance + 1e-9
     if len(source) == 0 or len(target) == 0:
         return np.zeros(0)
     cost = np.abs(target[None, :] - source[:, None])

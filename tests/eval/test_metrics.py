@@ -133,3 +133,11 @@ def test_synchrony_target_scale_compares_lifts_of_the_same_size():
     assert (scaled.precision, scaled.recall, scaled.median_lag_s) == (1.0, 1.0, 0.0)
     unscaled = limb_synchrony(human, 60, dog, 60, speed=np.inf, tolerance_s=0.02)
     assert unscaled.matched == 0  # the same 5 cm is crossed 2 frames later (and earlier) in the smaller lift
+
+
+def test_synchrony_tolerance_is_inclusive_of_whole_frames():
+    paw = _stepping(20, 1.0, 0.0)
+    two_frames_late = _stepping(20, 1.0, 0.1)  # 2 frames at 20 fps: 100 ms, which 3.15 - 3.05 misses in floating point
+    sync = limb_synchrony(paw, 20, two_frames_late, 20, tolerance_s=0.1)
+    assert sync.recall == 1.0 and sync.median_lag_s == pytest.approx(0.1)
+    assert limb_synchrony(paw, 20, _stepping(20, 1.0, 0.15), 20, tolerance_s=0.1).matched == 0
