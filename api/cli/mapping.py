@@ -73,6 +73,6 @@ def run_map(args: argparse.Namespace) -> int:
         with atomic_path(args.out) as tmp:
             tmp.write_text(json.dumps({"fps": dog.fps, "names": dog.names, "poses": dog.poses.round(6).tolist(),
                                        "root": [[float(x), float(y), float(h)] for (x, y), h in zip(dog.root_xy, dog.heading)],
-                                       "sitting": dog.sitting.round(4).tolist()}))  # fmt: skip
+                                       "sitting": dog.sitting.round(4).tolist(), "planted": dog.planted.tolist()}))  # fmt: skip
     print(f"mapped {args.file.name}: {len(positions)} frames at {fps:g} fps -> {len(dog.poses)} dog frames at {dog.fps} fps -> {args.out}")
     return 0

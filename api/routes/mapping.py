@@ -32,6 +32,7 @@ class DogMotionResponse(BaseModel):
     joint_positions: list[list[list[float]]] = Field(description="world positions of the 27 dog points per frame (m, Z up)")
     root: list[list[float]] = Field(description="per frame: root x, y (m, world) and heading (rad)")
     sitting: list[float] = Field(description="limb-control state per frame: 0 the human's legs drive the front paws, 1 the arms (blended)")
+    planted: list[list[bool]] = Field(description="per frame, left and right front paw: on the ground because its human foot is")
     model: str
     revision: str | None
 
@@ -75,7 +76,7 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
     world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
     payload = {"fps": dog.fps, "names": dog.names, "poses": dog.poses.round(6).tolist(), "joint_positions": world.round(5).tolist(),
                "root": np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(), "sitting": dog.sitting.round(4).tolist(),
-               "model": mapping.repo_id, "revision": mapping.revision}  # fmt: skip
+               "planted": dog.planted.tolist(), "model": mapping.repo_id, "revision": mapping.revision}  # fmt: skip
     return DogMotionResponse.model_construct(**payload)
 
 

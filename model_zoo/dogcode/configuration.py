@@ -41,9 +41,10 @@ class DogCodeConfig:
     batch_size: int = 64
     steps: int = 100_000  # generator + discriminator steps of the joint autoencoders (alternating)
     rear_steps: int = 40_000
-    # Equal weights for rotations, FK and end effectors (FK and end-effector MSEs are in m^2); weighting those up
-    # (10, 20) tied the paws to R but left E^I's codes off the dog's, and D^Qrear decoded them into hips 1.2 m high.
-    weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 1.0, "ee": 1.0, "lc": 0.1, "adv": 0.1})
+    # The FK and end-effector MSEs are in m^2 (paw errors of centimetres: 1e-3), the rotations' normalised (about 0.3):
+    # with equal weights the mapped paws did not follow R's at all (height correlation 0.03 on a walk); ee 100 ties
+    # them to R's with the GMM scores of before, ee 200 broke D^Qrear (model_zoo/dogcode/README.md).
+    weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 10.0, "ee": 100.0, "lc": 0.1, "adv": 0.1})
     seed: int = 0
     dog_tasks: tuple[str, ...] = DOG_TASKS
     test_clips: tuple[str, ...] = ("cmu_subject14/14_30", "bandai_namco/dataset-2/dataset-2_walk_normal_001",

@@ -52,6 +52,7 @@ class DogMotion:
     heading: np.ndarray  # (T,) rad
     sitting: np.ndarray  # (T,) 0 = legs drive the front paws, 1 = arms (blended)
     names: list[str]
+    planted: np.ndarray  # (T, 2) bool: the left / right front paw is down because its human foot is
 
 
 def load_model(path: str | Path) -> DogCode:
@@ -131,7 +132,7 @@ class Mapper:
             front, rear = self._network(intermediate)
             poses[:, self.front], poses[:, self.rear] = front, rear
             poses = self.planter.plant(self._grounded(_orthonormal(poses)), r.planted, r.root_xy, r.heading)
-        return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names)
+        return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names, r.planted)
 
 
     def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, float]]:

@@ -5,18 +5,19 @@ on the ground, so a paw that should stand hovers, sinks or slides. Where R says 
 (its human foot is on the floor, ``Retargeted.planted``), the paw's tip is moved onto the ground
 (the neutral pose's tip height) and, offline, held where it touched down for the whole plant; two-
 bone IK of the upper arm and forearm carries it there, the elbow bending as the network bent it
-and the paw keeping its world orientation. The pull ramps up over the plant's first
-``blend_frames`` frames and down over its last ones. Online (a single frame at a time, without the
-world trajectory) the tip is put on the ground where the network placed it horizontally.
+and the paw keeping its world orientation. The pull fades in over the ``blend_frames`` frames
+before a plant and out over those after it, so the paw is down exactly while its foot is. Online
+(a single frame at a time, without the world trajectory) the tip is put on the ground where the
+network placed it horizontally.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
 
 from hub.datasets.validate import pose_fk
 from hub.geometry import reachable_at_height, swing, two_bone
+from hub.root_frame import yaw_matrix
 from hub.rotations import matrix_to_rot6d
 from hub.skeleton import Skeleton
 
@@ -34,9 +35,10 @@ class PawPlanter:
         self.columns = [[names.index(f"{j}.rot6d.{k}") for j in leg[:3] for k in range(6)] for leg in FRONT_LEGS]
 
     def weights(self, planted: np.ndarray) -> np.ndarray:
-        """(T, 2) pull towards the plant: 1 inside, ramping at a plant's ends, 0 outside."""
-        planted = planted.astype(np.float64)
-        return planted * uniform_filter1d(planted, 2 * self.blend_frames + 1, axis=0, mode="nearest")
+        """(T, 2) pull towards the ground: 1 through a plant, fading over ``blend_frames`` frames before and after it
+        (outside it, so that the paw is down for exactly the frames its human foot is)."""
+        distance = _nearest(planted)[1]
+        return np.clip(1.0 - distance / (self.blend_frames + 1), 0.0, 1.0)
 
     def plant(self, poses: np.ndarray, planted: np.ndarray, root_xy: np.ndarray | None = None, heading: np.ndarray | None = None) -> np.ndarray:
         """Poses (T, 129, root-centric) with the planted paws on the ground; with the root trajectory (offline) each
@@ -76,19 +78,31 @@ class PawPlanter:
         return out
 
 
+def _nearest(planted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 2) the nearest planted frame of each paw, and how many frames away it is (inf when never planted)."""
+    index, distance = np.zeros(planted.shape, dtype=int), np.full(planted.shape, np.inf)
+    frames = np.arange(len(planted))
+    for side in range(planted.shape[1]):
+        down = np.flatnonzero(planted[:, side])
+        if not len(down):
+            continue
+        k = np.clip(np.searchsorted(down, frames), 1, max(len(down) - 1, 1))
+        before, after = down[k - 1], down[np.minimum(k, len(down) - 1)]
+        index[:, side] = np.where(np.abs(frames - before) <= np.abs(after - frames), before, after)
+        distance[:, side] = np.abs(frames - index[:, side])
+    return index, distance
+
+
 def _held(tips: np.ndarray, planted: np.ndarray, root_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
-    """(T, 2, 2) root-frame horizontal positions of each paw's touch-down point through its plant (the tip elsewhere)."""
-    c, s = np.cos(heading), np.sin(heading)
-    world = np.stack([c[:, None] * tips[..., 0] - s[:, None] * tips[..., 1], s[:, None] * tips[..., 0] + c[:, None] * tips[..., 1]], axis=-1)
-    world += root_xy[:, None]
-    held = world.copy()
+    """(T, 2, 2) root-frame horizontal positions of each paw's touch-down point through its plant and the fades
+    around it (the nearest plant's), the tip itself elsewhere."""
+    yaw = yaw_matrix(heading)[:, None, :2, :2]
+    world = (yaw @ tips[..., :2, None])[..., 0] + root_xy[:, None]
+    landed = world.copy()
     for side in range(tips.shape[1]):
-        start = None
-        for t in range(len(tips)):
-            if planted[t, side]:
-                start = t if start is None else start
-                held[t, side] = world[start, side]
-            else:
-                start = None
-    rel = held - root_xy[:, None]
-    return np.stack([c[:, None] * rel[..., 0] + s[:, None] * rel[..., 1], -s[:, None] * rel[..., 0] + c[:, None] * rel[..., 1]], axis=-1)
+        for t in range(1, len(tips)):
+            if planted[t, side] and planted[t - 1, side]:
+                landed[t, side] = landed[t - 1, side]
+    index, distance = _nearest(planted)
+    held = np.where(np.isfinite(distance)[..., None], landed[index, np.arange(tips.shape[1])], world)
+    return (np.swapaxes(yaw, -1, -2) @ (held - root_xy[:, None])[..., None])[..., 0]

@@ -10,7 +10,9 @@ R works from what a VR system reports: headset, two controllers, pelvis, two fee
   heading. Everything is expressed in the human's root frame (ground projection of the hips,
   heading of the pelvis tracker).
 - **Limb vector -> paw target**: in the standing state a front paw (the dog's ``*Hand`` joint)
-  goes to its neutral position plus ``scale`` x (ankle - hip - a standing foot's) horizontally, and
+  goes to the point below the upper arm joint plus ``scale`` x (ankle - hip - a standing foot's)
+  horizontally (the middle of the leg's reach: centred on the neutral paw, 9 cm behind it, the back
+  of a human stance was out of reach and the planted paw slid), and
   to its neutral height plus ``scale`` x the ankle's height above the human's floor (the lowest
   either ankle has been so far in the sequence): a foot on the ground puts the paw on the ground
   whatever the pelvis does (measured from the hip, the pelvis' bob in mid-stance lifted the paw
@@ -67,7 +69,7 @@ class RetargeterConfig:
     standing_foot: tuple[float, float] = (0.0, 0.0)  # ankle - hip of a standing human, horizontal, root frame
     resting_arm: tuple[float, float, float] = (0.20, 0.0, -0.42)  # wrist - shoulder with the hands on the thighs, seated
     head_limit_deg: float = 60.0
-    plant_clearance_m: float = 0.03  # a human foot this close to the floor is planted, and so is the paw it drives
+    plant_clearance_m: float = 0.05  # a human foot this close to the floor is down (the contact height of hub.contacts); a hand this little raised rests
     smoothing_s: float = 0.1  # the root frame's smoothing, as hub.root_frame
 
 
@@ -80,7 +82,7 @@ class Retargeted:
     state: np.ndarray  # (T,) 0 standing, 1 sitting (before the blend)
     root_xy: np.ndarray  # (T, 2) the dog's root on the ground (the human's, scaled), world
     heading: np.ndarray  # (T,) radians
-    planted: np.ndarray  # (T, 2) bool, left and right: legs drive the paw and the human foot is down (clearance < plant_clearance_m)
+    planted: np.ndarray  # (T, 2) bool, left and right front paw: R puts it on the ground (its foot down or, seated, its hand at rest)
 
 
 def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np.ndarray:
@@ -201,12 +203,12 @@ class Retargeter:
         terms = [self._sequence_terms(p, r, fps) for p, r in sequences]
         stacked = {k: np.concatenate([t[k] for t in terms]) for k in ("to_root", "weight", "headset", "floor")}
         stacked.update({k: np.concatenate([t["joints"][k] for t in terms]) for k in terms[0]["joints"]})
-        poses = self._poses(stacked)
+        poses, planted = self._poses(stacked)
         out, start = [], 0
         for t in terms:
             n = len(t["weight"])
             out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale,
-                                  heading=t["heading"], planted=t["planted"]))  # fmt: skip
+                                  heading=t["heading"], planted=planted[start : start + n]))  # fmt: skip
             start += n
         return out
 
@@ -227,13 +229,13 @@ class Retargeter:
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
         state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
         floor = np.minimum.accumulate(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]))
-        down = np.stack([joints[f"{side}_ankle"][:, 2] - floor < self.config.plant_clearance_m for side in ("left", "right")], axis=1)
         return {"joints": joints, "heading": heading, "origin": origin, "state": state, "weight": weight, "floor": floor,
-                "planted": down & (weight[:, None] == 0.0),
                 "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
 
-    def _poses(self, frames: dict) -> np.ndarray:
-        """(N, 129) dog poses, frame by frame, from the per-frame terms of ``_sequence_terms`` (any frames)."""
+    def _poses(self, frames: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(N, 129) dog poses and (N, 2) planted front paws, frame by frame, from the per-frame terms of
+        ``_sequence_terms`` (any frames). A paw is planted when its blended target is within the scaled
+        ``plant_clearance_m`` of the ground: standing, its foot is down; seated, its hand rests."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
 
         def local_frame(v: np.ndarray) -> np.ndarray:
@@ -241,14 +243,18 @@ class Retargeter:
 
         n_frames, n = len(weight), len(self.rotating)
         local = np.tile(self.local0, (n_frames, 1, 1, 1))
+        planted = []
         blending = (weight > 0.0) & (weight < 1.0)
         for side in ("left", "right"):
             hand0 = self.pos0[self.skeleton.index(FRONT_CHAINS[side][3])]
+            stance0 = np.array([*self.pos0[self.skeleton.index(FRONT_CHAINS[side][1]), :2], hand0[2]])  # the paw below the upper arm joint
             step = local_frame(frames[f"{side}_ankle"] - frames[f"{side}_hip"])
             step[:, :2] -= cfg.standing_foot
             step[:, 2] = frames[f"{side}_ankle"][:, 2] - frames["floor"]  # the foot's clearance
-            legs = hand0 + self.scale * step
+            legs = stance0 + self.scale * step
             arms = hand0 + self.scale_arm * (local_frame(frames[f"{side}_wrist"] - frames[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
+            lift = (1.0 - weight) * (legs[:, 2] - hand0[2]) / self.scale + weight * (arms[:, 2] - hand0[2]) / self.scale_arm  # the human's, m
+            planted.append(lift < cfg.plant_clearance_m)
             chain = np.empty((n_frames, 3, 3, 3))
             by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
             m_leg, m_arm = self._locals(side, self._chain(side, legs[by_legs], True)), self._locals(side, self._chain(side, arms[by_arms], False))
@@ -266,7 +272,7 @@ class Retargeter:
         i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
         local[:, i_head] = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
         rot6d = matrix_to_rot6d(local[:, self.rotating]).reshape(n_frames, 6 * n)
-        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1)
+        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1), np.stack(planted, axis=1)
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:

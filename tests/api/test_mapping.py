@@ -28,7 +28,7 @@ def test_map_human_to_quadruped_json(server, trackers):
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["fps"] == 20 and len(body["poses"]) == 80 and len(body["poses"][0]) == 129 == len(body["names"])
-    assert np.asarray(body["joint_positions"]).shape == (80, 27, 3) and len(body["sitting"]) == 80 and body["model"] == "motionhub/dogcode"
+    assert np.asarray(body["joint_positions"]).shape == (80, 27, 3) and len(body["sitting"]) == 80 and np.asarray(body["planted"]).shape == (80, 2) and body["model"] == "motionhub/dogcode"
 
 
 def test_map_human_to_quadruped_bvh(server):

@@ -194,14 +194,16 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
     sunk = r.poses.copy()
     sunk[:, -1] -= 0.03
     out = planter.plant(sunk, r.planted, r.root_xy, r.heading)
-    poses = DogMotion(20, out, r.root_xy, r.heading, r.sitting, retargeter.names)
+    poses = DogMotion(20, out, r.root_xy, r.heading, r.sitting, retargeter.names, r.planted)
     tips = dog_motion_to_motion(poses, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[:2]]]
     full = planter.weights(r.planted) == 1.0
     assert r.planted.mean() > 0.3 and np.abs(tips[..., 2][full] - planter.rest_height).max() < 1e-6
     assert (tips[..., 2][~r.planted] < tips[..., 2][full].mean() + 0.01).mean() > 0.3  # the others are left as they were
     held = full[1:] & full[:-1]
-    slide = np.linalg.norm(np.diff(tips[..., :2], axis=0), axis=-1)[held]
-    assert np.median(slide) < 1e-9  # held where it landed (a stance longer than the leg's reach slides at its end)
+    step = np.linalg.norm(np.diff(tips[..., :2], axis=0), axis=-1)
+    swinging = ~r.planted[1:] & ~r.planted[:-1]
+    assert np.percentile(step[held], 25) < 1e-9  # held where it landed,
+    assert np.median(step[held]) < 0.2 * np.median(step[swinging])  # but a stance longer than the leg's reach slides at its end
     assert np.array_equal(planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out)  # no pull, no change
 
 
