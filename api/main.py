@@ -9,6 +9,7 @@ reason, and bodies above ``max_body_bytes`` get 413 before they are read.
 
 from __future__ import annotations
 
+import gc
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
@@ -42,6 +43,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.index = RepoIndex(store).refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
         app.state.mapping = MappingService(store).load()
+        # What start-up loaded (torch, the models, the index: some 240k objects) is kept out of the cyclic garbage
+        # collector: a full collection over it took 60-200 ms here, a pause in whatever request or 20 Hz update it hit.
+        gc.freeze()
         app.state.ready = True
         yield
         app.state.mapping.close()
