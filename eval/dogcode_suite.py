@@ -12,10 +12,10 @@ GMM of 5-frame windows of 60 fps dog mocap.
 Synchrony: step events (lift-off, touch-down) of each human ankle against the dog front paw it
 drives (the human's left foot -> the dog's left front paw), on each stretch of at least 1 s in which
 the legs alone drive the paws (R's arm weight 0), matched within 100 ms, pooled over the clips, for
-Ours and for R alone (IK). Choice: a human foot is down while
-within 5 cm of its low baseline, a paw within 5 cm x R's dog/human leg ratio (the same lift for
-the dog's size), whatever their speed (height alone: the mapped paws may slide, which the skating
-figure reports).
+Ours, Ours without its planting stage (the networks only) and R alone (IK). Choice: a human foot is
+down while within 5 cm of its low baseline, a paw within 5 cm x R's dog/human leg ratio (the same
+lift for the dog's size), whatever their speed (height alone: the mapped paws may slide, which the
+skating figure reports).
 Foot skating: of Ours' four paws, beside the dog mocap's own.
 """
 
@@ -100,20 +100,23 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
 
     # Synchrony of the human feet with the dog's front paws (standing frames), and foot skating.
     paws = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
-    worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours")}
+    unplanted = Mapper(models["Ours"], skeleton, plant=False)
+    mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
+    worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours", "Ours, networks only")}
     scale = mappers["IK"].retargeter.scale
     sync = {m: {side: _synchrony(clips, mapped[m], worlds[m], side, paw, cfg.fps, scale) for side, paw in (("left", paws[0]), ("right", paws[1]))}
             for m in worlds}  # fmt: skip
-    results["synchrony_ours"], results["synchrony_ik"] = sync["Ours"], sync["IK"]
-    skate_ours = foot_skating(np.concatenate([w[:, paws] for w in worlds["Ours"]]), cfg.fps)
+    results["synchrony_ours"], results["synchrony_ik"], results["synchrony_ours_networks_only"] = sync["Ours"], sync["IK"], sync["Ours, networks only"]
+    skate_ours, skate_networks = (foot_skating(np.concatenate([w[:, paws] for w in worlds[m]]), cfg.fps) for m in ("Ours", "Ours, networks only"))
     dog_frames = read_frames(dog_root)
     dog_world = episode_world_positions("dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints)
     skate_mocap = foot_skating(dog_world[:, paws], 60)
-    results["foot_skating"] = {"ours": skate_ours, "dog_mocap_episode_0": skate_mocap}
-    for method, key in (("Ours", "synchrony_ours"), ("IK", "synchrony_ik")):
+    results["foot_skating"] = {"ours": skate_ours, "ours_networks_only": skate_networks, "dog_mocap_episode_0": skate_mocap}
+    for method, key in (("Ours", "synchrony_ours"), ("IK", "synchrony_ik"), ("Ours, networks only", "synchrony_ours_networks_only")):
         for side, s in results[key].items():
             rows.append((f"synchrony {side} foot -> front paw ({method}): precision / recall", f"{s['precision']:.2f} / {s['recall']:.2f}", "within 100 ms"))
-    rows += [("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"), ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames")]
+    rows += [("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"),
+             ("paw skating, Ours (networks only)", round(skate_networks, 4), "fraction of contact frames"), ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames")]
     checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
     checks.update({f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"] for row in ROWS})
     checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values())

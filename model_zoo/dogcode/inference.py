@@ -70,8 +70,8 @@ def _orthonormal(poses: np.ndarray) -> np.ndarray:
 class Mapper:
     """Human trackers -> dog motion with ``model`` (None: R alone, the IK baseline)."""
 
-    def __init__(self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None) -> None:
-        self.model = model
+    def __init__(self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None, *, plant: bool = True) -> None:
+        self.model, self.plant = model, plant  # plant: the front-paw planting stage after the networks (planting.py)
         neutral = model.neutral_pose.numpy().astype(np.float64) if model is not None else neutral
         self.retargeter = Retargeter(skeleton, neutral)
         self.names = self.retargeter.names
@@ -131,7 +131,9 @@ class Mapper:
                 intermediate = human_chains(body[: len(r.poses)], r.sitting)
             front, rear = self._network(intermediate)
             poses[:, self.front], poses[:, self.rear] = front, rear
-            poses = self.planter.plant(self._grounded(_orthonormal(poses)), r.planted, r.root_xy, r.heading)
+            poses = self._grounded(_orthonormal(poses))
+            if self.plant:
+                poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading)
         return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names, r.planted)
 
 
@@ -148,8 +150,9 @@ class Mapper:
                 front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(batch))
             last[:, self.front], last[:, self.rear] = front, rear
             last = self._grounded(_orthonormal(last))
-            pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
-            last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
+            if self.plant:
+                pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
+                last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
         return [(p, float(r.sitting[-1])) for p, r in zip(_orthonormal(last), rs)]
 
 

@@ -250,6 +250,9 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     assert all(np.isfinite(x) for v in table.values() for x in v.values())
     assert result.results["test_clips"] == ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "cmu_subject14/14_30"]
     assert set(result.results["checkpoints"]) >= {repo_id(v) for v in VARIANTS}
+    for key in ("synchrony_ours", "synchrony_ik", "synchrony_ours_networks_only"):
+        assert set(result.results[key]) == {"left", "right"}
+    assert result.results["synchrony_ik"]["left"]["precision"] >= 0.9  # R alone steps with the human on the real walk
     paths = write_report(result, tmp_path / "table1", command="motionhub eval run dogcode-table1")
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
