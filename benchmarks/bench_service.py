@@ -2,7 +2,9 @@
 
 The service runs as its own process (``motionhub serve``) over a temporary store holding the GMM
 fits of $MOTIONHUB_HOME (run ``motionhub eval run datasets`` first) and a 10 MB file; this script
-is the second process, keeping ``--concurrency`` requests in flight from one asyncio client.
+is the second process, keeping ``--concurrency`` requests in flight over as many keep-alive
+connections from one lean asyncio HTTP/1.1 client (raw requests built once; httpx took 1.4 ms of
+the 2 shared cores per request).
 
     python benchmarks/bench_service.py [--home ~/.cache/motionhub] [--concurrency 8] [--downloads 100] [--scores 400]
 
@@ -26,7 +28,6 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import httpx  # noqa: E402
 import numpy as np  # noqa: E402
 
 from api.readiness import wait_until_ready  # noqa: E402
@@ -38,30 +39,62 @@ def _percentile(values: list[float], q: float) -> float:
     return float(np.percentile(np.asarray(values) * 1000, q))
 
 
-def _load(url: str, requests: list[tuple[str, str, dict]], concurrency: int) -> tuple[float, list[float], int]:
-    """Send the requests with ``concurrency`` in flight (one asyncio client: little client CPU); wall time, latencies, bytes."""
+def _request_bytes(method: str, path: str, host: str, body: bytes = b"", content_type: str | None = None) -> bytes:
+    head = [f"{method} {path} HTTP/1.1", f"Host: {host}", f"Content-Length: {len(body)}"] + ([f"Content-Type: {content_type}"] if content_type else [])
+    return ("\r\n".join(head) + "\r\n\r\n").encode() + body
+
+
+async def _response(reader) -> tuple[int, int, bool]:
+    """Read one HTTP/1.1 response: (status, body bytes, whether the server closes the connection); Content-Length or chunked."""
+    head = (await reader.readuntil(b"\r\n\r\n")).decode("latin-1").split("\r\n")
+    status = int(head[0].split()[1])
+    headers = {k.strip().lower(): v.strip() for k, _, v in (line.partition(":") for line in head[1:] if line)}
+    if headers.get("transfer-encoding") == "chunked":
+        size = 0
+        while (n := int((await reader.readuntil(b"\r\n")).strip(), 16)) > 0:
+            size += len(await reader.readexactly(n + 2)) - 2
+        await reader.readuntil(b"\r\n")
+        return status, size, headers.get("connection") == "close"
+    return status, len(await reader.readexactly(int(headers.get("content-length", 0)))), headers.get("connection") == "close"
+
+
+def _load(url: str, requests: list[bytes], concurrency: int) -> tuple[float, list[float], int]:
+    """Send the raw requests over ``concurrency`` keep-alive connections (a lean asyncio HTTP/1.1 client: the CPU of
+    the 2 shared cores goes to the server, not to the client); wall time, latencies, body bytes received."""
     import asyncio
+
+    host, port = url.removeprefix("http://").split(":")
 
     async def run() -> tuple[float, list[float], int]:
         latencies: list[float] = []
         received = 0
         queue = list(range(len(requests)))
-        limits = httpx.Limits(max_connections=concurrency, max_keepalive_connections=concurrency)
-        async with httpx.AsyncClient(base_url=url, timeout=60, limits=limits) as client:
 
-            async def worker() -> None:
-                nonlocal received
+        async def worker() -> None:
+            nonlocal received
+            writer = None
+            try:
                 while queue:
-                    method, path, kwargs = requests[queue.pop()]
+                    request = requests[queue.pop()]
                     t = time.perf_counter()
-                    r = await client.request(method, path, **kwargs)
-                    r.raise_for_status()
+                    if writer is None:  # (re)connect: at the start, and after a response that closed the connection
+                        reader, writer = await asyncio.open_connection(host, int(port), limit=1 << 20)
+                    writer.write(request)
+                    status, size, closed = await _response(reader)
+                    if status != 200:
+                        raise RuntimeError(f"HTTP {status} from the service")
                     latencies.append(time.perf_counter() - t)
-                    received += len(r.content)
+                    received += size
+                    if closed:
+                        writer.close()
+                        writer = None
+            finally:
+                if writer is not None:
+                    writer.close()
 
-            start = time.perf_counter()
-            await asyncio.gather(*(worker() for _ in range(concurrency)))
-            return time.perf_counter() - start, latencies, received
+        start = time.perf_counter()
+        await asyncio.gather(*(worker() for _ in range(concurrency)))
+        return time.perf_counter() - start, latencies, received
 
     return asyncio.run(run())
 
@@ -105,13 +138,14 @@ def main() -> None:
             walk = demo_dog("walk", seconds=10.0)
             poses = pose_vector(walk, to_root_centric(walk))[:600].tolist()
             assert len(pose_names(dog_skeleton())) == len(poses[0])
-            wall, lat, size = _load(url, [("GET", "/bench/blob/resolve/main/blob.bin", {})] * args.downloads, args.concurrency)
+            host = url.removeprefix("http://")
+            wall, lat, size = _load(url, [_request_bytes("GET", "/bench/blob/resolve/main/blob.bin", host)] * args.downloads, args.concurrency)
             print(f"resolve 10 MB x {args.downloads} at concurrency {args.concurrency}: {size / wall / 1e6:,.0f} MB/s, "
                   f"p50 {_percentile(lat, 50):.0f} ms, p99 {_percentile(lat, 99):.0f} ms   [goal > 200 MB/s]")  # fmt: skip
             body = json.dumps({"motion": {"fps": 60, "poses": poses}}).encode()  # encoded once: measure the server, not the client
-            post = {"content": body, "headers": {"content-type": "application/json"}}
-            _load(url, [("POST", "/v1/eval/score", post)] * 16, args.concurrency)  # warm-up
-            wall, lat, _ = _load(url, [("POST", "/v1/eval/score", post)] * args.scores, args.concurrency)
+            post = _request_bytes("POST", "/v1/eval/score", host, body, "application/json")
+            _load(url, [post] * 16, args.concurrency)  # warm-up
+            wall, lat, _ = _load(url, [post] * args.scores, args.concurrency)
             print(f"POST /v1/eval/score, 600 dog poses as JSON ({len(body) // 1024} KiB), default metrics (half and full pose GMM), x {args.scores} at concurrency {args.concurrency}: "
                   f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
             import io
@@ -121,13 +155,13 @@ def main() -> None:
 
             buf = io.BytesIO()
             pq.write_table(pa.table({"observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(poses, np.float32).ravel()), 129)}), buf)
-            as_parquet = {"content": buf.getvalue(), "headers": {"content-type": "application/vnd.apache.parquet"}}
-            _load(url, [("POST", "/v1/eval/score", as_parquet)] * 16, args.concurrency)  # warm-up (each worker imports pyarrow)
-            wall, lat, _ = _load(url, [("POST", "/v1/eval/score", as_parquet)] * args.scores, args.concurrency)
+            as_parquet = _request_bytes("POST", "/v1/eval/score", host, buf.getvalue(), "application/vnd.apache.parquet")
+            _load(url, [as_parquet] * 16, args.concurrency)  # warm-up
+            wall, lat, _ = _load(url, [as_parquet] * args.scores, args.concurrency)
             print(f"POST /v1/eval/score, the same 600 poses as parquet ({len(buf.getvalue()) // 1024} KiB), x {args.scores} at concurrency {args.concurrency}: "
                   f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
             every = "/v1/eval/score?metrics=gmm_half_pose,gmm_half_window,gmm_full_pose,gmm_full_window,jitter"
-            wall, lat, _ = _load(url, [("POST", every, post)] * (args.scores // 4), args.concurrency)
+            wall, lat, _ = _load(url, [_request_bytes("POST", every, host, body, "application/json")] * (args.scores // 4), args.concurrency)
             print(f"POST {every}, 600 dog poses, x {args.scores // 4} at concurrency {args.concurrency}: "
                   f"{args.scores // 4 / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms")  # fmt: skip
         finally:

@@ -58,7 +58,10 @@ async def create_score(request: Request, scorer: ScorerDep, metrics: Annotated[s
         report_id, scores = await run_in_threadpool(scorer.score, poses, fps, wanted)
     # Serialized by pydantic-core in one call: FastAPI's generic path (jsonable_encoder over every per-frame number) costs milliseconds.
     body = ScoreResponse(report_id=report_id, frames=len(poses), fps=fps, scores=scores).model_dump_json()
-    return Response(content=body, media_type="application/json")
+    # The connection is closed after each score: a client's keep-alive connections stay with the worker process that
+    # accepted them, and 8 of them split 5 / 3 or 6 / 2 between 2 workers doubled the p99; a new connection goes to
+    # whichever worker is free to accept it (benchmarks/README.md).
+    return Response(content=body, media_type="application/json", headers={"Connection": "close"})
 
 
 @router.get("/reports/{report_id}", response_class=FileResponse, responses={200: {"content": {"application/octet-stream": {}}, "description": "a Rerun .rrd"}, **errors(404)})

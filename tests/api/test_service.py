@@ -93,8 +93,11 @@ def test_catalogue(server):
 def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
     r = httpx.post(f"{server}/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:300].tolist()}}, timeout=60)
     assert r.status_code == 200, r.text
+    assert r.headers["connection"] == "close"  # the next score may go to another worker process
     body = r.json()
     assert body["frames"] == 300 and set(body["scores"]) == {"gmm_half_pose"}  # the default pose scores that this store has
+    with httpx.Client(base_url=server, timeout=60) as client:  # a keep-alive client reconnects by itself
+        assert all(client.post("/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}}).status_code == 200 for _ in range(3))
     assert len(body["scores"]["gmm_half_pose"]["per_frame"]) == 300
     report = httpx.get(f"{server}/v1/reports/{body['report_id']}", timeout=60)
     assert report.status_code == 200 and report.content[:4] == b"RRF2"
