@@ -17,10 +17,14 @@ down while within 5 cm of its low baseline, a paw within 5 cm x R's dog/human le
 lift for the dog's size), whatever their speed (height alone: the mapped paws may slide, which the
 skating figure reports).
 Foot skating: of Ours' four paws, beside the dog mocap's own.
+
+Each checkpoint's model card gets its rows of the table (``evaluation.json`` and the card's
+Evaluation section; the weights are not touched), and the revisions reported are taken after.
 """
 
 from __future__ import annotations
 
+import datetime
 import json
 import logging
 
@@ -36,6 +40,7 @@ from hub.datasets.view import episode_world_positions
 from hub.errors import MotionhubError
 from hub.skeleton import Skeleton
 from hub.store import HubStore, RepoNotFoundError, content_revision
+from model_zoo.dogcode.card import refresh_card
 from model_zoo.dogcode.configuration import DogCodeConfig
 from model_zoo.dogcode.data import load_human
 from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion, load_model
@@ -120,6 +125,14 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
     checks.update({f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"] for row in ROWS})
     checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values())
+    for method, variant in METHODS.items():  # each checkpoint's card gets its own rows; its revision is taken after
+        if variant is not None:
+            path = store.model_dir(repo_id(variant))
+            refresh_card(path, {"table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS}, "test_clips": results["test_clips"],
+                                "test_seconds": results["test_seconds"], "date": datetime.date.today().isoformat(),
+                                "synchrony": results["synchrony_ours"] if method == "Ours" else None,
+                                "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None})  # fmt: skip
+            revisions[repo_id(variant)] = content_revision(path)
 
     first = clips[0]
     human_world = fk_from_pose(_canonical(), first.body)

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import json
 
-__all__ = ["model_card"]
+__all__ = ["model_card", "refresh_card"]
 
 VARIANT_TEXT = {"ours": "Dog Code: R + shared FSQ codebook", "nocb": "ablation NoCB: no FSQ codebook",
                 "nor": "ablation NoR: no rule-based retargeter (the human's limb rotations into E^I)", "nornocb": "ablation NoRNoCB: neither"}  # fmt: skip
 
 
-def model_card(config: dict, training: dict) -> str:
+def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
+    """The card from the checkpoint's config, its ``training.json`` and, once ``motionhub eval run dogcode-table1``
+    has scored it, its ``evaluation.json``."""
     variant = config["variant"]
     return f"""---
 license: cc-by-nc-4.0
@@ -49,9 +51,34 @@ Preset `{training['preset']}` on {training['machine']}: {training['seconds']:.0f
 
 Losses (first -> last generator step): {', '.join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ('rec', 'fk', 'ee', 'lc', 'adv') if k in training['last_losses'])}.
 
-## Configuration
+{_evaluation(evaluation)}## Configuration
 
 ```json
 {json.dumps(config, indent=1)}
 ```
 """
+
+
+def _evaluation(evaluation: dict | None) -> str:
+    if not evaluation:
+        return "## Evaluation\n\nNot scored yet: `motionhub eval run dogcode-table1` writes Table 1 here.\n\n"
+    rows = "\n".join(f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |" for row, v in evaluation["table"].items())
+    text = (f"## Evaluation\n\nDog Code's Table 1 (GMM-Mahalanobis of the dog mocap fits, lower is more dog-like) on held-out human "
+            f"clips ({', '.join(evaluation['test_clips'])}; {evaluation['test_seconds']:.1f} s), `motionhub eval run dogcode-table1`, "
+            f"{evaluation['date']}:\n\n| row | this model | IK | ratio |\n|---|---|---|---|\n{rows}\n")
+    if evaluation.get("synchrony"):
+        sync, alone = (", ".join(f"{side} {s['precision']:.2f} / {s['recall']:.2f}" for side, s in evaluation[k].items()) for k in ("synchrony", "synchrony_networks_only"))
+        text += (f"\nSynchrony of the human feet and the front paws (precision / recall within 100 ms): {sync}; without the planting "
+                 f"stage (`Mapper(..., plant=False)`): {alone}.\n")
+    return text + "\n"
+
+
+def refresh_card(path, evaluation: dict) -> None:
+    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (the weights are not touched)."""
+    from pathlib import Path
+
+    path = Path(path)
+    (path / "evaluation.json").write_text(json.dumps(evaluation, indent=1) + "\n")
+    config = json.loads((path / "config.json").read_text())
+    training = json.loads((path / "training.json").read_text())
+    (path / "README.md").write_text(model_card({k: v for k, v in config.items() if k not in ("skeleton", "input_dim")}, training, evaluation))

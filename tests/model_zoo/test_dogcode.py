@@ -13,7 +13,7 @@ from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
 from hub.errors import MotionValueError
 from hub.rotations import quat_to_matrix
-from hub.store import HubStore
+from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
@@ -253,6 +253,9 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     for key in ("synchrony_ours", "synchrony_ik", "synchrony_ours_networks_only"):
         assert set(result.results[key]) == {"left", "right"}
     assert result.results["synchrony_ik"]["left"]["precision"] >= 0.9  # R alone steps with the human on the real walk
+    card = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
+    assert "## Evaluation" in card and f"| full pose | {table['full_pose']['Ours']:.2f} | {table['full_pose']['IK']:.2f} |" in card
+    assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
     paths = write_report(result, tmp_path / "table1", command="motionhub eval run dogcode-table1")
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
