@@ -3,12 +3,16 @@
 Offline (``Mapper.map``): trackers -> 20 fps -> R -> windows of 60 frames (10 overlap; the last
 window ends at the last frame) -> E^I -> D^Q (front legs) and D^Qrear (hips, spine, rear legs,
 tail); overlapping frames are cross-faded linearly; the head comes from R's IK. The dog's root
-follows the human's root scaled by R's size ratio.
+follows the human's root scaled by R's size ratio. Choices after the networks: the hips height is
+the one that stands the pose on its lowest paw tip (D^Qrear's own wandered, and the front paws with
+it), and the front paws R marks planted are put on the ground and held (``planting.py``; off with
+``plant=False``).
 
 Online (``OnlineMapper``): tracker frames arrive at any rate; a background thread, at 20 Hz,
 resamples the last 3 s to 20 fps (the first frame repeated when less has arrived), maps that one
-window and keeps its last frame as the target (in the service, one ``OnlineScheduler`` thread per
-worker does this for all its sessions in one batch); ``pose(t)`` returns the target with an
+window and keeps its last frame as the target, decoding only what that frame needs
+(``DogCode.map_last_frame``), grounded and planted in place (in the service, one ``OnlineScheduler``
+thread per worker does this for all its sessions in one batch); ``pose(t)`` returns the target with an
 inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose shown and the
 new target is decayed to zero with a half-life of ``half_life_s``, in the pose vector's space (6D
 columns re-orthonormalised on output).

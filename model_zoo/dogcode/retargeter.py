@@ -9,16 +9,18 @@ R works from what a VR system reports: headset, two controllers, pelvis, two fee
   pelvis offsets, the shoulders 0.14 m below the head joint and 0.18 m to each side of the pelvis
   heading. Everything is expressed in the human's root frame (ground projection of the hips,
   heading of the pelvis tracker).
-- **Limb vector -> paw target**: in the standing state a front paw (the dog's ``*Hand`` joint)
-  goes to the point below the upper arm joint plus ``scale`` x (ankle - hip - a standing foot's)
-  horizontally (the middle of the leg's reach: centred on the neutral paw, 9 cm behind it, the back
-  of a human stance was out of reach and the planted paw slid), and
-  to its neutral height plus ``scale`` x the ankle's height above the human's floor (the lowest
-  either ankle has been so far in the sequence): a foot on the ground puts the paw on the ground
-  whatever the pelvis does (measured from the hip, the pelvis' bob in mid-stance lifted the paw
-  by up to 5 cm); in the sitting state plus ``scale_arm`` x (wrist - shoulder - a resting arm).
-  ``scale`` = dog front leg / human leg, so a human step becomes a dog step of the dog's size, and
-  the root trajectory is scaled by the same ratio so that the paws do not slide.
+- **Limb vector -> paw target**: standing, a front paw (the dog's ``*Hand`` joint) goes
+  horizontally to the point below the upper arm joint (the middle of the leg's reach; centred on
+  the neutral paw, 9 cm behind it, the back of a human stance was out of reach and the planted paw
+  slid) plus ``scale`` x (ankle - hip - a standing foot's), and vertically to its neutral height
+  plus ``scale`` x the ankle's height above the human's floor (the lowest either ankle has been so
+  far in the sequence): a foot on the ground puts the paw on the ground whatever the pelvis does
+  (measured from the hip, the pelvis' bob in mid-stance lifted the paw by up to 5 cm). Seated, it
+  goes to its neutral position plus ``scale_arm`` x (wrist - shoulder - a resting arm). ``scale`` =
+  dog front leg / human leg, so a human step becomes a dog step of the dog's size, and the root
+  trajectory is scaled by the same ratio so that the paws do not slide. A paw whose target is
+  within the scaled ``plant_clearance_m`` of the ground (its foot down, or its hand at rest) is
+  marked planted (``Retargeted.planted``, for the planting stage after the networks).
 - **IK**: the dog's scapula (``*Shoulder``) keeps its neutral rotation; humerus and radius meet the
   paw target by analytic two-bone IK, the elbow bending towards a pole 1 m out along its neutral bend
   (dogs' elbows point backwards, unlike a human knee), the paw target no higher than the shoulder
