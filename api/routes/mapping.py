@@ -83,7 +83,7 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
 @router.websocket("/stream")
 async def map_stream(websocket: WebSocket) -> None:
     """One live session per connection: send ``{"t": s, "trackers": [[x, y, z, qx, qy, qz, qw] x 6]}``
-    at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting", "updates"
+    at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting", "planted", "updates"
     (network updates so far), "update_ms" (the last one's time)}`` per frame; a frame that cannot be used
     gets ``{"error": ...}`` and the session goes on."""
     from model_zoo.dogcode.inference import OnlineMapper
@@ -111,7 +111,7 @@ async def map_stream(websocket: WebSocket) -> None:
                 await websocket.send_json({"error": str(exc)})
                 continue
             pose = online.pose()
-            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4),
+            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4), "planted": list(online.planted),
                                        "updates": len(online.update_seconds), "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None})  # fmt: skip
             await asyncio.sleep(0)
     except WebSocketDisconnect:

@@ -24,6 +24,7 @@ import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import torch
@@ -41,9 +42,17 @@ from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import Retargeter
 
-__all__ = ["DogMotion", "Mapper", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
+__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
 
 PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
+
+
+class OnlineFrame(NamedTuple):
+    """One online update of a session: the last frame's pose (129,), R's arm weight, the planted front paws (left, right)."""
+
+    pose: np.ndarray
+    sitting: float
+    planted: tuple[bool, bool]
 
 
 @dataclass
@@ -141,9 +150,9 @@ class Mapper:
         return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names, r.planted)
 
 
-    def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, float]]:
-        """The last frame's pose (129,) and arm weight of each window of exactly ``window`` frames at 20 fps,
-        R and the networks run once over all of them (the online sessions of one worker)."""
+    def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[OnlineFrame]:
+        """The last frame of each window of exactly ``window`` frames at 20 fps, R and the networks run once over all
+        of them (the online sessions of one worker)."""
         if any(len(p) != self.window for p, _ in windows):
             raise MotionValueError(f"online windows must have {self.window} frames")
         rs = self.retargeter.retarget_many(windows, float(self.fps))
@@ -157,7 +166,7 @@ class Mapper:
             if self.plant:
                 pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
                 last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
-        return [(p, float(r.sitting[-1])) for p, r in zip(_orthonormal(last), rs)]
+        return [OnlineFrame(p, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))) for p, r in zip(_orthonormal(last), rs)]
 
 
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
@@ -186,7 +195,7 @@ class OnlineMapper:
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
-        self.sitting = 0.0
+        self.sitting, self.planted = 0.0, (False, False)
         self.update_seconds: list[float] = []
         self._own_scheduler = scheduler is None  # a session on its own gets a scheduler of its own
         self.scheduler = OnlineScheduler(mapper, rate_hz) if scheduler is None else scheduler
@@ -230,17 +239,17 @@ class OnlineMapper:
         if win is None:
             return False
         start = time.perf_counter()
-        [(target, sitting)] = self.mapper.map_windows([win])
-        self.set_target(target, sitting, time.perf_counter() - start)
+        [frame] = self.mapper.map_windows([win])
+        self.set_target(frame, time.perf_counter() - start)
         return True
 
-    def set_target(self, target: np.ndarray, sitting: float, seconds: float) -> None:
+    def set_target(self, frame: OnlineFrame, seconds: float) -> None:
         """A new network output: inertialize from the pose shown now."""
-        now = time.monotonic()
+        now, target = time.monotonic(), frame.pose
         with self._lock:
             shown = self._current(now)
             self._offset = np.zeros_like(target) if shown is None else shown - target
-            self._target, self._since, self.sitting = target, now, sitting
+            self._target, self._since, self.sitting, self.planted = target, now, frame.sitting, frame.planted
         self.update_seconds.append(seconds)
 
     def _current(self, now: float) -> np.ndarray | None:
@@ -291,8 +300,8 @@ class OnlineScheduler:
             return 0
         results = self.mapper.map_windows([w for _, w in ready])
         seconds = time.perf_counter() - start
-        for (session, _), (target, sitting) in zip(ready, results):
-            session.set_target(target, sitting, seconds)
+        for (session, _), frame in zip(ready, results):
+            session.set_target(frame, seconds)
         return len(ready)
 
     def _run(self) -> None:

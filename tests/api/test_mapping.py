@@ -82,6 +82,8 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
     replies = asyncio.run(_stream(server, trackers[:60], 30.0))
     poses = [r["pose"] for r in replies if r.get("pose") is not None]
     assert len(poses) > 20 and all(len(p) == 129 for p in poses)
+    assert all(len(r["planted"]) == 2 and all(isinstance(x, bool) for x in r["planted"]) for r in replies if "planted" in r)
+    assert any(any(r["planted"]) for r in replies if r.get("pose") is not None)  # a walking human's feet plant the paws
 
     async def bad() -> list[dict]:
         async with websockets.connect(server.replace("http", "ws") + "/v1/map/stream") as ws:
