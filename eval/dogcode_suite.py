@@ -43,7 +43,7 @@ from hub.store import HubStore, RepoNotFoundError, content_revision
 from model_zoo.dogcode.card import refresh_card
 from model_zoo.dogcode.configuration import DogCodeConfig
 from model_zoo.dogcode.data import load_human
-from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.inference import PAW_TIPS, Mapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.retargeter import human_joints
 from model_zoo.dogcode.training import repo_id
 
@@ -103,8 +103,8 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     results["paper_ratios_ours_over_ik"] = PAPER_RATIOS
     rows = [(f"{row}: {m}", round(v, 2), "Mahalanobis") for row, vals in table.items() for m, v in vals.items()]
 
-    # Synchrony of the human feet with the dog's front paws (standing frames), and foot skating.
-    paws = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
+    # Synchrony of the human feet with the dog's front paws (stretches driven by the legs), and foot skating.
+    paws = [skeleton.index(n) for n in PAW_TIPS]
     unplanted = Mapper(models["Ours"], skeleton, plant=False)
     mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
     worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours", "Ours, networks only")}

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
+
+from hub.io import atomic_write_text
 
 __all__ = ["model_card", "refresh_card"]
 
@@ -73,12 +76,11 @@ def _evaluation(evaluation: dict | None) -> str:
     return text + "\n"
 
 
-def refresh_card(path, evaluation: dict) -> None:
-    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (the weights are not touched)."""
-    from pathlib import Path
-
-    path = Path(path)
-    (path / "evaluation.json").write_text(json.dumps(evaluation, indent=1) + "\n")
+def refresh_card(path: Path, evaluation: dict) -> None:
+    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (the weights are not touched), each
+    file whole or not at all."""
     config = json.loads((path / "config.json").read_text())
     training = json.loads((path / "training.json").read_text())
-    (path / "README.md").write_text(model_card({k: v for k, v in config.items() if k not in ("skeleton", "input_dim")}, training, evaluation))
+    card = model_card({k: v for k, v in config.items() if k not in ("skeleton", "input_dim")}, training, evaluation)
+    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
+    atomic_write_text(path / "README.md", card)
