@@ -144,8 +144,9 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=body, timeout=120)
     if mapped.status_code == 200:
         m = mapped.json()
-        log.info("POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them; "
-                 "live: ws://%s:%d/v1/map/stream", url, len(tracks), len(m["poses"]), m["fps"], 100 * np.mean(m["sitting"]), host, port)  # fmt: skip
+        log.info("POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them, "
+                 "front paws planted with the human feet in %.0f %%; live: ws://%s:%d/v1/map/stream", url, len(tracks), len(m["poses"]), m["fps"],
+                 100 * np.mean(m["sitting"]), 100 * np.mean(m["planted"]), host, port)  # fmt: skip
     else:
         log.info("POST %s/v1/map/human-to-quadruped -> %d %s", url, mapped.status_code, mapped.text[:200])
     log.info("use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"", url)
