@@ -147,7 +147,7 @@ class Mapper:
             poses = self._grounded(_orthonormal(poses))
             if self.plant:
                 poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading)
-        return DogMotion(self.fps, _orthonormal(poses), r.root_xy, r.heading, r.sitting, self.names, r.planted)
+        return DogMotion(self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted)  # R, grounding and planting keep 6D orthonormal
 
 
     def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[OnlineFrame]:
@@ -166,7 +166,7 @@ class Mapper:
             if self.plant:
                 pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
                 last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
-        return [OnlineFrame(p, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))) for p, r in zip(_orthonormal(last), rs)]
+        return [OnlineFrame(p, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))) for p, r in zip(last, rs)]
 
 
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
