@@ -139,16 +139,34 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
     def map_last_frame(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The last frame of ``map_front`` (B, 48) and (B, 69), exactly, for a fraction of the decoders' work.
 
-        With padding p = kernel // 2, a decoder's last output frame reads only its last p + 1 latent
-        frames, and cropping there changes nothing it reads: the last conv reads full-rate frames
-        T - 1 - p .. T - 1, the middle one half-rate frames from 2M - p - 1 (M latent frames), the first
-        one latent frames from M - p - 1, and the crop's own left edge (zero padding, the clamped
-        upsampling) reaches no further than local frame p at either rate (tested against ``map_front``)."""
+        With padding p = kernel // 2, each convolution's last output frame reads its last p + 1 input
+        frames (and p frames of zero padding): the decoders run on the last p + 1 latent frames, and
+        every stage computes only the p + 1 frames the next one reads (``_last_decoded``)."""
         z = self.intermediate.encode((intermediate - self.i_mean) / self.i_std)
         z = z[..., -(self.config["kernel"] // 2 + 1) :]
-        front = self.dog.decoder(z)[..., -1] * self.q_std + self.q_mean
-        rear = self.rear_decoder(z)[..., -1] * self.rear_std + self.rear_mean
+        front = _last_decoded(self.dog.decoder, z) * self.q_std + self.q_mean
+        rear = _last_decoded(self.rear_decoder, z) * self.rear_std + self.rear_mean
         return front, rear
 
     def forward(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.map_front(intermediate)
+
+
+def _last_decoded(decoder: Decoder, z: torch.Tensor) -> torch.Tensor:
+    """A decoder's last output frame (B, C) from its last p + 1 latent frames z (B, 2n, p + 1), p = kernel // 2.
+
+    Upsampling x2 (linear, half-pixel) of the p + 1 frames gives 2p + 2; the next convolution's last
+    p + 1 outputs read all but the first of them, whose value the crop's clamped left edge would
+    change anyway, and p frames of zero padding on the right. So each stage is: drop the first
+    frame, pad p zeros on the right, convolve without padding -> p + 1 frames; the last convolution
+    reads those p + 1 and gives one frame (tested against ``map_front``)."""
+    up1, conv1, act1, up2, conv2, act2, conv3 = decoder.net
+    p = conv3.padding[0]
+
+    def valid(conv: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
+        return nn.functional.conv1d(nn.functional.pad(x, (0, p)), conv.weight, conv.bias)
+
+    h = act1(valid(conv1, up1(z)[..., 1:]))
+    h = act2(valid(conv2, up2(h)[..., 1:]))
+    return valid(conv3, h)[..., -1]
+
