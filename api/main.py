@@ -39,7 +39,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.blas_limit = threadpool_limits(1)
         import torch
 
-        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's 20 Hz scheduler thread included)
+        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's online updates included)
         app.state.index = RepoIndex(store).refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
         app.state.mapping = MappingService(store).load()
@@ -48,7 +48,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         gc.freeze()
         app.state.ready = True
         yield
-        app.state.mapping.close()
 
     app = FastAPI(title="motionhub", version="0.1.0", lifespan=lifespan,
                   description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.")  # fmt: skip

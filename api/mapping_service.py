@@ -23,11 +23,10 @@ class MappingService:
         self.mapper = None
         self.revision: str | None = None
         self.error: str | None = None
-        self.scheduler = None
 
     def load(self) -> "MappingService":
         from hub.store import content_revision
-        from model_zoo.dogcode.inference import Mapper, OnlineScheduler, load_model
+        from model_zoo.dogcode.inference import Mapper, load_model
 
         path = self.store.model_dir(self.repo_id)
         if (path / "config.json").exists():
@@ -38,13 +37,8 @@ class MappingService:
                 self.error = f"{self.repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: motionhub models train dogcode"
                 return self
             self.mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
-            self.scheduler = OnlineScheduler(self.mapper)  # one 20 Hz thread for all of this worker's live sessions
             self.revision = content_revision(path)
         return self
-
-    def close(self) -> None:
-        if self.scheduler is not None:
-            self.scheduler.close()
 
     def require(self):
         if self.mapper is None:

@@ -84,7 +84,7 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
 async def map_stream(websocket: WebSocket) -> None:
     """One live session per connection: send ``{"t": s, "trackers": [[x, y, z, qx, qy, qz, qw] x 6]}``
     at any rate, receive ``{"t", "pose" (129 or null before the first 20 Hz update), "sitting", "planted", "updates"
-    (network updates so far), "update_ms" (the last one's time)}`` per frame; a frame that cannot be used
+    (network updates so far, one per 20 fps frame of the session's clock), "update_ms" (the last one's time)}`` per frame; a frame that cannot be used
     gets ``{"error": ...}`` and the session goes on."""
     from model_zoo.dogcode.inference import OnlineMapper
     from model_zoo.dogcode.inputs import trackers_from_array
@@ -97,7 +97,9 @@ async def map_stream(websocket: WebSocket) -> None:
         await websocket.send_json({"error": str(exc)})
         await websocket.close(code=1011)
         return
-    online = OnlineMapper(mapper, scheduler=service.scheduler)
+    # The update runs here, in the event loop, when a frame completes a 20 fps frame (some 2 ms): a thread of the
+    # session's own would wait for the interpreter lock behind the loop's messages (p99 63-106 ms with 8 streams).
+    online = OnlineMapper(mapper, background=False)
     try:
         while True:
             text = await websocket.receive_text()
@@ -106,7 +108,8 @@ async def map_stream(websocket: WebSocket) -> None:
                 if not isinstance(message, dict) or "t" not in message or "trackers" not in message:
                     raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
                 positions, rotations, _ = trackers_from_array([message["trackers"]], 1.0)
-                online.push(float(message["t"]), positions[0], rotations[0])
+                if online.push(float(message["t"]), positions[0], rotations[0]):
+                    online.update()
             except (json.JSONDecodeError, MotionValueError, TypeError, ValueError) as exc:
                 await websocket.send_json({"error": str(exc)})
                 continue

@@ -8,14 +8,17 @@ the one that stands the pose on its lowest paw tip (D^Qrear's own wandered, and 
 it), and the front paws R marks planted are put on the ground and held (``planting.py``; off with
 ``plant=False``).
 
-Online (``OnlineMapper``): tracker frames arrive at any rate; a background thread, at 20 Hz,
-resamples the last 3 s to 20 fps (the first frame repeated when less has arrived), maps that one
-window and keeps its last frame as the target, decoding only what that frame needs
-(``DogCode.map_last_frame``), grounded and planted in place (in the service, one ``OnlineScheduler``
-thread per worker does this for all its sessions in one batch); ``pose(t)`` returns the target with an
-inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose shown and the
-new target is decayed to zero with a half-life of ``half_life_s``, in the pose vector's space (6D
-columns re-orthonormalised on output).
+Online (``OnlineMapper``): tracker frames arrive at any rate and times; each 20 fps frame of the
+session's clock (from its first tracker frame on) is interpolated as soon as a tracker frame at or
+after it arrives, and an update follows: R of the new frame (``OnlineRetargeter``: exactly R's last
+frame of the session so far, in constant time), then the networks over the last 60 R frames (the
+first repeated until there are 60), decoding only the last frame (``DogCode.map_last_frame``),
+grounded and planted in place. So the networks run at 20 Hz of the user's clock, on a window that
+ends at most one tracker frame before the newest, and each R frame is computed once (its
+smoothing and sitting state read the past only, as a live system must). ``pose()`` returns the
+target with an inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose
+shown and the new target is decayed to zero with a half-life of ``half_life_s``, in the pose
+vector's space (6D columns re-orthonormalised on output).
 """
 
 from __future__ import annotations
@@ -40,9 +43,9 @@ from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.planting import PawPlanter
-from model_zoo.dogcode.retargeter import Retargeter
+from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter
 
-__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "OnlineScheduler", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
+__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
 
 PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
 
@@ -150,23 +153,23 @@ class Mapper:
         return DogMotion(self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted)  # R, grounding and planting keep 6D orthonormal
 
 
-    def map_windows(self, windows: list[tuple[np.ndarray, np.ndarray]]) -> list[OnlineFrame]:
-        """The last frame of each window of exactly ``window`` frames at 20 fps, R and the networks run once over all
-        of them (the online sessions of one worker)."""
-        if any(len(p) != self.window for p, _ in windows):
-            raise MotionValueError(f"online windows must have {self.window} frames")
-        rs = self.retargeter.retarget_many(windows, float(self.fps))
-        last = np.stack([r.poses[-1] for r in rs])
-        if self.model is not None:
-            with torch.no_grad():
-                batch = torch.as_tensor(np.stack([r.poses[:, self.front] for r in rs]), dtype=torch.float32)
-                front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(batch))
-            last[:, self.front], last[:, self.rear] = front, rear
-            last = self._grounded(_orthonormal(last))
-            if self.plant:
-                pull = np.stack([self.planter.weights(r.planted)[-1] for r in rs])
-                last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
-        return [OnlineFrame(p, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))) for p, r in zip(last, rs)]
+    def map_last(self, windows: np.ndarray, last: np.ndarray, planted: np.ndarray) -> np.ndarray:
+        """Online updates of B sessions: R's front legs over each window (B, window, 48), R's last poses (B, 129) and
+        the planted front paws over the windows (B, window, 2) -> each window's last dog pose (B, 129), decoded for
+        that frame only (``DogCode.map_last_frame``), grounded and planted in place."""
+        if windows.shape[1] != self.window:
+            raise MotionValueError(f"online windows must have {self.window} frames, got {windows.shape[1]}")
+        last = np.array(last, dtype=np.float64)
+        if self.model is None:
+            return last
+        with torch.no_grad():
+            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32)))
+        last[:, self.front], last[:, self.rear] = front, rear
+        last = self._grounded(_orthonormal(last))
+        if self.plant:
+            pull = np.stack([self.planter.weights(p)[-1] for p in planted])
+            last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
+        return last
 
 
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
@@ -183,65 +186,88 @@ def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
 class OnlineMapper:
     """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done.
 
-    With a ``scheduler`` the session is updated in that scheduler's batch (one thread for all the
-    sessions of a worker); without, it gets a 20 Hz scheduler of its own."""
+    ``background=True``: a thread of the session's runs ``update`` whenever a pushed frame completes a 20 fps
+    frame. ``background=False``: the caller runs ``update`` when ``push`` says one is due (the service
+    does, in its event loop: a thread of its own waited there for the interpreter lock behind the
+    loop's messages, p99 63-106 ms for an update of 11 ms with 8 streams)."""
 
-    def __init__(self, mapper: Mapper, *, rate_hz: float = 20.0, half_life_s: float = 0.1, history_s: float = 3.0,
-                 scheduler: "OnlineScheduler | None" = None) -> None:  # fmt: skip
-        self.mapper, self.rate_hz, self.half_life_s = mapper, rate_hz, half_life_s
-        self.history_s = history_s + 0.5
-        self._times, self._positions, self._quats = np.zeros(0), np.zeros((0, len(TRACKERS), 3)), np.zeros((0, len(TRACKERS), 4))
-        self._lock = threading.Lock()
+    def __init__(self, mapper: Mapper, *, half_life_s: float = 0.1, background: bool = True) -> None:
+        if mapper.model is not None and not mapper.uses_retargeter:
+            raise MotionValueError(f"online mapping reads R's output; the {mapper.model.config['variant']} variant reads the human body")
+        self.mapper, self.half_life_s = mapper, half_life_s
+        self._lock, self._updating = threading.Lock(), threading.Lock()
+        self._sample: tuple[float, np.ndarray, np.ndarray] | None = None  # the newest tracker frame: t, positions, quaternions
+        self._start, self._made = 0.0, 0  # 20 fps frames fall at start + k / fps; how many have been made
+        self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # frames made and not yet retargeted: positions, rotations
+        self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
+        self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames
+        self._planted = np.zeros((mapper.window, 2), dtype=bool)
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
         self.sitting, self.planted = 0.0, (False, False)
         self.update_seconds: list[float] = []
-        self._own_scheduler = scheduler is None  # a session on its own gets a scheduler of its own
-        self.scheduler = OnlineScheduler(mapper, rate_hz) if scheduler is None else scheduler
-        self.scheduler.register(self)
+        self._wake, self._closed = threading.Event(), threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online") if background else None
+        if self._thread is not None:
+            self._thread.start()
 
-    def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> None:
-        """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3)."""
+    def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> bool:
+        """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3). True when it
+        completes a 20 fps frame, so that an update is due."""
         positions, rotations = np.asarray(positions, dtype=np.float64), np.asarray(rotations, dtype=np.float64)
         if positions.shape != (len(TRACKERS), 3) or rotations.shape != (len(TRACKERS), 3, 3):
             raise MotionValueError(f"a tracker frame is positions (6, 3) and rotations (6, 3, 3), got {positions.shape} and {rotations.shape}")
         if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
             k = int(np.argwhere(~(np.isfinite(positions).all(-1) & np.isfinite(rotations).all((-1, -2))))[0][0])
             raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN): all six are needed")
+        quats = matrix_to_quat(rotations)
         with self._lock:
-            if len(self._times) and t <= self._times[-1]:
-                raise MotionValueError(f"frame time {t} is not after the previous one ({self._times[-1]})")
-            keep = self._times > t - self.history_s  # the last history_s seconds, and this frame
-            self._times = np.append(self._times[keep], float(t))
-            self._positions = np.concatenate([self._positions[keep], positions[None]])
-            self._quats = np.concatenate([self._quats[keep], matrix_to_quat(rotations)[None]])  # quaternions once, not at every window
+            if self._sample is not None and t <= self._sample[0]:
+                raise MotionValueError(f"frame time {t} is not after the previous one ({self._sample[0]})")
+            frames = self._frames_until(float(t), positions, quats)
+            self._sample = (float(t), positions, quats)
+            self._pending = (self._pending + frames)[-self.mapper.window :]  # an update reads no further back
+        if frames and self._thread is not None:
+            self._wake.set()
+        return bool(frames)
 
-    def window(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The last 60 frames at 20 fps ending at the newest sample (first frame repeated to fill), or None."""
-        with self._lock:
-            if not len(self._times):
-                return None
-            times, pos, quat = self._times, self._positions, self._quats  # replaced, never written in place, by push
-        fps, n = self.mapper.fps, self.mapper.window
-        grid = np.maximum(times[-1] - np.arange(n)[::-1] / fps, times[0])
-        i = np.clip(np.searchsorted(times, grid, side="right") - 1, 0, len(times) - 1)
-        j = np.minimum(i + 1, len(times) - 1)
-        span = np.where(j > i, times[j] - times[i], 1.0)
-        w = np.clip((grid - times[i]) / span, 0.0, 1.0)[:, None]
-        positions = pos[i] + (pos[j] - pos[i]) * w[:, :, None]
-        rotations = quat_to_matrix(slerp(quat[i], quat[j], w[:, :, None]))
-        return positions, rotations
+    def _frames_until(self, t: float, positions: np.ndarray, quats: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The 20 fps frames up to ``t`` not made yet, interpolated between the previous tracker frame and this one
+        (positions linearly, rotations by slerp); the first tracker frame is the first 20 fps frame."""
+        fps, window = self.mapper.fps, self.mapper.window
+        if self._sample is None:
+            self._start, self._made = t, 1
+            return [(positions, quat_to_matrix(quats))]
+        t0, p0, q0 = self._sample
+        newest = int(np.floor((t - self._start) * fps + 1e-6))
+        k = np.arange(max(self._made, newest - window + 1), newest + 1)
+        self._made = max(self._made, newest + 1)
+        if not len(k):
+            return []
+        w = np.clip((self._start + k / fps - t0) / (t - t0), 0.0, 1.0)[:, None, None]
+        rotations = quat_to_matrix(slerp(q0[None], quats[None], w))
+        return list(zip(p0 + (positions - p0) * w, rotations))
 
     def update(self) -> bool:
-        """Map the current window once (what the 20 Hz thread does); False when no frame has arrived."""
-        win = self.window()
-        if win is None:
-            return False
-        start = time.perf_counter()
-        [frame] = self.mapper.map_windows([win])
-        self.set_target(frame, time.perf_counter() - start)
-        return True
+        """R of the frames made since the last update, then the networks for the newest window; False when no
+        frame has been made since."""
+        with self._updating:
+            with self._lock:
+                pending, self._pending = self._pending, []
+            if not pending:
+                return False
+            start = time.perf_counter()
+            r = self._retargeter.step(np.stack([p for p, _ in pending]), np.stack([q for _, q in pending]))
+            front, n = r.poses[:, self.mapper.front], self.mapper.window
+            if self._front is None:  # before a whole window: the first frame stands for the frames before it
+                self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(r.planted[:1], n, axis=0)
+            self._front = np.concatenate([self._front, front])[-n:]
+            self._planted = np.concatenate([self._planted, r.planted])[-n:]
+            pose = self.mapper.map_last(self._front[None], r.poses[-1:], self._planted[None])[0]
+            frame = OnlineFrame(pose, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1])))
+            self.set_target(frame, time.perf_counter() - start)
+            return True
 
     def set_target(self, frame: OnlineFrame, seconds: float) -> None:
         """A new network output: inertialize from the pose shown now."""
@@ -264,57 +290,19 @@ class OnlineMapper:
             current = self._current(time.monotonic())
         return None if current is None else _orthonormal(current[None])[0]
 
-    def close(self) -> None:
-        self.scheduler.unregister(self)
-        if self._own_scheduler:
-            self.scheduler.close()
-
-
-class OnlineScheduler:
-    """One 20 Hz thread that updates all registered sessions together: one R pass and one network call
-    over their windows per tick (the sessions' update time is the tick's)."""
-
-    def __init__(self, mapper: Mapper, rate_hz: float = 20.0) -> None:
-        self.mapper, self.rate_hz = mapper, rate_hz
-        self._sessions: set[OnlineMapper] = set()
-        self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-scheduler")
-        self._thread.start()
-
-    def register(self, session: OnlineMapper) -> None:
-        with self._lock:
-            self._sessions.add(session)
-
-    def unregister(self, session: OnlineMapper) -> None:
-        with self._lock:
-            self._sessions.discard(session)
-
-    def tick(self) -> int:
-        """Update every session that has frames; returns how many were updated."""
-        with self._lock:
-            sessions = list(self._sessions)
-        start = time.perf_counter()
-        ready = [(s, w) for s in sessions if (w := s.window()) is not None]
-        if not ready:
-            return 0
-        results = self.mapper.map_windows([w for _, w in ready])
-        seconds = time.perf_counter() - start
-        for (session, _), frame in zip(ready, results):
-            session.set_target(frame, seconds)
-        return len(ready)
-
     def _run(self) -> None:
-        period = 1.0 / self.rate_hz
-        next_time = time.monotonic()
-        while not self._stop.is_set():
+        while not self._closed.is_set():
+            self._wake.wait()
+            self._wake.clear()
+            if self._closed.is_set():
+                break
             try:
-                self.tick()
+                self.update()
             except MotionValueError:
                 pass
-            next_time = max(next_time + period, time.monotonic() - period)  # never try to catch up a backlog
-            self._stop.wait(max(0.0, next_time - time.monotonic()))
 
     def close(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2)
+        self._closed.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2)

@@ -54,7 +54,7 @@ from hub.rotations import axis_angle_to_matrix, matrix_to_axis_angle, matrix_to_
 from hub.skeleton import Skeleton
 from hub.transforms import slerp
 
-__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "human_joints", "FRONT_CHAINS", "neutral_pose"]
+__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "OnlineRetargeter", "human_joints", "FRONT_CHAINS", "neutral_pose"]
 
 FRONT_CHAINS = {"left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"), "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand")}
 TRACKER_INDEX = {t.name: k for k, t in enumerate(TRACKERS)}
@@ -175,13 +175,13 @@ class Retargeter:
         return np.swapaxes(parents, -1, -2) @ world
 
     # -- states -----------------------------------------------------------------------------------
-    def states(self, pelvis_height: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
-        """Sitting state (T,) with hysteresis and the blended arm weight (T,)."""
+    def states(self, pelvis_height: np.ndarray, fps: float, carry: tuple[float, bool, float] | None = None) -> tuple[np.ndarray, np.ndarray, tuple]:
+        """Sitting state (T,) with hysteresis, the blended arm weight (T,), and the carry (the highest pelvis seen,
+        sitting, weight) that continues them on the next frames (``OnlineRetargeter``)."""
         cfg = self.config
-        standing = max(cfg.standing_pelvis_m, 1e-3)
+        standing, sitting, w = carry if carry is not None else (max(cfg.standing_pelvis_m, 1e-3), False, None)
         state = np.zeros(len(pelvis_height))
         weight = np.zeros(len(pelvis_height))
-        sitting, w = False, 0.0
         step = 1.0 / max(cfg.blend_s * fps, 1.0)
         for t, h in enumerate(pelvis_height):
             standing = max(standing, h)
@@ -189,54 +189,38 @@ class Retargeter:
                 sitting = False
             elif not sitting and h < cfg.sit_below * standing:
                 sitting = True
-            if t == 0:
+            if w is None:  # the first frame starts in its state
                 w = float(sitting)
             w = min(w + step, 1.0) if sitting else max(w - step, 0.0)
             state[t], weight[t] = float(sitting), w
-        return state, weight
+        return state, weight, (standing, sitting, w)
 
     # -- the whole mapping ------------------------------------------------------------------------
     def retarget(self, positions: np.ndarray, rotations: np.ndarray, fps: float) -> Retargeted:
         """R of a tracker sequence: positions (T, 6, 3) m, rotations (T, 6, 3, 3), at ``fps``."""
-        return self.retarget_many([(positions, rotations)], fps)[0]
-
-    def retarget_many(self, sequences: list[tuple[np.ndarray, np.ndarray]], fps: float) -> list[Retargeted]:
-        """R of several sequences at once (the online sessions): the per-frame work runs on all frames together."""
-        terms = [self._sequence_terms(p, r, fps) for p, r in sequences]
-        stacked = {k: np.concatenate([t[k] for t in terms]) for k in ("to_root", "weight", "headset", "floor")}
-        stacked.update({k: np.concatenate([t["joints"][k] for t in terms]) for k in terms[0]["joints"]})
-        poses, planted = self._poses(stacked)
-        out, start = [], 0
-        for t in terms:
-            n = len(t["weight"])
-            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale,
-                                  heading=t["heading"], planted=planted[start : start + n]))  # fmt: skip
-            start += n
-        return out
-
-    def _sequence_terms(self, positions: np.ndarray, rotations: np.ndarray, fps: float) -> dict:
-        """What depends on the whole sequence: joints, the smoothed root frame, the sitting state and blend."""
-        if positions.ndim != 3 or positions.shape[1:] != (len(TRACKERS), 3) or rotations.shape != (*positions.shape, 3):
-            raise MotionValueError(f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}")
-        if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
-            row, k = np.argwhere(~np.isfinite(positions).all(axis=-1) | ~np.isfinite(rotations).all(axis=(-1, -2)))[0]
-            raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
+        _check_trackers(positions, rotations)
         joints = human_joints(positions, rotations)
-        pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
         sigma = self.config.smoothing_s * fps
-        heading = np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
-        origin = joints["hips"][:, :2]
+        heading, origin = _heading(rotations), joints["hips"][:, :2]
         if len(heading) > 1 and sigma > 0:
             heading = gaussian_filter1d(heading, sigma, mode="nearest")
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
-        state, weight = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
+        state, weight, _ = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
         floor = np.minimum.accumulate(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]))
-        return {"joints": joints, "heading": heading, "origin": origin, "state": state, "weight": weight, "floor": floor,
-                "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
+        return self._retargeted(joints, rotations, heading, origin, state, weight, floor)
+
+    def _retargeted(self, joints: dict, rotations: np.ndarray, heading: np.ndarray, origin: np.ndarray, state: np.ndarray,
+                    weight: np.ndarray, floor: np.ndarray) -> Retargeted:  # fmt: skip
+        """R's frames from what depends on the whole sequence: joints, the smoothed root frame, the sitting state and
+        blend, the human's floor."""
+        frames = {**joints, "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "weight": weight, "floor": floor,
+                  "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
+        poses, planted = self._poses(frames)
+        return Retargeted(poses=poses, sitting=weight, state=state, root_xy=origin * self.scale, heading=heading, planted=planted)
 
     def _poses(self, frames: dict) -> tuple[np.ndarray, np.ndarray]:
         """(N, 129) dog poses and (N, 2) planted front paws, frame by frame, from the per-frame terms of
-        ``_sequence_terms`` (any frames). A paw is planted when its blended target is within the scaled
+        ``_retargeted`` (any frames). A paw is planted when its blended target is within the scaled
         ``plant_clearance_m`` of the ground: standing, its foot is down; seated, its hand rests."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
 
@@ -275,6 +259,73 @@ class Retargeter:
         local[:, i_head] = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
         rot6d = matrix_to_rot6d(local[:, self.rotating]).reshape(n_frames, 6 * n)
         return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1), np.stack(planted, axis=1)
+
+
+class OnlineRetargeter:
+    """R frame by frame for a live session: each call's frames are exactly R's last frames of the whole
+    sequence so far (``Retargeter.retarget`` of it), at a cost independent of its length: the sitting
+    state, the human's floor and the root frame's smoothing carry over from frame to frame. The
+    smoothing of a sequence's last frame (a Gaussian with "nearest" edges) reads only the frames
+    before it, so it is the same filter, trailing (``_TrailingGaussian``)."""
+
+    def __init__(self, retargeter: Retargeter, fps: float) -> None:
+        self.retargeter, self.fps = retargeter, fps
+        sigma = retargeter.config.smoothing_s * fps
+        self._heading, self._origin = _TrailingGaussian(sigma), _TrailingGaussian(sigma)
+        self._unwrapped: float | None = None
+        self._carry: tuple | None = None
+        self._floor = np.inf
+
+    def step(self, positions: np.ndarray, rotations: np.ndarray) -> Retargeted:
+        """R of the next frames: positions (K, 6, 3) m, rotations (K, 6, 3, 3), at ``fps``."""
+        _check_trackers(positions, rotations)
+        joints = human_joints(positions, rotations)
+        heading = _heading(rotations)
+        if self._unwrapped is not None:
+            heading = np.unwrap(np.concatenate([[self._unwrapped], heading]))[1:]
+        self._unwrapped = float(heading[-1])
+        state, weight, self._carry = self.retargeter.states(positions[:, TRACKER_INDEX["pelvis"], 2], self.fps, self._carry)
+        floor = np.minimum.accumulate(np.minimum(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]), self._floor))
+        self._floor = float(floor[-1])
+        return self.retargeter._retargeted(joints, rotations, self._heading.push(heading), self._origin.push(joints["hips"][:, :2]),
+                                           state, weight, floor)  # fmt: skip
+
+
+class _TrailingGaussian:
+    """Value by value, the last value of scipy's ``gaussian_filter1d(signal so far, sigma, mode="nearest")``
+    (radius int(4 sigma + 0.5)): the kernel's half over the past, and its future half's weight on the
+    newest value (the "nearest" edge); the first value stands for everything before it."""
+
+    def __init__(self, sigma: float) -> None:
+        radius = int(4.0 * sigma + 0.5) if sigma > 0 else 0
+        kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / max(sigma, 1e-12)) ** 2)
+        kernel /= kernel.sum()
+        self.past, self.future = kernel[: radius + 1], kernel[radius + 1 :].sum()
+        self.history: np.ndarray | None = None  # the last radius + 1 values
+
+    def push(self, values: np.ndarray) -> np.ndarray:
+        out = np.empty_like(values, dtype=np.float64)
+        for k, value in enumerate(values):
+            if self.history is None:
+                self.history = np.repeat(np.asarray(value, dtype=np.float64)[None], len(self.past), axis=0)
+            else:
+                self.history = np.concatenate([self.history[1:], np.asarray(value)[None]])
+            out[k] = np.tensordot(self.past, self.history, axes=1) + self.future * value
+        return out
+
+
+def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
+    if positions.ndim != 3 or positions.shape[1:] != (len(TRACKERS), 3) or rotations.shape != (*positions.shape, 3):
+        raise MotionValueError(f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}")
+    if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
+        row, k = np.argwhere(~np.isfinite(positions).all(axis=-1) | ~np.isfinite(rotations).all(axis=(-1, -2)))[0]
+        raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
+
+
+def _heading(rotations: np.ndarray) -> np.ndarray:
+    """The pelvis tracker's heading (T,), unwrapped."""
+    pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
+    return np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:

@@ -84,6 +84,7 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
     assert len(poses) > 20 and all(len(p) == 129 for p in poses)
     assert all(len(r["planted"]) == 2 and all(isinstance(x, bool) for x in r["planted"]) for r in replies if "planted" in r)
     assert any(any(r["planted"]) for r in replies if r.get("pose") is not None)  # a walking human's feet plant the paws
+    assert replies[-1]["updates"] == 40 and replies[-1]["update_ms"] > 0  # one update per 20 fps frame of the client's 2 s
 
     async def bad() -> list[dict]:
         async with websockets.connect(server.replace("http", "ws") + "/v1/map/stream") as ws:

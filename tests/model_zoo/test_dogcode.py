@@ -19,7 +19,7 @@ from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ
 from model_zoo.dogcode.planting import PawPlanter
-from model_zoo.dogcode.retargeter import Retargeter, human_joints
+from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
 
@@ -209,8 +209,7 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
 
 def test_online_mapper_updates_and_inertializes(trained, data):
     cfg, dog, _, _, test = data
-    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), rate_hz=1000.0)  # the test drives update() itself
-    online.close()
+    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), background=False)  # the test drives update() itself
     clip = test[0]
     assert online.pose() is None and not online.update()
     for k in range(70):
@@ -227,6 +226,64 @@ def test_online_mapper_updates_and_inertializes(trained, data):
     assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
     with pytest.raises(MotionValueError, match="not after"):
         online.push(1.0, clip.positions[0], clip.rotations[0])
+
+
+def test_online_retargeter_is_r_of_the_sequence_so_far_frame_by_frame(data):
+    """On the real sitting clip (sits down, stands up, sits again): each online frame is R's last frame of the clip
+    up to it, whether frames come one or three at a time; the sitting state, floor and smoothing carry over."""
+    cfg, dog, retargeter, clips, test = data
+    clip = next(c for c in test if c.clip == "cmu_subject14/14_30")
+    n = len(clip.positions)
+    prefixes = [retargeter.retarget(clip.positions[: k + 1], clip.rotations[: k + 1], clip.fps) for k in range(n)]
+    want = {key: np.stack([getattr(r, key)[-1] for r in prefixes]) for key in ("poses", "planted", "sitting", "heading", "root_xy")}
+    for chunk in (1, 3):
+        online = OnlineRetargeter(retargeter, clip.fps)
+        got = [online.step(clip.positions[a : a + chunk], clip.rotations[a : a + chunk]) for a in range(0, n - n % chunk, chunk)]
+        for key in want:
+            frames = np.concatenate([getattr(r, key) for r in got])
+            assert frames.shape == want[key][: len(frames)].shape and np.abs(frames.astype(float) - want[key][: len(frames)]).max() < 1e-9, key
+    assert len(np.flatnonzero(np.diff(prefixes[-1].state))) >= 3  # the carry went through the switches
+
+
+def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
+    """Tracker frames at 60 Hz, 20 fps and in jittered bursts: one update per 20 fps frame completed, each on the window
+    of R's frames of the session's clock (the 60 Hz frames, linear between the clip's, give back the clip's frames)."""
+    cfg, dog, retargeter, clips, test = data
+    clip, mapper = test[0], Mapper(trained.model.eval(), dog.skeleton)
+    at_60 = OnlineMapper(mapper, background=False)
+    updates = 0
+    for k in range(3 * 80):
+        j, w = divmod(k, 3)
+        pos = clip.positions[j] + (clip.positions[j + 1] - clip.positions[j]) * w / 3
+        updates += at_60.push(0.5 + k / 60.0, pos, clip.rotations[j] if w == 0 else clip.rotations[j + 1]) and at_60.update()
+    assert updates == 80 and len(at_60.update_seconds) == 80
+    r = OnlineRetargeter(mapper.retargeter, 20.0).step(clip.positions[:80], clip.rotations[:80])
+    assert np.abs(at_60._front - r.poses[-60:, mapper.front]).max() < 1e-9
+    want = mapper.map_last(r.poses[None, -60:, mapper.front], r.poses[-1:], r.planted[None, -60:])[0]
+    assert np.abs(at_60._target - want).max() < 1e-9
+    bursts = OnlineMapper(mapper, background=False)
+    times = np.cumsum(np.random.default_rng(0).uniform(0.01, 0.16, 60))
+    due = [bursts.push(t, clip.positions[k], clip.rotations[k]) for k, t in enumerate(times)]
+    assert sum(due) == sum(np.floor((t - times[0]) * 20 + 1e-6) > np.floor((s - times[0]) * 20 + 1e-6) for s, t in zip(times, times[1:])) + 1
+    assert bursts.update() and not bursts.update()  # one update for everything made since the last
+
+
+def test_online_mapper_updates_in_its_own_thread(trained, data):
+    cfg, dog, _, _, test = data
+    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton))
+    clip = test[0]
+    try:
+        for k in range(30):
+            online.push(k / 20.0, clip.positions[k], clip.rotations[k])
+            time.sleep(0.01)
+        deadline = time.monotonic() + 5.0
+        while online.pose() is None or len(online.update_seconds) < 1 or online._pending:
+            assert time.monotonic() < deadline, "the session's thread made no update"
+            time.sleep(0.01)
+        assert np.isfinite(online.pose()).all()
+    finally:
+        online.close()
+    assert not online._thread.is_alive()
 
 
 def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
@@ -260,27 +317,3 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
     assert paths["rrd"].stat().st_size > 0
-
-
-def test_scheduler_updates_all_sessions_in_one_batch_like_one_at_a_time(trained, data):
-    from model_zoo.dogcode.inference import OnlineScheduler
-
-    cfg, dog, _, _, test = data
-    mapper = Mapper(trained.model.eval(), dog.skeleton)
-    scheduler = OnlineScheduler(mapper)
-    scheduler.close()  # the test ticks it itself
-    clip = test[0]
-    sessions = [OnlineMapper(mapper, scheduler=scheduler) for _ in range(3)]
-    for k, session in enumerate(sessions):
-        for f in range(40 + 10 * k):
-            session.push(f / 20.0, clip.positions[f], clip.rotations[f])
-    assert scheduler.tick() == 3
-    for session in sessions:
-        alone = OnlineMapper(mapper, rate_hz=1000.0)
-        alone.close()
-        for t, p, q in zip(session._times, session._positions, session._quats):
-            alone.push(t, p, quat_to_matrix(q))
-        alone.update()
-        assert np.abs(alone._target - session._target).max() < 1e-5 and len(session.update_seconds) == 1
-    sessions[0].close()
-    assert scheduler.tick() == 2
