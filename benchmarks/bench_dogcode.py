@@ -6,7 +6,8 @@ Offline: 60 s of 60 fps tracker frames (a real human-vr-tracks clip, looped) map
 ``motionhub/dogcode`` (R, E^I, D^Q, D^Qrear) with one thread; median of 3. Online: ``motionhub
 serve`` as its own process (1 worker) and this script's asyncio client keeping ``--streams``
 WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``; the server reports per
-reply the time of its session's last 20 Hz network update.
+reply the time of its session's last 20 Hz update (R of the new 20 fps frame, the networks,
+grounding and planting), and the client times each frame's round trip.
 
 Goals (issue 7): 60 s of 60 fps human motion mapped in under 1 s on one core; online update p99
 under 10 ms, 8 concurrent streams sustained, on the 2-core development machine.
@@ -74,8 +75,9 @@ async def _stream(url: str, frames: np.ndarray, seconds: float) -> list[dict]:
     async with websockets.connect(url) as ws:
         start = time.perf_counter()
         for k in range(int(seconds * 60)):
+            sent = time.perf_counter()
             await ws.send(json.dumps({"t": k / 60.0, "trackers": frames[k % len(frames)].tolist()}))
-            replies.append(json.loads(await ws.recv()))
+            replies.append(json.loads(await ws.recv()) | {"round_trip": time.perf_counter() - sent})
             await asyncio.sleep(max(0.0, start + (k + 1) / 60.0 - time.perf_counter()))
         replies.append({"elapsed": time.perf_counter() - start})
     return replies
@@ -100,10 +102,11 @@ def online(store: HubStore, streams: int, seconds: float) -> None:
     finally:
         server.terminate()
         server.wait(timeout=20)
-    updates, rates, lag = [], [], []
+    updates, rates, lag, round_trips = [], [], [], []
     for replies in sessions:
         elapsed = replies[-1]["elapsed"]
         body = replies[:-1]
+        round_trips += [1000 * r["round_trip"] for r in body]
         seen = {}
         for r in body:
             if r.get("update_ms") is not None:
@@ -113,6 +116,8 @@ def online(store: HubStore, streams: int, seconds: float) -> None:
         lag.append(elapsed - seconds)
     print(f"online: {streams} WebSocket streams x {seconds:.0f} s of 60 Hz tracker frames, 1 server worker: network update p50 "
           f"{np.percentile(updates, 50):.2f} ms, p99 {np.percentile(updates, 99):.2f} ms over {len(updates)} updates   [goal p99 < 10 ms]")  # fmt: skip
+    print(f"online: frame sent -> pose received (the client's round trip, the updates of all streams included): p50 "
+          f"{np.percentile(round_trips, 50):.2f} ms, p99 {np.percentile(round_trips, 99):.2f} ms over {len(round_trips)} frames")  # fmt: skip
     print(f"online: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
           f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
 

@@ -97,9 +97,7 @@ async def map_stream(websocket: WebSocket) -> None:
         await websocket.send_json({"error": str(exc)})
         await websocket.close(code=1011)
         return
-    # The update runs here, in the event loop, when a frame completes a 20 fps frame (some 2 ms): a thread of the
-    # session's own would wait for the interpreter lock behind the loop's messages (p99 63-106 ms with 8 streams).
-    online = OnlineMapper(mapper, background=False)
+    online = OnlineMapper(mapper, background=False)  # updated by the worker's LiveUpdates, in this event loop
     try:
         while True:
             text = await websocket.receive_text()
@@ -109,7 +107,7 @@ async def map_stream(websocket: WebSocket) -> None:
                     raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
                 positions, rotations, _ = trackers_from_array([message["trackers"]], 1.0)
                 if online.push(float(message["t"]), positions[0], rotations[0]):
-                    online.update()
+                    await service.live.update(online)
             except (json.JSONDecodeError, MotionValueError, TypeError, ValueError) as exc:
                 await websocket.send_json({"error": str(exc)})
                 continue

@@ -32,7 +32,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from hub.datasets.validate import fk_from_pose
+from hub.datasets.validate import fk_from_pose, pose_fk
 from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.motion import Motion
@@ -43,9 +43,9 @@ from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.planting import PawPlanter
-from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter
+from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeted, Retargeter
 
-__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
+__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "update_sessions", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
 
 PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
 
@@ -98,13 +98,16 @@ class Mapper:
         self.rest_height = float(fk_from_pose(skeleton, self.retargeter.neutral[None])[0, self.tips, 2].min())
         self.planter = PawPlanter(skeleton, self.names, self.rest_height)
 
-    def _grounded(self, poses: np.ndarray) -> np.ndarray:
-        """The poses with the hips height that stands each on its lowest paw tip, as high as in the neutral pose."""
+    def _grounded(self, poses: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The poses with the hips height that stands each on its lowest paw tip, as high as in the neutral pose, and
+        their FK (positions, world rotations) for the planting stage."""
         lifted = poses.copy()
         lifted[:, -1] = 0.0
-        lowest = fk_from_pose(self.skeleton, lifted)[:, self.tips, 2].min(axis=-1)
-        lifted[:, -1] = self.rest_height - lowest
-        return lifted
+        positions, world = pose_fk(self.skeleton, lifted)
+        lift = self.rest_height - positions[:, self.tips, 2].min(axis=-1)
+        lifted[:, -1] = lift
+        positions[..., 2] += lift[:, None]
+        return lifted, (positions, world)
 
     def _network(self, intermediate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Front (T, 48) and rear (T, 69) for a sequence of at least one window, windows cross-faded."""
@@ -147,9 +150,9 @@ class Mapper:
                 intermediate = human_chains(body[: len(r.poses)], r.sitting)
             front, rear = self._network(intermediate)
             poses[:, self.front], poses[:, self.rear] = front, rear
-            poses = self._grounded(_orthonormal(poses))
+            poses, fk = self._grounded(_orthonormal(poses))
             if self.plant:
-                poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading)
+                poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading, fk)
         return DogMotion(self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted)  # R, grounding and planting keep 6D orthonormal
 
 
@@ -165,10 +168,10 @@ class Mapper:
         with torch.no_grad():
             front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32)))
         last[:, self.front], last[:, self.rear] = front, rear
-        last = self._grounded(_orthonormal(last))
+        last, fk = self._grounded(_orthonormal(last))
         if self.plant:
             pull = np.stack([self.planter.weights(p)[-1] for p in planted])
-            last = self.planter.reach(last, self.planter.ground_targets(last)[1], pull)
+            last = self.planter.reach(last, self.planter.ground_targets(last, fk)[1], pull, fk)
         return last
 
 
@@ -195,9 +198,10 @@ class OnlineMapper:
         if mapper.model is not None and not mapper.uses_retargeter:
             raise MotionValueError(f"online mapping reads R's output; the {mapper.model.config['variant']} variant reads the human body")
         self.mapper, self.half_life_s = mapper, half_life_s
-        self._lock, self._updating = threading.Lock(), threading.Lock()
+        self._lock = threading.Lock()
         self._sample: tuple[float, np.ndarray, np.ndarray] | None = None  # the newest tracker frame: t, positions, quaternions
         self._start, self._made = 0.0, 0  # 20 fps frames fall at start + k / fps; how many have been made
+        self._made_at = 0.0  # when the oldest frame not yet updated was made
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # frames made and not yet retargeted: positions, rotations
         self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
         self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames
@@ -227,6 +231,8 @@ class OnlineMapper:
                 raise MotionValueError(f"frame time {t} is not after the previous one ({self._sample[0]})")
             frames = self._frames_until(float(t), positions, quats)
             self._sample = (float(t), positions, quats)
+            if frames and not self._pending:
+                self._made_at = time.perf_counter()
             self._pending = (self._pending + frames)[-self.mapper.window :]  # an update reads no further back
         if frames and self._thread is not None:
             self._wake.set()
@@ -251,23 +257,23 @@ class OnlineMapper:
 
     def update(self) -> bool:
         """R of the frames made since the last update, then the networks for the newest window; False when no
-        frame has been made since."""
-        with self._updating:
-            with self._lock:
-                pending, self._pending = self._pending, []
-            if not pending:
-                return False
-            start = time.perf_counter()
-            r = self._retargeter.step(np.stack([p for p, _ in pending]), np.stack([q for _, q in pending]))
-            front, n = r.poses[:, self.mapper.front], self.mapper.window
-            if self._front is None:  # before a whole window: the first frame stands for the frames before it
-                self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(r.planted[:1], n, axis=0)
-            self._front = np.concatenate([self._front, front])[-n:]
-            self._planted = np.concatenate([self._planted, r.planted])[-n:]
-            pose = self.mapper.map_last(self._front[None], r.poses[-1:], self._planted[None])[0]
-            frame = OnlineFrame(pose, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1])))
-            self.set_target(frame, time.perf_counter() - start)
-            return True
+        frame has been made since. One thread at a time (the session's own, or the caller's)."""
+        return update_sessions([self]) == 1
+
+    def _take(self) -> tuple[list[tuple[np.ndarray, np.ndarray]], float]:
+        """The frames made since the last update, and when the first of them was made (perf_counter)."""
+        with self._lock:
+            pending, self._pending = self._pending, []
+            return pending, self._made_at
+
+    def _window(self, r: Retargeted) -> tuple[np.ndarray, np.ndarray]:
+        """The last ``window`` frames of R's front legs (window, 48) and planted paws (window, 2), with ``r``'s new frames."""
+        front, n = r.poses[:, self.mapper.front], self.mapper.window
+        if self._front is None:  # before a whole window: the first frame stands for the frames before it
+            self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(r.planted[:1], n, axis=0)
+        self._front = np.concatenate([self._front, front])[-n:]
+        self._planted = np.concatenate([self._planted, r.planted])[-n:]
+        return self._front, self._planted
 
     def set_target(self, frame: OnlineFrame, seconds: float) -> None:
         """A new network output: inertialize from the pose shown now."""
@@ -276,7 +282,7 @@ class OnlineMapper:
             shown = self._current(now)
             self._offset = np.zeros_like(target) if shown is None else shown - target
             self._target, self._since, self.sitting, self.planted = target, now, frame.sitting, frame.planted
-        self.update_seconds.append(seconds)
+        self.update_seconds.append(seconds)  # from the frame's push to its target
 
     def _current(self, now: float) -> np.ndarray | None:
         if self._target is None:
@@ -306,3 +312,24 @@ class OnlineMapper:
         self._wake.set()
         if self._thread is not None:
             self._thread.join(timeout=2)
+
+
+def update_sessions(sessions: list[OnlineMapper]) -> int:
+    """One update for each session (of one ``Mapper``) with frames made since its last: their R frames in one batch, their
+    windows in one network call (an event loop updating the sessions whose frames arrived together); returns how many
+    were updated. A session's update time runs from the push that made its frame to its new target."""
+    taken = [(s, *s._take()) for s in sessions]
+    taken = [(s, frames, made_at) for s, frames, made_at in taken if frames]
+    if not taken:
+        return 0
+    mapper = taken[0][0].mapper
+    if any(s.mapper is not mapper for s, _, _ in taken):
+        raise ValueError("update_sessions batches sessions of one Mapper")
+    terms = [s._retargeter.terms(np.stack([p for p, _ in frames]), np.stack([q for _, q in frames])) for s, frames, _ in taken]
+    rs = mapper.retargeter.retargeted(terms)
+    windows = [s._window(r) for (s, _, _), r in zip(taken, rs)]
+    poses = mapper.map_last(np.stack([w for w, _ in windows]), np.stack([r.poses[-1] for r in rs]), np.stack([p for _, p in windows]))
+    done = time.perf_counter()
+    for (s, _, made_at), r, pose in zip(taken, rs, poses):
+        s.set_target(OnlineFrame(pose, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))), done - made_at)
+    return len(taken)

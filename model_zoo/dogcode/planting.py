@@ -31,7 +31,9 @@ class PawPlanter:
 
     def __init__(self, skeleton: Skeleton, names: list[str], rest_height: float, blend_frames: int = 2) -> None:
         self.skeleton, self.rest_height, self.blend_frames = skeleton, rest_height, blend_frames
-        self.legs = [tuple(skeleton.index(j) for j in leg) for leg in FRONT_LEGS]
+        self.joints = tuple(np.array([skeleton.index(leg[k]) for leg in FRONT_LEGS]) for k in range(4))  # arm, forearm, hand, tip: (left, right)
+        self.shoulder = np.asarray(skeleton.parents)[self.joints[0]]  # the upper arms' parents
+        self.lengths = tuple(np.linalg.norm(skeleton.offsets[j], axis=-1)[:, None] for j in self.joints[1:3])  # upper arm, forearm: (2, 1)
         self.columns = [[names.index(f"{j}.rot6d.{k}") for j in leg[:3] for k in range(6)] for leg in FRONT_LEGS]
 
     def weights(self, planted: np.ndarray) -> np.ndarray:
@@ -40,41 +42,48 @@ class PawPlanter:
         distance = _nearest(planted)[1]
         return np.clip(1.0 - distance / (self.blend_frames + 1), 0.0, 1.0)
 
-    def plant(self, poses: np.ndarray, planted: np.ndarray, root_xy: np.ndarray | None = None, heading: np.ndarray | None = None) -> np.ndarray:
+    def plant(self, poses: np.ndarray, planted: np.ndarray, root_xy: np.ndarray | None = None, heading: np.ndarray | None = None,
+              fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:  # fmt: skip
         """Poses (T, 129, root-centric) with the planted paws on the ground; with the root trajectory (offline) each
-        paw also stays where it touched down until it lifts."""
-        tips, targets = self.ground_targets(poses)
+        paw also stays where it touched down until it lifts. ``fk``: the poses' FK (positions, world rotations),
+        where the caller has it."""
+        fk = fk if fk is not None else pose_fk(self.skeleton, poses)
+        tips, targets = self.ground_targets(poses, fk)
         if root_xy is not None:
             targets[..., :2] = _held(tips, planted, root_xy, heading)
-        return self.reach(poses, targets, self.weights(planted))
+        return self.reach(poses, targets, self.weights(planted), fk)
 
-    def ground_targets(self, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def ground_targets(self, poses: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The front paw tips (T, 2, 3) of root-centric poses, and the same on the ground."""
-        tips = pose_fk(self.skeleton, poses)[0][:, [leg[3] for leg in self.legs]]
+        positions = (fk if fk is not None else pose_fk(self.skeleton, poses))[0]
+        tips = positions[:, self.joints[3]]
         targets = tips.copy()
         targets[..., 2] = self.rest_height
         return tips, targets
 
-    def reach(self, poses: np.ndarray, targets: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """Two-bone IK of each front leg towards tip + weight x (target - tip), root frame; weight 0 leaves a frame as it is."""
+    def reach(self, poses: np.ndarray, targets: np.ndarray, weights: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """Two-bone IK of each front leg towards tip + weight x (target - tip), root frame; weight 0 leaves a leg as it
+        is. Both legs at once: each array below is (frames, leg, ...)."""
         out = poses.copy()
-        positions, world = pose_fk(self.skeleton, poses)
-        parents = self.skeleton.parents
-        for side, (arm, fore, hand, tip) in enumerate(self.legs):
-            rows = np.nonzero(weights[:, side] > 0)[0]
-            if not len(rows):
-                continue
-            p, w = positions[rows], world[rows]
-            goal = p[:, tip] + weights[rows, side, None] * (targets[rows, side] - p[:, tip])
-            l1, l2 = np.linalg.norm(self.skeleton.offsets[fore]), np.linalg.norm(self.skeleton.offsets[hand])
-            wrist_goal = reachable_at_height(p[:, arm], goal - (p[:, tip] - p[:, hand]), 0.99 * (l1 + l2))
-            elbow, wrist = two_bone(p[:, arm], wrist_goal, l1, l2, p[:, fore] - p[:, arm])
-            w_arm = swing(p[:, fore] - p[:, arm], elbow - p[:, arm]) @ w[:, arm]
-            w_fore = w_arm @ (np.swapaxes(w[:, arm], -1, -2) @ w[:, fore])
-            w_fore = swing(np.einsum("tij,j->ti", w_fore, self.skeleton.offsets[hand]), wrist - elbow) @ w_fore
-            local = np.stack([np.swapaxes(w[:, parents[arm]], -1, -2) @ w_arm, np.swapaxes(w_arm, -1, -2) @ w_fore,
-                              np.swapaxes(w_fore, -1, -2) @ w[:, hand]], axis=1)  # fmt: skip
-            out[np.ix_(rows, self.columns[side])] = matrix_to_rot6d(local).reshape(len(rows), 18)
+        rows = np.nonzero((weights > 0).any(axis=1))[0]
+        if not len(rows):
+            return out
+        positions, world = fk if fk is not None else pose_fk(self.skeleton, poses)
+        arm, fore, hand, tip = self.joints
+        p, w = positions[rows], world[rows]
+        goal = p[:, tip] + weights[rows, :, None] * (targets[rows] - p[:, tip])
+        l1, l2 = self.lengths
+        wrist_goal = reachable_at_height(p[:, arm], goal - (p[:, tip] - p[:, hand]), 0.99 * (l1 + l2)[:, 0])
+        elbow, wrist = two_bone(p[:, arm], wrist_goal, l1, l2, p[:, fore] - p[:, arm])
+        w_arm = swing(p[:, fore] - p[:, arm], elbow - p[:, arm]) @ w[:, arm]
+        w_fore = w_arm @ (np.swapaxes(w[:, arm], -1, -2) @ w[:, fore])
+        w_fore = swing(np.einsum("tlij,lj->tli", w_fore, self.skeleton.offsets[hand]), wrist - elbow) @ w_fore
+        local = np.stack([np.swapaxes(w[:, self.shoulder], -1, -2) @ w_arm, np.swapaxes(w_arm, -1, -2) @ w_fore,
+                          np.swapaxes(w_fore, -1, -2) @ w[:, hand]], axis=2)  # fmt: skip
+        rot6d = matrix_to_rot6d(local).reshape(len(rows), 2, 18)
+        for side in range(2):
+            moved = weights[rows, side] > 0
+            out[np.ix_(rows[moved], self.columns[side])] = rot6d[moved, side]
         return out
 
 

@@ -207,20 +207,23 @@ class Retargeter:
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
         state, weight, _ = self.states(positions[:, TRACKER_INDEX["pelvis"], 2], fps)
         floor = np.minimum.accumulate(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]))
-        return self._retargeted(joints, rotations, heading, origin, state, weight, floor)
+        return self.retargeted([_terms(joints, rotations, heading, origin, state, weight, floor)])[0]
 
-    def _retargeted(self, joints: dict, rotations: np.ndarray, heading: np.ndarray, origin: np.ndarray, state: np.ndarray,
-                    weight: np.ndarray, floor: np.ndarray) -> Retargeted:  # fmt: skip
-        """R's frames from what depends on the whole sequence: joints, the smoothed root frame, the sitting state and
-        blend, the human's floor."""
-        frames = {**joints, "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "weight": weight, "floor": floor,
-                  "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
-        poses, planted = self._poses(frames)
-        return Retargeted(poses=poses, sitting=weight, state=state, root_xy=origin * self.scale, heading=heading, planted=planted)
+    def retargeted(self, terms: list[dict]) -> list[Retargeted]:
+        """R's frames from the per-frame terms of one or more sequences (``_terms``), the frame-by-frame work run on
+        all their frames together (a batch of live sessions)."""
+        poses, planted = self._poses({key: np.concatenate([t[key] for t in terms]) for key in terms[0]})
+        out, start = [], 0
+        for t in terms:
+            n = len(t["weight"])
+            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale,
+                                  heading=t["heading"], planted=planted[start : start + n]))  # fmt: skip
+            start += n
+        return out
 
     def _poses(self, frames: dict) -> tuple[np.ndarray, np.ndarray]:
         """(N, 129) dog poses and (N, 2) planted front paws, frame by frame, from the per-frame terms of
-        ``_retargeted`` (any frames). A paw is planted when its blended target is within the scaled
+        ``_terms`` (any frames). A paw is planted when its blended target is within the scaled
         ``plant_clearance_m`` of the ground: standing, its foot is down; seated, its hand rests."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
 
@@ -243,7 +246,8 @@ class Retargeter:
             planted.append(lift < cfg.plant_clearance_m)
             chain = np.empty((n_frames, 3, 3, 3))
             by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
-            m_leg, m_arm = self._locals(side, self._chain(side, legs[by_legs], True)), self._locals(side, self._chain(side, arms[by_arms], False))
+            m_leg = self._locals(side, self._chain(side, legs[by_legs], True)) if by_legs.any() else chain[:0]
+            m_arm = self._locals(side, self._chain(side, arms[by_arms], False)) if by_arms.any() else chain[:0]
             chain[by_legs], chain[by_arms] = m_leg, m_arm
             if blending.any():  # slerp where the blend is under way
                 q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None])
@@ -278,6 +282,10 @@ class OnlineRetargeter:
 
     def step(self, positions: np.ndarray, rotations: np.ndarray) -> Retargeted:
         """R of the next frames: positions (K, 6, 3) m, rotations (K, 6, 3, 3), at ``fps``."""
+        return self.retargeter.retargeted([self.terms(positions, rotations)])[0]
+
+    def terms(self, positions: np.ndarray, rotations: np.ndarray) -> dict:
+        """The per-frame terms of the next frames (for ``Retargeter.retargeted``), the carry moved on past them."""
         _check_trackers(positions, rotations)
         joints = human_joints(positions, rotations)
         heading = _heading(rotations)
@@ -287,8 +295,7 @@ class OnlineRetargeter:
         state, weight, self._carry = self.retargeter.states(positions[:, TRACKER_INDEX["pelvis"], 2], self.fps, self._carry)
         floor = np.minimum.accumulate(np.minimum(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]), self._floor))
         self._floor = float(floor[-1])
-        return self.retargeter._retargeted(joints, rotations, self._heading.push(heading), self._origin.push(joints["hips"][:, :2]),
-                                           state, weight, floor)  # fmt: skip
+        return _terms(joints, rotations, self._heading.push(heading), self._origin.push(joints["hips"][:, :2]), state, weight, floor)
 
 
 class _TrailingGaussian:
@@ -312,6 +319,14 @@ class _TrailingGaussian:
                 self.history = np.concatenate([self.history[1:], np.asarray(value)[None]])
             out[k] = np.tensordot(self.past, self.history, axes=1) + self.future * value
         return out
+
+
+def _terms(joints: dict, rotations: np.ndarray, heading: np.ndarray, origin: np.ndarray, state: np.ndarray, weight: np.ndarray,
+           floor: np.ndarray) -> dict:  # fmt: skip
+    """What R's frames need beyond each frame's trackers: the human joints, the smoothed root frame, the sitting state
+    and blend, the human's floor (all (K, ...))."""
+    return {**joints, "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "heading": heading, "origin": origin, "state": state,
+            "weight": weight, "floor": floor, "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
 
 
 def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
