@@ -5,9 +5,11 @@
 Offline: 60 s of 60 fps tracker frames (a real human-vr-tracks clip, looped) mapped by the store's
 ``motionhub/dogcode`` (R, E^I, D^Q, D^Qrear) with one thread; median of 3. Online: ``motionhub
 serve`` as its own process (1 worker) and this script's asyncio client keeping ``--streams``
-WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``; the server reports per
-reply the time of its session's last 20 Hz update (R of the new 20 fps frame, the networks,
-grounding and planting), and the client times each frame's round trip.
+WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``, first in lockstep, then
+from random starts; the server reports per reply the time of its session's last 20 Hz update (from
+the frame that completes a 20 fps frame to the new target: R of that frame, the networks,
+grounding and planting, batched with the other sessions' due in the same pass of the event loop),
+and the client times each frame's round trip.
 
 Goals (issue 7): 60 s of 60 fps human motion mapped in under 1 s on one core; online update p99
 under 10 ms, 8 concurrent streams sustained, on the 2-core development machine.
@@ -68,9 +70,10 @@ def offline(store: HubStore) -> None:
           f"{statistics.median(times):.3f} s (median of 3; runs {', '.join(f'{t:.3f}' for t in times)}), one thread   [goal < 1 s]")  # fmt: skip
 
 
-async def _stream(url: str, frames: np.ndarray, seconds: float) -> list[dict]:
+async def _stream(url: str, frames: np.ndarray, seconds: float, delay: float) -> list[dict]:
     import websockets
 
+    await asyncio.sleep(delay)
     replies = []
     async with websockets.connect(url) as ws:
         start = time.perf_counter()
@@ -83,7 +86,31 @@ async def _stream(url: str, frames: np.ndarray, seconds: float) -> list[dict]:
     return replies
 
 
+def _report(name: str, sessions: list[list[dict]], seconds: float) -> None:
+    updates, rates, lag, round_trips, updated = [], [], [], [], []
+    for replies in sessions:
+        body, elapsed = replies[:-1], replies[-1]["elapsed"]
+        round_trips += [1000 * r["round_trip"] for r in body]
+        updated += [1000 * r["round_trip"] for before, r in zip(body, body[1:]) if r["updates"] > before["updates"]]
+        seen = {r["updates"]: r["update_ms"] for r in body if r.get("update_ms") is not None}
+        updates += list(seen.values())
+        rates.append(max(seen) / elapsed if seen else 0.0)
+        lag.append(elapsed - seconds)
+
+    def pct(x: list[float]) -> str:
+        return f"p50 {np.percentile(x, 50):.2f} ms, p99 {np.percentile(x, 99):.2f} ms"
+
+    print(f"online, {name}: update (the server's time from the frame that completes a 20 fps frame to its new pose) "
+          f"{pct(updates)} over {len(updates)} updates   [goal p99 < 10 ms]")  # fmt: skip
+    print(f"online, {name}: the client's round trip of a frame and its reply: {pct(round_trips)}; of the frames whose reply "
+          f"carries their update: {pct(updated)}")  # fmt: skip
+    print(f"online, {name}: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
+          f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
+
+
 def online(store: HubStore, streams: int, seconds: float) -> None:
+    """Two runs on one server: in lockstep (every stream starts at once, so all their 20 fps frames complete at the
+    same moments: the worst case), and independent (each starts at a random moment within a 20 fps frame, as users do)."""
     pos, rot = _tracks(store, 30.0)
     frames = np.concatenate([pos, matrix_to_quat(rot)], axis=-1).round(5)
     with socket.socket() as s:
@@ -94,32 +121,17 @@ def online(store: HubStore, streams: int, seconds: float) -> None:
     try:
         if not wait_until_ready(f"http://127.0.0.1:{port}", timeout_s=90):
             sys.exit("motionhub serve did not become ready")
+        url = f"ws://127.0.0.1:{port}/v1/map/stream"
+        delays = {"in lockstep": np.zeros(streams), "independent": np.random.default_rng(0).uniform(0.0, 0.05, streams)}
+        for name, delay in delays.items():
 
-        async def run() -> list[list[dict]]:
-            return await asyncio.gather(*(_stream(f"ws://127.0.0.1:{port}/v1/map/stream", frames[17 * k :], seconds) for k in range(streams)))
+            async def run() -> list[list[dict]]:
+                return await asyncio.gather(*(_stream(url, frames[17 * k :], seconds, float(delay[k])) for k in range(streams)))
 
-        sessions = asyncio.run(run())
+            _report(name, asyncio.run(run()), seconds)
     finally:
         server.terminate()
         server.wait(timeout=20)
-    updates, rates, lag, round_trips = [], [], [], []
-    for replies in sessions:
-        elapsed = replies[-1]["elapsed"]
-        body = replies[:-1]
-        round_trips += [1000 * r["round_trip"] for r in body]
-        seen = {}
-        for r in body:
-            if r.get("update_ms") is not None:
-                seen[r["updates"]] = r["update_ms"]
-        updates += list(seen.values())
-        rates.append(max(seen) / elapsed if seen else 0.0)
-        lag.append(elapsed - seconds)
-    print(f"online: {streams} WebSocket streams x {seconds:.0f} s of 60 Hz tracker frames, 1 server worker: network update p50 "
-          f"{np.percentile(updates, 50):.2f} ms, p99 {np.percentile(updates, 99):.2f} ms over {len(updates)} updates   [goal p99 < 10 ms]")  # fmt: skip
-    print(f"online: frame sent -> pose received (the client's round trip, the updates of all streams included): p50 "
-          f"{np.percentile(round_trips, 50):.2f} ms, p99 {np.percentile(round_trips, 99):.2f} ms over {len(round_trips)} frames")  # fmt: skip
-    print(f"online: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
-          f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
 
 
 def main() -> None:

@@ -87,7 +87,7 @@ async def map_stream(websocket: WebSocket) -> None:
     (network updates so far, one per 20 fps frame of the session's clock), "update_ms" (the last one's time)}`` per frame; a frame that cannot be used
     gets ``{"error": ...}`` and the session goes on."""
     from model_zoo.dogcode.inference import OnlineMapper
-    from model_zoo.dogcode.inputs import trackers_from_array
+    from model_zoo.dogcode.inputs import tracker_quaternions
 
     await websocket.accept()
     service = websocket.app.state.mapping
@@ -105,8 +105,8 @@ async def map_stream(websocket: WebSocket) -> None:
                 message = json.loads(text)
                 if not isinstance(message, dict) or "t" not in message or "trackers" not in message:
                     raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
-                positions, rotations, _ = trackers_from_array([message["trackers"]], 1.0)
-                if online.push(float(message["t"]), positions[0], rotations[0]):
+                positions, quats = tracker_quaternions([message["trackers"]])
+                if online.push(float(message["t"]), positions[0], quats[0]):
                     await service.live.update(online)
             except (json.JSONDecodeError, MotionValueError, TypeError, ValueError) as exc:
                 await websocket.send_json({"error": str(exc)})

@@ -170,7 +170,7 @@ class Mapper:
         last[:, self.front], last[:, self.rear] = front, rear
         last, fk = self._grounded(_orthonormal(last))
         if self.plant:
-            pull = np.stack([self.planter.weights(p)[-1] for p in planted])
+            pull = self.planter.last_weights(planted)
             last = self.planter.reach(last, self.planter.ground_targets(last, fk)[1], pull, fk)
         return last
 
@@ -217,15 +217,15 @@ class OnlineMapper:
             self._thread.start()
 
     def push(self, t: float, positions: np.ndarray, rotations: np.ndarray) -> bool:
-        """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3). True when it
-        completes a 20 fps frame, so that an update is due."""
+        """One tracker frame at time ``t`` (s, increasing): positions (6, 3), rotations (6, 3, 3) or unit xyzw
+        quaternions (6, 4). True when it completes a 20 fps frame, so that an update is due."""
         positions, rotations = np.asarray(positions, dtype=np.float64), np.asarray(rotations, dtype=np.float64)
-        if positions.shape != (len(TRACKERS), 3) or rotations.shape != (len(TRACKERS), 3, 3):
-            raise MotionValueError(f"a tracker frame is positions (6, 3) and rotations (6, 3, 3), got {positions.shape} and {rotations.shape}")
-        if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
-            k = int(np.argwhere(~(np.isfinite(positions).all(-1) & np.isfinite(rotations).all((-1, -2))))[0][0])
-            raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN): all six are needed")
-        quats = matrix_to_quat(rotations)
+        if positions.shape != (len(TRACKERS), 3) or rotations.shape not in ((len(TRACKERS), 3, 3), (len(TRACKERS), 4)):
+            raise MotionValueError(f"a tracker frame is positions (6, 3) and rotations (6, 3, 3) or quaternions (6, 4), got {positions.shape} and {rotations.shape}")  # fmt: skip
+        finite = np.isfinite(positions).all(-1) & np.isfinite(rotations.reshape(len(TRACKERS), -1)).all(-1)
+        if not finite.all():
+            raise MotionValueError(f"tracker {TRACKERS[int(np.argmin(finite))].name} is missing (NaN): all six are needed")
+        quats = rotations if rotations.ndim == 2 else matrix_to_quat(rotations)
         with self._lock:
             if self._sample is not None and t <= self._sample[0]:
                 raise MotionValueError(f"frame time {t} is not after the previous one ({self._sample[0]})")

@@ -30,6 +30,12 @@ def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
         raise MotionValueError(f"fps must be a number, got {fps!r}") from None
     if not np.isfinite(fps) or not 0 < fps <= 1000:
         raise MotionValueError(f"fps must be in (0, 1000], got {fps}")
+    positions, quats = tracker_quaternions(trackers)
+    return positions, quat_to_matrix(quats), fps
+
+
+def tracker_quaternions(trackers) -> tuple[np.ndarray, np.ndarray]:
+    """(positions (T, 6, 3), unit xyzw quaternions (T, 6, 4)) from a (T, 6, 7) array-like; errors name the field."""
     try:
         array = np.asarray(trackers, dtype=np.float64)
     except (TypeError, ValueError):
@@ -44,7 +50,7 @@ def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
     if (norms < 1e-6).any():
         t, k = np.argwhere(norms < 1e-6)[0]
         raise MotionValueError(f"trackers[{t}][{k}] has a zero quaternion")
-    return array[..., :3], quat_to_matrix(array[..., 3:] / norms[..., None]), fps
+    return array[..., :3], array[..., 3:] / norms[..., None]
 
 
 def _mapping_for(motion: Motion) -> str:

@@ -42,6 +42,13 @@ class PawPlanter:
         distance = _nearest(planted)[1]
         return np.clip(1.0 - distance / (self.blend_frames + 1), 0.0, 1.0)
 
+    def last_weights(self, planted: np.ndarray) -> np.ndarray:
+        """(B, 2) ``weights`` of the last frame of each of B windows (B, T, 2): it has no frames after it, so only
+        how long ago its paw was last planted counts (online, one frame per update)."""
+        since = np.argmax(planted[:, ::-1], axis=1).astype(np.float64)
+        since[~planted.any(axis=1)] = np.inf
+        return np.clip(1.0 - since / (self.blend_frames + 1), 0.0, 1.0)
+
     def plant(self, poses: np.ndarray, planted: np.ndarray, root_xy: np.ndarray | None = None, heading: np.ndarray | None = None,
               fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:  # fmt: skip
         """Poses (T, 129, root-centric) with the planted paws on the ground; with the root trajectory (offline) each

@@ -288,9 +288,7 @@ class OnlineRetargeter:
         """The per-frame terms of the next frames (for ``Retargeter.retargeted``), the carry moved on past them."""
         _check_trackers(positions, rotations)
         joints = human_joints(positions, rotations)
-        heading = _heading(rotations)
-        if self._unwrapped is not None:
-            heading = np.unwrap(np.concatenate([[self._unwrapped], heading]))[1:]
+        heading = _heading(rotations, self._unwrapped)
         self._unwrapped = float(heading[-1])
         state, weight, self._carry = self.retargeter.states(positions[:, TRACKER_INDEX["pelvis"], 2], self.fps, self._carry)
         floor = np.minimum.accumulate(np.minimum(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]), self._floor))
@@ -317,7 +315,7 @@ class _TrailingGaussian:
                 self.history = np.repeat(np.asarray(value, dtype=np.float64)[None], len(self.past), axis=0)
             else:
                 self.history = np.concatenate([self.history[1:], np.asarray(value)[None]])
-            out[k] = np.tensordot(self.past, self.history, axes=1) + self.future * value
+            out[k] = self.past @ self.history + self.future * value
         return out
 
 
@@ -337,10 +335,11 @@ def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
         raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
 
 
-def _heading(rotations: np.ndarray) -> np.ndarray:
-    """The pelvis tracker's heading (T,), unwrapped."""
+def _heading(rotations: np.ndarray, previous: float | None = None) -> np.ndarray:
+    """The pelvis tracker's heading (T,), unwrapped (going on from ``previous``, the heading before these frames)."""
     pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
-    return np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
+    heading = np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0])
+    return np.unwrap(heading) if previous is None else np.unwrap(np.concatenate([[previous], heading]))[1:]
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:

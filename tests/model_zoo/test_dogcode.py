@@ -205,6 +205,8 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
     assert np.percentile(step[held], 25) < 1e-9  # held where it landed,
     assert np.median(step[held]) < 0.2 * np.median(step[swinging])  # but a stance longer than the leg's reach slides at its end
     assert np.array_equal(planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out)  # no pull, no change
+    windows = np.stack([r.planted[k : k + 60] for k in range(len(r.planted) - 60)])  # online: the last frame of each window
+    assert np.array_equal(planter.last_weights(windows), [planter.weights(w)[-1] for w in windows])
 
 
 def test_online_mapper_updates_and_inertializes(trained, data):
