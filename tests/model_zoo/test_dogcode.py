@@ -12,7 +12,6 @@ from eval.synchrony import limb_synchrony
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
 from hub.errors import MotionValueError
-from hub.rotations import quat_to_matrix
 from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
