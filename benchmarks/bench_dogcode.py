@@ -1,10 +1,10 @@
 """Dog Code speed: offline mapping on one core, and online updates with 8 concurrent WebSocket streams.
 
-    python benchmarks/bench_dogcode.py [--home ~/.cache/motionhub] [--streams 8] [--seconds 10]
+    python benchmarks/bench_dogcode.py [--home ~/.cache/motionhub] [--streams 8] [--seconds 10] [--workers 1]
 
 Offline: 60 s of 60 fps tracker frames (a real human-vr-tracks clip, looped) mapped by the store's
 ``motionhub/dogcode`` (R, E^I, D^Q, D^Qrear) with one thread; median of 3. Online: ``motionhub
-serve`` as its own process (1 worker) and this script's asyncio client keeping ``--streams``
+serve`` as its own process (``--workers``, 1 by default) and this script's asyncio client keeping ``--streams``
 WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``, first in lockstep, then
 from random starts; the server reports per reply the time of its session's last 20 Hz update (from
 the frame that completes a 20 fps frame to the new target: R of that frame, the networks,
@@ -108,7 +108,7 @@ def _report(name: str, sessions: list[list[dict]], seconds: float) -> None:
           f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
 
 
-def online(store: HubStore, streams: int, seconds: float) -> None:
+def online(store: HubStore, streams: int, seconds: float, workers: int) -> None:
     """Two runs on one server: in lockstep (every stream starts at once, so all their 20 fps frames complete at the
     same moments: the worst case), and independent (each starts at a random moment within a 20 fps frame, as users do)."""
     pos, rot = _tracks(store, 30.0)
@@ -116,7 +116,7 @@ def online(store: HubStore, streams: int, seconds: float) -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    server = subprocess.Popen([str(Path(sys.executable).with_name("motionhub")), "serve", "--port", str(port), "--home", str(store.root)],
+    server = subprocess.Popen([str(Path(sys.executable).with_name("motionhub")), "serve", "--port", str(port), "--home", str(store.root), "--workers", str(workers)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     try:
         if not wait_until_ready(f"http://127.0.0.1:{port}", timeout_s=90):
@@ -128,7 +128,7 @@ def online(store: HubStore, streams: int, seconds: float) -> None:
             async def run() -> list[list[dict]]:
                 return await asyncio.gather(*(_stream(url, frames[17 * k :], seconds, float(delay[k])) for k in range(streams)))
 
-            _report(name, asyncio.run(run()), seconds)
+            _report(f"{name}, {workers} server worker{'s' if workers > 1 else ''}", asyncio.run(run()), seconds)
     finally:
         server.terminate()
         server.wait(timeout=20)
@@ -139,6 +139,7 @@ def main() -> None:
     parser.add_argument("--home", type=Path)
     parser.add_argument("--streams", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--workers", type=int, default=1, help="server worker processes (each serves the sessions it accepts)")
     args = parser.parse_args()
     store = HubStore(args.home)
     if not (store.model_dir("motionhub/dogcode") / "config.json").exists():
@@ -146,7 +147,7 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}")
     print(f"command: python {' '.join(sys.argv)}")
     offline(store)
-    online(store, args.streams, args.seconds)
+    online(store, args.streams, args.seconds, args.workers)
 
 
 if __name__ == "__main__":
