@@ -113,7 +113,7 @@ async def map_stream(websocket: WebSocket) -> None:
                 continue
             pose = online.pose()
             await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4), "planted": list(online.planted),
-                                       "updates": len(online.update_seconds), "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None})  # fmt: skip
+                                       "updates": online.updates, "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None})  # fmt: skip
             await asyncio.sleep(0)
     except WebSocketDisconnect:
         pass

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
@@ -190,9 +191,8 @@ class OnlineMapper:
     """A live mapping session (module docstring). Feed ``push``; read ``pose``; ``close`` when done.
 
     ``background=True``: a thread of the session's runs ``update`` whenever a pushed frame completes a 20 fps
-    frame. ``background=False``: the caller runs ``update`` when ``push`` says one is due (the service
-    does, in its event loop: a thread of its own waited there for the interpreter lock behind the
-    loop's messages, p99 63-106 ms for an update of 11 ms with 8 streams)."""
+    frame. ``background=False``: the caller runs ``update`` (or ``update_sessions`` for several sessions) when
+    ``push`` says one is due; the service does, in its event loop (``api.mapping_service.LiveUpdates``)."""
 
     def __init__(self, mapper: Mapper, *, half_life_s: float = 0.1, background: bool = True) -> None:
         if mapper.model is not None and not mapper.uses_retargeter:
@@ -210,7 +210,8 @@ class OnlineMapper:
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
         self.sitting, self.planted = 0.0, (False, False)
-        self.update_seconds: list[float] = []
+        self.updates = 0
+        self.update_seconds: deque[float] = deque(maxlen=1200)  # the last minute's, each from the frame's push to its target
         self._wake, self._closed = threading.Event(), threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online") if background else None
         if self._thread is not None:
@@ -282,7 +283,8 @@ class OnlineMapper:
             shown = self._current(now)
             self._offset = np.zeros_like(target) if shown is None else shown - target
             self._target, self._since, self.sitting, self.planted = target, now, frame.sitting, frame.planted
-        self.update_seconds.append(seconds)  # from the frame's push to its target
+        self.updates += 1
+        self.update_seconds.append(seconds)
 
     def _current(self, now: float) -> np.ndarray | None:
         if self._target is None:

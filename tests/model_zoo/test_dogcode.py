@@ -257,7 +257,7 @@ def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
         j, w = divmod(k, 3)
         pos = clip.positions[j] + (clip.positions[j + 1] - clip.positions[j]) * w / 3
         updates += at_60.push(0.5 + k / 60.0, pos, clip.rotations[j] if w == 0 else clip.rotations[j + 1]) and at_60.update()
-    assert updates == 80 and len(at_60.update_seconds) == 80
+    assert updates == 80 and at_60.updates == 80
     r = OnlineRetargeter(mapper.retargeter, 20.0).step(clip.positions[:80], clip.rotations[:80])
     assert np.abs(at_60._front - r.poses[-60:, mapper.front]).max() < 1e-9
     want = mapper.map_last(r.poses[None, -60:, mapper.front], r.poses[-1:], r.planted[None, -60:])[0]
@@ -278,7 +278,7 @@ def test_online_mapper_updates_in_its_own_thread(trained, data):
             online.push(k / 20.0, clip.positions[k], clip.rotations[k])
             time.sleep(0.01)
         deadline = time.monotonic() + 5.0
-        while online.pose() is None or len(online.update_seconds) < 1 or online._pending:
+        while online.pose() is None or online.updates < 1 or online._pending:
             assert time.monotonic() < deadline, "the session's thread made no update"
             time.sleep(0.01)
         assert np.isfinite(online.pose()).all()
