@@ -99,6 +99,33 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
     assert "error" in out[0] and "error" in out[1] and "shape" in out[2]["error"] and "error" not in out[3] and "not after" in out[4]["error"]
 
 
+def test_live_updates_batch_the_sessions_due_in_one_pass(served_store, trackers, monkeypatch):
+    """The service's updates: sessions whose frames complete a 20 fps frame in one pass of the event loop go in one
+    batch; a frame that completes none waits for nothing; a failed batch reaches every session waiting on it."""
+    import model_zoo.dogcode.inference as inference
+    from api.mapping_service import LiveUpdates, MappingService
+
+    mapper = MappingService(served_store).load().require()
+    batches, real = [], inference.update_sessions
+    monkeypatch.setattr(inference, "update_sessions", lambda sessions: batches.append(len(sessions)) or real(sessions))
+    live, sessions = LiveUpdates(), [inference.OnlineMapper(mapper, background=False) for _ in range(3)]
+
+    async def one_pass(t: float, frame: np.ndarray) -> int:
+        due = [live.update(s) for s in sessions if s.push(t, frame[:, :3], frame[:, 3:])]
+        await asyncio.gather(*due)
+        return len(due)
+
+    assert asyncio.run(one_pass(0.0, trackers[0])) == 3 and asyncio.run(one_pass(0.02, trackers[1])) == 0
+    assert asyncio.run(one_pass(0.05, trackers[2])) == 3 and batches == [3, 3] and all(s.updates == 2 for s in sessions)
+
+    def broken(sessions):
+        raise RuntimeError("the batch failed")
+
+    monkeypatch.setattr(inference, "update_sessions", broken)
+    with pytest.raises(RuntimeError, match="the batch failed"):
+        asyncio.run(one_pass(0.1, trackers[3]))
+
+
 def test_a_vanished_stream_client_does_not_stall_others(server, trackers):
     import websockets
 
