@@ -247,7 +247,7 @@ def test_online_retargeter_is_r_of_the_sequence_so_far_frame_by_frame(data):
 
 
 def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
-    """Tracker frames at 60 Hz, 20 fps and in jittered bursts: one update per 20 fps frame completed, each on the window
+    """Tracker frames at 60 Hz and in jittered bursts: one update per 20 fps frame completed, each on the window
     of R's frames of the session's clock (the 60 Hz frames, linear between the clip's, give back the clip's frames)."""
     cfg, dog, retargeter, clips, test = data
     clip, mapper = test[0], Mapper(trained.model.eval(), dog.skeleton)
