@@ -9,7 +9,7 @@ WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``, firs
 from random starts; the server reports per reply the time of its session's last 20 Hz update (from
 the frame that completes a 20 fps frame to the new target: R of that frame, the networks,
 grounding and planting, batched with the other sessions' due in the same pass of the event loop),
-and the client times each frame's round trip.
+and the client times each frame's round trip. Idle: one update of 1 and of 8 sessions, and its stages.
 
 Goals (issue 7): 60 s of 60 fps human motion mapped in under 1 s on one core; online update p99
 under 10 ms, 8 concurrent streams sustained, on the 2-core development machine.
@@ -68,6 +68,48 @@ def offline(store: HubStore) -> None:
             times.append(time.perf_counter() - start)
     print(f"offline: 60 s of 60 fps trackers ({len(pos)} frames) -> {len(dog.poses)} dog frames at {dog.fps} fps in "
           f"{statistics.median(times):.3f} s (median of 3; runs {', '.join(f'{t:.3f}' for t in times)}), one thread   [goal < 1 s]")  # fmt: skip
+
+
+def idle_updates(store: HubStore) -> None:
+    """One 20 Hz update of 1 and of 8 sessions together (``update_sessions``) with nothing else running, median of 100,
+    and its stages: R of the new frame, the networks, grounding and planting."""
+    from model_zoo.dogcode.inference import OnlineMapper, update_sessions
+
+    model = load_model(store.model_dir("motionhub/dogcode"))
+    mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
+    pos, rot = _tracks(store, 30.0)
+    torch.set_num_threads(1)
+    with threadpool_limits(1):
+        for n in (1, 8):
+            sessions = [OnlineMapper(mapper, background=False) for _ in range(n)]
+            times = []
+            for k in range(3 * 160):
+                due = [s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]
+                if all(due):
+                    start = time.perf_counter()
+                    update_sessions(sessions)
+                    times.append(time.perf_counter() - start)
+            r = [s._retargeter for s in sessions]
+            frames = [(pos[None, i], rot[None, i]) for i in range(n)]
+            stage = {"R": lambda: mapper.retargeter.retargeted([x.terms(*f) for x, f in zip(r, frames)])}
+            windows = np.stack([s._front for s in sessions])
+            with torch.no_grad():
+                batch = torch.as_tensor(windows, dtype=torch.float32)
+                stage["networks"] = lambda: model.map_last_frame(batch)
+                last = np.stack([s._target for s in sessions])
+                stage["grounding"] = lambda: mapper._grounded(last)
+                grounded, fk = mapper._grounded(last)
+                planted = np.stack([s._planted for s in sessions])
+                stage["planting"] = lambda: mapper.planter.reach(grounded, mapper.planter.ground_targets(grounded, fk)[1], mapper.planter.last_weights(planted), fk)
+                parts = {name: 1000 * statistics.median(_timed(fn) for _ in range(100)) for name, fn in stage.items()}
+            print(f"idle update of {n} session{'s' if n > 1 else ''}: {1000 * statistics.median(times[20:]):.2f} ms (median of {len(times) - 20}); "
+                  + ", ".join(f"{name} {ms:.2f} ms" for name, ms in parts.items()))  # fmt: skip
+
+
+def _timed(fn) -> float:
+    start = time.perf_counter()
+    fn()
+    return time.perf_counter() - start
 
 
 async def _stream(url: str, frames: np.ndarray, seconds: float, delay: float) -> list[dict]:
@@ -147,6 +189,7 @@ def main() -> None:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}")
     print(f"command: python {' '.join(sys.argv)}")
     offline(store)
+    idle_updates(store)
     online(store, args.streams, args.seconds, args.workers)
 
 

@@ -205,7 +205,7 @@ class OnlineMapper:
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # frames made and not yet retargeted: positions, rotations
         self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
         self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames
-        self._planted = np.zeros((mapper.window, 2), dtype=bool)
+        self._planted: np.ndarray | None = None  # (window, 2) and its planted front paws
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
