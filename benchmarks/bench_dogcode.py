@@ -42,6 +42,7 @@ from hub.skeleton import Skeleton  # noqa: E402
 from hub.store import HubStore  # noqa: E402
 from model_zoo.dogcode.data import resample_tracks  # noqa: E402
 from model_zoo.dogcode.inference import Mapper, load_model  # noqa: E402
+from model_zoo.dogcode.modeling import EncoderStream  # noqa: E402
 
 
 def _tracks(store: HubStore, seconds: float) -> tuple[np.ndarray, np.ndarray]:
@@ -95,7 +96,9 @@ def idle_updates(store: HubStore) -> None:
             windows = np.stack([s._front for s in sessions])
             with torch.no_grad():
                 batch = torch.as_tensor(windows, dtype=torch.float32)
-                stage["networks"] = lambda: model.map_last_frame(batch)
+                streams = [EncoderStream() for _ in sessions]  # E^I kept between updates, as the sessions' (the timed calls move them on a frame)
+                model.map_last_frame(batch, streams, [1] * n)
+                stage["networks"] = lambda: model.map_last_frame(batch, streams, [1] * n)
                 last = np.stack([s._target for s in sessions])
                 stage["grounding"] = lambda: mapper._grounded(last)
                 grounded, fk = mapper._grounded(last)

@@ -42,7 +42,7 @@ from hub.rotations import matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d
 from hub.skeleton import Skeleton
 from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
-from model_zoo.dogcode.modeling import DogCode
+from model_zoo.dogcode.modeling import DogCode, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeted, Retargeter
 
@@ -157,17 +157,19 @@ class Mapper:
         return DogMotion(self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted)  # R, grounding and planting keep 6D orthonormal
 
 
-    def map_last(self, windows: np.ndarray, last: np.ndarray, planted: np.ndarray) -> np.ndarray:
+    def map_last(self, windows: np.ndarray, last: np.ndarray, planted: np.ndarray, streams: list[EncoderStream] | None = None,
+                 new: list[int] | None = None) -> np.ndarray:  # fmt: skip
         """Online updates of B sessions: R's front legs over each window (B, window, 48), R's last poses (B, 129) and
         the planted front paws over the windows (B, window, 2) -> each window's last dog pose (B, 129), decoded for
-        that frame only (``DogCode.map_last_frame``), grounded and planted in place."""
+        that frame only (``DogCode.map_last_frame``; with the sessions' ``streams`` and ``new`` frames, E^I computes
+        only what the new frames change), grounded and planted in place."""
         if windows.shape[1] != self.window:
             raise MotionValueError(f"online windows must have {self.window} frames, got {windows.shape[1]}")
         last = np.array(last, dtype=np.float64)
         if self.model is None:
             return last
         with torch.no_grad():
-            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32)))
+            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32), streams, new))
         last[:, self.front], last[:, self.rear] = front, rear
         last, fk = self._grounded(_orthonormal(last))
         if self.plant:
@@ -206,6 +208,7 @@ class OnlineMapper:
         self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
         self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames
         self._planted: np.ndarray | None = None  # (window, 2) and its planted front paws
+        self._stream = EncoderStream()  # E^I's values over the window that the next frames leave as they are
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
@@ -330,7 +333,8 @@ def update_sessions(sessions: list[OnlineMapper]) -> int:
     terms = [s._retargeter.terms(np.stack([p for p, _ in frames]), np.stack([q for _, q in frames])) for s, frames, _ in taken]
     rs = mapper.retargeter.retargeted(terms)
     windows = [s._window(r) for (s, _, _), r in zip(taken, rs)]
-    poses = mapper.map_last(np.stack([w for w, _ in windows]), np.stack([r.poses[-1] for r in rs]), np.stack([p for _, p in windows]))
+    poses = mapper.map_last(np.stack([w for w, _ in windows]), np.stack([r.poses[-1] for r in rs]), np.stack([p for _, p in windows]),
+                            [s._stream for s, _, _ in taken], [len(frames) for _, frames, _ in taken])  # fmt: skip
     done = time.perf_counter()
     for (s, _, made_at), r, pose in zip(taken, rs, poses):
         s.set_target(OnlineFrame(pose, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))), done - made_at)

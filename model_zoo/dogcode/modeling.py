@@ -15,11 +15,13 @@ saves as ``PyTorchModelHubMixin`` (config.json + model.safetensors).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 from huggingface_hub import PyTorchModelHubMixin
 from torch import nn
 
-__all__ = ["FSQ", "ChainEncoder", "Decoder", "Discriminator", "DogCode"]
+__all__ = ["FSQ", "ChainEncoder", "Decoder", "Discriminator", "DogCode", "EncoderStream", "streamed_latents"]
 
 
 class FSQ(nn.Module):
@@ -136,14 +138,21 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
         rear = self.rear_decoder(z).transpose(1, 2) * self.rear_std + self.rear_mean
         return front, rear
 
-    def map_last_frame(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def map_last_frame(self, intermediate: torch.Tensor, streams: list[EncoderStream] | None = None,
+                       new: list[int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """The last frame of ``map_front`` (B, 48) and (B, 69), exactly, for a fraction of the decoders' work.
 
         With padding p = kernel // 2, each convolution's last output frame reads its last p + 1 input
         frames (and p frames of zero padding): the decoders run on the last p + 1 latent frames, and
-        every stage computes only the p + 1 frames the next one reads (``_last_decoded``)."""
-        z = self.intermediate.encode((intermediate - self.i_mean) / self.i_std)
-        z = z[..., -(self.config["kernel"] // 2 + 1) :]
+        every stage computes only the p + 1 frames the next one reads (``_last_decoded``). With
+        ``streams`` (one per window, kept by the caller from update to update) and ``new`` (how many
+        frames each window moved on since its stream's last call), E^I computes only what the new
+        frames change (``EncoderStream``)."""
+        x = (intermediate - self.i_mean) / self.i_std
+        if streams is None:
+            z = self.intermediate.encode(x)[..., -(self.config["kernel"] // 2 + 1) :]
+        else:
+            z = streamed_latents(self.intermediate, x.transpose(1, 2), streams, new)
         front = _last_decoded(self.dog.decoder, z) * self.q_std + self.q_mean
         rear = _last_decoded(self.rear_decoder, z) * self.rear_std + self.rear_mean
         return front, rear
@@ -164,9 +173,105 @@ def _last_decoded(decoder: Decoder, z: torch.Tensor) -> torch.Tensor:
     p = conv3.padding[0]
 
     def valid(conv: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
-        return nn.functional.conv1d(nn.functional.pad(x, (0, p)), conv.weight, conv.bias)
+        return _matmul_conv(nn.functional.pad(x, (0, p)), conv.weight, conv.bias)
 
     h = act1(valid(conv1, up1(z)[..., 1:]))
     h = act2(valid(conv2, up2(h)[..., 1:]))
     return valid(conv3, h)[..., -1]
 
+
+def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1, groups: int = 1) -> torch.Tensor:
+    """``conv1d`` without padding, as unfold and one (batched) matrix product: the online path's inputs are a few
+    frames long, where oneDNN's convolution costs 20-150 us a call whatever its size (benchmarks/README.md)."""
+    b, c, length = x.shape
+    out, c_group, k = weight.shape
+    cols = x.reshape(b, groups, c_group, length).unfold(-1, dilation * (k - 1) + 1, stride)[..., ::dilation]  # (b, g, c/g, n, k)
+    n = cols.shape[3]
+    cols = cols.permute(1, 0, 3, 2, 4).reshape(groups, b * n, c_group * k)
+    y = torch.baddbmm(bias.reshape(groups, 1, out // groups), cols, weight.reshape(groups, out // groups, c_group * k).transpose(1, 2))
+    return y.reshape(groups, b, n, out // groups).permute(1, 0, 3, 2).reshape(b, out, n)
+
+
+class EncoderStream:
+    """A live window's E^I activations that read no padding, kept from one update to the next (``streamed_latents``).
+
+    E^I's first two convolutions (stride 2) at every frame of the window whose kernel stays inside it: ``c1``, the
+    first's outputs (after ELU) at window positions p .. T-1-p (stride 1: both phases, as the window moves on one frame
+    at a time), and ``c2``, the second's at 3p .. T-1-3p (dilation 2 over ``c1``), for both chains ((2H, T-2p) and
+    (2H, T-6p)). A frame's value there depends on the frames around it only, not on where the window ends, so when the
+    window moves on by n frames the old values move n places and only n new ones are computed."""
+
+    __slots__ = ("c1", "c2")
+
+    def __init__(self) -> None:
+        self.c1: torch.Tensor | None = None
+        self.c2: torch.Tensor | None = None
+
+
+def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStream], new: list[int]) -> torch.Tensor:
+    """The last p + 1 latent frames (B, 2n, p + 1) of ``domain.encode`` for normalised windows x (B, 2C, T) that
+    moved on by ``new`` frames since their ``streams`` last saw them, the streams moved on with them.
+
+    Beside the streams' values (``EncoderStream``) only the right edge is computed, each stage as the windowed
+    encoder does it with its zero padding: the first convolution's outputs whose kernel passes the window's end,
+    the second's that read them, and the p + 1 latent frames from the second's last frames. For T = 60, p = 5:
+    3 + 4 + 6 output frames per chain instead of 30 + 15 + 15; equal to ``encode`` up to float rounding (the
+    sums run in another order; tested). Which frames each stage needs is worked out in ``_stream_layout``."""
+    (w1, b1), (w2, b2), (w3, b3) = weights = _grouped_weights(domain)
+    p = w1.shape[-1] // 2
+    lay = _stream_layout(x.shape[-1], p)
+    c1, c2 = _moved_on(weights, x, streams, new)
+    pad, act = nn.functional.pad, nn.functional.elu
+    edge1 = act(_matmul_conv(pad(x[..., lay.edge1_from :], (0, p)), w1, b1, stride=2, groups=2))
+    edge2 = act(_matmul_conv(pad(torch.cat([c1[..., lay.c1_used], edge1], dim=-1), (0, p)), w2, b2, stride=2, groups=2))
+    z = _matmul_conv(pad(torch.cat([c2[..., lay.c2_used], edge2], dim=-1), (0, p)), w3, b3, groups=2)
+    if domain.fsq is not None:
+        z = domain.fsq(z)
+    return z
+
+
+class _StreamLayout(NamedTuple):
+    c1_used: slice  # the c1 values the second convolution's edge outputs read (first-stage outputs inside the window)
+    edge1_from: int  # the window frame the first convolution's edge outputs start reading from
+    c2_used: slice  # the c2 values among the second convolution's outputs the latent frames read
+
+
+def _stream_layout(window: int, p: int) -> _StreamLayout:
+    """Which frames each stage needs for the last p + 1 latent frames of a window of T frames.
+
+    The last p + 1 of the T/4 latent frames read the second convolution's outputs from i2 = T/4 - 2p - 1 on; of those,
+    the ones at window position 4i <= T-1-3p are in c2 (c2 index 4i - 3p), the rest are computed from the first
+    convolution's outputs from m = 2 (last c2 output + 1) - p on: those at position 2m <= T-1-p from c1 (index
+    2m - p), the rest from the window with its zero padding."""
+    if window % 4 or window // 4 - 2 * p - 1 < 0 or 4 * (window // 4 - 2 * p - 1) < 3 * p:
+        raise ValueError(f"a streamed encoder needs windows of 4k frames long enough for kernel {2 * p + 1}, got {window}")
+    i2, last2 = window // 4 - 2 * p - 1, (window - 1 - 3 * p) // 4
+    m, last1 = 2 * (last2 + 1) - p, (window - 1 - p) // 2
+    return _StreamLayout(slice(2 * m - p, 2 * last1 - p + 1, 2), 2 * (last1 + 1) - p, slice(4 * i2 - 3 * p, 4 * last2 - 3 * p + 1, 4))
+
+
+def _grouped_weights(domain: Domain) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """The two chain encoders' three convolutions as grouped ones (groups = 2): (weight, bias) per stage."""
+    return [(torch.cat([enc.net[k].weight for enc in domain.encoders]), torch.cat([enc.net[k].bias for enc in domain.encoders])) for k in (0, 2, 4)]
+
+
+def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each window's c1 (B, 2H, T-2p) and c2 (B, 2H, T-6p), the streams moved on by their ``new`` frames: the windows
+    moved on by the same number in one batch, a stream seen for the first time (or moved on by its whole c2) anew."""
+    (w1, b1), (w2, b2), _ = weights
+    conv, act, p, t = _matmul_conv, nn.functional.elu, w1.shape[-1] // 2, x.shape[-1]
+    c1, c2 = [None] * len(streams), [None] * len(streams)
+    groups: dict[int, list[int]] = {}
+    for b, (s, n) in enumerate(zip(streams, new)):
+        groups.setdefault(n if s.c1 is not None and 0 < n < t - 6 * p else 0, []).append(b)
+    for n, rows in groups.items():
+        xs = x[rows]
+        if n == 0:
+            a1 = act(conv(xs, w1, b1, groups=2))
+            a2 = act(conv(a1, w2, b2, dilation=2, groups=2))
+        else:
+            a1 = torch.cat([torch.stack([streams[b].c1 for b in rows])[..., n:], act(conv(xs[..., -(2 * p + n) :], w1, b1, groups=2))], -1)
+            a2 = torch.cat([torch.stack([streams[b].c2 for b in rows])[..., n:], act(conv(a1[..., -(4 * p + n) :], w2, b2, dilation=2, groups=2))], -1)
+        for k, b in enumerate(rows):
+            streams[b].c1, streams[b].c2, c1[b], c2[b] = a1[k], a2[k], a1[k], a2[k]
+    return (a1, a2) if len(groups) == 1 else (torch.stack(c1), torch.stack(c2))  # one group: all the windows, in order

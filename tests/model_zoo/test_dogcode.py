@@ -16,7 +16,7 @@ from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
-from model_zoo.dogcode.modeling import FSQ
+from model_zoo.dogcode.modeling import FSQ, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
@@ -160,6 +160,24 @@ def test_last_frame_decoding_is_the_full_windows_last_frame(trained):
         front, rear = model.map_front(trained.i[:4])
         last_front, last_rear = model.map_last_frame(trained.i[:4])
     assert torch.allclose(last_front, front[:, -1], atol=1e-6) and torch.allclose(last_rear, rear[:, -1], atol=1e-6)
+
+
+def test_streamed_encoder_is_the_windowed_one_as_windows_move_on(trained):
+    """E^I kept from update to update (``EncoderStream``) gives the windowed encoder's last frame, for windows that
+    move on by one frame, a few, or more than the stream keeps (computed anew), and before a whole window."""
+    model = trained.model.eval()
+    sequence = trained.i[:12].reshape(-1, trained.i.shape[-1])  # 720 real R frames
+    rng = np.random.default_rng(0)
+    streams, ends = [EncoderStream() for _ in range(3)], [0, 20, 61]
+    with torch.no_grad():
+        for _ in range(60):
+            new = [int(rng.choice([1, 1, 1, 2, 3, 31])) for _ in streams]
+            ends = [e + n for e, n in zip(ends, new)]
+            windows = torch.stack([sequence[np.clip(np.arange(e - 59, e + 1), 0, None)] for e in ends])
+            front, rear = model.map_front(windows)
+            got_front, got_rear = model.map_last_frame(windows, streams, new)
+            assert torch.allclose(got_front, front[:, -1], atol=1e-5) and torch.allclose(got_rear, rear[:, -1], atol=1e-5)
+    assert max(ends) < len(sequence)
 
 
 # -- mapping ---------------------------------------------------------------------------------------
