@@ -43,6 +43,7 @@ from hub.store import HubStore  # noqa: E402
 from model_zoo.dogcode.data import resample_tracks  # noqa: E402
 from model_zoo.dogcode.inference import Mapper, load_model  # noqa: E402
 from model_zoo.dogcode.modeling import EncoderStream  # noqa: E402
+from model_zoo.dogcode.retargeter import online_terms  # noqa: E402
 
 
 def _tracks(store: HubStore, seconds: float) -> tuple[np.ndarray, np.ndarray]:
@@ -91,8 +92,7 @@ def idle_updates(store: HubStore) -> None:
                     update_sessions(sessions)
                     times.append(time.perf_counter() - start)
             r = [s._retargeter for s in sessions]
-            frames = [(pos[None, i], rot[None, i]) for i in range(n)]
-            stage = {"R": lambda: mapper.retargeter.retargeted([x.terms(*f) for x, f in zip(r, frames)])}
+            stage = {"R": lambda: mapper.retargeter.retargeted([online_terms(r, pos[:n], rot[:n], [1] * n)])}
             windows = np.stack([s._front for s in sessions])
             with torch.no_grad():
                 batch = torch.as_tensor(windows, dtype=torch.float32)

@@ -44,7 +44,7 @@ from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
-from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeted, Retargeter
+from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, online_terms
 
 __all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "update_sessions", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
 
@@ -270,13 +270,13 @@ class OnlineMapper:
             pending, self._pending = self._pending, []
             return pending, self._made_at
 
-    def _window(self, r: Retargeted) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``window`` frames of R's front legs (window, 48) and planted paws (window, 2), with ``r``'s new frames."""
-        front, n = r.poses[:, self.mapper.front], self.mapper.window
+    def _window(self, front: np.ndarray, planted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The last ``window`` frames of R's front legs (window, 48) and planted paws (window, 2), with the new frames'."""
+        n = self.mapper.window
         if self._front is None:  # before a whole window: the first frame stands for the frames before it
-            self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(r.planted[:1], n, axis=0)
+            self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(planted[:1], n, axis=0)
         self._front = np.concatenate([self._front, front])[-n:]
-        self._planted = np.concatenate([self._planted, r.planted])[-n:]
+        self._planted = np.concatenate([self._planted, planted])[-n:]
         return self._front, self._planted
 
     def set_target(self, frame: OnlineFrame, seconds: float) -> None:
@@ -330,12 +330,15 @@ def update_sessions(sessions: list[OnlineMapper]) -> int:
     mapper = taken[0][0].mapper
     if any(s.mapper is not mapper for s, _, _ in taken):
         raise ValueError("update_sessions batches sessions of one Mapper")
-    terms = [s._retargeter.terms(np.stack([p for p, _ in frames]), np.stack([q for _, q in frames])) for s, frames, _ in taken]
-    rs = mapper.retargeter.retargeted(terms)
-    windows = [s._window(r) for (s, _, _), r in zip(taken, rs)]
-    poses = mapper.map_last(np.stack([w for w, _ in windows]), np.stack([r.poses[-1] for r in rs]), np.stack([p for _, p in windows]),
-                            [s._stream for s, _, _ in taken], [len(frames) for _, frames, _ in taken])  # fmt: skip
+    counts = [len(frames) for _, frames, _ in taken]
+    frames = [f for _, session_frames, _ in taken for f in session_frames]
+    terms = online_terms([s._retargeter for s, _, _ in taken], np.stack([p for p, _ in frames]), np.stack([q for _, q in frames]), counts)
+    r = mapper.retargeter.retargeted([terms])[0]
+    ends = np.cumsum(counts)
+    windows = [s._window(r.poses[a:b, mapper.front], r.planted[a:b]) for (s, _, _), a, b in zip(taken, ends - counts, ends)]
+    last = ends - 1
+    poses = mapper.map_last(np.stack([w for w, _ in windows]), r.poses[last], np.stack([p for _, p in windows]), [s._stream for s, _, _ in taken], counts)
     done = time.perf_counter()
-    for (s, _, made_at), r, pose in zip(taken, rs, poses):
-        s.set_target(OnlineFrame(pose, float(r.sitting[-1]), (bool(r.planted[-1, 0]), bool(r.planted[-1, 1]))), done - made_at)
+    for (s, _, made_at), k, pose in zip(taken, last, poses):
+        s.set_target(OnlineFrame(pose, float(r.sitting[k]), (bool(r.planted[k, 0]), bool(r.planted[k, 1]))), done - made_at)
     return len(taken)

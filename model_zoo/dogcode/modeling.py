@@ -153,31 +153,28 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
             z = self.intermediate.encode(x)[..., -(self.config["kernel"] // 2 + 1) :]
         else:
             z = streamed_latents(self.intermediate, x.transpose(1, 2), streams, new)
-        front = _last_decoded(self.dog.decoder, z) * self.q_std + self.q_mean
-        rear = _last_decoded(self.rear_decoder, z) * self.rear_std + self.rear_mean
-        return front, rear
+        front, rear = _last_decoded([self.dog.decoder, self.rear_decoder], z)
+        return front * self.q_std + self.q_mean, rear * self.rear_std + self.rear_mean
 
     def forward(self, intermediate: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.map_front(intermediate)
 
 
-def _last_decoded(decoder: Decoder, z: torch.Tensor) -> torch.Tensor:
-    """A decoder's last output frame (B, C) from its last p + 1 latent frames z (B, 2n, p + 1), p = kernel // 2.
+def _last_decoded(decoders: list[Decoder], z: torch.Tensor) -> list[torch.Tensor]:
+    """The decoders' last output frames (B, C) from their last p + 1 latent frames z (B, 2n, p + 1), p = kernel // 2.
 
     Upsampling x2 (linear, half-pixel) of the p + 1 frames gives 2p + 2; the next convolution's last
     p + 1 outputs read all but the first of them, whose value the crop's clamped left edge would
     change anyway, and p frames of zero padding on the right. So each stage is: drop the first
     frame, pad p zeros on the right, convolve without padding -> p + 1 frames; the last convolution
-    reads those p + 1 and gives one frame (tested against ``map_front``)."""
-    up1, conv1, act1, up2, conv2, act2, conv3 = decoder.net
-    p = conv3.padding[0]
-
-    def valid(conv: nn.Conv1d, x: torch.Tensor) -> torch.Tensor:
-        return _matmul_conv(nn.functional.pad(x, (0, p)), conv.weight, conv.bias)
-
-    h = act1(valid(conv1, up1(z)[..., 1:]))
-    h = act2(valid(conv2, up2(h)[..., 1:]))
-    return valid(conv3, h)[..., -1]
+    reads those p + 1 and gives one frame (tested against ``map_front``). The decoders (D^Q and D^Qrear,
+    reading the same codes) run side by side: one product for their first stages, one grouped for the second."""
+    (w1, b1), (w2, b2) = _stacked(decoders, 1), _stacked(decoders, 4)
+    up, act, pad = decoders[0].net[0], nn.functional.elu, nn.functional.pad
+    p = w1.shape[-1] // 2
+    h = act(_matmul_conv(pad(up(z)[..., 1:], (0, p)), w1, b1))
+    h = act(_matmul_conv(pad(up(h)[..., 1:], (0, p)), w2, b2, groups=len(decoders)))
+    return [_matmul_conv(pad(part, (0, p)), d.net[6].weight, d.net[6].bias)[..., -1] for d, part in zip(decoders, h.chunk(len(decoders), dim=1))]
 
 
 def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1, groups: int = 1) -> torch.Tensor:
@@ -217,7 +214,7 @@ def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStrea
     the second's that read them, and the p + 1 latent frames from the second's last frames. For T = 60, p = 5:
     3 + 4 + 6 output frames per chain instead of 30 + 15 + 15; equal to ``encode`` up to float rounding (the
     sums run in another order; tested). Which frames each stage needs is worked out in ``_stream_layout``."""
-    (w1, b1), (w2, b2), (w3, b3) = weights = _grouped_weights(domain)
+    (w1, b1), (w2, b2), (w3, b3) = weights = [_stacked([enc for enc in domain.encoders], k) for k in (0, 2, 4)]
     p = w1.shape[-1] // 2
     lay = _stream_layout(x.shape[-1], p)
     c1, c2 = _moved_on(weights, x, streams, new)
@@ -250,9 +247,16 @@ def _stream_layout(window: int, p: int) -> _StreamLayout:
     return _StreamLayout(slice(2 * m - p, 2 * last1 - p + 1, 2), 2 * (last1 + 1) - p, slice(4 * i2 - 3 * p, 4 * last2 - 3 * p + 1, 4))
 
 
-def _grouped_weights(domain: Domain) -> list[tuple[torch.Tensor, torch.Tensor]]:
-    """The two chain encoders' three convolutions as grouped ones (groups = 2): (weight, bias) per stage."""
-    return [(torch.cat([enc.net[k].weight for enc in domain.encoders]), torch.cat([enc.net[k].bias for enc in domain.encoders])) for k in (0, 2, 4)]
+def _stacked(modules: list[nn.Module], k: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """The weights and biases of layer k of each module's ``net`` concatenated along the outputs (for one product, or a
+    grouped one, over all of them), kept on the first layer until a parameter changes."""
+    convs = [m.net[k] for m in modules]
+    key = tuple((id(c), c.weight._version, c.bias._version) for c in convs)
+    cached = getattr(convs[0], "_stacked", None)
+    if cached is None or cached[0] != key:
+        cached = (key, torch.cat([c.weight for c in convs]).detach(), torch.cat([c.bias for c in convs]).detach())
+        object.__setattr__(convs[0], "_stacked", cached)
+    return cached[1], cached[2]
 
 
 def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new: list[int]) -> tuple[torch.Tensor, torch.Tensor]:

@@ -54,7 +54,7 @@ from hub.rotations import axis_angle_to_matrix, matrix_to_axis_angle, matrix_to_
 from hub.skeleton import Skeleton
 from hub.transforms import slerp
 
-__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "OnlineRetargeter", "human_joints", "FRONT_CHAINS", "neutral_pose"]
+__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "OnlineRetargeter", "online_terms", "human_joints", "FRONT_CHAINS", "neutral_pose"]
 
 FRONT_CHAINS = {"left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"), "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand")}
 TRACKER_INDEX = {t.name: k for k, t in enumerate(TRACKERS)}
@@ -286,14 +286,31 @@ class OnlineRetargeter:
 
     def terms(self, positions: np.ndarray, rotations: np.ndarray) -> dict:
         """The per-frame terms of the next frames (for ``Retargeter.retargeted``), the carry moved on past them."""
-        _check_trackers(positions, rotations)
-        joints = human_joints(positions, rotations)
-        heading = _heading(rotations, self._unwrapped)
+        return online_terms([self], positions, rotations, [len(positions)])
+
+    def _carried(self, heading: np.ndarray, pelvis_height: np.ndarray, lowest_ankle: np.ndarray, hips_xy: np.ndarray) -> tuple:
+        """The terms that continue the sequence so far (the pelvis heading unwrapped and smoothed, the hips' smoothed,
+        the sitting state and blend, the floor) of the next frames, and the carry moved on past them."""
+        heading = _unwrap_after(self._unwrapped, heading) if self._unwrapped is not None else np.unwrap(heading)
         self._unwrapped = float(heading[-1])
-        state, weight, self._carry = self.retargeter.states(positions[:, TRACKER_INDEX["pelvis"], 2], self.fps, self._carry)
-        floor = np.minimum.accumulate(np.minimum(np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2]), self._floor))
+        state, weight, self._carry = self.retargeter.states(pelvis_height, self.fps, self._carry)
+        floor = np.minimum.accumulate(np.minimum(lowest_ankle, self._floor))
         self._floor = float(floor[-1])
-        return _terms(joints, rotations, self._heading.push(heading), self._origin.push(joints["hips"][:, :2]), state, weight, floor)
+        return self._heading.push(heading), self._origin.push(hips_xy), state, weight, floor
+
+
+def online_terms(sessions: list[OnlineRetargeter], positions: np.ndarray, rotations: np.ndarray, counts: list[int]) -> dict:
+    """The per-frame terms (for ``Retargeter.retargeted``) of the next frames of several live sessions, stacked in
+    order (``counts`` frames each; positions (N, 6, 3), rotations (N, 6, 3, 3)): what reads a frame alone is done
+    on all of them at once, what carries over (``OnlineRetargeter._carried``) session by session."""
+    _check_trackers(positions, rotations)
+    joints = human_joints(positions, rotations)
+    pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
+    heading, height = np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]), positions[:, TRACKER_INDEX["pelvis"], 2]
+    lowest = np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2])
+    ends = np.cumsum(counts)
+    carried = [s._carried(heading[a:b], height[a:b], lowest[a:b], joints["hips"][a:b, :2]) for s, a, b in zip(sessions, ends - counts, ends)]
+    return _terms(joints, rotations, *(np.concatenate(x) for x in zip(*carried)))
 
 
 class _TrailingGaussian:
@@ -335,11 +352,20 @@ def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
         raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
 
 
-def _heading(rotations: np.ndarray, previous: float | None = None) -> np.ndarray:
-    """The pelvis tracker's heading (T,), unwrapped (going on from ``previous``, the heading before these frames)."""
+def _heading(rotations: np.ndarray) -> np.ndarray:
+    """The pelvis tracker's heading (T,), unwrapped."""
     pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
-    heading = np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0])
-    return np.unwrap(heading) if previous is None else np.unwrap(np.concatenate([[previous], heading]))[1:]
+    return np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
+
+
+def _unwrap_after(previous: float, heading: np.ndarray) -> np.ndarray:
+    """``np.unwrap(np.concatenate([[previous], heading]))[1:]`` by the same operations, without the generality that
+    made it a tenth of a live update's R."""
+    step = np.diff(heading, prepend=previous)
+    wrapped = np.mod(step + np.pi, 2 * np.pi) - np.pi
+    wrapped[(wrapped == -np.pi) & (step > 0)] = np.pi
+    correction = np.where(np.abs(step) < np.pi, 0.0, wrapped - step)
+    return heading + np.cumsum(correction)
 
 
 def _scaled_rotation(m: np.ndarray, factor: np.ndarray) -> np.ndarray:
