@@ -140,38 +140,43 @@ class Retargeter:
         self.local0 = local
         pos, world = forward_kinematics_matrices(skeleton, local[None], self.neutral[None, -3:])
         self.pos0, self.world0 = pos[0], world[0]
+        self._side = self._sides()
         i = skeleton.index
         leg = np.linalg.norm(skeleton.offsets[i("LeftForeArm")]) + np.linalg.norm(skeleton.offsets[i("LeftHand")])
         self.scale = float((leg + np.linalg.norm(skeleton.offsets[i("LeftHand_end")])) / HUMAN_LEG_M)
         self.scale_arm = float(leg / HUMAN_ARM_M)
 
-    # -- per chain --------------------------------------------------------------------------------
-    def _chain(self, side: str, target: np.ndarray, flat_paw: bool) -> np.ndarray:
-        """(T, 3, 3, 3) world rotations of Arm, ForeArm, Hand meeting the paw ``target`` (T, 3), root frame; the paw
-        keeps its neutral world orientation (``flat_paw``: standing, so the paw's tip is as high as the target says)
-        or its neutral angle to the forearm (a raised paw)."""
-        sk, i = self.skeleton, self.skeleton.index
-        _, arm, fore, hand = (i(n) for n in FRONT_CHAINS[side])
-        a, e0, h0 = self.pos0[arm], self.pos0[fore], self.pos0[hand]
-        l1, l2 = np.linalg.norm(sk.offsets[fore]), np.linalg.norm(sk.offsets[hand])
+    # -- both front chains at once ----------------------------------------------------------------
+    def _sides(self) -> dict[str, np.ndarray]:
+        """The two front chains' constants, stacked left, right (2, ...): joint indices, neutral positions and
+        rotations, bone lengths."""
+        sk = self.skeleton
+        shoulder, arm, fore, hand = (np.array([sk.index(FRONT_CHAINS[side][k]) for side in ("left", "right")]) for k in range(4))
+        l1, l2 = np.linalg.norm(sk.offsets[fore], axis=-1), np.linalg.norm(sk.offsets[hand], axis=-1)
+        return {"shoulder": shoulder, "arm": arm, "fore": fore, "hand": hand, "l1": l1, "l2": l2}
+
+    def _chains(self, target: np.ndarray, flat_paw: bool) -> np.ndarray:
+        """(T, 2, 3, 3, 3) local rotations of Arm, ForeArm, Hand of both front legs meeting the paw targets (T, 2, 3),
+        root frame; the paw keeps its neutral world orientation (``flat_paw``: standing, so the paw's tip is as high
+        as the target says) or its neutral angle to the forearm (a raised paw)."""
+        c = self._side
+        a, e0, h0 = self.pos0[c["arm"]], self.pos0[c["fore"]], self.pos0[c["hand"]]
+        l1, l2 = c["l1"], c["l2"]
         target = target.copy()
-        target[:, 2] = np.minimum(target[:, 2], a[2] - 0.02)  # a dog raises its paw up to shoulder height, not above
+        target[..., 2] = np.minimum(target[..., 2], a[:, 2] - 0.02)  # a dog raises its paw up to shoulder height, not above
         target = reachable_at_height(a, target, 0.99 * (l1 + l2))  # clipping the distance instead lifted planted paws
         # The elbow bends towards a pole 1 m out along the neutral bend: exact at the neutral pose, and never
         # degenerate when the paw is pulled in along the upper arm (a bend taken from the elbow itself would flip).
-        reach0 = (h0 - a) / np.linalg.norm(h0 - a)
-        neutral_bend = (e0 - a) - np.dot(e0 - a, reach0) * reach0
-        elbow, wrist = two_bone(a, target, l1, l2, e0 + neutral_bend / np.linalg.norm(neutral_bend) - a)
-        w_arm = swing(np.broadcast_to(e0 - a, elbow.shape), elbow - a) @ self.world0[arm]
-        w_fore = w_arm @ self.local0[fore]
-        w_fore = swing(np.einsum("tij,j->ti", w_fore, sk.offsets[hand]), wrist - elbow) @ w_fore
-        w_hand = np.broadcast_to(self.world0[hand], w_fore.shape) if flat_paw else w_fore @ self.local0[hand]
-        return np.stack([w_arm, w_fore, w_hand], axis=1)
-
-    def _locals(self, side: str, world: np.ndarray) -> np.ndarray:
-        """(T, 3, 3, 3) local rotations of Arm, ForeArm, Hand from their world rotations."""
-        shoulder = self.world0[self.skeleton.index(FRONT_CHAINS[side][0])]
-        parents = np.concatenate([np.broadcast_to(shoulder, world[:, :1].shape), world[:, :2]], axis=1)
+        reach0 = (h0 - a) / np.linalg.norm(h0 - a, axis=-1, keepdims=True)
+        neutral_bend = (e0 - a) - np.einsum("si,si->s", e0 - a, reach0)[:, None] * reach0
+        pole = e0 + neutral_bend / np.linalg.norm(neutral_bend, axis=-1, keepdims=True) - a
+        elbow, wrist = two_bone(a, target, l1[:, None], l2[:, None], pole)
+        w_arm = swing(np.broadcast_to(e0 - a, elbow.shape), elbow - a) @ self.world0[c["arm"]]
+        w_fore = w_arm @ self.local0[c["fore"]]
+        w_fore = swing(np.einsum("tsij,sj->tsi", w_fore, self.skeleton.offsets[c["hand"]]), wrist - elbow) @ w_fore
+        w_hand = np.broadcast_to(self.world0[c["hand"]], w_fore.shape) if flat_paw else w_fore @ self.local0[c["hand"]]
+        world = np.stack([w_arm, w_fore, w_hand], axis=2)
+        parents = np.concatenate([np.broadcast_to(self.world0[c["shoulder"]][:, None], world[:, :, :1].shape), world[:, :, :2]], axis=2)
         return np.swapaxes(parents, -1, -2) @ world
 
     # -- states -----------------------------------------------------------------------------------
@@ -226,33 +231,32 @@ class Retargeter:
         ``_terms`` (any frames). A paw is planted when its blended target is within the scaled
         ``plant_clearance_m`` of the ground: standing, its foot is down; seated, its hand rests."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
-
-        def local_frame(v: np.ndarray) -> np.ndarray:
-            return np.einsum("tij,tj->ti", to_root, v)
-
         n_frames, n = len(weight), len(self.rotating)
         local = np.tile(self.local0, (n_frames, 1, 1, 1))
-        planted = []
-        blending = (weight > 0.0) & (weight < 1.0)
-        for side in ("left", "right"):
-            hand0 = self.pos0[self.skeleton.index(FRONT_CHAINS[side][3])]
-            stance0 = np.array([*self.pos0[self.skeleton.index(FRONT_CHAINS[side][1]), :2], hand0[2]])  # the paw below the upper arm joint
-            step = local_frame(frames[f"{side}_ankle"] - frames[f"{side}_hip"])
-            step[:, :2] -= cfg.standing_foot
-            step[:, 2] = frames[f"{side}_ankle"][:, 2] - frames["floor"]  # the foot's clearance
-            legs = stance0 + self.scale * step
-            arms = hand0 + self.scale_arm * (local_frame(frames[f"{side}_wrist"] - frames[f"{side}_shoulder"]) - np.asarray(cfg.resting_arm))
-            lift = (1.0 - weight) * (legs[:, 2] - hand0[2]) / self.scale + weight * (arms[:, 2] - hand0[2]) / self.scale_arm  # the human's, m
-            planted.append(lift < cfg.plant_clearance_m)
-            chain = np.empty((n_frames, 3, 3, 3))
-            by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
-            m_leg = self._locals(side, self._chain(side, legs[by_legs], True)) if by_legs.any() else chain[:0]
-            m_arm = self._locals(side, self._chain(side, arms[by_arms], False)) if by_arms.any() else chain[:0]
-            chain[by_legs], chain[by_arms] = m_leg, m_arm
-            if blending.any():  # slerp where the blend is under way
-                q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None])
-                chain[blending] = quat_to_matrix(q)
-            local[:, [self.skeleton.index(j) for j in FRONT_CHAINS[side][1:]]] = chain
+        c = self._side
+
+        def both(name: str) -> np.ndarray:  # (T, 2, 3): left, right
+            return np.stack([frames[f"left_{name}"], frames[f"right_{name}"]], axis=1)
+
+        hand0 = self.pos0[c["hand"]]
+        stance0 = np.concatenate([self.pos0[c["arm"], :2], hand0[:, 2:]], axis=1)  # the paw below the upper arm joint
+        step = np.einsum("tij,tsj->tsi", to_root, both("ankle") - both("hip"))
+        step[..., :2] -= cfg.standing_foot
+        step[..., 2] = both("ankle")[..., 2] - frames["floor"][:, None]  # the foot's clearance
+        legs = stance0 + self.scale * step
+        arms = hand0 + self.scale_arm * (np.einsum("tij,tsj->tsi", to_root, both("wrist") - both("shoulder")) - np.asarray(cfg.resting_arm))
+        w = weight[:, None]
+        lift = (1.0 - w) * (legs[..., 2] - hand0[:, 2]) / self.scale + w * (arms[..., 2] - hand0[:, 2]) / self.scale_arm  # the human's, m
+        chain = np.empty((n_frames, 2, 3, 3, 3))
+        by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
+        m_leg = self._chains(legs[by_legs], True) if by_legs.any() else chain[:0]
+        m_arm = self._chains(arms[by_arms], False) if by_arms.any() else chain[:0]
+        chain[by_legs], chain[by_arms] = m_leg, m_arm
+        blending = by_legs & by_arms
+        if blending.any():  # slerp where the blend is under way
+            q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None, None])
+            chain[blending] = quat_to_matrix(q)
+        local[:, np.stack([c["arm"], c["fore"], c["hand"]], axis=1).reshape(-1)] = chain.reshape(n_frames, 6, 3, 3)
         head_rel = to_root @ frames["headset"]
         cos = np.clip((np.trace(head_rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
         beyond = np.arccos(cos) > np.radians(cfg.head_limit_deg)
@@ -262,7 +266,7 @@ class Retargeter:
         i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
         local[:, i_head] = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
         rot6d = matrix_to_rot6d(local[:, self.rotating]).reshape(n_frames, 6 * n)
-        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1), np.stack(planted, axis=1)
+        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1), lift < cfg.plant_clearance_m
 
 
 class OnlineRetargeter:
