@@ -21,6 +21,7 @@ __all__ = [
     "matrix_to_quat",
     "matrix_to_rot6d",
     "rot6d_to_matrix",
+    "rot6d_orthonormal",
     "quat_to_rot6d",
     "rot6d_to_quat",
     "euler_to_matrix",
@@ -90,6 +91,15 @@ def rot6d_to_matrix(r: np.ndarray) -> np.ndarray:
     c1 = b / np.linalg.norm(b, axis=-1, keepdims=True)
     c2 = np.cross(c0, c1)
     return np.stack([c0, c1, c2], axis=-1)
+
+
+def rot6d_orthonormal(r: np.ndarray) -> np.ndarray:
+    """(..., 6) -> (..., 6): ``matrix_to_rot6d(rot6d_to_matrix(r))``, by the same operations without the third column."""
+    r = np.asarray(r, dtype=np.float64)
+    a, b = r[..., :3], r[..., 3:]
+    c0 = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b - np.sum(c0 * b, axis=-1, keepdims=True) * c0
+    return np.concatenate([c0, b / np.linalg.norm(b, axis=-1, keepdims=True)], axis=-1)
 
 
 def quat_to_rot6d(q: np.ndarray) -> np.ndarray:

@@ -38,7 +38,7 @@ from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.motion import Motion
 from hub.root_frame import yaw_matrix
-from hub.rotations import matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
+from hub.rotations import matrix_to_quat, quat_to_matrix, rot6d_orthonormal, rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
@@ -80,7 +80,7 @@ def load_model(path: str | Path) -> DogCode:
 
 def _orthonormal(poses: np.ndarray) -> np.ndarray:
     n = (poses.shape[-1] - 3) // 6
-    rot = matrix_to_rot6d(rot6d_to_matrix(poses[..., : 6 * n].reshape(*poses.shape[:-1], n, 6)))
+    rot = rot6d_orthonormal(poses[..., : 6 * n].reshape(*poses.shape[:-1], n, 6))
     return np.concatenate([rot.reshape(*poses.shape[:-1], 6 * n), poses[..., -3:]], axis=-1)
 
 
