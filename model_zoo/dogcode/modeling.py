@@ -169,24 +169,25 @@ def _last_decoded(decoders: list[Decoder], z: torch.Tensor) -> list[torch.Tensor
     frame, pad p zeros on the right, convolve without padding -> p + 1 frames; the last convolution
     reads those p + 1 and gives one frame (tested against ``map_front``). The decoders (D^Q and D^Qrear,
     reading the same codes) run side by side: one product for their first stages, one grouped for the second."""
-    (w1, b1), (w2, b2) = _stacked(decoders, 1), _stacked(decoders, 4)
+    (w1, b1), (w2, b2) = _stacked(decoders, 1), _stacked(decoders, 4, groups=len(decoders))
     up, act, pad = decoders[0].net[0], nn.functional.elu, nn.functional.pad
-    p = w1.shape[-1] // 2
+    p = decoders[0].net[1].padding[0]
     h = act(_matmul_conv(pad(up(z)[..., 1:], (0, p)), w1, b1))
-    h = act(_matmul_conv(pad(up(h)[..., 1:], (0, p)), w2, b2, groups=len(decoders)))
-    return [_matmul_conv(pad(part, (0, p)), d.net[6].weight, d.net[6].bias)[..., -1] for d, part in zip(decoders, h.chunk(len(decoders), dim=1))]
+    h = act(_matmul_conv(pad(up(h)[..., 1:], (0, p)), w2, b2))
+    return [_matmul_conv(pad(part, (0, p)), *_stacked([d], 6))[..., -1] for d, part in zip(decoders, h.chunk(len(decoders), dim=1))]
 
 
-def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1, groups: int = 1) -> torch.Tensor:
-    """``conv1d`` without padding, as unfold and one (batched) matrix product: the online path's inputs are a few
+def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1) -> torch.Tensor:
+    """``conv1d`` without padding, as unfold and one (batched) matrix product, with the weights as ``_stacked`` lays
+    them out ((groups, C/groups x k, out/groups), bias (groups, 1, out/groups)): the online path's inputs are a few
     frames long, where oneDNN's convolution costs 20-150 us a call whatever its size (benchmarks/README.md)."""
     b, c, length = x.shape
-    out, c_group, k = weight.shape
+    groups, c_group = weight.shape[0], c // weight.shape[0]
+    k = weight.shape[1] // c_group
     cols = x.reshape(b, groups, c_group, length).unfold(-1, dilation * (k - 1) + 1, stride)[..., ::dilation]  # (b, g, c/g, n, k)
     n = cols.shape[3]
-    cols = cols.permute(1, 0, 3, 2, 4).reshape(groups, b * n, c_group * k)
-    y = torch.baddbmm(bias.reshape(groups, 1, out // groups), cols, weight.reshape(groups, out // groups, c_group * k).transpose(1, 2))
-    return y.reshape(groups, b, n, out // groups).permute(1, 0, 3, 2).reshape(b, out, n)
+    y = torch.baddbmm(bias, cols.permute(1, 0, 3, 2, 4).reshape(groups, b * n, c_group * k), weight)  # (g, b n, out/g)
+    return y.reshape(groups, b, n, -1).permute(1, 0, 3, 2).reshape(b, -1, n)
 
 
 class EncoderStream:
@@ -214,14 +215,14 @@ def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStrea
     the second's that read them, and the p + 1 latent frames from the second's last frames. For T = 60, p = 5:
     3 + 4 + 6 output frames per chain instead of 30 + 15 + 15; equal to ``encode`` up to float rounding (the
     sums run in another order; tested). Which frames each stage needs is worked out in ``_stream_layout``."""
-    (w1, b1), (w2, b2), (w3, b3) = weights = [_stacked([enc for enc in domain.encoders], k) for k in (0, 2, 4)]
-    p = w1.shape[-1] // 2
+    (w1, b1), (w2, b2), (w3, b3) = weights = [_stacked(list(domain.encoders), k, groups=2) for k in (0, 2, 4)]
+    p = domain.encoders[0].net[0].padding[0]
     lay = _stream_layout(x.shape[-1], p)
-    c1, c2 = _moved_on(weights, x, streams, new)
+    c1, c2 = _moved_on(weights, x, streams, new, p)
     pad, act = nn.functional.pad, nn.functional.elu
-    edge1 = act(_matmul_conv(pad(x[..., lay.edge1_from :], (0, p)), w1, b1, stride=2, groups=2))
-    edge2 = act(_matmul_conv(pad(torch.cat([c1[..., lay.c1_used], edge1], dim=-1), (0, p)), w2, b2, stride=2, groups=2))
-    z = _matmul_conv(pad(torch.cat([c2[..., lay.c2_used], edge2], dim=-1), (0, p)), w3, b3, groups=2)
+    edge1 = act(_matmul_conv(pad(x[..., lay.edge1_from :], (0, p)), w1, b1, stride=2))
+    edge2 = act(_matmul_conv(pad(torch.cat([c1[..., lay.c1_used], edge1], dim=-1), (0, p)), w2, b2, stride=2))
+    z = _matmul_conv(pad(torch.cat([c2[..., lay.c2_used], edge2], dim=-1), (0, p)), w3, b3)
     if domain.fsq is not None:
         z = domain.fsq(z)
     return z
@@ -247,23 +248,27 @@ def _stream_layout(window: int, p: int) -> _StreamLayout:
     return _StreamLayout(slice(2 * m - p, 2 * last1 - p + 1, 2), 2 * (last1 + 1) - p, slice(4 * i2 - 3 * p, 4 * last2 - 3 * p + 1, 4))
 
 
-def _stacked(modules: list[nn.Module], k: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """The weights and biases of layer k of each module's ``net`` concatenated along the outputs (for one product, or a
-    grouped one, over all of them), kept on the first layer until a parameter changes."""
+def _stacked(modules: list[nn.Module], k: int, groups: int = 1) -> tuple[torch.Tensor, torch.Tensor]:
+    """Layer k of each module's ``net``, concatenated along the outputs and laid out for ``_matmul_conv`` with
+    ``groups`` groups (one product over all of them, or a grouped one), kept on the first layer until a parameter
+    changes."""
     convs = [m.net[k] for m in modules]
-    key = tuple((id(c), c.weight._version, c.bias._version) for c in convs)
+    key = (groups, *((id(c), c.weight._version, c.bias._version) for c in convs))
     cached = getattr(convs[0], "_stacked", None)
     if cached is None or cached[0] != key:
-        cached = (key, torch.cat([c.weight for c in convs]).detach(), torch.cat([c.bias for c in convs]).detach())
+        weight, bias = torch.cat([c.weight for c in convs]).detach(), torch.cat([c.bias for c in convs]).detach()
+        out, c_group, kernel = weight.shape
+        layout = weight.reshape(groups, out // groups, c_group * kernel).transpose(1, 2).contiguous()
+        cached = (key, layout, bias.reshape(groups, 1, out // groups).contiguous())
         object.__setattr__(convs[0], "_stacked", cached)
     return cached[1], cached[2]
 
 
-def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new: list[int]) -> tuple[torch.Tensor, torch.Tensor]:
+def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new: list[int], p: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Each window's c1 (B, 2H, T-2p) and c2 (B, 2H, T-6p), the streams moved on by their ``new`` frames: the windows
     moved on by the same number in one batch, a stream seen for the first time (or moved on by its whole c2) anew."""
     (w1, b1), (w2, b2), _ = weights
-    conv, act, p, t = _matmul_conv, nn.functional.elu, w1.shape[-1] // 2, x.shape[-1]
+    conv, act, t = _matmul_conv, nn.functional.elu, x.shape[-1]
     c1, c2 = [None] * len(streams), [None] * len(streams)
     groups: dict[int, list[int]] = {}
     for b, (s, n) in enumerate(zip(streams, new)):
@@ -271,11 +276,11 @@ def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new:
     for n, rows in groups.items():
         xs = x[rows]
         if n == 0:
-            a1 = act(conv(xs, w1, b1, groups=2))
-            a2 = act(conv(a1, w2, b2, dilation=2, groups=2))
+            a1 = act(conv(xs, w1, b1))
+            a2 = act(conv(a1, w2, b2, dilation=2))
         else:
-            a1 = torch.cat([torch.stack([streams[b].c1 for b in rows])[..., n:], act(conv(xs[..., -(2 * p + n) :], w1, b1, groups=2))], -1)
-            a2 = torch.cat([torch.stack([streams[b].c2 for b in rows])[..., n:], act(conv(a1[..., -(4 * p + n) :], w2, b2, dilation=2, groups=2))], -1)
-        for k, b in enumerate(rows):
-            streams[b].c1, streams[b].c2, c1[b], c2[b] = a1[k], a2[k], a1[k], a2[k]
+            a1 = torch.cat([torch.stack([streams[b].c1 for b in rows])[..., n:], act(conv(xs[..., -(2 * p + n) :], w1, b1))], -1)
+            a2 = torch.cat([torch.stack([streams[b].c2 for b in rows])[..., n:], act(conv(a1[..., -(4 * p + n) :], w2, b2, dilation=2))], -1)
+        for b, v1, v2 in zip(rows, a1.unbind(0), a2.unbind(0)):
+            streams[b].c1, streams[b].c2, c1[b], c2[b] = v1, v2, v1, v2
     return (a1, a2) if len(groups) == 1 else (torch.stack(c1), torch.stack(c2))  # one group: all the windows, in order
