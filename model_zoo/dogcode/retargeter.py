@@ -365,7 +365,9 @@ def _heading(rotations: np.ndarray) -> np.ndarray:
 def _unwrap_after(previous: float, heading: np.ndarray) -> np.ndarray:
     """``np.unwrap(np.concatenate([[previous], heading]))[1:]`` by the same operations, without the generality that
     made it a tenth of a live update's R."""
-    step = np.diff(heading, prepend=previous)
+    step = heading - np.concatenate(([previous], heading[:-1]))
+    if (np.abs(step) < np.pi).all():  # nothing to correct (the usual live frame): heading + a cumulative sum of zeros
+        return heading
     wrapped = np.mod(step + np.pi, 2 * np.pi) - np.pi
     wrapped[(wrapped == -np.pi) & (step > 0)] = np.pi
     correction = np.where(np.abs(step) < np.pi, 0.0, wrapped - step)

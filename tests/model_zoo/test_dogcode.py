@@ -18,7 +18,7 @@ from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
-from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, human_joints
+from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
 
@@ -245,6 +245,19 @@ def test_online_mapper_updates_and_inertializes(trained, data):
     assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
     with pytest.raises(MotionValueError, match="not after"):
         online.push(1.0, clip.positions[0], clip.rotations[0])
+
+
+def test_online_heading_unwraps_as_numpy_does_through_whole_turns():
+    """A user spinning round (22 turns, one step of exactly half a turn): each live step is np.unwrap's of the
+    previous heading and the new frames, bit for bit, and the headings so continued are the whole sequence's."""
+    spin = np.arctan2(np.sin(np.cumsum(np.full(200, 0.7))), np.cos(np.cumsum(np.full(200, 0.7))))
+    spin[50] = spin[49] + np.pi
+    for chunk in (1, 3):
+        got = [np.unwrap(spin[:1])]
+        for a in range(1, len(spin), chunk):
+            got.append(_unwrap_after(float(got[-1][-1]), spin[a : a + chunk]))
+            assert np.array_equal(got[-1], np.unwrap(np.concatenate([got[-2][-1:], spin[a : a + chunk]]))[1:])
+        assert np.abs(np.concatenate(got) - np.unwrap(spin)).max() < 1e-9
 
 
 def test_online_retargeter_is_r_of_the_sequence_so_far_frame_by_frame(data):
