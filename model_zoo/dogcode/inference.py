@@ -206,7 +206,7 @@ class OnlineMapper:
         self._made_at = 0.0  # when the oldest frame not yet updated was made
         self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # frames made and not yet retargeted: positions, rotations
         self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
-        self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames
+        self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames (float32)
         self._planted: np.ndarray | None = None  # (window, 2) and its planted front paws
         self._stream = EncoderStream()  # E^I's values over the window that the next frames leave as they are
         self._target: np.ndarray | None = None
@@ -271,8 +271,9 @@ class OnlineMapper:
             return pending, self._made_at
 
     def _window(self, front: np.ndarray, planted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``window`` frames of R's front legs (window, 48) and planted paws (window, 2), with the new frames'."""
-        n = self.mapper.window
+        """The last ``window`` frames of R's front legs (window, 48; float32, as the networks read them) and planted paws
+        (window, 2), with the new frames'."""
+        n, front = self.mapper.window, front.astype(np.float32)
         if self._front is None:  # before a whole window: the first frame stands for the frames before it
             self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(planted[:1], n, axis=0)
         self._front = np.concatenate([self._front, front])[-n:]

@@ -290,7 +290,7 @@ def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
         updates += at_60.push(0.5 + k / 60.0, pos, clip.rotations[j] if w == 0 else clip.rotations[j + 1]) and at_60.update()
     assert updates == 80 and at_60.updates == 80
     r = OnlineRetargeter(mapper.retargeter, 20.0).step(clip.positions[:80], clip.rotations[:80])
-    assert np.abs(at_60._front - r.poses[-60:, mapper.front]).max() < 1e-9
+    assert np.abs(at_60._front - r.poses[-60:, mapper.front]).max() < 1e-6  # float32, as the networks read it
     want = mapper.map_last(r.poses[None, -60:, mapper.front], r.poses[-1:], r.planted[None, -60:])[0]
     assert np.abs(at_60._target - want).max() < 1e-9
     bursts = OnlineMapper(mapper, background=False)
