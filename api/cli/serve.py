@@ -29,13 +29,16 @@ def run_serve(args: argparse.Namespace) -> int:
     from api.settings import Settings
 
     settings = Settings(home=args.home, max_body_bytes=int(args.max_body_mb * 1024 * 1024))
+    # No permessage-deflate on WS /v1/map/stream: compressing each ~1 KB pose reply cost the worker 70 us of the ~0.5 ms a
+    # frame takes it (benchmarks/README.md), for a live stream whose client is on the local network.
+    options = {"host": args.host, "port": args.port, "log_level": "warning", "ws_per_message_deflate": False}
     if args.workers > 1:  # workers import the app themselves: hand them the settings through the environment
         import os
 
         if args.home:
             os.environ["MOTIONHUB_HOME"] = str(args.home)
         os.environ["MOTIONHUB_MAX_BODY_BYTES"] = str(settings.max_body_bytes)
-        uvicorn.run("api.main:create_app_from_env", factory=True, host=args.host, port=args.port, workers=args.workers, log_level="warning")
+        uvicorn.run("api.main:create_app_from_env", factory=True, workers=args.workers, **options)
     else:
-        uvicorn.run(create_app(settings), host=args.host, port=args.port, log_level="warning")
+        uvicorn.run(create_app(settings), **options)
     return 0

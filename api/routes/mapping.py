@@ -7,6 +7,7 @@ import json
 from typing import Annotated
 
 import numpy as np
+import orjson
 from fastapi import APIRouter, Depends, HTTPException, Request, WebSocket, WebSocketDisconnect
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field, ValidationError
@@ -112,8 +113,9 @@ async def map_stream(websocket: WebSocket) -> None:
                 await websocket.send_json({"error": str(exc)})
                 continue
             pose = online.pose()
-            await websocket.send_json({"t": message["t"], "pose": None if pose is None else pose.round(5).tolist(), "sitting": round(online.sitting, 4), "planted": list(online.planted),
-                                       "updates": online.updates, "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None})  # fmt: skip
+            reply = {"t": message["t"], "pose": None if pose is None else pose.round(5), "sitting": round(online.sitting, 4), "planted": list(online.planted),
+                     "updates": online.updates, "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None}  # fmt: skip
+            await websocket.send_text(orjson.dumps(reply, option=orjson.OPT_SERIALIZE_NUMPY).decode())  # json.dumps: 62 us a reply, orjson 7
             await asyncio.sleep(0)
     except WebSocketDisconnect:
         pass

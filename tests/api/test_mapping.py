@@ -88,6 +88,7 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
 
     async def bad() -> list[dict]:
         async with websockets.connect(server.replace("http", "ws") + "/v1/map/stream") as ws:
+            assert "permessage-deflate" not in ws.response.headers.get("Sec-WebSocket-Extensions", "")  # the client asks; the server declines
             out = []
             for message in ("not json", json.dumps({"t": 0.0}), json.dumps({"t": 0.0, "trackers": [[0.0] * 7] * 5}),
                             json.dumps({"t": 0.0, "trackers": trackers[0].tolist()}), json.dumps({"t": 0.0, "trackers": trackers[1].tolist()})):  # fmt: skip
