@@ -140,7 +140,8 @@ class Retargeter:
         self.local0 = local
         pos, world = forward_kinematics_matrices(skeleton, local[None], self.neutral[None, -3:])
         self.pos0, self.world0 = pos[0], world[0]
-        self._side = self._sides()
+        self.pose0 = np.concatenate([matrix_to_rot6d(local[self.rotating]).reshape(-1), self.neutral[-3:]])  # as R writes the neutral joints
+        self._side, self._head_columns = self._sides(), self._columns(skeleton.index("Head"))
         i = skeleton.index
         leg = np.linalg.norm(skeleton.offsets[i("LeftForeArm")]) + np.linalg.norm(skeleton.offsets[i("LeftHand")])
         self.scale = float((leg + np.linalg.norm(skeleton.offsets[i("LeftHand_end")])) / HUMAN_LEG_M)
@@ -153,7 +154,13 @@ class Retargeter:
         sk = self.skeleton
         shoulder, arm, fore, hand = (np.array([sk.index(FRONT_CHAINS[side][k]) for side in ("left", "right")]) for k in range(4))
         l1, l2 = np.linalg.norm(sk.offsets[fore], axis=-1), np.linalg.norm(sk.offsets[hand], axis=-1)
-        return {"shoulder": shoulder, "arm": arm, "fore": fore, "hand": hand, "l1": l1, "l2": l2}
+        columns = np.concatenate([self._columns(j) for j in np.stack([arm, fore, hand], axis=1).reshape(-1)])  # left's three, right's
+        return {"shoulder": shoulder, "arm": arm, "fore": fore, "hand": hand, "l1": l1, "l2": l2, "columns": columns}
+
+    def _columns(self, joint: int) -> np.ndarray:
+        """The pose vector's six 6D columns of a rotating joint."""
+        k = int(np.searchsorted(self.rotating, joint))
+        return np.arange(6 * k, 6 * k + 6)
 
     def _chains(self, target: np.ndarray, flat_paw: bool) -> np.ndarray:
         """(T, 2, 3, 3, 3) local rotations of Arm, ForeArm, Hand of both front legs meeting the paw targets (T, 2, 3),
@@ -231,9 +238,7 @@ class Retargeter:
         ``_terms`` (any frames). A paw is planted when its blended target is within the scaled
         ``plant_clearance_m`` of the ground: standing, its foot is down; seated, its hand rests."""
         cfg, to_root, weight = self.config, frames["to_root"], frames["weight"]
-        n_frames, n = len(weight), len(self.rotating)
-        local = np.tile(self.local0, (n_frames, 1, 1, 1))
-        c = self._side
+        n_frames, c = len(weight), self._side
 
         def both(name: str) -> np.ndarray:  # (T, 2, 3): left, right
             return np.stack([frames[f"left_{name}"], frames[f"right_{name}"]], axis=1)
@@ -256,7 +261,6 @@ class Retargeter:
         if blending.any():  # slerp where the blend is under way
             q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None, None])
             chain[blending] = quat_to_matrix(q)
-        local[:, np.stack([c["arm"], c["fore"], c["hand"]], axis=1).reshape(-1)] = chain.reshape(n_frames, 6, 3, 3)
         head_rel = to_root @ frames["headset"]
         cos = np.clip((np.trace(head_rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
         beyond = np.arccos(cos) > np.radians(cfg.head_limit_deg)
@@ -264,9 +268,11 @@ class Retargeter:
             angle = np.arccos(cos[beyond])[:, None]
             head_rel[beyond] = _scaled_rotation(head_rel[beyond], np.radians(cfg.head_limit_deg) / angle)
         i_head, i_neck = self.skeleton.index("Head"), self.skeleton.index("Neck")
-        local[:, i_head] = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
-        rot6d = matrix_to_rot6d(local[:, self.rotating]).reshape(n_frames, 6 * n)
-        return np.concatenate([rot6d, np.broadcast_to(self.neutral[-3:], (n_frames, 3))], axis=1), lift < cfg.plant_clearance_m
+        head = self.world0[i_neck].T @ head_rel @ self.world0[i_head]
+        poses = np.tile(self.pose0, (n_frames, 1))  # the neutral pose, then R's joints written over it
+        poses[:, c["columns"]] = matrix_to_rot6d(chain).reshape(n_frames, -1)
+        poses[:, self._head_columns] = matrix_to_rot6d(head)
+        return poses, lift < cfg.plant_clearance_m
 
 
 class OnlineRetargeter:
