@@ -274,7 +274,7 @@ def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new:
     for b, (s, n) in enumerate(zip(streams, new)):
         groups.setdefault(n if s.c1 is not None and 0 < n < t - 6 * p else 0, []).append(b)
     for n, rows in groups.items():
-        xs = x[rows]
+        xs = x if len(rows) == len(streams) else x[rows]
         if n == 0:
             a1 = act(conv(xs, w1, b1))
             a2 = act(conv(a1, w2, b2, dilation=2))
