@@ -9,7 +9,8 @@ WebSocket sessions, each sending tracker frames at 60 Hz for ``--seconds``, firs
 from random starts; the server reports per reply the time of its session's last 20 Hz update (from
 the frame that completes a 20 fps frame to the new target: R of that frame, the networks,
 grounding and planting, batched with the other sessions' due in the same pass of the event loop),
-and the client times each frame's round trip. Idle: one update of 1 and of 8 sessions, and its stages.
+and the client times each frame's round trip; the CPU share of the server (its workers) and of this client.
+Idle: one update of 1 and of 8 sessions, its stages, and the same update after 15 ms asleep.
 
 Goals (issue 7): 60 s of 60 fps human motion mapped in under 1 s on one core; online update p99
 under 10 ms, 8 concurrent streams sustained, on the 2-core development machine.
@@ -107,6 +108,36 @@ def idle_updates(store: HubStore) -> None:
                 parts = {name: 1000 * statistics.median(_timed(fn) for _ in range(100)) for name, fn in stage.items()}
             print(f"idle update of {n} session{'s' if n > 1 else ''}: {1000 * statistics.median(times[20:]):.2f} ms (median of {len(times) - 20}); "
                   + ", ".join(f"{name} {ms:.2f} ms" for name, ms in parts.items()))  # fmt: skip
+            print(f"  the same after 15 ms asleep before each (as a worker between 20 Hz ticks): {1000 * statistics.median(_after_sleep(sessions, pos, rot)):.2f} ms")
+
+
+def _after_sleep(sessions: list, pos: np.ndarray, rot: np.ndarray) -> list[float]:
+    """Updates of ``sessions`` (already started) each after 15 ms asleep: a process that idles between updates finds
+    its core cold (to wake, its caches to refill), which back-to-back updates hide."""
+    from model_zoo.dogcode.inference import update_sessions
+
+    times, k0 = [], 3 * 160
+    for k in range(k0, k0 + 3 * 60):
+        due = [s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]
+        if all(due):
+            time.sleep(0.015)
+            start = time.perf_counter()
+            update_sessions(sessions)
+            times.append(time.perf_counter() - start)
+    return times
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process and its live children (Linux /proc; 0 where it is not there)."""
+    total, tick = 0.0, os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(stat.parent.name) == pid or int(fields[1]) == pid:
+            total += (int(fields[11]) + int(fields[12])) / tick
+    return total
 
 
 def _timed(fn) -> float:
@@ -173,7 +204,12 @@ def online(store: HubStore, streams: int, seconds: float, workers: int) -> None:
             async def run() -> list[list[dict]]:
                 return await asyncio.gather(*(_stream(url, frames[17 * k :], seconds, float(delay[k])) for k in range(streams)))
 
-            _report(f"{name}, {workers} server worker{'s' if workers > 1 else ''}", asyncio.run(run()), seconds)
+            cpu, client, wall = _cpu_seconds(server.pid), time.process_time(), time.perf_counter()
+            replies = asyncio.run(run())
+            cpu, client, wall = _cpu_seconds(server.pid) - cpu, time.process_time() - client, time.perf_counter() - wall
+            label = f"{name}, {workers} server worker{'s' if workers > 1 else ''}"
+            _report(label, replies, seconds)
+            print(f"online, {label}: CPU of the server {100 * cpu / wall:.0f} % of a core, of this client {100 * client / wall:.0f} %")
     finally:
         server.terminate()
         server.wait(timeout=20)

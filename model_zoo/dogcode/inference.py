@@ -12,8 +12,9 @@ Online (``OnlineMapper``): tracker frames arrive at any rate and times; each 20 
 session's clock (from its first tracker frame on) is interpolated as soon as a tracker frame at or
 after it arrives, and an update follows: R of the new frame (``OnlineRetargeter``: exactly R's last
 frame of the session so far, in constant time), then the networks over the last 60 R frames (the
-first repeated until there are 60), decoding only the last frame (``DogCode.map_last_frame``),
-grounded and planted in place. So the networks run at 20 Hz of the user's clock, on a window that
+first repeated until there are 60), decoding only the last frame (``DogCode.map_last_frame``; E^I
+kept from update to update by the session's ``EncoderStream``, so only what the new frame changes is
+computed), grounded and planted in place. So the networks run at 20 Hz of the user's clock, on a window that
 ends at most one tracker frame before the newest, and each R frame is computed once (its
 smoothing and sitting state read the past only, as a live system must). ``pose()`` returns the
 target with an inertialized offset (Bollo, GDC 2018): at each new target the gap between the pose
