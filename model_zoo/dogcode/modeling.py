@@ -37,6 +37,8 @@ class FSQ(nn.Module):
 
     def forward(self, z: torch.Tensor) -> torch.Tensor:
         bounded = self.half * torch.tanh(z) - self.offset
+        if not (torch.is_grad_enabled() and z.requires_grad):  # no gradient to pass: b + (round(b) - b) is round(b) exactly
+            return torch.round(bounded) + self.offset
         return bounded + (torch.round(bounded) - bounded).detach() + self.offset
 
     def codes(self, z: torch.Tensor) -> torch.Tensor:
@@ -184,7 +186,8 @@ def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, s
     b, c, length = x.shape
     groups, c_group = weight.shape[0], c // weight.shape[0]
     k = weight.shape[1] // c_group
-    cols = x.reshape(b, groups, c_group, length).unfold(-1, dilation * (k - 1) + 1, stride)[..., ::dilation]  # (b, g, c/g, n, k)
+    cols = x.reshape(b, groups, c_group, length).unfold(-1, dilation * (k - 1) + 1, stride)  # (b, g, c/g, n, k)
+    cols = cols[..., ::dilation] if dilation > 1 else cols
     n = cols.shape[3]
     y = torch.baddbmm(bias, cols.permute(1, 0, 3, 2, 4).reshape(groups, b * n, c_group * k), weight)  # (g, b n, out/g)
     return y.reshape(groups, b, n, -1).permute(1, 0, 3, 2).reshape(b, -1, n)

@@ -55,6 +55,9 @@ def test_fsq_has_exactly_l_to_the_n_codes_and_passes_gradients():
     assert set(torch.unique(q).tolist()) == {-1.0, 0.0, 1.0}
     q.sum().backward()
     assert z.grad is not None and (z.grad.abs() > 0).float().mean() > 0.5  # straight-through: tanh's gradient
+    q4 = FSQ(4)(z)  # even L: the grid shifted by 1/2
+    with torch.no_grad():  # inference takes the rounding alone: the same values
+        assert torch.equal(fsq(z), q.detach()) and torch.equal(FSQ(4)(z), q4.detach())
 
 
 # -- the rule-based retargeter ---------------------------------------------------------------------
