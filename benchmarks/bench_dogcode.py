@@ -99,7 +99,7 @@ def idle_updates(store: HubStore) -> None:
                 batch = torch.as_tensor(windows, dtype=torch.float32)
                 streams = [EncoderStream() for _ in sessions]  # E^I kept between updates, as the sessions' (the timed calls move them on a frame)
                 model.map_last_frame(batch, streams, [1] * n)
-                stage["networks"] = lambda: model.map_last_frame(batch, streams, [1] * n)
+                stage["networks"] = lambda: model.map_last_frame(batch, streams, [s.at + 1 for s in streams])
                 last = np.stack([s._target for s in sessions])
                 stage["grounding"] = lambda: mapper._grounded(last)
                 grounded, fk = mapper._grounded(last)

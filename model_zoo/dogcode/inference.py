@@ -159,18 +159,18 @@ class Mapper:
 
 
     def map_last(self, windows: np.ndarray, last: np.ndarray, planted: np.ndarray, streams: list[EncoderStream] | None = None,
-                 new: list[int] | None = None) -> np.ndarray:  # fmt: skip
+                 ends: list[int] | None = None) -> np.ndarray:  # fmt: skip
         """Online updates of B sessions: R's front legs over each window (B, window, 48), R's last poses (B, 129) and
         the planted front paws over the windows (B, window, 2) -> each window's last dog pose (B, 129), decoded for
-        that frame only (``DogCode.map_last_frame``; with the sessions' ``streams`` and ``new`` frames, E^I computes
-        only what the new frames change), grounded and planted in place."""
+        that frame only (``DogCode.map_last_frame``; with the sessions' ``streams`` and how many frames each window has
+        taken in, ``ends``, E^I computes only what the new frames change), grounded and planted in place."""
         if windows.shape[1] != self.window:
             raise MotionValueError(f"online windows must have {self.window} frames, got {windows.shape[1]}")
         last = np.array(last, dtype=np.float64)
         if self.model is None:
             return last
         with torch.no_grad():
-            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32), streams, new))
+            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32), streams, ends))
         last[:, self.front], last[:, self.rear] = front, rear
         last, fk = self._grounded(_orthonormal(last))
         if self.plant:
@@ -210,6 +210,7 @@ class OnlineMapper:
         self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames (float32)
         self._planted: np.ndarray | None = None  # (window, 2) and its planted front paws
         self._stream = EncoderStream()  # E^I's values over the window that the next frames leave as they are
+        self._taken = 0  # frames the window has taken in
         self._target: np.ndarray | None = None
         self._offset = np.zeros(len(mapper.names))
         self._since = 0.0
@@ -275,6 +276,7 @@ class OnlineMapper:
         """The last ``window`` frames of R's front legs (window, 48; float32, as the networks read them) and planted paws
         (window, 2), with the new frames'."""
         n, front = self.mapper.window, front.astype(np.float32)
+        self._taken += len(front)
         if self._front is None:  # before a whole window: the first frame stands for the frames before it
             self._front, self._planted = np.repeat(front[:1], n, axis=0), np.repeat(planted[:1], n, axis=0)
         self._front = np.concatenate([self._front, front])[-n:]
@@ -339,7 +341,8 @@ def update_sessions(sessions: list[OnlineMapper]) -> int:
     ends = np.cumsum(counts)
     windows = [s._window(r.poses[a:b, mapper.front], r.planted[a:b]) for (s, _, _), a, b in zip(taken, ends - counts, ends)]
     last = ends - 1
-    poses = mapper.map_last(np.stack([w for w, _ in windows]), r.poses[last], np.stack([p for _, p in windows]), [s._stream for s, _, _ in taken], counts)
+    poses = mapper.map_last(np.stack([w for w, _ in windows]), r.poses[last], np.stack([p for _, p in windows]), [s._stream for s, _, _ in taken],
+                            [s._taken for s, _, _ in taken])  # fmt: skip
     done = time.perf_counter()
     for (s, _, made_at), k, pose in zip(taken, last, poses):
         s.set_target(OnlineFrame(pose, float(r.sitting[k]), (bool(r.planted[k, 0]), bool(r.planted[k, 1]))), done - made_at)

@@ -141,20 +141,20 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
         return front, rear
 
     def map_last_frame(self, intermediate: torch.Tensor, streams: list[EncoderStream] | None = None,
-                       new: list[int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+                       ends: list[int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
         """The last frame of ``map_front`` (B, 48) and (B, 69), exactly, for a fraction of the decoders' work.
 
         With padding p = kernel // 2, each convolution's last output frame reads its last p + 1 input
         frames (and p frames of zero padding): the decoders run on the last p + 1 latent frames, and
         every stage computes only the p + 1 frames the next one reads (``_last_decoded``). With
-        ``streams`` (one per window, kept by the caller from update to update) and ``new`` (how many
-        frames each window moved on since its stream's last call), E^I computes only what the new
-        frames change (``EncoderStream``)."""
+        ``streams`` (one per window, kept by the caller from update to update) and ``ends`` (how many
+        frames each window has taken in so far), E^I computes only what the frames taken in since the
+        stream's last call change (``EncoderStream``)."""
         x = (intermediate - self.i_mean) / self.i_std
         if streams is None:
             z = self.intermediate.encode(x)[..., -(self.config["kernel"] // 2 + 1) :]
         else:
-            z = streamed_latents(self.intermediate, x.transpose(1, 2), streams, new)
+            z = streamed_latents(self.intermediate, x.transpose(1, 2), streams, ends)
         front, rear = _last_decoded([self.dog.decoder, self.rear_decoder], z)
         return front * self.q_std + self.q_mean, rear * self.rear_std + self.rear_mean
 
@@ -202,16 +202,18 @@ class EncoderStream:
     (2H, T-6p)). A frame's value there depends on the frames around it only, not on where the window ends, so when the
     window moves on by n frames the old values move n places and only n new ones are computed."""
 
-    __slots__ = ("c1", "c2")
+    __slots__ = ("c1", "c2", "at")
 
     def __init__(self) -> None:
         self.c1: torch.Tensor | None = None
         self.c2: torch.Tensor | None = None
+        self.at = 0  # how many frames the window had taken in when these were computed
 
 
-def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStream], new: list[int]) -> torch.Tensor:
+def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStream], ends: list[int]) -> torch.Tensor:
     """The last p + 1 latent frames (B, 2n, p + 1) of ``domain.encode`` for normalised windows x (B, 2C, T) that
-    moved on by ``new`` frames since their ``streams`` last saw them, the streams moved on with them.
+    have taken in ``ends`` frames so far (their ``streams`` know how many they had seen), the streams moved on with
+    them.
 
     Beside the streams' values (``EncoderStream``) only the right edge is computed, each stage as the windowed
     encoder does it with its zero padding: the first convolution's outputs whose kernel passes the window's end,
@@ -221,7 +223,7 @@ def streamed_latents(domain: Domain, x: torch.Tensor, streams: list[EncoderStrea
     (w1, b1), (w2, b2), (w3, b3) = weights = [_stacked(list(domain.encoders), k, groups=2) for k in (0, 2, 4)]
     p = domain.encoders[0].net[0].padding[0]
     lay = _stream_layout(x.shape[-1], p)
-    c1, c2 = _moved_on(weights, x, streams, new, p)
+    c1, c2 = _moved_on(weights, x, streams, ends, p)
     pad, act = nn.functional.pad, nn.functional.elu
     edge1 = act(_matmul_conv(pad(x[..., lay.edge1_from :], (0, p)), w1, b1, stride=2))
     edge2 = act(_matmul_conv(pad(torch.cat([c1[..., lay.c1_used], edge1], dim=-1), (0, p)), w2, b2, stride=2))
@@ -267,14 +269,15 @@ def _stacked(modules: list[nn.Module], k: int, groups: int = 1) -> tuple[torch.T
     return cached[1], cached[2]
 
 
-def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], new: list[int], p: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Each window's c1 (B, 2H, T-2p) and c2 (B, 2H, T-6p), the streams moved on by their ``new`` frames: the windows
-    moved on by the same number in one batch, a stream seen for the first time (or moved on by its whole c2) anew."""
+def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], ends: list[int], p: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each window's c1 (B, 2H, T-2p) and c2 (B, 2H, T-6p), the streams moved on to their ``ends``: the windows moved
+    on by the same number of frames in one batch, a stream seen for the first time (or moved on by its whole c2) anew."""
     (w1, b1), (w2, b2), _ = weights
     conv, act, t = _matmul_conv, nn.functional.elu, x.shape[-1]
     c1, c2 = [None] * len(streams), [None] * len(streams)
     groups: dict[int, list[int]] = {}
-    for b, (s, n) in enumerate(zip(streams, new)):
+    for b, (s, end) in enumerate(zip(streams, ends)):
+        n, s.at = end - s.at, end
         groups.setdefault(n if s.c1 is not None and 0 < n < t - 6 * p else 0, []).append(b)
     for n, rows in groups.items():
         xs = x if len(rows) == len(streams) else x[rows]

@@ -178,7 +178,7 @@ def test_streamed_encoder_is_the_windowed_one_as_windows_move_on(trained):
             ends = [e + n for e, n in zip(ends, new)]
             windows = torch.stack([sequence[np.clip(np.arange(e - 59, e + 1), 0, None)] for e in ends])
             front, rear = model.map_front(windows)
-            got_front, got_rear = model.map_last_frame(windows, streams, new)
+            got_front, got_rear = model.map_last_frame(windows, streams, [e + 1 for e in ends])  # frames taken in: 0 .. e
             assert torch.allclose(got_front, front[:, -1], atol=1e-5) and torch.allclose(got_rear, rear[:, -1], atol=1e-5)
     assert max(ends) < len(sequence)
 
