@@ -10,7 +10,10 @@
   losses use ``binary_cross_entropy_with_logits``, the sigmoid of the paper folded in for stability.
 
 ``DogCode`` holds them all with the data normalisation and the neutral dog pose as buffers, and
-saves as ``PyTorchModelHubMixin`` (config.json + model.safetensors).
+saves as ``PyTorchModelHubMixin`` (config.json + model.safetensors). Its online path
+(``map_last_frame``) decodes only a window's last frame, keeps E^I's values from update to update
+(``EncoderStream``), and runs its convolutions of a few frames as matrix products (``_matmul_conv``);
+both equal the windowed networks (tested).
 """
 
 from __future__ import annotations
