@@ -149,8 +149,8 @@ class Retargeter:
 
     # -- both front chains at once ----------------------------------------------------------------
     def _sides(self) -> dict[str, np.ndarray]:
-        """The two front chains' constants, stacked left, right (2, ...): joint indices, neutral positions and
-        rotations, bone lengths."""
+        """The two front chains' constants, stacked left, right (2, ...): joint indices, bone lengths, and the pose
+        vector's columns of their Arm, ForeArm and Hand."""
         sk = self.skeleton
         shoulder, arm, fore, hand = (np.array([sk.index(FRONT_CHAINS[side][k]) for side in ("left", "right")]) for k in range(4))
         l1, l2 = np.linalg.norm(sk.offsets[fore], axis=-1), np.linalg.norm(sk.offsets[hand], axis=-1)
@@ -213,7 +213,7 @@ class Retargeter:
         _check_trackers(positions, rotations)
         joints = human_joints(positions, rotations)
         sigma = self.config.smoothing_s * fps
-        heading, origin = _heading(rotations), joints["hips"][:, :2]
+        heading, origin = np.unwrap(_pelvis_heading(rotations)), joints["hips"][:, :2]
         if len(heading) > 1 and sigma > 0:
             heading = gaussian_filter1d(heading, sigma, mode="nearest")
             origin = gaussian_filter1d(origin, sigma, axis=0, mode="nearest")
@@ -315,8 +315,7 @@ def online_terms(sessions: list[OnlineRetargeter], positions: np.ndarray, rotati
     on all of them at once, what carries over (``OnlineRetargeter._carried``) session by session."""
     _check_trackers(positions, rotations)
     joints = human_joints(positions, rotations)
-    pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
-    heading, height = np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]), positions[:, TRACKER_INDEX["pelvis"], 2]
+    heading, height = _pelvis_heading(rotations), positions[:, TRACKER_INDEX["pelvis"], 2]
     lowest = np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2])
     ends = np.cumsum(counts)
     carried = [s._carried(heading[a:b], height[a:b], lowest[a:b], joints["hips"][a:b, :2]) for s, a, b in zip(sessions, ends - counts, ends)]
@@ -362,10 +361,10 @@ def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
         raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")
 
 
-def _heading(rotations: np.ndarray) -> np.ndarray:
-    """The pelvis tracker's heading (T,), unwrapped."""
+def _pelvis_heading(rotations: np.ndarray) -> np.ndarray:
+    """The pelvis tracker's heading (T,) in (-pi, pi]."""
     pelvis = rotations[:, TRACKER_INDEX["pelvis"]]
-    return np.unwrap(np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0]))
+    return np.arctan2(pelvis[:, 1, 0], pelvis[:, 0, 0])
 
 
 def _unwrap_after(previous: float, heading: np.ndarray) -> np.ndarray:
