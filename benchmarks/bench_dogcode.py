@@ -76,7 +76,7 @@ def offline(store: HubStore) -> None:
 def idle_updates(store: HubStore) -> None:
     """One 20 Hz update of 1 and of 8 sessions together (``update_sessions``) with nothing else running, median of 100,
     and its stages: R of the new frame, the networks, grounding and planting."""
-    from model_zoo.dogcode.inference import OnlineMapper, update_sessions
+    from model_zoo.dogcode.inference import OnlineMapper
 
     model = load_model(store.model_dir("motionhub/dogcode"))
     mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
@@ -85,13 +85,7 @@ def idle_updates(store: HubStore) -> None:
     with threadpool_limits(1):
         for n in (1, 8):
             sessions = [OnlineMapper(mapper, background=False) for _ in range(n)]
-            times = []
-            for k in range(3 * 160):
-                due = [s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]
-                if all(due):
-                    start = time.perf_counter()
-                    update_sessions(sessions)
-                    times.append(time.perf_counter() - start)
+            times = _timed_updates(sessions, pos, rot, range(3 * 160))
             r = [s._retargeter for s in sessions]
             stage = {"R": lambda: mapper.retargeter.retargeted([online_terms(r, pos[:n], rot[:n], [1] * n)])}
             windows = np.stack([s._front for s in sessions])
@@ -108,19 +102,21 @@ def idle_updates(store: HubStore) -> None:
                 parts = {name: 1000 * statistics.median(_timed(fn) for _ in range(100)) for name, fn in stage.items()}
             print(f"idle update of {n} session{'s' if n > 1 else ''}: {1000 * statistics.median(times[20:]):.2f} ms (median of {len(times) - 20}); "
                   + ", ".join(f"{name} {ms:.2f} ms" for name, ms in parts.items()))  # fmt: skip
-            print(f"  the same after 15 ms asleep before each (as a worker between 20 Hz ticks): {1000 * statistics.median(_after_sleep(sessions, pos, rot)):.2f} ms")
+            asleep = _timed_updates(sessions, pos, rot, range(3 * 160, 3 * 220), sleep=0.015)
+            print(f"  the same after 15 ms asleep before each (as a worker between 20 Hz ticks): {1000 * statistics.median(asleep):.2f} ms")
 
 
-def _after_sleep(sessions: list, pos: np.ndarray, rot: np.ndarray) -> list[float]:
-    """Updates of ``sessions`` (already started) each after 15 ms asleep: a process that idles between updates finds
-    its core cold (to wake, its caches to refill), which back-to-back updates hide."""
+def _timed_updates(sessions: list, pos: np.ndarray, rot: np.ndarray, frames: range, sleep: float = 0.0) -> list[float]:
+    """The sessions fed 60 Hz frames ``frames`` of the clip (each from its own offset), the time of each update of all
+    of them; ``sleep`` s asleep before each: a process that idles between updates finds its core cold (to wake, its
+    caches to refill), which back-to-back updates hide."""
     from model_zoo.dogcode.inference import update_sessions
 
-    times, k0 = [], 3 * 160
-    for k in range(k0, k0 + 3 * 60):
-        due = [s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]
-        if all(due):
-            time.sleep(0.015)
+    times = []
+    for k in frames:
+        if all([s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]):
+            if sleep:
+                time.sleep(sleep)
             start = time.perf_counter()
             update_sessions(sessions)
             times.append(time.perf_counter() - start)
