@@ -82,20 +82,16 @@ def matrix_to_rot6d(m: np.ndarray) -> np.ndarray:
 
 def rot6d_to_matrix(r: np.ndarray) -> np.ndarray:
     """(..., 6) -> (..., 3, 3) by Gram-Schmidt (Zhou et al. 2019, eq. 16)."""
-    r = np.asarray(r, dtype=np.float64)
-    if r.shape[-1] != 6:
-        raise MotionValueError(f"expected an array of shape (..., 6), got {r.shape}")
-    a, b = r[..., :3], r[..., 3:]
-    c0 = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b - np.sum(c0 * b, axis=-1, keepdims=True) * c0
-    c1 = b / np.linalg.norm(b, axis=-1, keepdims=True)
-    c2 = np.cross(c0, c1)
-    return np.stack([c0, c1, c2], axis=-1)
+    c = rot6d_orthonormal(r)
+    c0, c1 = c[..., :3], c[..., 3:]
+    return np.stack([c0, c1, np.cross(c0, c1)], axis=-1)
 
 
 def rot6d_orthonormal(r: np.ndarray) -> np.ndarray:
-    """(..., 6) -> (..., 6): ``matrix_to_rot6d(rot6d_to_matrix(r))``, by the same operations without the third column."""
+    """(..., 6) -> (..., 6): the first two columns of ``rot6d_to_matrix(r)``, without building the matrix."""
     r = np.asarray(r, dtype=np.float64)
+    if r.shape[-1] != 6:
+        raise MotionValueError(f"expected an array of shape (..., 6), got {r.shape}")
     a, b = r[..., :3], r[..., 3:]
     c0 = a / np.linalg.norm(a, axis=-1, keepdims=True)
     b = b - np.sum(c0 * b, axis=-1, keepdims=True) * c0
