@@ -74,8 +74,9 @@ def offline(store: HubStore) -> None:
 
 
 def idle_updates(store: HubStore) -> None:
-    """One 20 Hz update of 1 and of 8 sessions together (``update_sessions``) with nothing else running, median of 100,
-    and its stages: R of the new frame, the networks, grounding and planting."""
+    """One 20 Hz update of 1 and of 8 sessions together (``update_sessions``) with nothing else running, median of 140,
+    its stages (median of 100 each): R of the new frame, the networks, grounding and planting; and the update after
+    15 ms asleep."""
     from model_zoo.dogcode.inference import OnlineMapper
 
     model = load_model(store.model_dir("motionhub/dogcode"))
