@@ -1,4 +1,4 @@
-# motionhub: `make demo` (the main job) and `make test` (the test suite).
+# motionhub: `make demo` (the main job), `make test` (the test suite) and `make lint` (ruff, as CI runs it).
 # Both create .venv from pyproject.toml when it is missing or older than pyproject.toml.
 # The first Python 3.12 that runs: on PATH, or pyenv's 3.12.x (pyenv's shim fails when 3.12 is not its global).
 PYTHON ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12.*/bin/python3.12 /usr/local/bin/python3.12 /usr/bin/python3.12; do \
@@ -6,7 +6,7 @@ PYTHON ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12.*/bin/python3.
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test lint bench clean
 
 $(STAMP): pyproject.toml
 	@test -n "$(PYTHON)" || { echo "Python 3.12 not found: install it (pyenv install 3.12) or run make PYTHON=/path/to/python3.12"; exit 1; }
@@ -20,6 +20,10 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/ruff check .
 
 bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_motion_core.py

@@ -49,8 +49,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.ready = True
         yield
 
-    app = FastAPI(title="motionhub", version="0.1.0", lifespan=lifespan,
-                  description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.")  # fmt: skip
+    app = FastAPI(
+        title="motionhub",
+        version="0.1.0",
+        lifespan=lifespan,
+        description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.",
+    )
     app.state.settings, app.state.ready = settings, False
 
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
@@ -65,13 +69,20 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         """Liveness."""
         return Health(status="ok")
 
-    @app.get("/ready", response_model=Ready, tags=["health"], responses={503: {"description": "the store is not loaded yet"}})
+    @app.get(
+        "/ready", response_model=Ready, tags=["health"], responses={503: {"description": "the store is not loaded yet"}}
+    )
     def read_ready(request: Request):
         """Ready once the store is indexed and the scorer loaded."""
         if not request.app.state.ready:
             return JSONResponse({"detail": "loading the hub store"}, status_code=503)
         index, scorer = request.app.state.index, request.app.state.scorer
-        return Ready(ready=True, datasets=len(index.of_kind("datasets")), models=len(index.of_kind("models")), metrics=scorer.available)
+        return Ready(
+            ready=True,
+            datasets=len(index.of_kind("datasets")),
+            models=len(index.of_kind("models")),
+            metrics=scorer.available,
+        )
 
     app.include_router(catalogue.router)
     app.include_router(scoring.router)
@@ -121,11 +132,18 @@ class BodyLimit:
                 await self._refuse(send)
 
     async def _refuse(self, send) -> None:
-        await JSONResponse({"detail": f"request body over the limit of {self.max_bytes} bytes"}, status_code=413)({"type": "http"}, None, send)
+        await JSONResponse({"detail": f"request body over the limit of {self.max_bytes} bytes"}, status_code=413)(
+            {"type": "http"}, None, send
+        )
 
 
 def create_app_from_env() -> FastAPI:
     """The app for ``uvicorn --factory`` with several workers: settings from MOTIONHUB_HOME and MOTIONHUB_MAX_BODY_BYTES."""
     import os
 
-    return create_app(Settings(home=os.environ.get("MOTIONHUB_HOME") or None, max_body_bytes=int(os.environ.get("MOTIONHUB_MAX_BODY_BYTES", 32 * 1024 * 1024))))
+    return create_app(
+        Settings(
+            home=os.environ.get("MOTIONHUB_HOME") or None,
+            max_body_bytes=int(os.environ.get("MOTIONHUB_MAX_BODY_BYTES", 32 * 1024 * 1024)),
+        )
+    )

@@ -26,7 +26,7 @@ class MappingService:
         self.error: str | None = None
         self.live = LiveUpdates()
 
-    def load(self) -> "MappingService":
+    def load(self) -> MappingService:
         from hub.store import content_revision
         from model_zoo.dogcode.inference import Mapper, load_model
 
@@ -34,7 +34,13 @@ class MappingService:
         if (path / "config.json").exists():
             try:
                 model = load_model(path)
-            except (OSError, ValueError, RuntimeError, KeyError, TypeError) as exc:  # a broken checkpoint: serve the rest, say why
+            except (
+                OSError,
+                ValueError,
+                RuntimeError,
+                KeyError,
+                TypeError,
+            ) as exc:  # a broken checkpoint: serve the rest, say why
                 log.warning("%s could not be loaded (%s): the mapping routes answer 409", self.repo_id, exc)
                 self.error = f"{self.repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: motionhub models train dogcode"
                 return self
@@ -44,7 +50,9 @@ class MappingService:
 
     def require(self):
         if self.mapper is None:
-            raise NoModelError(self.error or f"{self.repo_id} is not in the store; train it with: motionhub models train dogcode")
+            raise NoModelError(
+                self.error or f"{self.repo_id} is not in the store; train it with: motionhub models train dogcode"
+            )
         return self.mapper
 
 

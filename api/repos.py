@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from hub.constants import CODEBASE_VERSION
@@ -58,7 +58,7 @@ def _index_repo(kind: str, repo_id: str, root: Path) -> Repo:
         version = json.loads(files["meta/info.json"].absolute.read_text()).get("codebase_version", CODEBASE_VERSION)
         tags = (version,)
     mtime = max((f.absolute.stat().st_mtime for f in files.values()), default=0.0)
-    modified = datetime.fromtimestamp(mtime, timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"  # the Hub's format
+    modified = datetime.fromtimestamp(mtime, UTC).strftime("%Y-%m-%dT%H:%M:%S.%f")[:-3] + "Z"  # the Hub's format
     return Repo(kind, repo_id, root, revision_of(raw), files, tags, modified)
 
 
@@ -69,7 +69,7 @@ class RepoIndex:
         self.store = store
         self.repos: dict[tuple[str, str], Repo] = {}
 
-    def refresh(self) -> "RepoIndex":
+    def refresh(self) -> RepoIndex:
         repos = {}
         for repo_id in self.store.list_datasets():
             repos[("datasets", repo_id)] = _index_repo("datasets", repo_id, self.store.dataset_dir(repo_id))

@@ -59,20 +59,27 @@ class MotionIn(BaseModel):
     """A dog motion as Dog Code poses: dog-mocap's observation.state per frame."""
 
     fps: float = Field(60, gt=0, le=1000, description="frames per second of the poses")
-    poses: list[list[float]] = Field(description="(T, 129) per frame: 21 joints x 6D local rotation (Hips root-centric), then Hips position in m (root-centric)")
+    poses: list[list[float]] = Field(
+        description="(T, 129) per frame: 21 joints x 6D local rotation (Hips root-centric), then Hips position in m (root-centric)"
+    )
     names: list[str] | None = Field(None, description="names of the 129 numbers, if not dog-mocap's order")
 
 
 class ScoreRequest(BaseModel):
     motion: MotionIn
-    metrics: list[str] | None = Field(None, description="gmm_half_pose, gmm_half_window, gmm_full_pose, gmm_full_window, jitter (default: gmm_half_pose and gmm_full_pose)")
+    metrics: list[str] | None = Field(
+        None,
+        description="gmm_half_pose, gmm_half_window, gmm_full_pose, gmm_full_window, jitter (default: gmm_half_pose and gmm_full_pose)",
+    )
 
 
 class ScoreResponse(BaseModel):
     report_id: str = Field(description="GET /v1/reports/{report_id} returns the Rerun recording")
     frames: int
     fps: float
-    scores: dict = Field(description="per metric: mean and per-frame values (Mahalanobis distances), or value (jitter in m/s^3)")
+    scores: dict = Field(
+        description="per metric: mean and per-frame values (Mahalanobis distances), or value (jitter in m/s^3)"
+    )
 
 
 class ErrorDetail(BaseModel):
@@ -89,8 +96,15 @@ class HubError(BaseModel):
 
 def errors(*codes: int, hub: bool = False) -> dict:
     """OpenAPI ``responses`` for the given error codes."""
-    text = {400: "bad request", 404: "not found", 409: "the store lacks what this needs", 413: "request body too large",
-            415: "unsupported content type", 416: "range not satisfiable", 422: "malformed input: the field and the reason"}  # fmt: skip
+    text = {
+        400: "bad request",
+        404: "not found",
+        409: "the store lacks what this needs",
+        413: "request body too large",
+        415: "unsupported content type",
+        416: "range not satisfiable",
+        422: "malformed input: the field and the reason",
+    }
     return {c: {"description": text[c], "model": HubError if hub and c in (400, 404) else ErrorDetail} for c in codes}
 
 

@@ -60,7 +60,7 @@ class Scorer:
         self._reports: OrderedDict[str, ScoredMotion] = OrderedDict()
         self._lock = threading.Lock()
 
-    def load(self) -> "Scorer":
+    def load(self) -> Scorer:
         import pyarrow.parquet  # noqa: F401  (imported here, not on the first parquet request: 0.3 s)
 
         try:
@@ -85,20 +85,28 @@ class Scorer:
     def poses_from_json(self, poses: list[list[float]], names: list[str] | None) -> np.ndarray:
         array = np.asarray(poses, dtype=np.float64)
         if array.ndim != 2 or array.shape[0] == 0:
-            raise MotionValueError(f"motion.poses must be a non-empty list of poses (T, {len(self.names)}), got shape {array.shape}")
+            raise MotionValueError(
+                f"motion.poses must be a non-empty list of poses (T, {len(self.names)}), got shape {array.shape}"
+            )
         if names is not None and names != self.names:
             missing = [n for n in self.names if n not in names]
             if missing:
-                raise MotionValueError(f"motion.names lacks {missing[:5]}{' ...' if len(missing) > 5 else ''}; names must be dog-mocap's observation.state names")
+                raise MotionValueError(
+                    f"motion.names lacks {missing[:5]}{' ...' if len(missing) > 5 else ''}; names must be dog-mocap's observation.state names"
+                )
             array = array[:, [names.index(n) for n in self.names]] if array.shape[1] == len(names) else array
         if array.shape[1] != len(self.names):
-            raise MotionValueError(f"motion.poses must have {len(self.names)} numbers per pose (dog-mocap observation.state), got {array.shape[1]}")
+            raise MotionValueError(
+                f"motion.poses must have {len(self.names)} numbers per pose (dog-mocap observation.state), got {array.shape[1]}"
+            )
         return array
 
     def poses_from_bvh(self, data: bytes) -> tuple[np.ndarray, float]:
         motion = read_uploaded_bvh(data)
         if motion.skeleton.names != self.skeleton.names:
-            raise MotionValueError(f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})")
+            raise MotionValueError(
+                f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})"
+            )
         return pose_vector(motion, to_root_centric(motion)), float(motion.fps)
 
     def poses_from_parquet(self, data: bytes) -> tuple[np.ndarray, float | None]:
@@ -112,7 +120,9 @@ class Scorer:
         except (pa.ArrowInvalid, OSError) as exc:
             raise MotionValueError(f"the body is not a readable parquet file ({exc})") from None
         if "observation.state" not in table.column_names:
-            raise MotionValueError(f"the parquet has no 'observation.state' column (columns: {parquet.schema_arrow.names[:8]})")
+            raise MotionValueError(
+                f"the parquet has no 'observation.state' column (columns: {parquet.schema_arrow.names[:8]})"
+            )
         col = table.column("observation.state").combine_chunks()
         poses = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), -1).astype(np.float64)
         fps = None
@@ -148,8 +158,13 @@ class Scorer:
             if gmm.config.window > 1 and len(poses) < gmm.config.window:
                 raise MotionValueError(f"{m} needs at least {gmm.config.window} poses")
             values = gmm.score_motion(poses, self.names)
-            scores[m] = {"mean": float(values.mean()), "per_frame": np.round(values.astype(np.float64), 4).tolist(), "unit": "Mahalanobis",
-                         "model": f"motionhub/{gmm.config.name}", "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None}  # fmt: skip
+            scores[m] = {
+                "mean": float(values.mean()),
+                "per_frame": np.round(values.astype(np.float64), 4).tolist(),
+                "unit": "Mahalanobis",
+                "model": f"motionhub/{gmm.config.name}",
+                "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
+            }
         report_id = uuid.uuid4().hex
         with self._lock:
             self._reports[report_id] = ScoredMotion(poses, fps, scores)
@@ -165,6 +180,12 @@ class Scorer:
         positions = fk_from_pose(self.skeleton, scored.poses)
         series = {f"metrics/{m}": np.asarray(s["per_frame"]) for m, s in scored.scores.items() if "per_frame" in s}
         rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
-        result = SuiteResult("score", scored.scores, rows, [{"path": "world/dog", "skeleton": self.skeleton, "positions": positions, "fps": scored.fps}],
-                             series, int(round(scored.fps)))  # fmt: skip
+        result = SuiteResult(
+            "score",
+            scored.scores,
+            rows,
+            [{"path": "world/dog", "skeleton": self.skeleton, "positions": positions, "fps": scored.fps}],
+            series,
+            int(round(scored.fps)),
+        )
         return write_report(result, out_dir / report_id, command="POST /v1/eval/score")["rrd"]

@@ -21,4 +21,6 @@ def read_uploaded_bvh(data: bytes) -> Motion:
         try:
             return read_bvh(f.name)
         except SourceFormatError as exc:
-            raise SourceFormatError(str(exc).replace(f.name, "uploaded BVH").replace(Path(f.name).name, "uploaded BVH")) from None
+            raise SourceFormatError(
+                str(exc).replace(f.name, "uploaded BVH").replace(Path(f.name).name, "uploaded BVH")
+            ) from None

@@ -44,8 +44,10 @@ def main() -> None:
                 seconds = time.perf_counter() - start
                 frames = sum(e["frames"] for e in spec.episode_info)
                 ok = validate_dataset(root).ok
-                print(f"{name:16s} writer={writer:5s} episodes={len(spec.episode_info):4d} frames={frames:7d} "
-                      f"time={seconds:6.1f} s ({frames / seconds:,.0f} frames/s, features + write + validate) validate={'OK' if ok else 'FAILED'}")  # fmt: skip
+                print(
+                    f"{name:16s} writer={writer:5s} episodes={len(spec.episode_info):4d} frames={frames:7d} "
+                    f"time={seconds:6.1f} s ({frames / seconds:,.0f} frames/s, features + write + validate) validate={'OK' if ok else 'FAILED'}"
+                )
 
 
 if __name__ == "__main__":

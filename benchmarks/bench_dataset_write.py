@@ -35,7 +35,11 @@ from hub.paths import shared_data_dir  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--source", type=Path, default=(shared_data_dir() or Path("../shared/data")) / "quadruped/ai4animation_mann_dog_bvh")
+    parser.add_argument(
+        "--source",
+        type=Path,
+        default=(shared_data_dir() or Path("../shared/data")) / "quadruped/ai4animation_mann_dog_bvh",
+    )
     parser.add_argument("--clips", type=int, default=8, help="how many clips (each also mirrored)")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
@@ -61,18 +65,29 @@ def main() -> None:
             for mode in ("plain", "fast"):
                 root = work / f"{mode}-{r}"
                 t = time.perf_counter()
-                write_episodes(root, spec.repo_id, spec.fps, spec.features, iter(episodes), robot_type=spec.robot_type, mode=mode)
+                write_episodes(
+                    root, spec.repo_id, spec.fps, spec.features, iter(episodes), robot_type=spec.robot_type, mode=mode
+                )
                 rates[mode].append(frames / (time.perf_counter() - t))
         plain, fast = statistics.median(rates["plain"]), statistics.median(rates["fast"])
         print(f"plain add_frame/save_episode: {plain:,.0f} frames/s (median of {args.repeats})")
         print(f"fast save_episode(episode_data): {fast:,.0f} frames/s (median of {args.repeats})")
         print(f"speed-up: {fast / plain:.2f}x   [goal >= 3x]")
-        a, b = (pq.read_table(p) for p in (work / "plain-0/data/chunk-000/file-000.parquet", work / "fast-0/data/chunk-000/file-000.parquet"))
+        a, b = (
+            pq.read_table(p)
+            for p in (work / "plain-0/data/chunk-000/file-000.parquet", work / "fast-0/data/chunk-000/file-000.parquet")
+        )
         features_a, features_b = (json.loads(t.schema.metadata[b"huggingface"])["info"]["features"] for t in (a, b))
-        print(f"data tables identical: {a.equals(b)}; arrow schemas identical: {a.schema.equals(b.schema)}; "
-              f"HF features metadata identical: {features_a == features_b} (the plain path adds a datasets fingerprint)")
+        print(
+            f"data tables identical: {a.equals(b)}; arrow schemas identical: {a.schema.equals(b.schema)}; "
+            f"HF features metadata identical: {features_a == features_b} (the plain path adds a datasets fingerprint)"
+        )
         stats = [json.loads((work / f"{m}-0/meta/stats.json").read_text()) for m in ("plain", "fast")]
-        worst = max(float(np.abs(np.asarray(stats[0][k][s], float) - np.asarray(stats[1][k][s], float)).max()) for k in stats[0] for s in stats[0][k])
+        worst = max(
+            float(np.abs(np.asarray(stats[0][k][s], float) - np.asarray(stats[1][k][s], float)).max())
+            for k in stats[0]
+            for s in stats[0][k]
+        )
         print(f"meta/stats.json: largest difference between the two {worst:.3g}")
         from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -81,7 +96,9 @@ def main() -> None:
             (work / f"{mode}-0/meta/motionhub.json").write_text(json.dumps({"kind": spec.kind, "name": spec.name}))
             ds = LeRobotDataset(spec.repo_id, root=work / f"{mode}-0")
             ok = validate_dataset(work / f"{mode}-0").ok
-            print(f"{mode}: LeRobotDataset loads {len(ds)} frames, {ds.num_episodes} episodes; validate {'OK' if ok else 'FAILED'}")
+            print(
+                f"{mode}: LeRobotDataset loads {len(ds)} frames, {ds.num_episodes} episodes; validate {'OK' if ok else 'FAILED'}"
+            )
     finally:
         shutil.rmtree(work)
 

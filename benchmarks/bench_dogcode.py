@@ -69,8 +69,10 @@ def offline(store: HubStore) -> None:
             start = time.perf_counter()
             dog = mapper.map(pos, rot, 60.0)
             times.append(time.perf_counter() - start)
-    print(f"offline: 60 s of 60 fps trackers ({len(pos)} frames) -> {len(dog.poses)} dog frames at {dog.fps} fps in "
-          f"{statistics.median(times):.3f} s (median of 3; runs {', '.join(f'{t:.3f}' for t in times)}), one thread   [goal < 1 s]")  # fmt: skip
+    print(
+        f"offline: 60 s of 60 fps trackers ({len(pos)} frames) -> {len(dog.poses)} dog frames at {dog.fps} fps in "
+        f"{statistics.median(times):.3f} s (median of 3; runs {', '.join(f'{t:.3f}' for t in times)}), one thread   [goal < 1 s]"
+    )
 
 
 def idle_updates(store: HubStore) -> None:
@@ -92,19 +94,27 @@ def idle_updates(store: HubStore) -> None:
             windows = np.stack([s._front for s in sessions])
             with torch.no_grad():
                 batch = torch.as_tensor(windows, dtype=torch.float32)
-                streams = [EncoderStream() for _ in sessions]  # E^I kept between updates, as the sessions' (the timed calls move them on a frame)
+                streams = [
+                    EncoderStream() for _ in sessions
+                ]  # E^I kept between updates, as the sessions' (the timed calls move them on a frame)
                 model.map_last_frame(batch, streams, [1] * n)
                 stage["networks"] = lambda: model.map_last_frame(batch, streams, [s.at + 1 for s in streams])
                 last = np.stack([s._target for s in sessions])
                 stage["grounding"] = lambda: mapper._grounded(last)
                 grounded, fk = mapper._grounded(last)
                 planted = np.stack([s._planted for s in sessions])
-                stage["planting"] = lambda: mapper.planter.reach(grounded, mapper.planter.ground_targets(grounded, fk)[1], mapper.planter.last_weights(planted), fk)
+                stage["planting"] = lambda: mapper.planter.reach(
+                    grounded, mapper.planter.ground_targets(grounded, fk)[1], mapper.planter.last_weights(planted), fk
+                )
                 parts = {name: 1000 * statistics.median(_timed(fn) for _ in range(100)) for name, fn in stage.items()}
-            print(f"idle update of {n} session{'s' if n > 1 else ''}: {1000 * statistics.median(times[20:]):.2f} ms (median of {len(times) - 20}); "
-                  + ", ".join(f"{name} {ms:.2f} ms" for name, ms in parts.items()))  # fmt: skip
+            print(
+                f"idle update of {n} session{'s' if n > 1 else ''}: {1000 * statistics.median(times[20:]):.2f} ms (median of {len(times) - 20}); "
+                + ", ".join(f"{name} {ms:.2f} ms" for name, ms in parts.items())
+            )
             asleep = _timed_updates(sessions, pos, rot, range(3 * 160, 3 * 220), sleep=0.015)
-            print(f"  the same after 15 ms asleep before each (as a worker between 20 Hz ticks): {1000 * statistics.median(asleep):.2f} ms")
+            print(
+                f"  the same after 15 ms asleep before each (as a worker between 20 Hz ticks): {1000 * statistics.median(asleep):.2f} ms"
+            )
 
 
 def _timed_updates(sessions: list, pos: np.ndarray, rot: np.ndarray, frames: range, sleep: float = 0.0) -> list[float]:
@@ -115,7 +125,12 @@ def _timed_updates(sessions: list, pos: np.ndarray, rot: np.ndarray, frames: ran
 
     times = []
     for k in frames:
-        if all([s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)]) for i, s in enumerate(sessions)]):
+        if all(
+            [
+                s.push(k / 60.0, pos[(k + 17 * i) % len(pos)], rot[(k + 17 * i) % len(pos)])
+                for i, s in enumerate(sessions)
+            ]
+        ):
             if sleep:
                 time.sleep(sleep)
             start = time.perf_counter()
@@ -173,12 +188,18 @@ def _report(name: str, sessions: list[list[dict]], seconds: float) -> None:
     def pct(x: list[float]) -> str:
         return f"p50 {np.percentile(x, 50):.2f} ms, p99 {np.percentile(x, 99):.2f} ms"
 
-    print(f"online, {name}: update (the server's time from the frame that completes a 20 fps frame to its new pose) "
-          f"{pct(updates)} over {len(updates)} updates   [goal p99 < 10 ms]")  # fmt: skip
-    print(f"online, {name}: the client's round trip of a frame and its reply: {pct(round_trips)}; of the frames whose reply "
-          f"carries their update: {pct(updated)}")  # fmt: skip
-    print(f"online, {name}: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
-          f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s")  # fmt: skip
+    print(
+        f"online, {name}: update (the server's time from the frame that completes a 20 fps frame to its new pose) "
+        f"{pct(updates)} over {len(updates)} updates   [goal p99 < 10 ms]"
+    )
+    print(
+        f"online, {name}: the client's round trip of a frame and its reply: {pct(round_trips)}; of the frames whose reply "
+        f"carries their update: {pct(updated)}"
+    )
+    print(
+        f"online, {name}: updates per second per stream: median {statistics.median(rates):.1f} (min {min(rates):.1f}; target 20); "
+        f"streams fell behind their 60 Hz schedule by at most {max(lag):.2f} s"
+    )
 
 
 def online(store: HubStore, streams: int, seconds: float, workers: int) -> None:
@@ -189,8 +210,20 @@ def online(store: HubStore, streams: int, seconds: float, workers: int) -> None:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    server = subprocess.Popen([str(Path(sys.executable).with_name("motionhub")), "serve", "--port", str(port), "--home", str(store.root), "--workers", str(workers)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    server = subprocess.Popen(
+        [
+            str(Path(sys.executable).with_name("motionhub")),
+            "serve",
+            "--port",
+            str(port),
+            "--home",
+            str(store.root),
+            "--workers",
+            str(workers),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         if not wait_until_ready(f"http://127.0.0.1:{port}", timeout_s=90):
             sys.exit("motionhub serve did not become ready")
@@ -199,14 +232,18 @@ def online(store: HubStore, streams: int, seconds: float, workers: int) -> None:
         for name, delay in delays.items():
 
             async def run() -> list[list[dict]]:
-                return await asyncio.gather(*(_stream(url, frames[17 * k :], seconds, float(delay[k])) for k in range(streams)))
+                return await asyncio.gather(
+                    *(_stream(url, frames[17 * k :], seconds, float(delay[k])) for k in range(streams))
+                )
 
             cpu, client, wall = _cpu_seconds(server.pid), time.process_time(), time.perf_counter()
             replies = asyncio.run(run())
             cpu, client, wall = _cpu_seconds(server.pid) - cpu, time.process_time() - client, time.perf_counter() - wall
             label = f"{name}, {workers} server worker{'s' if workers > 1 else ''}"
             _report(label, replies, seconds)
-            print(f"online, {label}: CPU of the server {100 * cpu / wall:.0f} % of a core, of this client {100 * client / wall:.0f} %")
+            print(
+                f"online, {label}: CPU of the server {100 * cpu / wall:.0f} % of a core, of this client {100 * client / wall:.0f} %"
+            )
     finally:
         server.terminate()
         server.wait(timeout=20)
@@ -217,12 +254,16 @@ def main() -> None:
     parser.add_argument("--home", type=Path)
     parser.add_argument("--streams", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=10.0)
-    parser.add_argument("--workers", type=int, default=1, help="server worker processes (each serves the sessions it accepts)")
+    parser.add_argument(
+        "--workers", type=int, default=1, help="server worker processes (each serves the sessions it accepts)"
+    )
     args = parser.parse_args()
     store = HubStore(args.home)
     if not (store.model_dir("motionhub/dogcode") / "config.json").exists():
         sys.exit(f"{store.root} has no motionhub/dogcode; train it: motionhub models train dogcode")
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, torch {torch.__version__}"
+    )
     print(f"command: python {' '.join(sys.argv)}")
     offline(store)
     idle_updates(store)

@@ -47,18 +47,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    )
     print(f"command: python {' '.join(sys.argv)}")
     rng = np.random.default_rng(0)
     train = rng.normal(size=(20_000, 60)) @ rng.normal(size=(60, 60)) * 0.1
-    gmm = PoseGMM.fit(train, GMMConfig(part="half", n_components=10, feature_names=[f"f{i}" for i in range(60)], max_iter=20))
+    gmm = PoseGMM.fit(
+        train, GMMConfig(part="half", n_components=10, feature_names=[f"f{i}" for i in range(60)], max_iter=20)
+    )
     x = rng.normal(size=(200_000, 60)) * 0.3
     fast, direct = gmm.score(x), _direct(gmm, x)
     print(f"GMM scores agree: max relative difference {np.max(np.abs(fast - direct) / direct):.1e}")
-    print(f"GMM direct numpy (float64, per component): {_rate(lambda: _direct(gmm, x), len(x), args.repeats):,.0f} poses/s")
-    print(f"GMM motionhub (one float32 GEMM):          {_rate(lambda: gmm.score(x), len(x), args.repeats):,.0f} poses/s   [goal > 300,000]")
+    print(
+        f"GMM direct numpy (float64, per component): {_rate(lambda: _direct(gmm, x), len(x), args.repeats):,.0f} poses/s"
+    )
+    print(
+        f"GMM motionhub (one float32 GEMM):          {_rate(lambda: gmm.score(x), len(x), args.repeats):,.0f} poses/s   [goal > 300,000]"
+    )
     pred, target = rng.normal(size=(20_000, 27, 3)), rng.normal(size=(20_000, 27, 3))
-    print(f"MPJPE: {_rate(lambda: mpjpe(pred, target), pred.shape[0] * pred.shape[1], args.repeats):,.0f} joint-frames/s   [goal > 10,000,000]")
+    print(
+        f"MPJPE: {_rate(lambda: mpjpe(pred, target), pred.shape[0] * pred.shape[1], args.repeats):,.0f} joint-frames/s   [goal > 10,000,000]"
+    )
 
 
 if __name__ == "__main__":

@@ -31,8 +31,13 @@ from hub.icub import ICub, adherent_urdf  # noqa: E402
 from hub.icub_retarget import WBGR  # noqa: E402
 from hub.paths import shared_data_dir  # noqa: E402
 
-CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
-         "bandai_namco/dataset-1/dataset-1_walk-back_normal_001", "cmu_subject131/131_01", "deepmimic/humanoid3d_walk"]  # fmt: skip
+CLIPS = [
+    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+    "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
+    "bandai_namco/dataset-1/dataset-1_walk-back_normal_001",
+    "cmu_subject131/131_01",
+    "deepmimic/humanoid3d_walk",
+]
 
 
 def main() -> None:
@@ -40,7 +45,9 @@ def main() -> None:
     parser.add_argument("--source", type=Path, default=(shared_data_dir() or Path("../shared/data")) / "human")
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    )
     print(f"command: python {' '.join(sys.argv)}")
     humans = [canonical_walk(c.load(), c.mapping) for c in walking_clips(args.source, CLIPS)]
     frames = sum(h.num_frames for h in humans)
@@ -54,8 +61,12 @@ def main() -> None:
             iterations.append(float(np.median(np.concatenate([r.iterations for r in results]))))
             failed.append(float(np.mean(np.concatenate([~r.converged for r in results]))))
     print(f"clips: {len(humans)}, frames at 50 Hz: {frames}")
-    print(f"retargeting: {statistics.median(rates):.0f} frames/s (median of {args.repeats}; runs {', '.join(f'{r:.0f}' for r in rates)})")
-    print(f"IK iterations per frame: median {statistics.median(iterations):.0f}; frames not converged: {100 * statistics.median(failed):.2f} %")
+    print(
+        f"retargeting: {statistics.median(rates):.0f} frames/s (median of {args.repeats}; runs {', '.join(f'{r:.0f}' for r in rates)})"
+    )
+    print(
+        f"IK iterations per frame: median {statistics.median(iterations):.0f}; frames not converged: {100 * statistics.median(failed):.2f} %"
+    )
 
 
 if __name__ == "__main__":

@@ -36,7 +36,9 @@ def main() -> None:
     files = sorted(args.source.glob("*.bvh*"))
     if not files:
         sys.exit(f"no BVH files in {args.source}")
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}")
+    print(
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, numpy {np.__version__}"
+    )
     print(f"command: python {' '.join(sys.argv)}")
     parse_s, fk_s = [], []
     for _ in range(args.repeats):
@@ -52,7 +54,9 @@ def main() -> None:
     p, f = statistics.median(parse_s), statistics.median(fk_s)
     print(f"clips: {len(files)}, frames: {frames}, joint-frames: {joint_frames}")
     print(f"parse: {p:.2f} s for all clips ({frames / p:,.0f} frames/s)   [goal < 10 s]")
-    print(f"fk:    {f:.3f} s ({frames / f:,.0f} frames/s, {joint_frames / f:,.0f} joint-frames/s)   [goal > 1,000,000 joint-frames/s]")
+    print(
+        f"fk:    {f:.3f} s ({frames / f:,.0f} frames/s, {joint_frames / f:,.0f} joint-frames/s)   [goal > 1,000,000 joint-frames/s]"
+    )
 
 
 if __name__ == "__main__":

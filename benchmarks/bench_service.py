@@ -40,7 +40,9 @@ def _percentile(values: list[float], q: float) -> float:
 
 
 def _request_bytes(method: str, path: str, host: str, body: bytes = b"", content_type: str | None = None) -> bytes:
-    head = [f"{method} {path} HTTP/1.1", f"Host: {host}", f"Content-Length: {len(body)}"] + ([f"Content-Type: {content_type}"] if content_type else [])
+    head = [f"{method} {path} HTTP/1.1", f"Host: {host}", f"Content-Length: {len(body)}"] + (
+        [f"Content-Type: {content_type}"] if content_type else []
+    )
     return ("\r\n".join(head) + "\r\n\r\n").encode() + body
 
 
@@ -55,7 +57,11 @@ async def _response(reader) -> tuple[int, int, bool]:
             size += len(await reader.readexactly(n + 2)) - 2
         await reader.readuntil(b"\r\n")
         return status, size, headers.get("connection") == "close"
-    return status, len(await reader.readexactly(int(headers.get("content-length", 0)))), headers.get("connection") == "close"
+    return (
+        status,
+        len(await reader.readexactly(int(headers.get("content-length", 0)))),
+        headers.get("connection") == "close",
+    )
 
 
 def _load(url: str, requests: list[bytes], concurrency: int) -> tuple[float, list[float], int]:
@@ -125,8 +131,11 @@ def main() -> None:
             s.bind(("127.0.0.1", 0))
             port = s.getsockname()[1]
         motionhub = str(Path(sys.executable).with_name("motionhub"))
-        server = subprocess.Popen([motionhub, "serve", "--port", str(port), "--home", tmp, "--workers", str(args.workers)],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+        server = subprocess.Popen(
+            [motionhub, "serve", "--port", str(port), "--home", tmp, "--workers", str(args.workers)],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         url = f"http://127.0.0.1:{port}"
         try:
             if not wait_until_ready(url, timeout_s=60):
@@ -139,31 +148,60 @@ def main() -> None:
             poses = pose_vector(walk, to_root_centric(walk))[:600].tolist()
             assert len(pose_names(dog_skeleton())) == len(poses[0])
             host = url.removeprefix("http://")
-            wall, lat, size = _load(url, [_request_bytes("GET", "/bench/blob/resolve/main/blob.bin", host)] * args.downloads, args.concurrency)
-            print(f"resolve 10 MB x {args.downloads} at concurrency {args.concurrency}: {size / wall / 1e6:,.0f} MB/s, "
-                  f"p50 {_percentile(lat, 50):.0f} ms, p99 {_percentile(lat, 99):.0f} ms   [goal > 200 MB/s]")  # fmt: skip
-            body = json.dumps({"motion": {"fps": 60, "poses": poses}}).encode()  # encoded once: measure the server, not the client
+            wall, lat, size = _load(
+                url,
+                [_request_bytes("GET", "/bench/blob/resolve/main/blob.bin", host)] * args.downloads,
+                args.concurrency,
+            )
+            print(
+                f"resolve 10 MB x {args.downloads} at concurrency {args.concurrency}: {size / wall / 1e6:,.0f} MB/s, "
+                f"p50 {_percentile(lat, 50):.0f} ms, p99 {_percentile(lat, 99):.0f} ms   [goal > 200 MB/s]"
+            )
+            body = json.dumps(
+                {"motion": {"fps": 60, "poses": poses}}
+            ).encode()  # encoded once: measure the server, not the client
             post = _request_bytes("POST", "/v1/eval/score", host, body, "application/json")
             _load(url, [post] * 16, args.concurrency)  # warm-up
             wall, lat, _ = _load(url, [post] * args.scores, args.concurrency)
-            print(f"POST /v1/eval/score, 600 dog poses as JSON ({len(body) // 1024} KiB), default metrics (half and full pose GMM), x {args.scores} at concurrency {args.concurrency}: "
-                  f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
+            print(
+                f"POST /v1/eval/score, 600 dog poses as JSON ({len(body) // 1024} KiB), default metrics (half and full pose GMM), x {args.scores} at concurrency {args.concurrency}: "
+                f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]"
+            )
             import io
 
             import pyarrow as pa
             import pyarrow.parquet as pq
 
             buf = io.BytesIO()
-            pq.write_table(pa.table({"observation.state": pa.FixedSizeListArray.from_arrays(pa.array(np.asarray(poses, np.float32).ravel()), 129)}), buf)
-            as_parquet = _request_bytes("POST", "/v1/eval/score", host, buf.getvalue(), "application/vnd.apache.parquet")
+            pq.write_table(
+                pa.table(
+                    {
+                        "observation.state": pa.FixedSizeListArray.from_arrays(
+                            pa.array(np.asarray(poses, np.float32).ravel()), 129
+                        )
+                    }
+                ),
+                buf,
+            )
+            as_parquet = _request_bytes(
+                "POST", "/v1/eval/score", host, buf.getvalue(), "application/vnd.apache.parquet"
+            )
             _load(url, [as_parquet] * 16, args.concurrency)  # warm-up
             wall, lat, _ = _load(url, [as_parquet] * args.scores, args.concurrency)
-            print(f"POST /v1/eval/score, the same 600 poses as parquet ({len(buf.getvalue()) // 1024} KiB), x {args.scores} at concurrency {args.concurrency}: "
-                  f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]")  # fmt: skip
+            print(
+                f"POST /v1/eval/score, the same 600 poses as parquet ({len(buf.getvalue()) // 1024} KiB), x {args.scores} at concurrency {args.concurrency}: "
+                f"{args.scores / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms   [goal p99 < 50 ms]"
+            )
             every = "/v1/eval/score?metrics=gmm_half_pose,gmm_half_window,gmm_full_pose,gmm_full_window,jitter"
-            wall, lat, _ = _load(url, [_request_bytes("POST", every, host, body, "application/json")] * (args.scores // 4), args.concurrency)
-            print(f"POST {every}, 600 dog poses, x {args.scores // 4} at concurrency {args.concurrency}: "
-                  f"{args.scores // 4 / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms")  # fmt: skip
+            wall, lat, _ = _load(
+                url,
+                [_request_bytes("POST", every, host, body, "application/json")] * (args.scores // 4),
+                args.concurrency,
+            )
+            print(
+                f"POST {every}, 600 dog poses, x {args.scores // 4} at concurrency {args.concurrency}: "
+                f"{args.scores // 4 / wall:,.0f} requests/s, p50 {_percentile(lat, 50):.1f} ms, p99 {_percentile(lat, 99):.1f} ms"
+            )
         finally:
             server.terminate()
             server.wait(timeout=20)

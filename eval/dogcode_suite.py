@@ -50,8 +50,12 @@ from model_zoo.dogcode.training import repo_id
 __all__ = ["dogcode_table1"]
 
 log = logging.getLogger("motionhub.eval")
-ROWS = {"half_pose": "dog-gmm-half-pose", "half_pose_window": "dog-gmm-half-window5-60fps",
-        "full_pose": "dog-gmm-full-pose", "full_pose_window": "dog-gmm-full-window5-60fps"}  # fmt: skip
+ROWS = {
+    "half_pose": "dog-gmm-half-pose",
+    "half_pose_window": "dog-gmm-half-window5-60fps",
+    "full_pose": "dog-gmm-full-pose",
+    "full_pose_window": "dog-gmm-full-window5-60fps",
+}
 METHODS = {"IK": None, "Ours": "ours", "NoCB": "nocb", "NoR": "nor", "NoRNoCB": "nornocb"}
 PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
 
@@ -79,13 +83,21 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     skeleton = Skeleton.from_json(dog_root / "meta/skeleton.json")
     names = json.loads((dog_root / "meta/info.json").read_text())["features"]["observation.state"]["names"]
     gmms = _gmms(store)
-    models, revisions = {}, {DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root), DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human_root)}
+    models, revisions = (
+        {},
+        {
+            DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root),
+            DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human_root),
+        },
+    )
     for method, variant in METHODS.items():
         if variant is None:
             continue
         path = store.model_dir(repo_id(variant))
         if not (path / "config.json").exists():
-            raise RepoNotFoundError(f"{repo_id(variant)} is not in {store.root}; train it with: motionhub models train dogcode --variant {variant}")
+            raise RepoNotFoundError(
+                f"{repo_id(variant)} is not in {store.root}; train it with: motionhub models train dogcode --variant {variant}"
+            )
         models[method] = load_model(path)
         revisions[repo_id(variant)] = content_revision(path)
     ours = models["Ours"]
@@ -94,11 +106,25 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     clips = load_human(human_root, cfg, mappers["IK"].retargeter, test=True)
     if not clips:
         raise MotionhubError(f"none of the test clips {cfg.test_clips} is in {human_root}")
-    mapped = {m: [mapper.map(c.positions, c.rotations, c.fps, body=c.body) for c in clips] for m, mapper in mappers.items()}
-    table = {row: {m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]]))) for m in METHODS} for row in ROWS}
+    mapped = {
+        m: [mapper.map(c.positions, c.rotations, c.fps, body=c.body) for c in clips] for m, mapper in mappers.items()
+    }
+    table = {
+        row: {
+            m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]])))
+            for m in METHODS
+        }
+        for row in ROWS
+    }
     frames = sum(len(c.positions) for c in clips)
-    results: dict = {"table": table, "test_clips": [c.clip for c in clips], "test_frames_20fps": frames, "test_seconds": frames / cfg.fps,
-                     "human_frames_at_60fps": int(round(frames / cfg.fps * 60)), "checkpoints": revisions}  # fmt: skip
+    results: dict = {
+        "table": table,
+        "test_clips": [c.clip for c in clips],
+        "test_frames_20fps": frames,
+        "test_seconds": frames / cfg.fps,
+        "human_frames_at_60fps": int(round(frames / cfg.fps * 60)),
+        "checkpoints": revisions,
+    }
     results["ratios_ours_over_ik"] = {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS}
     results["paper_ratios_ours_over_ik"] = PAPER_RATIOS
     rows = [(f"{row}: {m}", round(v, 2), "Mahalanobis") for row, vals in table.items() for m, v in vals.items()]
@@ -109,38 +135,94 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
     worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours", "Ours, networks only")}
     scale = mappers["IK"].retargeter.scale
-    sync = {m: {side: _synchrony(clips, mapped[m], worlds[m], side, paw, cfg.fps, scale) for side, paw in (("left", paws[0]), ("right", paws[1]))}
-            for m in worlds}  # fmt: skip
-    results["synchrony_ours"], results["synchrony_ik"], results["synchrony_ours_networks_only"] = sync["Ours"], sync["IK"], sync["Ours, networks only"]
-    skate_ours, skate_networks = (foot_skating(np.concatenate([w[:, paws] for w in worlds[m]]), cfg.fps) for m in ("Ours", "Ours, networks only"))
+    sync = {
+        m: {
+            side: _synchrony(clips, mapped[m], worlds[m], side, paw, cfg.fps, scale)
+            for side, paw in (("left", paws[0]), ("right", paws[1]))
+        }
+        for m in worlds
+    }
+    results["synchrony_ours"], results["synchrony_ik"], results["synchrony_ours_networks_only"] = (
+        sync["Ours"],
+        sync["IK"],
+        sync["Ours, networks only"],
+    )
+    skate_ours, skate_networks = (
+        foot_skating(np.concatenate([w[:, paws] for w in worlds[m]]), cfg.fps) for m in ("Ours", "Ours, networks only")
+    )
     dog_frames = read_frames(dog_root)
-    dog_world = episode_world_positions("dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints)
+    dog_world = episode_world_positions(
+        "dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints
+    )
     skate_mocap = foot_skating(dog_world[:, paws], 60)
-    results["foot_skating"] = {"ours": skate_ours, "ours_networks_only": skate_networks, "dog_mocap_episode_0": skate_mocap}
-    for method, key in (("Ours", "synchrony_ours"), ("IK", "synchrony_ik"), ("Ours, networks only", "synchrony_ours_networks_only")):
+    results["foot_skating"] = {
+        "ours": skate_ours,
+        "ours_networks_only": skate_networks,
+        "dog_mocap_episode_0": skate_mocap,
+    }
+    for method, key in (
+        ("Ours", "synchrony_ours"),
+        ("IK", "synchrony_ik"),
+        ("Ours, networks only", "synchrony_ours_networks_only"),
+    ):
         for side, s in results[key].items():
-            rows.append((f"synchrony {side} foot -> front paw ({method}): precision / recall", f"{s['precision']:.2f} / {s['recall']:.2f}", "within 100 ms"))
-    rows += [("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"),
-             ("paw skating, Ours (networks only)", round(skate_networks, 4), "fraction of contact frames"), ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames")]
+            rows.append(
+                (
+                    f"synchrony {side} foot -> front paw ({method}): precision / recall",
+                    f"{s['precision']:.2f} / {s['recall']:.2f}",
+                    "within 100 ms",
+                )
+            )
+    rows += [
+        ("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"),
+        ("paw skating, Ours (networks only)", round(skate_networks, 4), "fraction of contact frames"),
+        ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames"),
+    ]
     checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
-    checks.update({f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"] for row in ROWS})
-    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values())
+    checks.update(
+        {
+            f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"]
+            for row in ROWS
+        }
+    )
+    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(
+        min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values()
+    )
     for method, variant in METHODS.items():  # each checkpoint's card gets its own rows; its revision is taken after
         if variant is not None:
             path = store.model_dir(repo_id(variant))
-            refresh_card(path, {"table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS}, "test_clips": results["test_clips"],
-                                "test_seconds": results["test_seconds"], "date": datetime.date.today().isoformat(),
-                                "synchrony": results["synchrony_ours"] if method == "Ours" else None,
-                                "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None})  # fmt: skip
+            refresh_card(
+                path,
+                {
+                    "table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS},
+                    "test_clips": results["test_clips"],
+                    "test_seconds": results["test_seconds"],
+                    "date": datetime.date.today().isoformat(),
+                    "synchrony": results["synchrony_ours"] if method == "Ours" else None,
+                    "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None,
+                },
+            )
             revisions[repo_id(variant)] = content_revision(path)
 
     first = clips[0]
     human_world = fk_from_pose(_canonical(), first.body)
-    drawn = [{"path": "world/human", "skeleton": _canonical(), "positions": human_world, "fps": cfg.fps, "trackers": first.positions}]
+    drawn = [
+        {
+            "path": "world/human",
+            "skeleton": _canonical(),
+            "positions": human_world,
+            "fps": cfg.fps,
+            "trackers": first.positions,
+        }
+    ]
     for k, m in enumerate(METHODS):
         world = _world(skeleton, mapped[m][0]) + np.array([0.0, -1.0 - k, 0.0])
         drawn.append({"path": f"world/dog/{m}", "skeleton": skeleton, "positions": world, "fps": cfg.fps})
-    series = {f"metrics/{row}/{m}": gmms[row].score_motion(mapped[m][0].poses, names) for row in ("half_pose", "full_pose") for m in METHODS}
+    series = {
+        f"metrics/{row}/{m}": gmms[row].score_motion(mapped[m][0].poses, names)
+        for row in ("half_pose", "full_pose")
+        for m in METHODS
+    }
     series["metrics/sitting"] = mapped["Ours"][0].sitting
     return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks)
 
@@ -153,12 +235,31 @@ def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: 
         ankle = human_joints(clip.positions, clip.rotations)[f"{side}_ankle"]
         for a, b in _runs(dog.sitting == 0.0):
             if b - a >= fps:
-                events.append(limb_synchrony(ankle[a:b], fps, world[a:b, paw], fps, tolerance_s=0.1, source_baseline="low", target_baseline="low",
-                                             speed=np.inf, target_scale=scale))  # fmt: skip
-    matched, human_n, dog_n = (sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events"))
+                events.append(
+                    limb_synchrony(
+                        ankle[a:b],
+                        fps,
+                        world[a:b, paw],
+                        fps,
+                        tolerance_s=0.1,
+                        source_baseline="low",
+                        target_baseline="low",
+                        speed=np.inf,
+                        target_scale=scale,
+                    )
+                )
+    matched, human_n, dog_n = (
+        sum(getattr(e, k) for e in events) for k in ("matched", "source_events", "target_events")
+    )
     lags = [e.median_lag_s for e in events if e.matched]
-    return {"precision": matched / dog_n if dog_n else float("nan"), "recall": matched / human_n if human_n else float("nan"),
-            "median_lag_s": float(np.median(lags)) if lags else float("nan"), "matched": int(matched), "human_events": int(human_n), "dog_events": int(dog_n)}  # fmt: skip
+    return {
+        "precision": matched / dog_n if dog_n else float("nan"),
+        "recall": matched / human_n if human_n else float("nan"),
+        "median_lag_s": float(np.median(lags)) if lags else float("nan"),
+        "matched": int(matched),
+        "human_events": int(human_n),
+        "dog_events": int(dog_n),
+    }
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

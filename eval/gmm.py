@@ -73,7 +73,9 @@ def pose_features(state: np.ndarray, names: list[str], part: str) -> tuple[np.nd
     else:
         raise MotionValueError(f"part must be 'half' or 'full', got {part!r}")
     if not cols or (part == "half" and len(cols) != 48):
-        raise MotionValueError(f"the pose names lack the front-leg joints {FRONT_LEG_JOINTS}; is this dog-mocap's observation.state?")
+        raise MotionValueError(
+            f"the pose names lack the front-leg joints {FRONT_LEG_JOINTS}; is this dog-mocap's observation.state?"
+        )
     state = np.asarray(state, dtype=np.float64)
     if state.ndim != 2 or state.shape[1] != len(names):
         raise MotionValueError(f"poses must be (T, {len(names)}), got {state.shape}")
@@ -89,33 +91,49 @@ def windows_of(features: np.ndarray, window: int, step: int = 1) -> np.ndarray:
     return features[starts[:, None] + step * np.arange(window)[None, :]].reshape(len(starts), -1)
 
 
-class PoseGMM(ModelHubMixin, library_name="motionhub", tags=["motionhub", "gmm", "motion-quality"], license="cc-by-nc-4.0",
-              repo_url="https://github.com/motionhub"):  # fmt: skip
+class PoseGMM(
+    ModelHubMixin,
+    library_name="motionhub",
+    tags=["motionhub", "gmm", "motion-quality"],
+    license="cc-by-nc-4.0",
+    repo_url="https://github.com/motionhub",
+):
     """A fitted GMM that scores poses or windows by their smallest Mahalanobis distance to a component."""
 
-    def __init__(self, config: GMMConfig, weights: np.ndarray, means: np.ndarray, precisions_cholesky: np.ndarray) -> None:
+    def __init__(
+        self, config: GMMConfig, weights: np.ndarray, means: np.ndarray, precisions_cholesky: np.ndarray
+    ) -> None:
         self.config = config
         self.weights, self.means, self.precisions_cholesky = weights, means, precisions_cholesky
         k, d = means.shape
         # One GEMM for all components: X @ [L_1 .. L_k] - [mu_1 L_1 .. mu_k L_k]
-        self._stacked = np.ascontiguousarray(np.transpose(precisions_cholesky, (1, 0, 2)).reshape(d, k * d), dtype=np.float32)
+        self._stacked = np.ascontiguousarray(
+            np.transpose(precisions_cholesky, (1, 0, 2)).reshape(d, k * d), dtype=np.float32
+        )
         self._offsets = np.einsum("kd,kde->ke", means, precisions_cholesky).reshape(1, k * d).astype(np.float32)
 
     @classmethod
-    def fit(cls, samples: np.ndarray, config: GMMConfig) -> "PoseGMM":
+    def fit(cls, samples: np.ndarray, config: GMMConfig) -> PoseGMM:
         """Fit on (N, D) samples (subsampled to ``config.max_samples`` with the seed)."""
         from sklearn.mixture import GaussianMixture
 
         samples = np.asarray(samples, dtype=np.float64)
         if samples.ndim != 2 or len(samples) < config.n_components * 2:
-            raise MotionValueError(f"need at least {config.n_components * 2} samples of shape (N, D) to fit, got {samples.shape}")
+            raise MotionValueError(
+                f"need at least {config.n_components * 2} samples of shape (N, D) to fit, got {samples.shape}"
+            )
         if len(config.feature_names) != samples.shape[1]:
             raise MotionValueError(f"{len(config.feature_names)} feature names for {samples.shape[1]} columns")
         rng = np.random.default_rng(config.seed)
         if len(samples) > config.max_samples:
             samples = samples[np.sort(rng.choice(len(samples), config.max_samples, replace=False))]
-        gmm = GaussianMixture(n_components=config.n_components, covariance_type="full", reg_covar=config.reg_covar,
-                              random_state=config.seed, max_iter=config.max_iter).fit(samples)  # fmt: skip
+        gmm = GaussianMixture(
+            n_components=config.n_components,
+            covariance_type="full",
+            reg_covar=config.reg_covar,
+            random_state=config.seed,
+            max_iter=config.max_iter,
+        ).fit(samples)
         config.fitted_samples = int(len(samples))
         return cls(config, gmm.weights_, gmm.means_, gmm.precisions_cholesky_)
 
@@ -131,7 +149,9 @@ class PoseGMM(ModelHubMixin, library_name="motionhub", tags=["motionhub", "gmm",
         if len(x) == 0:
             raise MotionValueError("empty sequence: nothing to score")
         if not np.isfinite(x).all():
-            raise MotionValueError(f"samples have NaN or infinite values (first at row {int(np.argwhere(~np.isfinite(x))[0][0])})")
+            raise MotionValueError(
+                f"samples have NaN or infinite values (first at row {int(np.argwhere(~np.isfinite(x))[0][0])})"
+            )
         k, d = self.means.shape
         y = x.astype(np.float32, copy=False) @ self._stacked - self._offsets  # (N, K*D)
         return np.sqrt(np.einsum("nkd,nkd->nk", y.reshape(-1, k, d), y.reshape(-1, k, d)))
@@ -153,11 +173,16 @@ class PoseGMM(ModelHubMixin, library_name="motionhub", tags=["motionhub", "gmm",
 
         save_directory = Path(save_directory)
         (save_directory / "config.json").write_text(json.dumps(asdict(self.config), indent=1) + "\n")
-        save_file({"weights": self.weights, "means": self.means, "precisions_cholesky": self.precisions_cholesky}, str(save_directory / "model.safetensors"))
+        save_file(
+            {"weights": self.weights, "means": self.means, "precisions_cholesky": self.precisions_cholesky},
+            str(save_directory / "model.safetensors"),
+        )
         (save_directory / "README.md").write_text(_card(self.config))
 
     @classmethod
-    def _from_pretrained(cls, *, model_id: str, revision: str | None, cache_dir, force_download, local_files_only, token, **kwargs) -> "PoseGMM":
+    def _from_pretrained(
+        cls, *, model_id: str, revision: str | None, cache_dir, force_download, local_files_only, token, **kwargs
+    ) -> PoseGMM:
         from huggingface_hub import hf_hub_download
         from safetensors.numpy import load_file
 
@@ -165,8 +190,17 @@ class PoseGMM(ModelHubMixin, library_name="motionhub", tags=["motionhub", "gmm",
             local = Path(model_id) / name
             if local.exists():
                 return local
-            return Path(hf_hub_download(model_id, name, revision=revision, cache_dir=cache_dir, force_download=force_download,
-                                        local_files_only=local_files_only, token=token))  # fmt: skip
+            return Path(
+                hf_hub_download(
+                    model_id,
+                    name,
+                    revision=revision,
+                    cache_dir=cache_dir,
+                    force_download=force_download,
+                    local_files_only=local_files_only,
+                    token=token,
+                )
+            )
 
         raw = json.loads(fetch("config.json").read_text())
         unknown = sorted(set(raw) - set(GMMConfig.__dataclass_fields__))
@@ -191,8 +225,8 @@ datasets: [{config.dataset}]
 
 The GMM-Mahalanobis motion-quality score of Dog Code (section 6.1.1): a Gaussian mixture with
 {config.n_components} components and full covariances (reg_covar {config.reg_covar}), fitted with seed {config.seed} on
-{config.fitted_samples} {'poses' if config.window == 1 else f'windows of {config.window} consecutive poses at {config.window_fps} fps (mocap time)'}
-of the **{config.part} pose** ({len(config.feature_names)} numbers: {', '.join(config.feature_names[:4])}, ...) from
+{config.fitted_samples} {"poses" if config.window == 1 else f"windows of {config.window} consecutive poses at {config.window_fps} fps (mocap time)"}
+of the **{config.part} pose** ({len(config.feature_names)} numbers: {", ".join(config.feature_names[:4])}, ...) from
 `{config.dataset}` (revision {config.dataset_revision[:12]}, training episodes {config.train_episodes}).
 
 Score of a pose or window: its smallest Mahalanobis distance to a component (lower is better).

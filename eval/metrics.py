@@ -34,7 +34,9 @@ def check_pair(pred: np.ndarray, target: np.ndarray, *, min_frames: int = 1) -> 
         raise MotionValueError(f"empty sequence: need at least {min_frames} frame(s), got {pred.shape}")
     for name, a in (("prediction", pred), ("target", target)):
         if not np.isfinite(a).all():
-            raise MotionValueError(f"{name} has NaN or infinite values (first at index {tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])})")
+            raise MotionValueError(
+                f"{name} has NaN or infinite values (first at index {tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])})"
+            )
     return pred, target
 
 
@@ -60,7 +62,9 @@ def _procrustes(pred: np.ndarray, target: np.ndarray, *, rotate: bool) -> np.nda
     mu_p, mu_t = pred.mean(axis=-2, keepdims=True), target.mean(axis=-2, keepdims=True)
     p, t = pred - mu_p, target - mu_t
     if not rotate:
-        scale = np.sum(p * t, axis=(-2, -1), keepdims=True) / np.maximum(np.sum(p * p, axis=(-2, -1), keepdims=True), 1e-18)
+        scale = np.sum(p * t, axis=(-2, -1), keepdims=True) / np.maximum(
+            np.sum(p * p, axis=(-2, -1), keepdims=True), 1e-18
+        )
         return scale * p + mu_t
     h = np.swapaxes(p, -1, -2) @ t  # (..., 3, 3)
     u, s, vt = np.linalg.svd(h)
@@ -109,7 +113,9 @@ def joint_rmse_deg(pred: np.ndarray, target: np.ndarray, names: list[str], *, jo
     """
     pred, target = np.asarray(pred, dtype=np.float64), np.asarray(target, dtype=np.float64)
     if pred.shape != target.shape or pred.ndim != 2 or pred.shape[1] != len(names):
-        raise MotionValueError(f"joint angles must both be (T, {len(names)}) for {len(names)} names; got {pred.shape} and {target.shape}")
+        raise MotionValueError(
+            f"joint angles must both be (T, {len(names)}) for {len(names)} names; got {pred.shape} and {target.shape}"
+        )
     if pred.shape[0] == 0:
         raise MotionValueError("empty sequence: no frames")
     if not (np.isfinite(pred).all() and np.isfinite(target).all()):

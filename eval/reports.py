@@ -25,8 +25,13 @@ __all__ = ["write_report", "markdown_table"]
 def markdown_table(result: SuiteResult) -> str:
     lines = [f"# motionhub eval: {result.name}", "", "| metric | value | unit |", "|---|---|---|"]
     lines += [f"| {m} | {v} | {u} |" for m, v, u in result.rows]
-    lines += ["", "| check | passed |", "|---|---|"] + [f"| {c} | {'yes' if ok else 'NO'} |" for c, ok in result.checks.items()]
-    lines += ["", "Dataset revisions (content sha256): " + ", ".join(f"{k} {v[:12]}" for k, v in result.revisions.items())]
+    lines += ["", "| check | passed |", "|---|---|"] + [
+        f"| {c} | {'yes' if ok else 'NO'} |" for c, ok in result.checks.items()
+    ]
+    lines += [
+        "",
+        "Dataset revisions (content sha256): " + ", ".join(f"{k} {v[:12]}" for k, v in result.revisions.items()),
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -44,8 +49,17 @@ def _log_skeleton(rec, rr, item: dict) -> None:
 
 
 def _log_robot(rec, rr, item: dict) -> None:
-    log_urdf_robot(rec, item["path"], item["urdf"], item["joints"], item["angles"], item["base_positions"], item["base_rotations"], item["fps"],
-                   package_path=item.get("package_path"))  # fmt: skip
+    log_urdf_robot(
+        rec,
+        item["path"],
+        item["urdf"],
+        item["joints"],
+        item["angles"],
+        item["base_positions"],
+        item["base_rotations"],
+        item["fps"],
+        package_path=item.get("package_path"),
+    )
 
 
 def write_report(result: SuiteResult, out: Path, *, command: str | None = None) -> dict[str, Path]:
@@ -56,26 +70,48 @@ def write_report(result: SuiteResult, out: Path, *, command: str | None = None) 
     out.mkdir(parents=True, exist_ok=True)
     command = command or " ".join(["motionhub", *sys.argv[1:]])
     table = markdown_table(result)
-    payload = {"suite": result.name, "command": command, "motionhub": version("motionhub"), "rerun_sdk": rr.__version__,
-               "dataset_revisions": result.revisions, "checks": result.checks, "results": result.results}  # fmt: skip
+    payload = {
+        "suite": result.name,
+        "command": command,
+        "motionhub": version("motionhub"),
+        "rerun_sdk": rr.__version__,
+        "dataset_revisions": result.revisions,
+        "checks": result.checks,
+        "results": result.results,
+    }
     paths = {"json": out / "results.json", "markdown": out / "results.md", "rrd": out / "report.rrd"}
     paths["json"].write_text(json.dumps(payload, indent=1, default=float) + "\n")
     paths["markdown"].write_text(table)
 
     rec = rr.RecordingStream(f"motionhub_eval_{result.name}")
-    blueprint = rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="world", name="motions"), rrb.TimeSeriesView(origin="metrics", name="metrics"),
-                                             column_shares=[3, 2]))  # fmt: skip
+    blueprint = rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="motions"),
+            rrb.TimeSeriesView(origin="metrics", name="metrics"),
+            column_shares=[3, 2],
+        )
+    )
     rec.save(paths["rrd"], default_blueprint=blueprint)
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    rec.log("report", rr.TextDocument(
-        f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n{table}",
-        media_type=rr.MediaType.MARKDOWN), static=True)  # fmt: skip
+    rec.log(
+        "report",
+        rr.TextDocument(
+            f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n{table}",
+            media_type=rr.MediaType.MARKDOWN,
+        ),
+        static=True,
+    )
     for item in result.skeletons:
         (_log_robot if "urdf" in item else _log_skeleton)(rec, rr, item)
     for path, values in result.series.items():
         values = np.asarray(values, dtype=np.float64)
-        rec.send_columns(path, indexes=[rr.TimeColumn("frame", sequence=np.arange(len(values))),
-                                        rr.TimeColumn("time", duration=np.arange(len(values)) / result.series_fps)],
-                         columns=rr.Scalars.columns(scalars=values))  # fmt: skip
+        rec.send_columns(
+            path,
+            indexes=[
+                rr.TimeColumn("frame", sequence=np.arange(len(values))),
+                rr.TimeColumn("time", duration=np.arange(len(values)) / result.series_fps),
+            ],
+            columns=rr.Scalars.columns(scalars=values),
+        )
     rec.flush()
     return paths

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -46,7 +46,9 @@ class SuiteResult:
     name: str
     results: dict
     rows: list[tuple[str, float | str, str]]  # (metric, value, unit)
-    skeletons: list[dict] = field(default_factory=list)  # {"path", "skeleton", "positions" (T, J, 3), "fps", "trackers"?}
+    skeletons: list[dict] = field(
+        default_factory=list
+    )  # {"path", "skeleton", "positions" (T, J, 3), "fps", "trackers"?}
     series: dict[str, np.ndarray] = field(default_factory=dict)  # plot path -> (T,) values at ``series_fps``
     series_fps: int = 60
     revisions: dict[str, str] = field(default_factory=dict)
@@ -80,7 +82,9 @@ def _episodes_of(frames: dict, episode: int) -> dict[str, np.ndarray]:
     return {k: v[rows] for k, v in frames.items()}
 
 
-def perturb(state: np.ndarray, names: list[str], *, noise_rad: float = 0.0, stiff: bool = False, seed: int = 0) -> np.ndarray:
+def perturb(
+    state: np.ndarray, names: list[str], *, noise_rad: float = 0.0, stiff: bool = False, seed: int = 0
+) -> np.ndarray:
     """Dog Code poses (T, 129) with noise on every joint rotation and/or the front legs locked straight."""
     out = np.array(state, dtype=np.float64)
     joints = sorted({n.split(".")[0] for n in names if ".rot6d." in n}, key=lambda j: names.index(f"{j}.rot6d.0"))
@@ -96,7 +100,9 @@ def perturb(state: np.ndarray, names: list[str], *, noise_rad: float = 0.0, stif
     return out
 
 
-def _fit_gmms(store: HubStore, frames: dict, names: list[str], train: list[int], revision: str, cfg: DatasetsSuiteConfig) -> dict[str, PoseGMM]:
+def _fit_gmms(
+    store: HubStore, frames: dict, names: list[str], train: list[int], revision: str, cfg: DatasetsSuiteConfig
+) -> dict[str, PoseGMM]:
     gmms = {}
     for part in ("half", "full"):
         per_episode = [pose_features(_episodes_of(frames, e)["observation.state"], names, part) for e in train]
@@ -104,9 +110,16 @@ def _fit_gmms(store: HubStore, frames: dict, names: list[str], train: list[int],
         for window in (1, 5):  # windows are consecutive 60 fps mocap frames (window_fps 60, Dog Code's time scale)
             samples = np.concatenate([f if window == 1 else windows_of(f, window) for f, _ in per_episode])
             feature_names = part_names if window == 1 else [f"{n}@t{k}" for k in range(window) for n in part_names]
-            config = GMMConfig(part=part, window=window, seed=cfg.seed, max_iter=cfg.max_iter,
-                               max_samples=cfg.max_samples if window == 1 else cfg.max_window_samples,
-                               feature_names=feature_names, dataset_revision=revision, train_episodes=[int(e) for e in train])  # fmt: skip
+            config = GMMConfig(
+                part=part,
+                window=window,
+                seed=cfg.seed,
+                max_iter=cfg.max_iter,
+                max_samples=cfg.max_samples if window == 1 else cfg.max_window_samples,
+                feature_names=feature_names,
+                dataset_revision=revision,
+                train_episodes=[int(e) for e in train],
+            )
             log.info("fitting %s on %d samples", config.name, min(len(samples), config.max_samples))
             gmm = PoseGMM.fit(samples, config)
             gmm.save_pretrained(store.model_dir(f"motionhub/{config.name}"))
@@ -133,8 +146,11 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
     train = [e["episode_index"] for e in meta["episodes"] if e["clip"] not in held]
     gmms = _fit_gmms(store, frames, names, train, revisions[DATASET_REPO_IDS["dog-mocap"]], cfg)
 
-    results: dict = {"split": {"held_out_clips": sorted(held), "train_episodes": len(train), "test_episodes": len(test)},
-                     "gmm": {}, "noise_rad": cfg.noise_rad}  # fmt: skip
+    results: dict = {
+        "split": {"held_out_clips": sorted(held), "train_episodes": len(train), "test_episodes": len(test)},
+        "gmm": {},
+        "noise_rad": cfg.noise_rad,
+    }
     rows: list[tuple[str, float | str, str]] = []
     checks: dict[str, bool] = {}
     states = {"real": [], "noisy": [], "stiff": []}
@@ -145,9 +161,14 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
         states["stiff"].append(perturb(state, names, stiff=True))
     for name, gmm in gmms.items():
         scores = {v: float(np.mean(np.concatenate([gmm.score_motion(s, names) for s in states[v]]))) for v in states}
-        results["gmm"][name] = {**scores, "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
-                                "fitted_samples": gmm.config.fitted_samples}  # fmt: skip
-        checks[f"{name}: real < noisy and real < stiff"] = scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"]
+        results["gmm"][name] = {
+            **scores,
+            "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
+            "fitted_samples": gmm.config.fitted_samples,
+        }
+        checks[f"{name}: real < noisy and real < stiff"] = (
+            scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"]
+        )
         rows += [(f"{name} score, held-out {v}", round(s, 3), "Mahalanobis") for v, s in scores.items()]
 
     # Foot skating and self-synchrony of the mocap.
@@ -158,16 +179,33 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
     results["dog_foot_skating"] = {"fraction": skate, "height_m": 0.05, "speed_mps": 0.5}
     results["dog_self_synchrony"] = sync.as_dict()
     checks["self-synchrony is perfect"] = sync.precision == 1.0 and sync.recall == 1.0 and sync.median_lag_s == 0.0
-    rows += [("dog paw skating (held-out mocap; < 5 cm and > 0.5 m/s)", round(skate, 4), "fraction of contact frames"),
-             ("dog front-left paw synchrony with itself: precision / recall", f"{sync.precision:.2f} / {sync.recall:.2f}", ""),
-             ("dog front-left paw synchrony with itself: median lag", sync.median_lag_s, "s")]  # fmt: skip
+    rows += [
+        ("dog paw skating (held-out mocap; < 5 cm and > 0.5 m/s)", round(skate, 4), "fraction of contact frames"),
+        (
+            "dog front-left paw synchrony with itself: precision / recall",
+            f"{sync.precision:.2f} / {sync.recall:.2f}",
+            "",
+        ),
+        ("dog front-left paw synchrony with itself: median lag", sync.median_lag_s, "s"),
+    ]
 
     first = _episodes_of(frames, test[0])
     gmm = gmms["dog-gmm-half-pose"]
     series = {f"metrics/gmm_half_pose/{v}": gmm.score_motion(states[v][0], names) for v in states}
-    stiff_world = episode_world_positions("dog-mocap", {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])}, skeleton.num_joints)
-    drawn = [{"path": "world/dog/real", "skeleton": skeleton, "positions": world[0], "fps": info["fps"]},
-             {"path": "world/dog/stiff", "skeleton": skeleton, "positions": stiff_world + np.array([0.0, 1.0, 0.0]), "fps": info["fps"]}]  # fmt: skip
+    stiff_world = episode_world_positions(
+        "dog-mocap",
+        {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])},
+        skeleton.num_joints,
+    )
+    drawn = [
+        {"path": "world/dog/real", "skeleton": skeleton, "positions": world[0], "fps": info["fps"]},
+        {
+            "path": "world/dog/stiff",
+            "skeleton": skeleton,
+            "positions": stiff_world + np.array([0.0, 1.0, 0.0]),
+            "fps": info["fps"],
+        },
+    ]
     _human_figures(store, results, rows, drawn, revisions)
     _robot_figures(results, rows, drawn)
     return SuiteResult("datasets", results, rows, drawn, series, info["fps"], revisions, checks)
@@ -192,15 +230,32 @@ def _robot_figures(results: dict, rows: list, drawn: list) -> None:
         log.info("the AlienGo video motion is absent: its figures are skipped")
         return
     motion = read_amp_json(data / ALIENGO_VIDEO_MOTION, leg_order="FL_FR_RL_RR")
-    toes = motion.root_positions[:, None] + np.einsum("tij,tkj->tki", quat_to_matrix(motion.root_rotations), motion.toe_positions.reshape(-1, 4, 3))
+    toes = motion.root_positions[:, None] + np.einsum(
+        "tij,tkj->tki", quat_to_matrix(motion.root_rotations), motion.toe_positions.reshape(-1, 4, 3)
+    )
     toes[..., 2] -= np.percentile(toes[..., 2], 1)  # the ground of the retarget: its toes' lowest level
     skate = foot_skating(toes, motion.fps)
-    results["aliengo_video_foot_skating"] = {"fraction": skate, "height_m": 0.05, "speed_mps": 0.5, "motion": ALIENGO_VIDEO_MOTION}
-    rows.append(("AlienGo retarget from video (HKU walk_turn) toe skating", round(skate, 4), "fraction of contact frames"))
-    drawn.append({"path": "world/aliengo", "urdf": data / ALIENGO_URDF, "package_path": data / "quadruped/unitree_ros/robots",
-                  "joints": [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")],
-                  "angles": motion.joint_angles, "base_positions": motion.root_positions + np.array([0.0, -1.0, 0.0]),
-                  "base_rotations": motion.root_rotations, "fps": motion.fps})  # fmt: skip
+    results["aliengo_video_foot_skating"] = {
+        "fraction": skate,
+        "height_m": 0.05,
+        "speed_mps": 0.5,
+        "motion": ALIENGO_VIDEO_MOTION,
+    }
+    rows.append(
+        ("AlienGo retarget from video (HKU walk_turn) toe skating", round(skate, 4), "fraction of contact frames")
+    )
+    drawn.append(
+        {
+            "path": "world/aliengo",
+            "urdf": data / ALIENGO_URDF,
+            "package_path": data / "quadruped/unitree_ros/robots",
+            "joints": [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")],
+            "angles": motion.joint_angles,
+            "base_positions": motion.root_positions + np.array([0.0, -1.0, 0.0]),
+            "base_rotations": motion.root_rotations,
+            "fps": motion.fps,
+        }
+    )
 
 
 def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revisions: dict) -> None:
@@ -218,12 +273,24 @@ def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revi
     for e in np.unique(frames["episode_index"][body]):
         ep = _episodes_of(frames, e)
         if len(ep["frame_index"]) > 2:
-            skates.append((len(ep["frame_index"]), foot_skating(ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3)[:, toes], 30)))
+            skates.append(
+                (
+                    len(ep["frame_index"]),
+                    foot_skating(ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3)[:, toes], 30),
+                )
+            )
     frac = float(np.average([s for _, s in skates], weights=[n for n, _ in skates]))
     mask = frames["observation.tracker_mask"][~body]
     results["human_foot_skating"] = {"fraction": frac, "height_m": 0.05, "speed_mps": 0.5}
     results["human_vr_tracker_coverage"] = mask.mean(axis=0).tolist() if len(mask) else []
     rows.append(("human toe skating (retargeted mocap)", round(frac, 4), "fraction of contact frames"))
     ep = _episodes_of(frames, int(frames["episode_index"][body][0]))
-    drawn.append({"path": "world/human", "skeleton": skeleton, "positions": ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3),
-                  "fps": 30, "trackers": ep["observation.trackers"].reshape(-1, 6, 9)[:, :, :3]})  # fmt: skip
+    drawn.append(
+        {
+            "path": "world/human",
+            "skeleton": skeleton,
+            "positions": ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3),
+            "fps": 30,
+            "trackers": ep["observation.trackers"].reshape(-1, 6, 9)[:, :, :3],
+        }
+    )

@@ -21,7 +21,9 @@ from hub.errors import MotionValueError
 __all__ = ["step_events", "limb_synchrony", "Synchrony"]
 
 
-def _down_states(limb: np.ndarray, fps: float, height: float, speed: float, baseline: str, min_state_s: float) -> np.ndarray:
+def _down_states(
+    limb: np.ndarray, fps: float, height: float, speed: float, baseline: str, min_state_s: float
+) -> np.ndarray:
     limb = np.asarray(limb, dtype=np.float64)
     if limb.ndim != 2 or limb.shape[1] != 3 or len(limb) < 3:
         raise MotionValueError(f"a limb trajectory must be (T >= 3, 3) metres, got {limb.shape}")
@@ -47,8 +49,15 @@ def _down_states(limb: np.ndarray, fps: float, height: float, speed: float, base
     return down
 
 
-def step_events(limb: np.ndarray, fps: float, *, height: float = 0.05, speed: float = 0.5, baseline: str = "ground",
-                min_state_s: float = 0.05) -> dict[str, np.ndarray]:  # fmt: skip
+def step_events(
+    limb: np.ndarray,
+    fps: float,
+    *,
+    height: float = 0.05,
+    speed: float = 0.5,
+    baseline: str = "ground",
+    min_state_s: float = 0.05,
+) -> dict[str, np.ndarray]:
     """Times (s) of ``lift_off`` (down -> up) and ``touch_down`` (up -> down) of a limb trajectory (T, 3)."""
     down = _down_states(limb, fps, height, speed, baseline, min_state_s)
     change = np.diff(down.astype(int))
@@ -82,9 +91,18 @@ def _match(source: np.ndarray, target: np.ndarray, tolerance: float) -> np.ndarr
     return target[cols[ok]] - source[rows[ok]]
 
 
-def limb_synchrony(source: np.ndarray, source_fps: float, target: np.ndarray, target_fps: float, *, tolerance_s: float = 0.1,
-                   source_baseline: str = "ground", target_baseline: str = "ground", target_scale: float = 1.0,
-                   **thresholds) -> Synchrony:  # fmt: skip
+def limb_synchrony(
+    source: np.ndarray,
+    source_fps: float,
+    target: np.ndarray,
+    target_fps: float,
+    *,
+    tolerance_s: float = 0.1,
+    source_baseline: str = "ground",
+    target_baseline: str = "ground",
+    target_scale: float = 1.0,
+    **thresholds,
+) -> Synchrony:
     """Precision, recall and median lag of the target limb's step events against the source limb's.
 
     ``target_scale``: the target limb's length over the source's; the target's height threshold is

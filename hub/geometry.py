@@ -49,7 +49,9 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-def two_bone(root: np.ndarray, target: np.ndarray, l1: float, l2: float, pole: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def two_bone(
+    root: np.ndarray, target: np.ndarray, l1: float, l2: float, pole: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Analytic two-bone IK: (elbow, end) positions (..., 3) of a chain root -> elbow (l1) -> end (l2)
     reaching for ``target``, the elbow bending towards ``pole`` (a direction from the root); the
     reach is kept within 0.3 .. 0.999 of the chain's length, along the root -> target line."""

@@ -33,22 +33,44 @@ from hub.motion import Motion
 from hub.rotations import matrix_to_quat, quat_identity
 from hub.skeleton import Skeleton
 
-__all__ = ["canonical_human", "TRACKERS", "Tracker", "tracker_poses", "retarget_to_canonical", "SOURCE_MAPS", "PointSpec"]
+__all__ = [
+    "canonical_human",
+    "TRACKERS",
+    "Tracker",
+    "tracker_poses",
+    "retarget_to_canonical",
+    "SOURCE_MAPS",
+    "PointSpec",
+]
 
 
 def canonical_human() -> Skeleton:
     """The canonical human: T-pose, facing +X, 1.75 m (head top), metres."""
-    spec = [("Hips", None, (0, 0, 0), False), ("Spine", "Hips", (0, 0, 0.1), False), ("Chest", "Spine", (0, 0, 0.2), False),
-            ("Neck", "Chest", (0, 0, 0.22), False), ("Head", "Neck", (0, 0, 0.1), False), ("Head_end", "Head", (0, 0, 0.18), True)]
+    spec = [
+        ("Hips", None, (0, 0, 0), False),
+        ("Spine", "Hips", (0, 0, 0.1), False),
+        ("Chest", "Spine", (0, 0, 0.2), False),
+        ("Neck", "Chest", (0, 0, 0.22), False),
+        ("Head", "Neck", (0, 0, 0.1), False),
+        ("Head_end", "Head", (0, 0, 0.18), True),
+    ]
     for side, s in (("Left", 1), ("Right", -1)):
-        spec += [(f"{side}Shoulder", "Chest", (0, s * 0.04, 0.18), False), (f"{side}Arm", f"{side}Shoulder", (0, s * 0.14, 0), False),
-                 (f"{side}ForeArm", f"{side}Arm", (0, s * 0.28, 0), False), (f"{side}Hand", f"{side}ForeArm", (0, s * 0.25, 0), False),
-                 (f"{side}Hand_end", f"{side}Hand", (0, s * 0.08, 0), True)]
+        spec += [
+            (f"{side}Shoulder", "Chest", (0, s * 0.04, 0.18), False),
+            (f"{side}Arm", f"{side}Shoulder", (0, s * 0.14, 0), False),
+            (f"{side}ForeArm", f"{side}Arm", (0, s * 0.28, 0), False),
+            (f"{side}Hand", f"{side}ForeArm", (0, s * 0.25, 0), False),
+            (f"{side}Hand_end", f"{side}Hand", (0, s * 0.08, 0), True),
+        ]
     for side, s in (("Left", 1), ("Right", -1)):
-        spec += [(f"{side}UpLeg", "Hips", (0, s * 0.09, -0.05), False), (f"{side}Leg", f"{side}UpLeg", (0, 0, -0.42), False),
-                 (f"{side}Foot", f"{side}Leg", (0, 0, -0.41), False), (f"{side}Toe", f"{side}Foot", (0.13, 0, -0.06), False),
-                 (f"{side}Toe_end", f"{side}Toe", (0.05, 0, 0), True)]
-    return Skeleton.from_spec(spec)  # fmt: skip
+        spec += [
+            (f"{side}UpLeg", "Hips", (0, s * 0.09, -0.05), False),
+            (f"{side}Leg", f"{side}UpLeg", (0, 0, -0.42), False),
+            (f"{side}Foot", f"{side}Leg", (0, 0, -0.41), False),
+            (f"{side}Toe", f"{side}Foot", (0.13, 0, -0.06), False),
+            (f"{side}Toe_end", f"{side}Toe", (0.05, 0, 0), True),
+        ]
+    return Skeleton.from_spec(spec)
 
 
 # -- trackers ----------------------------------------------------------------------------------------
@@ -61,9 +83,21 @@ class Tracker:
 
 
 TRACKERS: tuple[Tracker, ...] = (
-    Tracker("headset", "Head", (0.10, 0.0, 0.08), "in front of the eyes: 10 cm forward, 8 cm up from the base of the skull"),
-    Tracker("left_controller", "LeftHand", (0.0, 0.07, -0.02), "in the grip: 7 cm from the wrist along the hand, 2 cm palm-side"),
-    Tracker("right_controller", "RightHand", (0.0, -0.07, -0.02), "in the grip: 7 cm from the wrist along the hand, 2 cm palm-side"),
+    Tracker(
+        "headset", "Head", (0.10, 0.0, 0.08), "in front of the eyes: 10 cm forward, 8 cm up from the base of the skull"
+    ),
+    Tracker(
+        "left_controller",
+        "LeftHand",
+        (0.0, 0.07, -0.02),
+        "in the grip: 7 cm from the wrist along the hand, 2 cm palm-side",
+    ),
+    Tracker(
+        "right_controller",
+        "RightHand",
+        (0.0, -0.07, -0.02),
+        "in the grip: 7 cm from the wrist along the hand, 2 cm palm-side",
+    ),
     Tracker("pelvis", "Hips", (-0.12, 0.0, 0.02), "on a belt at the back of the pelvis"),
     Tracker("left_foot", "LeftFoot", (0.08, 0.0, 0.0), "on the top of the foot, 8 cm in front of the ankle"),
     Tracker("right_foot", "RightFoot", (0.08, 0.0, 0.0), "on the top of the foot, 8 cm in front of the ankle"),
@@ -82,7 +116,9 @@ def tracker_poses(skeleton: Skeleton, positions: np.ndarray, world: np.ndarray) 
 PointSpec = str | tuple  # "Joint" | ("between", a, b, t) | ("extend", a, b, metres) | ("offset", joint, (x, y, z))
 
 
-def _limbs(l_arm: list[PointSpec], r_arm: list[PointSpec], l_leg: list[PointSpec], r_leg: list[PointSpec]) -> dict[str, PointSpec]:
+def _limbs(
+    l_arm: list[PointSpec], r_arm: list[PointSpec], l_leg: list[PointSpec], r_leg: list[PointSpec]
+) -> dict[str, PointSpec]:
     names = ["Shoulder", "Arm", "ForeArm", "Hand", "Hand_end"]
     legs = ["UpLeg", "Leg", "Foot", "Toe", "Toe_end"]
     out = {}
@@ -94,45 +130,114 @@ def _limbs(l_arm: list[PointSpec], r_arm: list[PointSpec], l_leg: list[PointSpec
 
 SOURCE_MAPS: dict[str, dict[str, PointSpec]] = {
     "bandai": {
-        "Hips": "Hips", "Spine": "Spine", "Chest": "Chest", "Neck": "Neck", "Head": "Head", "Head_end": ("extend", "Neck", "Head", 0.18),
-        **_limbs(["Shoulder_L", "UpperArm_L", "LowerArm_L", "Hand_L", ("extend", "LowerArm_L", "Hand_L", 0.08)],
-                 ["Shoulder_R", "UpperArm_R", "LowerArm_R", "Hand_R", ("extend", "LowerArm_R", "Hand_R", 0.08)],
-                 ["UpperLeg_L", "LowerLeg_L", "Foot_L", "Toes_L", ("extend", "Foot_L", "Toes_L", 0.05)],
-                 ["UpperLeg_R", "LowerLeg_R", "Foot_R", "Toes_R", ("extend", "Foot_R", "Toes_R", 0.05)]),
+        "Hips": "Hips",
+        "Spine": "Spine",
+        "Chest": "Chest",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Head_end": ("extend", "Neck", "Head", 0.18),
+        **_limbs(
+            ["Shoulder_L", "UpperArm_L", "LowerArm_L", "Hand_L", ("extend", "LowerArm_L", "Hand_L", 0.08)],
+            ["Shoulder_R", "UpperArm_R", "LowerArm_R", "Hand_R", ("extend", "LowerArm_R", "Hand_R", 0.08)],
+            ["UpperLeg_L", "LowerLeg_L", "Foot_L", "Toes_L", ("extend", "Foot_L", "Toes_L", 0.05)],
+            ["UpperLeg_R", "LowerLeg_R", "Foot_R", "Toes_R", ("extend", "Foot_R", "Toes_R", 0.05)],
+        ),
     },
     "cmu-bvh": {
-        "Hips": "Hips", "Spine": "lowerback", "Chest": "Chest2", "Neck": "Neck", "Head": "Head", "Head_end": "Head_end",
-        **_limbs(["LeftCollar", "LeftShoulder", "LeftElbow", "LeftWrist", "LFingers_end"],
-                 ["RightCollar", "RightShoulder", "RightElbow", "RightWrist", "RFingers_end"],
-                 ["LeftHip", "LeftKnee", "LeftAnkle", "LeftToe", "LeftToe_end"],
-                 ["RightHip", "RightKnee", "RightAnkle", "RightToe", "RightToe_end"]),
+        "Hips": "Hips",
+        "Spine": "lowerback",
+        "Chest": "Chest2",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Head_end": "Head_end",
+        **_limbs(
+            ["LeftCollar", "LeftShoulder", "LeftElbow", "LeftWrist", "LFingers_end"],
+            ["RightCollar", "RightShoulder", "RightElbow", "RightWrist", "RFingers_end"],
+            ["LeftHip", "LeftKnee", "LeftAnkle", "LeftToe", "LeftToe_end"],
+            ["RightHip", "RightKnee", "RightAnkle", "RightToe", "RightToe_end"],
+        ),
     },
     "cmu-asf": {
-        "Hips": "root", "Spine": "upperback", "Chest": "thorax", "Neck": "lowerneck", "Head": "head", "Head_end": "head_end",
-        **_limbs(["lclavicle", "lhumerus", "lradius", "lwrist", "lfingers_end"], ["rclavicle", "rhumerus", "rradius", "rwrist", "rfingers_end"],
-                 ["lfemur", "ltibia", "lfoot", "ltoes", "ltoes_end"], ["rfemur", "rtibia", "rfoot", "rtoes", "rtoes_end"]),
+        "Hips": "root",
+        "Spine": "upperback",
+        "Chest": "thorax",
+        "Neck": "lowerneck",
+        "Head": "head",
+        "Head_end": "head_end",
+        **_limbs(
+            ["lclavicle", "lhumerus", "lradius", "lwrist", "lfingers_end"],
+            ["rclavicle", "rhumerus", "rradius", "rwrist", "rfingers_end"],
+            ["lfemur", "ltibia", "lfoot", "ltoes", "ltoes_end"],
+            ["rfemur", "rtibia", "rfoot", "rtoes", "rtoes_end"],
+        ),
     },
     "h36m": {
-        "Hips": "Hips", "Spine": "Spine", "Chest": "Spine1", "Neck": "Neck", "Head": "Head", "Head_end": "Head_end",
-        **_limbs(["LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftWrist"], ["RightShoulder", "RightArm", "RightForeArm", "RightHand", "RightWrist"],
-                 ["LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "LeftToeBase_end"], ["RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "RightToeBase_end"]),
+        "Hips": "Hips",
+        "Spine": "Spine",
+        "Chest": "Spine1",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Head_end": "Head_end",
+        **_limbs(
+            ["LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftWrist"],
+            ["RightShoulder", "RightArm", "RightForeArm", "RightHand", "RightWrist"],
+            ["LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "LeftToeBase_end"],
+            ["RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "RightToeBase_end"],
+        ),
     },
     "reactidle": {
-        "Hips": "pelvis", "Spine": "spine", "Chest": "spine.001", "Neck": "neck", "Head": "face", "Head_end": ("extend", "neck", "face", 0.18),
-        **_limbs(["shoulder.L", "upper_arm.L", "forearm.L", "forearm.L_end", ("extend", "forearm.L", "forearm.L_end", 0.08)],
-                 ["shoulder.R", "upper_arm.R", "forearm.R", "forearm.R_end", ("extend", "forearm.R", "forearm.R_end", 0.08)],
-                 ["thigh.L", "shin.L", "foot.L", "foot.L_end", ("extend", "foot.L", "foot.L_end", 0.05)],
-                 ["thigh.R", "shin.R", "foot.R", "foot.R_end", ("extend", "foot.R", "foot.R_end", 0.05)]),
+        "Hips": "pelvis",
+        "Spine": "spine",
+        "Chest": "spine.001",
+        "Neck": "neck",
+        "Head": "face",
+        "Head_end": ("extend", "neck", "face", 0.18),
+        **_limbs(
+            ["shoulder.L", "upper_arm.L", "forearm.L", "forearm.L_end", ("extend", "forearm.L", "forearm.L_end", 0.08)],
+            ["shoulder.R", "upper_arm.R", "forearm.R", "forearm.R_end", ("extend", "forearm.R", "forearm.R_end", 0.08)],
+            ["thigh.L", "shin.L", "foot.L", "foot.L_end", ("extend", "foot.L", "foot.L_end", 0.05)],
+            ["thigh.R", "shin.R", "foot.R", "foot.R_end", ("extend", "foot.R", "foot.R_end", 0.05)],
+        ),
     },
     "deepmimic": {
-        "Hips": "root", "Spine": ("between", "root", "chest", 0.4), "Chest": "chest", "Neck": "neck",
-        "Head": ("between", "neck", "neck_end", 0.5), "Head_end": ("extend", "neck", "neck_end", 0.1),
-        **_limbs([("between", "neck", "left_shoulder", 0.35), "left_shoulder", "left_elbow", "left_wrist", ("extend", "left_elbow", "left_wrist", 0.08)],
-                 [("between", "neck", "right_shoulder", 0.35), "right_shoulder", "right_elbow", "right_wrist", ("extend", "right_elbow", "right_wrist", 0.08)],
-                 ["left_hip", "left_knee", "left_ankle", ("offset", "left_ankle", (0.13, 0.0, -0.06)), ("offset", "left_ankle", (0.18, 0.0, -0.06))],
-                 ["right_hip", "right_knee", "right_ankle", ("offset", "right_ankle", (0.13, 0.0, -0.06)), ("offset", "right_ankle", (0.18, 0.0, -0.06))]),
+        "Hips": "root",
+        "Spine": ("between", "root", "chest", 0.4),
+        "Chest": "chest",
+        "Neck": "neck",
+        "Head": ("between", "neck", "neck_end", 0.5),
+        "Head_end": ("extend", "neck", "neck_end", 0.1),
+        **_limbs(
+            [
+                ("between", "neck", "left_shoulder", 0.35),
+                "left_shoulder",
+                "left_elbow",
+                "left_wrist",
+                ("extend", "left_elbow", "left_wrist", 0.08),
+            ],
+            [
+                ("between", "neck", "right_shoulder", 0.35),
+                "right_shoulder",
+                "right_elbow",
+                "right_wrist",
+                ("extend", "right_elbow", "right_wrist", 0.08),
+            ],
+            [
+                "left_hip",
+                "left_knee",
+                "left_ankle",
+                ("offset", "left_ankle", (0.13, 0.0, -0.06)),
+                ("offset", "left_ankle", (0.18, 0.0, -0.06)),
+            ],
+            [
+                "right_hip",
+                "right_knee",
+                "right_ankle",
+                ("offset", "right_ankle", (0.13, 0.0, -0.06)),
+                ("offset", "right_ankle", (0.18, 0.0, -0.06)),
+            ],
+        ),
     },
-}  # fmt: skip
+}
 
 
 def _point(spec: PointSpec, sk: Skeleton, pos: np.ndarray, world: np.ndarray) -> np.ndarray:
@@ -157,7 +262,9 @@ def _frame_joint(spec: PointSpec) -> str:
     return spec if isinstance(spec, str) else spec[1]
 
 
-def _targets(mapping: dict[str, PointSpec], canon: Skeleton, source: Skeleton, pos: np.ndarray, world: np.ndarray) -> np.ndarray:
+def _targets(
+    mapping: dict[str, PointSpec], canon: Skeleton, source: Skeleton, pos: np.ndarray, world: np.ndarray
+) -> np.ndarray:
     missing = [n for n in canon.names if n not in mapping]
     if missing:
         raise MotionValueError(f"source map lacks canonical points {missing}")
@@ -193,7 +300,10 @@ def _solve(canon: Skeleton, targets: np.ndarray, reference: np.ndarray | None) -
     """
     T, J = targets.shape[:2]
     world = np.tile(np.eye(3), (T, J, 1, 1))
-    at = {n: targets[:, canon.index(n)] for n in ("Hips", "Chest", "Neck", "LeftUpLeg", "RightUpLeg", "LeftArm", "RightArm")}
+    at = {
+        n: targets[:, canon.index(n)]
+        for n in ("Hips", "Chest", "Neck", "LeftUpLeg", "RightUpLeg", "LeftArm", "RightArm")
+    }
     for j in range(J):
         kids = canon.children(j)
         parent = world[:, canon.parents[j]] if j else np.tile(np.eye(3), (T, 1, 1))
@@ -223,7 +333,11 @@ def retarget_to_canonical(motion: Motion, mapping: dict[str, PointSpec]) -> Moti
     """The motion of ``motion`` on the canonical human (see the module docstring)."""
     canon = canonical_human()
     src = motion.skeleton
-    needed = {name for spec in mapping.values() for name in ([spec] if isinstance(spec, str) else [x for x in spec[1:] if isinstance(x, str)])}
+    needed = {
+        name
+        for spec in mapping.values()
+        for name in ([spec] if isinstance(spec, str) else [x for x in spec[1:] if isinstance(x, str)])
+    }
     missing = sorted(needed - set(src.names))
     if missing:
         raise MotionValueError(f"the skeleton cannot be mapped onto the canonical human: it lacks the joints {missing}")
@@ -245,8 +359,12 @@ def retarget_to_canonical(motion: Motion, mapping: dict[str, PointSpec]) -> Moti
     def segment(a: str, b: str) -> np.ndarray:
         return np.linalg.norm(targets[:, canon.index(a)] - targets[:, canon.index(b)], axis=-1)
 
-    source_leg = float(np.median([segment(f"{s}UpLeg", f"{s}Leg") + segment(f"{s}Leg", f"{s}Foot") for s in ("Left", "Right")]))
-    canon_leg = float(np.linalg.norm(canon.offsets[canon.index("LeftLeg")]) + np.linalg.norm(canon.offsets[canon.index("LeftFoot")]))
+    source_leg = float(
+        np.median([segment(f"{s}UpLeg", f"{s}Leg") + segment(f"{s}Leg", f"{s}Foot") for s in ("Left", "Right")])
+    )
+    canon_leg = float(
+        np.linalg.norm(canon.offsets[canon.index("LeftLeg")]) + np.linalg.norm(canon.offsets[canon.index("LeftFoot")])
+    )
     scale = canon_leg / source_leg
     root = targets[:, 0] * scale
     out = Motion(canon, motion.fps, root, rotations, meta={**motion.meta, "retarget_scale": scale})

@@ -31,34 +31,75 @@ log = logging.getLogger("motionhub.icub")
 __all__ = ["ADHERENT_JOINTS", "XSENS_FRAMES", "FOOT_FRAMES", "ICub", "adherent_urdf", "mesh_model"]
 
 ADHERENT_JOINTS: tuple[str, ...] = (
-    "l_hip_pitch", "l_hip_roll", "l_hip_yaw", "l_knee", "l_ankle_pitch", "l_ankle_roll",
-    "r_hip_pitch", "r_hip_roll", "r_hip_yaw", "r_knee", "r_ankle_pitch", "r_ankle_roll",
-    "torso_pitch", "torso_roll", "torso_yaw",
-    "l_shoulder_pitch", "l_shoulder_roll", "l_shoulder_yaw", "l_elbow", "l_wrist_prosup", "l_wrist_pitch", "l_wrist_yaw",
-    "neck_pitch", "neck_roll", "neck_yaw",
-    "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw",
-)  # fmt: skip
+    "l_hip_pitch",
+    "l_hip_roll",
+    "l_hip_yaw",
+    "l_knee",
+    "l_ankle_pitch",
+    "l_ankle_roll",
+    "r_hip_pitch",
+    "r_hip_roll",
+    "r_hip_yaw",
+    "r_knee",
+    "r_ankle_pitch",
+    "r_ankle_roll",
+    "torso_pitch",
+    "torso_roll",
+    "torso_yaw",
+    "l_shoulder_pitch",
+    "l_shoulder_roll",
+    "l_shoulder_yaw",
+    "l_elbow",
+    "l_wrist_prosup",
+    "l_wrist_pitch",
+    "l_wrist_yaw",
+    "neck_pitch",
+    "neck_roll",
+    "neck_yaw",
+    "r_shoulder_pitch",
+    "r_shoulder_roll",
+    "r_shoulder_yaw",
+    "r_elbow",
+    "r_wrist_prosup",
+    "r_wrist_pitch",
+    "r_wrist_yaw",
+)
 
 # Xsens segment -> robot frame (orientation targets; data_Pelvis is the base).
 XSENS_FRAMES: dict[str, str] = {
-    "Pelvis": "data_Pelvis", "T8": "data_T8", "Head": "data_Head",
-    "LeftUpperLeg": "data_LeftUpperLeg", "LeftLowerLeg": "data_LeftLowerLeg", "LeftFoot": "data_LeftFoot",
-    "RightUpperLeg": "data_RightUpperLeg", "RightLowerLeg": "data_RightLowerLeg", "RightFoot": "data_RightFoot",
-    "LeftUpperArm": "data_LeftUpperArm", "LeftForeArm": "data_LeftForeArm",
-    "RightUpperArm": "data_RightUpperArm", "RightForeArm": "data_RightForeArm",
-}  # fmt: skip
+    "Pelvis": "data_Pelvis",
+    "T8": "data_T8",
+    "Head": "data_Head",
+    "LeftUpperLeg": "data_LeftUpperLeg",
+    "LeftLowerLeg": "data_LeftLowerLeg",
+    "LeftFoot": "data_LeftFoot",
+    "RightUpperLeg": "data_RightUpperLeg",
+    "RightLowerLeg": "data_RightLowerLeg",
+    "RightFoot": "data_RightFoot",
+    "LeftUpperArm": "data_LeftUpperArm",
+    "LeftForeArm": "data_LeftForeArm",
+    "RightUpperArm": "data_RightUpperArm",
+    "RightForeArm": "data_RightForeArm",
+}
 FOOT_FRAMES = {"left": "l_foot", "right": "r_foot"}
 FOOT_BOX = {"size": (0.16, 0.072), "centre": (0.03, 0.005, 0.014)}  # metres, foot frame (x forward, z down)
 BASE_FRAME = "root_link"  # ADHERENT's base: +x backwards, +z up
 # The data_* frames of the ADHERENT URDF: (parent link, rpy in rad, as written there), for adding them to other iCub models.
 DATA_FRAMES: dict[str, tuple[str, str]] = {
-    "data_Pelvis": ("root_link", "0 0 3.14"), "data_T8": ("chest", "-1.57 -1.57 0"), "data_Head": ("head", "-1.57 -1.57 0"),
-    "data_RightUpperLeg": ("r_upper_leg", "0 0 0"), "data_LeftUpperLeg": ("l_upper_leg", "0 0 0"),
-    "data_RightLowerLeg": ("r_lower_leg", "0 0 0"), "data_LeftLowerLeg": ("l_lower_leg", "0 0 0"),
-    "data_RightFoot": ("r_foot", "-3.14 0 0"), "data_LeftFoot": ("l_foot", "-3.14 0 0"),
-    "data_RightUpperArm": ("r_upper_arm", "-1.57 0 0"), "data_LeftUpperArm": ("l_upper_arm", "1.57 0 0"),
-    "data_RightForeArm": ("r_forearm", "-1.57 -1.57 0"), "data_LeftForeArm": ("l_forearm", "-1.57 -1.57 0"),
-}  # fmt: skip
+    "data_Pelvis": ("root_link", "0 0 3.14"),
+    "data_T8": ("chest", "-1.57 -1.57 0"),
+    "data_Head": ("head", "-1.57 -1.57 0"),
+    "data_RightUpperLeg": ("r_upper_leg", "0 0 0"),
+    "data_LeftUpperLeg": ("l_upper_leg", "0 0 0"),
+    "data_RightLowerLeg": ("r_lower_leg", "0 0 0"),
+    "data_LeftLowerLeg": ("l_lower_leg", "0 0 0"),
+    "data_RightFoot": ("r_foot", "-3.14 0 0"),
+    "data_LeftFoot": ("l_foot", "-3.14 0 0"),
+    "data_RightUpperArm": ("r_upper_arm", "-1.57 0 0"),
+    "data_LeftUpperArm": ("l_upper_arm", "1.57 0 0"),
+    "data_RightForeArm": ("r_forearm", "-1.57 -1.57 0"),
+    "data_LeftForeArm": ("l_forearm", "-1.57 -1.57 0"),
+}
 
 
 def adherent_urdf() -> Path:
@@ -69,7 +110,9 @@ def adherent_urdf() -> Path:
     if path is not None and path.exists():
         return path
     log.warning("no ../shared/data/icub: using icub-models' iCubGazeboV2_5 with ADHERENT's data_* frames added")
-    return with_data_frames(mesh_model()[0], Path(tempfile.gettempdir()) / "motionhub-icub" / "iCubGazeboV2_5_xsens.urdf")
+    return with_data_frames(
+        mesh_model()[0], Path(tempfile.gettempdir()) / "motionhub-icub" / "iCubGazeboV2_5_xsens.urdf"
+    )
 
 
 def with_data_frames(urdf: Path, out: Path) -> Path:
@@ -114,11 +157,17 @@ class ICub:
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf))
         except (ValueError, RuntimeError, OSError) as exc:
-            raise SourceFormatError(f"not a readable URDF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})", path=self.urdf) from None
+            raise SourceFormatError(
+                f"not a readable URDF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})", path=self.urdf
+            ) from None
         missing = [j for j in ADHERENT_JOINTS if not self.model.existJointName(j)]
-        missing += [f for f in (*XSENS_FRAMES.values(), *FOOT_FRAMES.values(), BASE_FRAME) if not self.model.existFrame(f)]
+        missing += [
+            f for f in (*XSENS_FRAMES.values(), *FOOT_FRAMES.values(), BASE_FRAME) if not self.model.existFrame(f)
+        ]
         if missing:
-            raise SourceFormatError(f"the URDF lacks the joints or frames {missing} that the ADHERENT retargeting needs", path=self.urdf)
+            raise SourceFormatError(
+                f"the URDF lacks the joints or frames {missing} that the ADHERENT retargeting needs", path=self.urdf
+            )
         self.data = self.model.createData()
         # q index of each ADHERENT joint (all 32 are revolute, one coordinate each)
         self.q_index = np.array([self.model.joints[self.model.getJointId(j)].idx_q for j in ADHERENT_JOINTS])

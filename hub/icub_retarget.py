@@ -45,11 +45,20 @@ from hub.rotations import matrix_to_quat
 __all__ = ["SEGMENT_JOINTS", "TARGET_SEGMENTS", "RetargetConfig", "IcubMotion", "WBGR", "feasible_base"]
 
 SEGMENT_JOINTS: dict[str, str] = {
-    "Pelvis": "Hips", "T8": "Chest", "Head": "Head",
-    "LeftUpperLeg": "LeftUpLeg", "LeftLowerLeg": "LeftLeg", "LeftFoot": "LeftFoot",
-    "RightUpperLeg": "RightUpLeg", "RightLowerLeg": "RightLeg", "RightFoot": "RightFoot",
-    "LeftUpperArm": "LeftArm", "LeftForeArm": "LeftForeArm", "RightUpperArm": "RightArm", "RightForeArm": "RightForeArm",
-}  # fmt: skip
+    "Pelvis": "Hips",
+    "T8": "Chest",
+    "Head": "Head",
+    "LeftUpperLeg": "LeftUpLeg",
+    "LeftLowerLeg": "LeftLeg",
+    "LeftFoot": "LeftFoot",
+    "RightUpperLeg": "RightUpLeg",
+    "RightLowerLeg": "RightLeg",
+    "RightFoot": "RightFoot",
+    "LeftUpperArm": "LeftArm",
+    "LeftForeArm": "LeftForeArm",
+    "RightUpperArm": "RightArm",
+    "RightForeArm": "RightForeArm",
+}
 TARGET_SEGMENTS: tuple[str, ...] = tuple(s for s in XSENS_FRAMES if s != "Pelvis")
 
 
@@ -127,10 +136,14 @@ class WBGR:
         targets = np.broadcast_to(self.pelvis, (len(self.target_ids), 3, 3))
         joints = self.solve(targets, self.rest, max_iterations=200)[0]
         self.robot.placements(joints, [])
-        return joints, np.degrees([_log_angle(t.T @ self.robot.data.oMf[f].rotation) for t, f in zip(targets, self.target_ids)])
+        return joints, np.degrees(
+            [_log_angle(t.T @ self.robot.data.oMf[f].rotation) for t, f in zip(targets, self.target_ids)]
+        )
 
     # -- inverse kinematics -------------------------------------------------------------------------
-    def solve(self, targets: np.ndarray, joints: np.ndarray, max_iterations: int | None = None) -> tuple[np.ndarray, bool, int]:
+    def solve(
+        self, targets: np.ndarray, joints: np.ndarray, max_iterations: int | None = None
+    ) -> tuple[np.ndarray, bool, int]:
         """Joints (32) meeting the 12 ``targets`` within limits, from ``joints``; (joints, converged, iterations)."""
         import pinocchio as pin
 
@@ -173,7 +186,9 @@ class WBGR:
         """Retarget a canonical-human motion (at the config rate) onto the robot."""
         _check_segments(human)
         if round(human.fps) != self.config.fps:
-            raise MotionValueError(f"the human motion is at {human.fps} fps; resample it to {self.config.fps} first (hub.transforms.resample)")
+            raise MotionValueError(
+                f"the human motion is at {human.fps} fps; resample it to {self.config.fps} first (hub.transforms.resample)"
+            )
         targets, pelvis_world = self.targets(human)
         n = len(targets)
         joints = np.empty((n, 32))
@@ -189,23 +204,34 @@ class WBGR:
             for k, fid in enumerate(self.target_ids):
                 errors[t, k] = np.linalg.norm(_log_angle(targets[t, k].T @ self.robot.data.oMf[fid].rotation))
         base_rot = pelvis_world @ self.pelvis.T  # URDF root frame (base_link) in the world
-        offsets = np.einsum("tij,tkj->tki", base_rot, local_vertices)  # vertices relative to the base origin, world axes
+        offsets = np.einsum(
+            "tij,tkj->tki", base_rot, local_vertices
+        )  # vertices relative to the base origin, world axes
         start = np.array([human.root_positions[0, 0], human.root_positions[0, 1]])
         base_origin, support = feasible_base(offsets, start)
         vertices = offsets + base_origin[:, None]
         heights = vertices[..., 2].reshape(n, 2, 4).min(axis=2)
         root_rot = base_rot @ self.root_link.rotation
         return IcubMotion(
-            fps=self.config.fps, joints=joints, base_position=base_origin + base_rot @ self.root_link.translation,
-            base_quaternion=matrix_to_quat(root_rot), contacts=(heights < self.config.contact_height).astype(np.float64),
-            support_vertex=support, vertices=vertices, orientation_error_deg=np.degrees(errors), converged=converged, iterations=iterations,
-        )  # fmt: skip
+            fps=self.config.fps,
+            joints=joints,
+            base_position=base_origin + base_rot @ self.root_link.translation,
+            base_quaternion=matrix_to_quat(root_rot),
+            contacts=(heights < self.config.contact_height).astype(np.float64),
+            support_vertex=support,
+            vertices=vertices,
+            orientation_error_deg=np.degrees(errors),
+            converged=converged,
+            iterations=iterations,
+        )
 
 
 def _check_segments(human: Motion):
     missing = [j for j in SEGMENT_JOINTS.values() if j not in human.skeleton.names]
     if missing:
-        raise MotionValueError(f"the human motion lacks the segments {missing} (expected the canonical human of hub.human_body)")
+        raise MotionValueError(
+            f"the human motion lacks the segments {missing} (expected the canonical human of hub.human_body)"
+        )
     return human.skeleton
 
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import gzip
 import os
 import tempfile
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -45,7 +45,9 @@ def unit_scale(units: str | float) -> float:
     try:
         return UNITS[units]
     except KeyError:
-        raise ValueError(f"unknown length unit {units!r}; use one of {sorted(UNITS)} or metres per unit as a number") from None
+        raise ValueError(
+            f"unknown length unit {units!r}; use one of {sorted(UNITS)} or metres per unit as a number"
+        ) from None
 
 
 def read_text(path: str | Path) -> str:

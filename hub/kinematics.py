@@ -61,4 +61,6 @@ def forward_kinematics(
     local_translations: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """FK from local quaternions (..., J, 4) xyzw; returns positions (..., J, 3) and world matrices."""
-    return forward_kinematics_matrices(skeleton, quat_to_matrix(rotations), np.asarray(root_positions, float), local_translations)
+    return forward_kinematics_matrices(
+        skeleton, quat_to_matrix(rotations), np.asarray(root_positions, float), local_translations
+    )

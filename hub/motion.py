@@ -67,7 +67,9 @@ class Motion:
                 raise MotionValueError(f"{name} has NaN or infinite values (first at frame {frame})")
         norms = np.linalg.norm(self.rotations, axis=-1)
         if T and np.abs(norms - 1).max() > 1e-3:
-            raise MotionValueError(f"rotations must be unit quaternions; norms range {norms.min():.4f}..{norms.max():.4f}")
+            raise MotionValueError(
+                f"rotations must be unit quaternions; norms range {norms.min():.4f}..{norms.max():.4f}"
+            )
 
     @property
     def num_frames(self) -> int:
@@ -90,15 +92,17 @@ class Motion:
 
         return forward_kinematics(self.skeleton, self.rotations, self.root_positions, self.local_translations)[0]
 
-    def depth_first(self) -> "Motion":
+    def depth_first(self) -> Motion:
         """The same motion with joints in depth-first order (a no-op when already so)."""
         order = self.skeleton.depth_first_order()
         if order == list(range(self.skeleton.num_joints)):
             return self
         lt = None if self.local_translations is None else self.local_translations[:, order]
-        return replace(self, skeleton=self.skeleton.reordered(order), rotations=self.rotations[:, order], local_translations=lt)
+        return replace(
+            self, skeleton=self.skeleton.reordered(order), rotations=self.rotations[:, order], local_translations=lt
+        )
 
-    def slice(self, start: int, stop: int) -> "Motion":
+    def slice(self, start: int, stop: int) -> Motion:
         """Frames [start, stop) as a new Motion."""
         lt = None if self.local_translations is None else self.local_translations[start:stop].copy()
         return replace(

@@ -17,8 +17,17 @@ import numpy as np
 __all__ = ["log_urdf_robot"]
 
 
-def log_urdf_robot(rec, path: str, urdf: str | Path, joints: list[str], angles: np.ndarray, base_positions: np.ndarray,
-                   base_quaternions: np.ndarray, fps: float, package_path: str | Path | None = None) -> None:  # fmt: skip
+def log_urdf_robot(
+    rec,
+    path: str,
+    urdf: str | Path,
+    joints: list[str],
+    angles: np.ndarray,
+    base_positions: np.ndarray,
+    base_quaternions: np.ndarray,
+    fps: float,
+    package_path: str | Path | None = None,
+) -> None:
     """Log the robot of ``urdf`` at ``path`` (e.g. ``world/icub``) on the ``frame`` and ``time`` timelines.
 
     ``angles`` (T, len(joints)) rad; the URDF's root link is put at ``base_positions`` (T, 3) with
@@ -30,15 +39,28 @@ def log_urdf_robot(rec, path: str, urdf: str | Path, joints: list[str], angles: 
     import rerun.urdf as rru
 
     if package_path:
-        os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join(filter(None, [str(package_path), os.environ.get("ROS_PACKAGE_PATH")]))
+        os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join(
+            filter(None, [str(package_path), os.environ.get("ROS_PACKAGE_PATH")])
+        )
     parent, _, name = path.rpartition("/")
     tree = rru.UrdfTree.from_file_path(str(urdf), entity_path_prefix=parent or None, frame_prefix=f"{name}/")
     tree.log_urdf_to_recording(rec)
     n = len(angles)
     times = [rr.TimeColumn("frame", sequence=np.arange(n)), rr.TimeColumn("time", duration=np.arange(n) / fps)]
     for k, joint in enumerate(joints):
-        rec.send_columns(f"{path}/joint_transforms/{joint}", indexes=times,
-                         columns=tree.get_joint_by_name(joint).compute_transform_columns(np.asarray(angles[:, k], dtype=np.float64)))  # fmt: skip
+        rec.send_columns(
+            f"{path}/joint_transforms/{joint}",
+            indexes=times,
+            columns=tree.get_joint_by_name(joint).compute_transform_columns(np.asarray(angles[:, k], dtype=np.float64)),
+        )
     root = f"{name}/{tree.root_link().name}"
-    rec.send_columns(f"{path}/base", indexes=times, columns=rr.Transform3D.columns(
-        translation=base_positions, quaternion=base_quaternions, parent_frame=[f"tf#/{parent}"] * n, child_frame=[root] * n))  # fmt: skip
+    rec.send_columns(
+        f"{path}/base",
+        indexes=times,
+        columns=rr.Transform3D.columns(
+            translation=base_positions,
+            quaternion=base_quaternions,
+            parent_frame=[f"tf#/{parent}"] * n,
+            child_frame=[root] * n,
+        ),
+    )

@@ -56,7 +56,7 @@ def check_euler_order(order: str) -> str:
 
 def _flat(a: np.ndarray, tail: tuple[int, ...]) -> tuple[np.ndarray, tuple[int, ...]]:
     a = np.asarray(a, dtype=np.float64)
-    if a.shape[a.ndim - len(tail):] != tail:
+    if a.shape[a.ndim - len(tail) :] != tail:
         raise MotionValueError(f"expected an array of shape (..., {', '.join(map(str, tail))}), got {a.shape}")
     lead = a.shape[: a.ndim - len(tail)]
     return a.reshape((-1, *tail)), lead

@@ -48,7 +48,7 @@ def infer_left_right(names: tuple[str, ...] | list[str]) -> tuple[tuple[str, str
             match = pattern.search(name)
             if match is None:
                 continue
-            other = name[: match.start()] + right + name[match.start() + len(left):]
+            other = name[: match.start()] + right + name[match.start() + len(left) :]
             if other in present and other != name:
                 pairs.append((name, other))
                 break
@@ -97,13 +97,15 @@ class Skeleton:
         elif not np.isfinite(offsets).all():
             problems.append("offsets contain NaN or infinite values")
         index = {n: i for i, n in enumerate(names)}
-        problems += [f"left/right pair names unknown joint {n!r}" for pair in self.left_right for n in pair if n not in index]
+        problems += [
+            f"left/right pair names unknown joint {n!r}" for pair in self.left_right for n in pair if n not in index
+        ]
         if problems:
             raise MotionValueError("invalid skeleton: " + "; ".join(problems))
         object.__setattr__(self, "_index", index)
 
     @classmethod
-    def from_spec(cls, spec: list[tuple[str, str | None, tuple[float, float, float], bool]]) -> "Skeleton":
+    def from_spec(cls, spec: list[tuple[str, str | None, tuple[float, float, float], bool]]) -> Skeleton:
         """A skeleton from rows (name, parent name or None, offset in metres, is End Site), parents first;
         the left/right map is inferred from the names."""
         names = [row[0] for row in spec]
@@ -188,7 +190,7 @@ class Skeleton:
         visit(0)
         return order
 
-    def reordered(self, order: list[int]) -> "Skeleton":
+    def reordered(self, order: list[int]) -> Skeleton:
         """The same skeleton with joints in ``order`` (a permutation that keeps parents first)."""
         new_index = {old: new for new, old in enumerate(order)}
         return Skeleton(
@@ -216,10 +218,12 @@ class Skeleton:
         Path(path).write_text(json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
-    def from_dict(cls, data: dict, *, path: str | Path | None = None) -> "Skeleton":
+    def from_dict(cls, data: dict, *, path: str | Path | None = None) -> Skeleton:
         try:
             if data.get("format") != SKELETON_FORMAT:
-                raise SourceFormatError(f"not a motionhub skeleton (format {data.get('format')!r})", path=path, field="format")
+                raise SourceFormatError(
+                    f"not a motionhub skeleton (format {data.get('format')!r})", path=path, field="format"
+                )
             joints = data["joints"]
             return cls(
                 names=tuple(j["name"] for j in joints),
@@ -234,7 +238,7 @@ class Skeleton:
             raise SourceFormatError(str(exc), path=path) from None
 
     @classmethod
-    def from_json(cls, path: str | Path) -> "Skeleton":
+    def from_json(cls, path: str | Path) -> Skeleton:
         try:
             data = json.loads(Path(path).read_text())
         except json.JSONDecodeError as exc:

@@ -17,14 +17,22 @@ import os
 import re
 import shutil
 import uuid
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
 
 from hub.constants import DEFAULT_HOME, ENV_HOME
 from hub.errors import MotionhubError
 
-__all__ = ["HubStore", "hub_home", "RepoNotFoundError", "validate_repo_id", "content_revision", "repo_files", "revision_of"]
+__all__ = [
+    "HubStore",
+    "hub_home",
+    "RepoNotFoundError",
+    "validate_repo_id",
+    "content_revision",
+    "repo_files",
+    "revision_of",
+]
 
 _REPO_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,95}/[A-Za-z0-9][A-Za-z0-9_.-]{0,95}$")
 
@@ -34,7 +42,9 @@ class RepoNotFoundError(MotionhubError, FileNotFoundError):
 
     def __init__(self, repo_id: str, kind: str, store: Path) -> None:
         self.repo_id = repo_id
-        super().__init__(f"{kind} {repo_id!r} is not in the hub store {store}; build it with: motionhub {kind}s build {repo_id.split('/')[-1]}")
+        super().__init__(
+            f"{kind} {repo_id!r} is not in the hub store {store}; build it with: motionhub {kind}s build {repo_id.split('/')[-1]}"
+        )
 
 
 def validate_repo_id(repo_id: str) -> str:
@@ -61,7 +71,11 @@ def repo_files(root: Path) -> dict[str, tuple[Path, int, str]]:
     files = {}
     for path in sorted(root.rglob("*")):
         rel = path.relative_to(root)
-        if any(part.startswith(".") for part in rel.parts) or not path.is_file() or not path.resolve().is_relative_to(real_root):
+        if (
+            any(part.startswith(".") for part in rel.parts)
+            or not path.is_file()
+            or not path.resolve().is_relative_to(real_root)
+        ):
             continue
         files[rel.as_posix()] = (path, path.stat().st_size, file_sha256(path))
     return files

@@ -41,7 +41,13 @@ def mirror(motion: Motion) -> Motion:
         lt = motion.local_translations[:, perm] @ mr
         lt[:, 0] = motion.local_translations[:, 0] @ mw
     meta = dict(motion.meta, mirrored=not motion.meta.get("mirrored", False))
-    return replace(motion, root_positions=motion.root_positions @ mw, rotations=matrix_to_quat(mats), local_translations=lt, meta=meta)
+    return replace(
+        motion,
+        root_positions=motion.root_positions @ mw,
+        rotations=matrix_to_quat(mats),
+        local_translations=lt,
+        meta=meta,
+    )
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -85,7 +91,14 @@ def resample(motion: Motion, fps: float) -> Motion:
     rotations = slerp(motion.rotations[i0], motion.rotations[i0 + 1], w[:, None, None])
     rotations[exact] = motion.rotations[src[exact]]
     lt = None if motion.local_translations is None else lerp(motion.local_translations)
-    return replace(motion, fps=fps, root_positions=lerp(motion.root_positions), rotations=rotations, local_translations=lt, meta=dict(motion.meta))
+    return replace(
+        motion,
+        fps=fps,
+        root_positions=lerp(motion.root_positions),
+        rotations=rotations,
+        local_translations=lt,
+        meta=dict(motion.meta),
+    )
 
 
 def window_bounds(num_frames: int, length: int, overlap: int, *, cover_tail: bool = True) -> list[tuple[int, int]]:

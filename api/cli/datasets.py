@@ -29,7 +29,12 @@ log = logging.getLogger("motionhub.datasets")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    noun = sub.add_parser("datasets", help="build, list, validate, publish and view datasets", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    noun = sub.add_parser(
+        "datasets",
+        help="build, list, validate, publish and view datasets",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
 
     build = verbs.add_parser("build", help="build a dataset into the hub store")
@@ -37,7 +42,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     build.add_argument("--source", type=Path, help="source folder (default: ../shared/data/..., else the demo motions)")
     build.add_argument("--out", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
     build.add_argument("--clips", help="comma-separated clip names: build a subset (for quick checks)")
-    build.add_argument("--writer", choices=("fast", "plain"), default="fast", help="episode writer (both write with lerobot; default fast)")
+    build.add_argument(
+        "--writer",
+        choices=("fast", "plain"),
+        default="fast",
+        help="episode writer (both write with lerobot; default fast)",
+    )
     build.set_defaults(handler=run_build)
 
     lst = verbs.add_parser("list", help="list the datasets in the hub store")
@@ -65,7 +75,9 @@ def repo_id_of(name: str) -> str:
 def run_build(args: argparse.Namespace) -> int:
     spec = dataset_spec(args.name, args.source, clips=args.clips.split(",") if args.clips else None)
     path = build_dataset(spec, HubStore(args.out), mode=args.writer)
-    print(f"built {spec.repo_id} ({len(spec.episode_info)} episodes, {sum(e['frames'] for e in spec.episode_info)} frames) at {path}")
+    print(
+        f"built {spec.repo_id} ({len(spec.episode_info)} episodes, {sum(e['frames'] for e in spec.episode_info)} frames) at {path}"
+    )
     return 0
 
 
@@ -86,11 +98,17 @@ def run_info(args: argparse.Namespace) -> int:
     info = json.loads((root / "meta" / "info.json").read_text())
     meta = json.loads((root / MOTIONHUB_META_FILE).read_text())
     print(f"{repo_id_of(args.name)} at {root}")
-    print(f"  episodes {info['total_episodes']}, frames {info['total_frames']}, fps {info['fps']}, tasks {info['total_tasks']}, robot_type {info.get('robot_type')}")
-    print(f"  built from {'the procedural demo motions' if meta.get('from_demo') else 'real source data'}; publishable: {meta.get('publishable')}")
+    print(
+        f"  episodes {info['total_episodes']}, frames {info['total_frames']}, fps {info['fps']}, tasks {info['total_tasks']}, robot_type {info.get('robot_type')}"
+    )
+    print(
+        f"  built from {'the procedural demo motions' if meta.get('from_demo') else 'real source data'}; publishable: {meta.get('publishable')}"
+    )
     for key, ft in info["features"].items():
         names = ft.get("names") or []
-        print(f"  {key:32s} {ft['dtype']:8s} {str(tuple(ft['shape'])):8s} {', '.join(map(str, names[:4]))}{' ...' if len(names) > 4 else ''}")
+        print(
+            f"  {key:32s} {ft['dtype']:8s} {str(tuple(ft['shape'])):8s} {', '.join(map(str, names[:4]))}{' ...' if len(names) > 4 else ''}"
+        )
     for s in meta.get("sources", {}).values():
         print(f"  source: {s['name']}: {s['licence']}{'' if s['publishable'] else ' (NOT publishable)'}")
     return 0

@@ -10,12 +10,18 @@ from hub.store import HubStore
 
 
 def add_parsers(verbs: argparse._SubParsersAction) -> None:
-    push = verbs.add_parser("push", help="upload a built dataset with huggingface_hub (HF_ENDPOINT, HF_TOKEN) and tag it v3.0")
+    push = verbs.add_parser(
+        "push", help="upload a built dataset with huggingface_hub (HF_ENDPOINT, HF_TOKEN) and tag it v3.0"
+    )
     push.add_argument("name", help="dataset name (dog-mocap) or repo id in the store")
     push.add_argument("--repo-id", required=True, help="destination ORG/NAME")
     push.add_argument("--home", type=Path, help="hub store folder")
     push.add_argument("--private", action="store_true", help="create the repo private")
-    push.add_argument("--allow-unpublishable", action="store_true", help="publish even data whose licence forbids it (Human3.6M); you must hold that right")
+    push.add_argument(
+        "--allow-unpublishable",
+        action="store_true",
+        help="publish even data whose licence forbids it (Human3.6M); you must hold that right",
+    )
     push.set_defaults(handler=run_push)
 
     pull = verbs.add_parser("pull", help="download a dataset repo into the hub store")

@@ -36,13 +36,19 @@ log = logging.getLogger("motionhub.demo")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="run the newcomer demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the converted files (default out/demo)")
+    p = sub.add_parser(
+        "demo", help="run the newcomer demo", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("out/demo"), help="folder for the converted files (default out/demo)"
+    )
     p.add_argument("--home", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
     p.add_argument("--host", default="127.0.0.1", help="service address (default 127.0.0.1)")
     p.add_argument("--port", type=int, default=8000, help="service port (default 8000)")
     p.add_argument("--no-serve", action="store_true", help="stop after the checks instead of serving until interrupted")
-    p.add_argument("--train-steps", type=int, help="Dog Code training steps when it must be trained (default: the budget preset's)")
+    p.add_argument(
+        "--train-steps", type=int, help="Dog Code training steps when it must be trained (default: the budget preset's)"
+    )
     p.set_defaults(handler=run_demo)
 
 
@@ -51,9 +57,14 @@ def _clips() -> list[tuple[str, object]]:
     dog = None if data is None else data / "quadruped/ai4animation_mann_dog_bvh/D1_007_KAN01_001.bvh.gz"
     if dog is not None and dog.exists():
         log.info("motion core: using real data from %s", data)
-        return [("dog_walk_D1_007", read_bvh(dog)), ("human_walk_bandai", read_bvh(data / "human/bandai_namco/dataset-1/dataset-1_walk_normal_001.bvh"))]
+        return [
+            ("dog_walk_D1_007", read_bvh(dog)),
+            ("human_walk_bandai", read_bvh(data / "human/bandai_namco/dataset-1/dataset-1_walk_normal_001.bvh")),
+        ]
     log.info("motion core: ../shared/data not found: using the procedural demo motions (not captured motion)")
-    return [(f"demo_dog_{c}", demo_dog(c)) for c in DEMO_DOG_CLIPS] + [(f"demo_human_{c}", demo_human(c)) for c in DEMO_HUMAN_CLIPS]
+    return [(f"demo_dog_{c}", demo_dog(c)) for c in DEMO_DOG_CLIPS] + [
+        (f"demo_human_{c}", demo_human(c)) for c in DEMO_HUMAN_CLIPS
+    ]
 
 
 def _datasets(store: HubStore) -> None:
@@ -80,7 +91,9 @@ def _gmms(store: HubStore) -> None:
     log.info("fitting the GMM-Mahalanobis scores (light demo fit; the reported ones: motionhub eval run datasets)")
     result = datasets_suite(store, DatasetsSuiteConfig(max_samples=10_000, max_window_samples=2_000, max_iter=40))
     for name, scores in result.results["gmm"].items():
-        log.info("  %s: held-out real %.2f < noisy %.2f, stiff %.2f", name, scores["real"], scores["noisy"], scores["stiff"])
+        log.info(
+            "  %s: held-out real %.2f < noisy %.2f, stiff %.2f", name, scores["real"], scores["noisy"], scores["stiff"]
+        )
 
 
 def _dogcode(store: HubStore, steps: int | None) -> None:
@@ -94,12 +107,27 @@ def _dogcode(store: HubStore, steps: int | None) -> None:
         return
     overrides = {} if steps is None else {"steps": steps, "rear_steps": max(2, steps // 4)}
     cfg = preset("budget", **overrides)
-    log.info("motionhub/dogcode: training the CPU budget preset (%d steps; the paper's: motionhub models train dogcode --preset paper)", cfg.steps + cfg.rear_steps)
-    dog, human = store.dataset_dir(DATASET_REPO_IDS["dog-mocap"]), store.dataset_dir(DATASET_REPO_IDS["human-vr-tracks"])
+    log.info(
+        "motionhub/dogcode: training the CPU budget preset (%d steps; the paper's: motionhub models train dogcode --preset paper)",
+        cfg.steps + cfg.rear_steps,
+    )
+    dog, human = (
+        store.dataset_dir(DATASET_REPO_IDS["dog-mocap"]),
+        store.dataset_dir(DATASET_REPO_IDS["human-vr-tracks"]),
+    )
     model, record, info = train(cfg, dog, human)
     with store.staging(final) as tmp:
-        save_model(model, tmp, record, info, preset_name="budget" if steps is None else f"budget, {steps} steps",
-                   dataset_revisions={DATASET_REPO_IDS["dog-mocap"]: content_revision(dog), DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human)})  # fmt: skip
+        save_model(
+            model,
+            tmp,
+            record,
+            info,
+            preset_name="budget" if steps is None else f"budget, {steps} steps",
+            dataset_revisions={
+                DATASET_REPO_IDS["dog-mocap"]: content_revision(dog),
+                DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human),
+            },
+        )
     log.info("motionhub/dogcode: trained in %.0f s -> %s", record.seconds, final)
 
 
@@ -118,7 +146,9 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     from api.settings import Settings
     from hub.datasets.validate import read_frames
 
-    server = uvicorn.Server(uvicorn.Config(create_app(Settings(home=store.root)), host=host, port=port, log_level="warning"))
+    server = uvicorn.Server(
+        uvicorn.Config(create_app(Settings(home=store.root)), host=host, port=port, log_level="warning")
+    )
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     url = f"http://{host}:{port}"
@@ -130,26 +160,57 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
     if done.returncode != 0:
         raise MotionhubError(f"snapshot_download from the service failed: {done.stderr[-500:]}")
-    log.info("snapshot_download('motionhub/dog-mocap', repo_type='dataset') with HF_ENDPOINT=%s -> %s", url, done.stdout.strip().splitlines()[-1])
+    log.info(
+        "snapshot_download('motionhub/dog-mocap', repo_type='dataset') with HF_ENDPOINT=%s -> %s",
+        url,
+        done.stdout.strip().splitlines()[-1],
+    )
     frames = read_frames(store.dataset_dir("motionhub/dog-mocap"))
     poses = frames["observation.state"][frames["episode_index"] == 0][:120]
     reply = httpx.post(f"{url}/v1/eval/score", json={"motion": {"fps": 60, "poses": poses.tolist()}}, timeout=60).json()
-    log.info("POST %s/v1/eval/score (120 dog poses) -> %s", url, json.dumps({k: round(v.get("mean", v.get("value", 0.0)), 3) for k, v in reply["scores"].items()}))
-    log.info("service: %s/docs (OpenAPI), %s/v1/datasets, %s/v1/reports/%s (Rerun report of that call)", url, url, url, reply["report_id"])
+    log.info(
+        "POST %s/v1/eval/score (120 dog poses) -> %s",
+        url,
+        json.dumps({k: round(v.get("mean", v.get("value", 0.0)), 3) for k, v in reply["scores"].items()}),
+    )
+    log.info(
+        "service: %s/docs (OpenAPI), %s/v1/datasets, %s/v1/reports/%s (Rerun report of that call)",
+        url,
+        url,
+        url,
+        reply["report_id"],
+    )
     human = read_frames(store.dataset_dir("motionhub/human-vr-tracks"))
     tracks = human["observation.trackers"][human["episode_index"] == 0].reshape(-1, 6, 9).astype(np.float64)
     from hub.rotations import matrix_to_quat, rot6d_to_matrix
 
-    body = {"fps": 30, "trackers": np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1).round(5).tolist()}
+    body = {
+        "fps": 30,
+        "trackers": np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1)
+        .round(5)
+        .tolist(),
+    }
     mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=body, timeout=120)
     if mapped.status_code == 200:
         m = mapped.json()
-        log.info("POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them, "
-                 "front paws planted with the human feet in %.0f %%; live: ws://%s:%d/v1/map/stream", url, len(tracks), len(m["poses"]), m["fps"],
-                 100 * np.mean(m["sitting"]), 100 * np.mean(m["planted"]), host, port)  # fmt: skip
+        log.info(
+            "POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them, "
+            "front paws planted with the human feet in %.0f %%; live: ws://%s:%d/v1/map/stream",
+            url,
+            len(tracks),
+            len(m["poses"]),
+            m["fps"],
+            100 * np.mean(m["sitting"]),
+            100 * np.mean(m["planted"]),
+            host,
+            port,
+        )
     else:
         log.info("POST %s/v1/map/human-to-quadruped -> %d %s", url, mapped.status_code, mapped.text[:200])
-    log.info("use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"", url)
+    log.info(
+        "use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"",
+        url,
+    )
     if keep:
         log.info("serving until interrupted (Ctrl-C)")
         try:
@@ -168,7 +229,15 @@ def run_demo(args: argparse.Namespace) -> int:
     _dogcode(store, args.train_steps)
     for name, motion in _clips():
         s = summarize(motion)
-        log.info("%s: %d frames at %s fps, %d joints + %d end sites, %s", name, s["frames"], s["fps"], s["joints"], s["end_sites"], s["units"])
+        log.info(
+            "%s: %d frames at %s fps, %d joints + %d end sites, %s",
+            name,
+            s["frames"],
+            s["fps"],
+            s["joints"],
+            s["end_sites"],
+            s["units"],
+        )
         bvh, csv = args.out / f"{name}.bvh", args.out / f"{name}.positions.csv"
         write_bvh(motion, bvh)
         write_positions_csv(motion, csv)

@@ -18,7 +18,12 @@ from hub.store import HubStore
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    noun = sub.add_parser("eval", help="run evaluation suites and view their reports", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    noun = sub.add_parser(
+        "eval",
+        help="run evaluation suites and view their reports",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
     lst = verbs.add_parser("list", help="list the evaluation suites")
     lst.set_defaults(handler=run_list)
@@ -57,7 +62,9 @@ def run_view(args: argparse.Namespace) -> int:
     if not args.file.exists():
         raise MotionhubError(f"{args.file} does not exist; run a suite first: motionhub eval run datasets")
     if not os.environ.get("DISPLAY"):
-        print(f"no display here: open the report elsewhere with: rerun {args.file}  (or pip install rerun-sdk; rerun {args.file.name})")
+        print(
+            f"no display here: open the report elsewhere with: rerun {args.file}  (or pip install rerun-sdk; rerun {args.file.name})"
+        )
         return 0
     subprocess.Popen(["rerun", str(args.file)])
     print(f"opened {args.file} in the Rerun viewer")

@@ -19,10 +19,22 @@ from hub.store import HubStore
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    cmd = sub.add_parser("map", help="map a human motion to the dog (Dog Code), offline", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    cmd = sub.add_parser(
+        "map",
+        help="map a human motion to the dog (Dog Code), offline",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     cmd.add_argument("file", type=Path, help="a human BVH or a tracker JSON")
-    cmd.add_argument("--out", type=Path, required=True, help="OUT.bvh (MANN dog skeleton) or OUT.json (poses, root, limb-control state)")
-    cmd.add_argument("--model", default="motionhub/dogcode", help="checkpoint repo id in the store (default motionhub/dogcode)")
+    cmd.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="OUT.bvh (MANN dog skeleton) or OUT.json (poses, root, limb-control state)",
+    )
+    cmd.add_argument(
+        "--model", default="motionhub/dogcode", help="checkpoint repo id in the store (default motionhub/dogcode)"
+    )
     cmd.add_argument("--home", type=Path, help="hub store folder")
     cmd.set_defaults(handler=run_map)
 
@@ -45,8 +57,11 @@ def read_trackers(path: Path):
 
     motion = read_motion(path)
     if not isinstance(motion, Motion):
-        raise SourceFormatError(f"a {type(motion).__name__} is not a full-body human motion: Dog Code needs six trackers "
-                                "(a 3-point VR recording lacks the pelvis and feet)", path=path)  # fmt: skip
+        raise SourceFormatError(
+            f"a {type(motion).__name__} is not a full-body human motion: Dog Code needs six trackers "
+            "(a 3-point VR recording lacks the pelvis and feet)",
+            path=path,
+        )
     return trackers_from_motion(motion)
 
 
@@ -71,8 +86,19 @@ def run_map(args: argparse.Namespace) -> int:
             write_bvh(dog_motion_to_motion(dog, mapper.retargeter.skeleton), tmp)
     else:
         with atomic_path(args.out) as tmp:
-            tmp.write_text(json.dumps({"fps": dog.fps, "names": dog.names, "poses": dog.poses.round(6).tolist(),
-                                       "root": [[float(x), float(y), float(h)] for (x, y), h in zip(dog.root_xy, dog.heading)],
-                                       "sitting": dog.sitting.round(4).tolist(), "planted": dog.planted.tolist()}))  # fmt: skip
-    print(f"mapped {args.file.name}: {len(positions)} frames at {fps:g} fps -> {len(dog.poses)} dog frames at {dog.fps} fps -> {args.out}")
+            tmp.write_text(
+                json.dumps(
+                    {
+                        "fps": dog.fps,
+                        "names": dog.names,
+                        "poses": dog.poses.round(6).tolist(),
+                        "root": [[float(x), float(y), float(h)] for (x, y), h in zip(dog.root_xy, dog.heading)],
+                        "sitting": dog.sitting.round(4).tolist(),
+                        "planted": dog.planted.tolist(),
+                    }
+                )
+            )
+    print(
+        f"mapped {args.file.name}: {len(positions)} frames at {fps:g} fps -> {len(dog.poses)} dog frames at {dog.fps} fps -> {args.out}"
+    )
     return 0

@@ -22,7 +22,12 @@ LEG_ORDERS = ("FR_FL_RR_RL", "FL_FR_RL_RR")
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    noun = sub.add_parser("motion", help="inspect and convert motion files", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    noun = sub.add_parser(
+        "motion",
+        help="inspect and convert motion files",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
 
     info = verbs.add_parser("info", help="frames, fps, joints, duration and units of a motion file")
@@ -40,26 +45,44 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     export.add_argument("--to", required=True, choices=("bvh", "positions-csv", "amp-json"), help="output format")
     export.add_argument("--out", required=True, type=Path, help="output file (written atomically)")
     export.add_argument("--out-units", default="cm", help="bvh: length unit of the output (default cm)")
-    export.add_argument("--out-leg-order", choices=LEG_ORDERS, help="amp-json: leg order of the output (default: the input's)")
+    export.add_argument(
+        "--out-leg-order", choices=LEG_ORDERS, help="amp-json: leg order of the output (default: the input's)"
+    )
     export.set_defaults(handler=run_export)
 
 
 def _reader_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("file", type=Path, help="bvh(.gz), amc, DeepMimic/AMP json (.txt), Human3.6M exp-map, DeepLabCut csv/h5, VR csv")
+    p.add_argument(
+        "file", type=Path, help="bvh(.gz), amc, DeepMimic/AMP json (.txt), Human3.6M exp-map, DeepLabCut csv/h5, VR csv"
+    )
     p.add_argument("--units", help="bvh: the file's length unit (m, cm, mm, inch, cmu); default: detected")
     p.add_argument("--up", choices=("y", "z"), help="bvh: the file's up axis (default y)")
-    p.add_argument("--root-offset", choices=("ignore", "add"), help="bvh: position channels replace (ignore) or add to the ROOT OFFSET")
+    p.add_argument(
+        "--root-offset",
+        choices=("ignore", "add"),
+        help="bvh: position channels replace (ignore) or add to the ROOT OFFSET",
+    )
     p.add_argument("--asf", type=Path, help="amc: the ASF skeleton (default: the only .asf beside it)")
     p.add_argument("--fps", type=float, help="amc: frame rate (default 120, CMU's)")
-    p.add_argument("--character", type=Path, help="DeepMimic: the character file (default ../characters/humanoid3d.txt)")
-    p.add_argument("--leg-order", choices=LEG_ORDERS, help="AMP / motion_imitation: the file's leg order (required for them)")
+    p.add_argument(
+        "--character", type=Path, help="DeepMimic: the character file (default ../characters/humanoid3d.txt)"
+    )
+    p.add_argument(
+        "--leg-order", choices=LEG_ORDERS, help="AMP / motion_imitation: the file's leg order (required for them)"
+    )
 
 
 def _read(args: argparse.Namespace):
     return read_motion(
-        args.file, units=args.units, up=args.up, root_offset=args.root_offset, asf=args.asf, fps=args.fps,
-        character=args.character, leg_order=args.leg_order,
-    )  # fmt: skip
+        args.file,
+        units=args.units,
+        up=args.up,
+        root_offset=args.root_offset,
+        asf=args.asf,
+        fps=args.fps,
+        character=args.character,
+        leg_order=args.leg_order,
+    )
 
 
 def summarize(obj) -> dict:
@@ -67,28 +90,49 @@ def summarize(obj) -> dict:
     if isinstance(obj, Motion):
         pos = obj.positions()
         return {
-            "kind": "skeleton motion", "format": obj.meta.get("source_format"), "frames": obj.num_frames, "fps": obj.fps,
-            "duration_s": round(obj.duration, 4), "joints": obj.skeleton.num_joints - sum(obj.skeleton.end_sites),
-            "end_sites": sum(obj.skeleton.end_sites), "units": obj.meta.get("units"), "units_reason": obj.meta.get("units_reason"),
+            "kind": "skeleton motion",
+            "format": obj.meta.get("source_format"),
+            "frames": obj.num_frames,
+            "fps": obj.fps,
+            "duration_s": round(obj.duration, 4),
+            "joints": obj.skeleton.num_joints - sum(obj.skeleton.end_sites),
+            "end_sites": sum(obj.skeleton.end_sites),
+            "units": obj.meta.get("units"),
+            "units_reason": obj.meta.get("units_reason"),
             "height_range_m": [round(float(pos[..., 2].min()), 4), round(float(pos[..., 2].max()), 4)],
             "joint_names": list(obj.skeleton.names),
-        }  # fmt: skip
+        }
     if isinstance(obj, RobotMotion):
         return {
-            "kind": "robot motion", "format": obj.meta.get("source_format"), "frames": obj.num_frames, "fps": obj.fps,
-            "duration_s": round((obj.num_frames - 1) / obj.fps, 4), "joints": 12, "leg_order_in_file": obj.meta.get("source_leg_order"),
-            "units": "m, rad", "has_toe_positions": obj.toe_positions is not None,
-        }  # fmt: skip
+            "kind": "robot motion",
+            "format": obj.meta.get("source_format"),
+            "frames": obj.num_frames,
+            "fps": obj.fps,
+            "duration_s": round((obj.num_frames - 1) / obj.fps, 4),
+            "joints": 12,
+            "leg_order_in_file": obj.meta.get("source_leg_order"),
+            "units": "m, rad",
+            "has_toe_positions": obj.toe_positions is not None,
+        }
     if isinstance(obj, Keypoints2D):
         return {
-            "kind": "2d keypoints", "frames": obj.num_frames, "bodyparts": list(obj.bodyparts), "scorer": obj.scorer,
-            "units": "pixels", "has_likelihood": obj.likelihood is not None, "missing_fraction": round(float(np.isnan(obj.xy).mean()), 4),
-        }  # fmt: skip
+            "kind": "2d keypoints",
+            "frames": obj.num_frames,
+            "bodyparts": list(obj.bodyparts),
+            "scorer": obj.scorer,
+            "units": "pixels",
+            "has_likelihood": obj.likelihood is not None,
+            "missing_fraction": round(float(np.isnan(obj.xy).mean()), 4),
+        }
     if isinstance(obj, VrTracks):
         return {
-            "kind": "vr tracks", "frames": obj.num_samples, "fps": round(obj.median_rate(), 2), "duration_s": round(float(obj.times[-1]), 4),
-            "devices": {d: int(v.sum()) for d, v in obj.valid.items()}, "units": obj.meta["units"],
-        }  # fmt: skip
+            "kind": "vr tracks",
+            "frames": obj.num_samples,
+            "fps": round(obj.median_rate(), 2),
+            "duration_s": round(float(obj.times[-1]), 4),
+            "devices": {d: int(v.sum()) for d, v in obj.valid.items()},
+            "units": obj.meta["units"],
+        }
     raise TypeError(type(obj))
 
 
@@ -116,7 +160,9 @@ def run_export(args: argparse.Namespace) -> int:
         layout = "amp" if obj.toe_positions is not None else "motion_imitation"
         write_amp_json(obj, args.out, leg_order=args.out_leg_order or obj.meta["source_leg_order"], layout=layout)
     elif not isinstance(obj, Motion):
-        raise UnsupportedConversionError(f"{args.file.name} is a {summarize(obj)['kind']}, not a skeleton motion; --to {args.to} needs one")
+        raise UnsupportedConversionError(
+            f"{args.file.name} is a {summarize(obj)['kind']}, not a skeleton motion; --to {args.to} needs one"
+        )
     elif args.to == "bvh":
         write_bvh(obj, args.out, units=args.out_units)
     else:

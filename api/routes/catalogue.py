@@ -8,7 +8,16 @@ from fastapi import APIRouter, HTTPException
 
 from api.deps import IndexDep
 from api.repos import Repo
-from api.schemas import DatasetDetail, DatasetPublic, DatasetsPublic, EpisodePublic, ModelDetail, ModelPublic, ModelsPublic, errors
+from api.schemas import (
+    DatasetDetail,
+    DatasetPublic,
+    DatasetsPublic,
+    EpisodePublic,
+    ModelDetail,
+    ModelPublic,
+    ModelsPublic,
+    errors,
+)
 from hub.constants import MOTIONHUB_META_FILE
 
 router = APIRouter(prefix="/v1", tags=["catalogue"])
@@ -22,9 +31,15 @@ def _json(repo: Repo, path: str) -> dict:
 def _dataset(repo: Repo) -> DatasetPublic:
     info, meta = _json(repo, "meta/info.json"), _json(repo, MOTIONHUB_META_FILE)
     return DatasetPublic(
-        repo_id=repo.repo_id, sha=repo.sha, episodes=info.get("total_episodes", 0), frames=info.get("total_frames", 0), fps=info.get("fps", 0),
-        tasks=info.get("total_tasks", 0), licence=sorted({s["licence"] for s in meta.get("sources", {}).values()}), publishable=meta.get("publishable", True),
-    )  # fmt: skip
+        repo_id=repo.repo_id,
+        sha=repo.sha,
+        episodes=info.get("total_episodes", 0),
+        frames=info.get("total_frames", 0),
+        fps=info.get("fps", 0),
+        tasks=info.get("total_tasks", 0),
+        licence=sorted({s["licence"] for s in meta.get("sources", {}).values()}),
+        publishable=meta.get("publishable", True),
+    )
 
 
 def _find(index, kind: str, org: str, name: str) -> Repo:
@@ -46,10 +61,24 @@ def read_dataset(org: str, name: str, index: IndexDep) -> DatasetDetail:
     """One dataset: card, features, episodes and licences."""
     repo = _find(index, "datasets", org, name)
     meta = _json(repo, MOTIONHUB_META_FILE)
-    episodes = [EpisodePublic(episode_index=e["episode_index"], task=e["task"], frames=e["frames"], source=e["source"], licence=e["licence"], clip=e.get("clip"))
-                for e in meta.get("episodes", [])]  # fmt: skip
-    return DatasetDetail(**_dataset(repo).model_dump(), card=repo.card(), features=_json(repo, "meta/info.json").get("features", {}),
-                         sources=meta.get("sources", {}), episode_list=episodes)  # fmt: skip
+    episodes = [
+        EpisodePublic(
+            episode_index=e["episode_index"],
+            task=e["task"],
+            frames=e["frames"],
+            source=e["source"],
+            licence=e["licence"],
+            clip=e.get("clip"),
+        )
+        for e in meta.get("episodes", [])
+    ]
+    return DatasetDetail(
+        **_dataset(repo).model_dump(),
+        card=repo.card(),
+        features=_json(repo, "meta/info.json").get("features", {}),
+        sources=meta.get("sources", {}),
+        episode_list=episodes,
+    )
 
 
 @router.get("/models", response_model=ModelsPublic)
@@ -63,4 +92,10 @@ def read_models(index: IndexDep) -> ModelsPublic:
 def read_model(org: str, name: str, index: IndexDep) -> ModelDetail:
     """One model: its config and card."""
     repo = _find(index, "models", org, name)
-    return ModelDetail(repo_id=repo.repo_id, sha=repo.sha, files=sorted(repo.files), card=repo.card(), config=_json(repo, "config.json"))
+    return ModelDetail(
+        repo_id=repo.repo_id,
+        sha=repo.sha,
+        files=sorted(repo.files),
+        card=repo.card(),
+        config=_json(repo, "config.json"),
+    )

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import mimetypes
 import uuid
-from enum import Enum
+from enum import StrEnum
 
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, JSONResponse
@@ -22,14 +22,18 @@ from hub.store import validate_repo_id
 router = APIRouter(tags=["huggingface-hub compatible"])
 
 
-class RepoKind(str, Enum):
+class RepoKind(StrEnum):
     datasets = "datasets"
     models = "models"
 
 
 def hub_error(status: int, code: str, message: str) -> JSONResponse:
     header = message.encode("ascii", "backslashreplace").decode("ascii")  # headers are latin-1: client input may not be
-    return JSONResponse({"error": message}, status_code=status, headers={"X-Error-Code": code, "X-Error-Message": header, "X-Request-Id": uuid.uuid4().hex})
+    return JSONResponse(
+        {"error": message},
+        status_code=status,
+        headers={"X-Error-Code": code, "X-Error-Message": header, "X-Request-Id": uuid.uuid4().hex},
+    )
 
 
 def _repo(index, kind: str, org: str, name: str, revision: str | None = None) -> Repo | JSONResponse:
@@ -40,9 +44,15 @@ def _repo(index, kind: str, org: str, name: str, revision: str | None = None) ->
         return hub_error(404, "RepoNotFound", f"Repository Not Found: {repo_id!r} is not a valid repo id")
     repo = index.get(kind, repo_id)
     if repo is None:
-        return hub_error(404, "RepoNotFound", f"Repository Not Found: {kind[:-1]} {repo_id} is not in this motionhub store")
+        return hub_error(
+            404, "RepoNotFound", f"Repository Not Found: {kind[:-1]} {repo_id} is not in this motionhub store"
+        )
     if revision is not None and not repo.resolves(revision):
-        return hub_error(404, "RevisionNotFound", f"Revision Not Found: {repo_id} has revision 'main' ({repo.sha}) and tags {list(repo.tags)}, not {revision!r}")
+        return hub_error(
+            404,
+            "RevisionNotFound",
+            f"Revision Not Found: {repo_id} has revision 'main' ({repo.sha}) and tags {list(repo.tags)}, not {revision!r}",
+        )
     return repo
 
 
@@ -64,21 +74,32 @@ def _info(repo: Repo, request: Request) -> dict:
     }
 
 
-@router.get("/api/{kind}/{org}/{name}", summary="Repository info at main", response_model=None, responses=errors(404, hub=True))
+@router.get(
+    "/api/{kind}/{org}/{name}", summary="Repository info at main", response_model=None, responses=errors(404, hub=True)
+)
 def read_repo_info(kind: RepoKind, org: str, name: str, index: IndexDep, request: Request) -> dict | JSONResponse:
     """Repository info (``sha``, ``siblings``) at its only revision."""
     repo = _repo(index, kind.value, org, name, "main")
     return repo if isinstance(repo, JSONResponse) else _info(repo, request)
 
 
-@router.get("/api/{kind}/{org}/{name}/revision/{revision:path}", summary="Repository info at a revision", response_model=None, responses=errors(404, hub=True))
-def read_repo_revision(kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, request: Request) -> dict | JSONResponse:
+@router.get(
+    "/api/{kind}/{org}/{name}/revision/{revision:path}",
+    summary="Repository info at a revision",
+    response_model=None,
+    responses=errors(404, hub=True),
+)
+def read_repo_revision(
+    kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, request: Request
+) -> dict | JSONResponse:
     """Repository info at ``revision`` (main, the sha, or a tag such as v3.0)."""
     repo = _repo(index, kind.value, org, name, revision)
     return repo if isinstance(repo, JSONResponse) else _info(repo, request)
 
 
-@router.get("/api/{kind}/{org}/{name}/refs", summary="Branches and tags", response_model=None, responses=errors(404, hub=True))
+@router.get(
+    "/api/{kind}/{org}/{name}/refs", summary="Branches and tags", response_model=None, responses=errors(404, hub=True)
+)
 def read_repo_refs(kind: RepoKind, org: str, name: str, index: IndexDep) -> dict | JSONResponse:
     """The ``main`` branch and the tags (LeRobot datasets carry their codebase version, ``v3.0``)."""
     repo = _repo(index, kind.value, org, name)
@@ -92,9 +113,21 @@ def read_repo_refs(kind: RepoKind, org: str, name: str, index: IndexDep) -> dict
     }
 
 
-@router.get("/api/{kind}/{org}/{name}/tree/{revision}", summary="List the repository root", response_model=None, responses=errors(404, hub=True))
-@router.get("/api/{kind}/{org}/{name}/tree/{revision}/{path:path}", summary="List a folder", response_model=None, responses=errors(404, hub=True))
-def read_repo_tree(kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, path: str = "", recursive: bool = False) -> list | JSONResponse:
+@router.get(
+    "/api/{kind}/{org}/{name}/tree/{revision}",
+    summary="List the repository root",
+    response_model=None,
+    responses=errors(404, hub=True),
+)
+@router.get(
+    "/api/{kind}/{org}/{name}/tree/{revision}/{path:path}",
+    summary="List a folder",
+    response_model=None,
+    responses=errors(404, hub=True),
+)
+def read_repo_tree(
+    kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, path: str = "", recursive: bool = False
+) -> list | JSONResponse:
     """Files and folders under ``path`` (all of them with ``recursive=true``)."""
     repo = _repo(index, kind.value, org, name, revision)
     if isinstance(repo, JSONResponse):
@@ -129,23 +162,41 @@ def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
     if f is None:
         return hub_error(404, "EntryNotFound", f"Entry Not Found: {path!r} is not in {repo.repo_id} at {revision}")
     media = mimetypes.guess_type(f.path)[0] or "application/octet-stream"
-    headers = {"ETag": f'"{f.sha256}"', "X-Repo-Commit": repo.sha, "Accept-Ranges": "bytes", "Cache-Control": "no-cache"}
+    headers = {
+        "ETag": f'"{f.sha256}"',
+        "X-Repo-Commit": repo.sha,
+        "Accept-Ranges": "bytes",
+        "Cache-Control": "no-cache",
+    }
     return FileResponse(f.absolute, media_type=media, headers=headers, stat_result=None)
 
 
-FILE_RESPONSES = {200: {"content": {"application/octet-stream": {}}, "description": "The file; Range requests give 206"}, 206: {"description": "Partial content"},
-                  **errors(404, 416, hub=True)}
+FILE_RESPONSES = {
+    200: {"content": {"application/octet-stream": {}}, "description": "The file; Range requests give 206"},
+    206: {"description": "Partial content"},
+    **errors(404, 416, hub=True),
+}
 
 
-@router.api_route("/datasets/{org}/{name}/resolve/{revision}/{path:path}", methods=["GET", "HEAD"], summary="Download a dataset file",
-                  response_model=None, responses=FILE_RESPONSES)  # fmt: skip
+@router.api_route(
+    "/datasets/{org}/{name}/resolve/{revision}/{path:path}",
+    methods=["GET", "HEAD"],
+    summary="Download a dataset file",
+    response_model=None,
+    responses=FILE_RESPONSES,
+)
 def resolve_dataset_file(org: str, name: str, revision: str, path: str, index: IndexDep):
     """A dataset file, with ``ETag``, ``X-Repo-Commit``, ``Content-Length`` and Range support."""
     return _resolve(index, "datasets", org, name, revision, path)
 
 
-@router.api_route("/{org}/{name}/resolve/{revision}/{path:path}", methods=["GET", "HEAD"], summary="Download a model file",
-                  response_model=None, responses=FILE_RESPONSES)  # fmt: skip
+@router.api_route(
+    "/{org}/{name}/resolve/{revision}/{path:path}",
+    methods=["GET", "HEAD"],
+    summary="Download a model file",
+    response_model=None,
+    responses=FILE_RESPONSES,
+)
 def resolve_model_file(org: str, name: str, revision: str, path: str, index: IndexDep):
     """A model file, with ``ETag``, ``X-Repo-Commit``, ``Content-Length`` and Range support."""
     return _resolve(index, "models", org, name, revision, path)

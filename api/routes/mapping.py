@@ -22,18 +22,28 @@ router = APIRouter(prefix="/v1/map", tags=["mapping"])
 
 class TrackerSequence(BaseModel):
     fps: float = Field(description="frames per second of the tracker samples", gt=0, le=1000)
-    trackers: list[list[list[float]]] = Field(description="frames x 6 devices (headset, left_controller, right_controller, pelvis, left_foot, right_foot) "
-                                                          "x [x, y, z (m, world, Z up), qx, qy, qz, qw]")  # fmt: skip
+    trackers: list[list[list[float]]] = Field(
+        description="frames x 6 devices (headset, left_controller, right_controller, pelvis, left_foot, right_foot) "
+        "x [x, y, z (m, world, Z up), qx, qy, qz, qw]"
+    )
 
 
 class DogMotionResponse(BaseModel):
     fps: int = Field(description="frames per second of the dog motion (20: the model's rate)")
     names: list[str] = Field(description="pose vector names (dog-mocap's observation.state)")
-    poses: list[list[float]] = Field(description="root-centric pose per frame: local 6D rotations, then the hips position (m)")
-    joint_positions: list[list[list[float]]] = Field(description="world positions of the 27 dog points per frame (m, Z up)")
+    poses: list[list[float]] = Field(
+        description="root-centric pose per frame: local 6D rotations, then the hips position (m)"
+    )
+    joint_positions: list[list[list[float]]] = Field(
+        description="world positions of the 27 dog points per frame (m, Z up)"
+    )
     root: list[list[float]] = Field(description="per frame: root x, y (m, world) and heading (rad)")
-    sitting: list[float] = Field(description="limb-control state per frame: 0 the human's legs drive the front paws, 1 the arms (blended)")
-    planted: list[list[bool]] = Field(description="per frame, left and right front paw: on the ground because its human foot is")
+    sitting: list[float] = Field(
+        description="limb-control state per frame: 0 the human's legs drive the front paws, 1 the arms (blended)"
+    )
+    planted: list[list[bool]] = Field(
+        description="per frame, left and right front paw: on the ground because its human foot is"
+    )
     model: str
     revision: str | None
 
@@ -43,9 +53,20 @@ def get_mapping(request: Request) -> MappingService:
 
 
 MappingDep = Annotated[MappingService, Depends(get_mapping)]
-BODY_DOC = {"requestBody": {"content": {
-    "application/json": {"schema": TrackerSequence.model_json_schema(ref_template="#/components/schemas/{model}")},
-    "text/plain": {"schema": {"type": "string"}, "description": "a full-body human BVH (a skeleton motionhub maps)"}}, "required": True}}  # fmt: skip
+BODY_DOC = {
+    "requestBody": {
+        "content": {
+            "application/json": {
+                "schema": TrackerSequence.model_json_schema(ref_template="#/components/schemas/{model}")
+            },
+            "text/plain": {
+                "schema": {"type": "string"},
+                "description": "a full-body human BVH (a skeleton motionhub maps)",
+            },
+        },
+        "required": True,
+    }
+}
 
 
 def _trackers_of_bvh(body: bytes):
@@ -54,7 +75,12 @@ def _trackers_of_bvh(body: bytes):
     return trackers_from_motion(read_uploaded_bvh(body))
 
 
-@router.post("/human-to-quadruped", response_model=DogMotionResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
+@router.post(
+    "/human-to-quadruped",
+    response_model=DogMotionResponse,
+    openapi_extra=BODY_DOC,
+    responses=errors(409, 413, 415, 422),
+)
 async def map_human_to_quadruped(request: Request, mapping: MappingDep):
     """Map a tracker sequence (JSON) or a full-body human BVH to dog motion (Dog Code)."""
     from model_zoo.dogcode.inference import dog_motion_to_motion
@@ -67,7 +93,9 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
         try:
             req = TrackerSequence.model_validate_json(body or b"null")
         except ValidationError as exc:
-            raise HTTPException(422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]) from None
+            raise HTTPException(
+                422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+            ) from None
         positions, rotations, fps = trackers_from_array(req.trackers, req.fps)
     elif kind in ("text/plain", "application/x-bvh", "text/x-bvh"):
         positions, rotations, fps = await run_in_threadpool(_trackers_of_bvh, body)
@@ -75,9 +103,17 @@ async def map_human_to_quadruped(request: Request, mapping: MappingDep):
         raise HTTPException(415, detail=f"content-type {kind!r}: send application/json (trackers) or text/plain (BVH)")
     dog = await run_in_threadpool(mapper.map, positions, rotations, fps)
     world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
-    payload = {"fps": dog.fps, "names": dog.names, "poses": dog.poses.round(6).tolist(), "joint_positions": world.round(5).tolist(),
-               "root": np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(), "sitting": dog.sitting.round(4).tolist(),
-               "planted": dog.planted.tolist(), "model": mapping.repo_id, "revision": mapping.revision}  # fmt: skip
+    payload = {
+        "fps": dog.fps,
+        "names": dog.names,
+        "poses": dog.poses.round(6).tolist(),
+        "joint_positions": world.round(5).tolist(),
+        "root": np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(),
+        "sitting": dog.sitting.round(4).tolist(),
+        "planted": dog.planted.tolist(),
+        "model": mapping.repo_id,
+        "revision": mapping.revision,
+    }
     return DogMotionResponse.model_construct(**payload)
 
 
@@ -113,9 +149,17 @@ async def map_stream(websocket: WebSocket) -> None:
                 await websocket.send_json({"error": str(exc)})
                 continue
             pose = online.pose()
-            reply = {"t": message["t"], "pose": None if pose is None else pose.round(5), "sitting": round(online.sitting, 4), "planted": list(online.planted),
-                     "updates": online.updates, "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None}  # fmt: skip
-            await websocket.send_text(orjson.dumps(reply, option=orjson.OPT_SERIALIZE_NUMPY).decode())  # json.dumps: 62 us a reply, orjson 7
+            reply = {
+                "t": message["t"],
+                "pose": None if pose is None else pose.round(5),
+                "sitting": round(online.sitting, 4),
+                "planted": list(online.planted),
+                "updates": online.updates,
+                "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None,
+            }
+            await websocket.send_text(
+                orjson.dumps(reply, option=orjson.OPT_SERIALIZE_NUMPY).decode()
+            )  # json.dumps: 62 us a reply, orjson 7
             await asyncio.sleep(0)
     except WebSocketDisconnect:
         pass

@@ -8,8 +8,8 @@ when no source is given and the shared data is absent (and says so).
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from hub.datasets.spec import DatasetSpec
 from hub.errors import MotionhubError
@@ -61,7 +61,12 @@ def dataset_spec(name: str, source: str | Path | None = None, *, clips: list[str
             source = shared / default
             log.info("%s: building from %s", name, source)
         else:
-            log.warning("%s: no --source and no ../shared/data: building from the procedural demo motions (not captured motion)", name)
+            log.warning(
+                "%s: no --source and no ../shared/data: building from the procedural demo motions (not captured motion)",
+                name,
+            )
     elif not Path(source).is_dir():
-        raise MotionhubError(f"source folder {source} does not exist; pass --source DIR (default: ../shared/data/{default})")
+        raise MotionhubError(
+            f"source folder {source} does not exist; pass --source DIR (default: ../shared/data/{default})"
+        )
     return builder(None if source is None else Path(source), clips)

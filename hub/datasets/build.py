@@ -50,23 +50,31 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
     by_task: dict[str, int] = {}
     for e in info:
         by_task[e["task"]] = by_task.get(e["task"], 0) + e["frames"]
-    lines = [
-        "",
-        "## Build summary (generated)",
-        "",
-        f"- Built from: {'the procedural demo motions (NOT captured motion)' if spec.from_demo else 'the real source data'}",
-        f"- Command: `motionhub {' '.join(sys.argv[1:]) if sys.argv[0].endswith('motionhub') else 'datasets build ' + spec.name}`",
-        f"- Episodes: {len(info)}, frames: {frames}, fps: {spec.fps}, duration: {frames / spec.fps / 60:.1f} min",
-        f"- Build time: {seconds:.0f} s",
-        "",
-        "",
-        "Sources and licences of this build:",
-        "",
-    ] + [f"- {s.name}: {s.licence}{'' if s.publishable else ' (must never be published)'}. {s.citation}" for s in spec.sources.values()] + [
-        "",
-        "| task | frames |",
-        "|---|---|",
-    ] + [f"| {t} | {n} |" for t, n in sorted(by_task.items())]
+    lines = (
+        [
+            "",
+            "## Build summary (generated)",
+            "",
+            f"- Built from: {'the procedural demo motions (NOT captured motion)' if spec.from_demo else 'the real source data'}",
+            f"- Command: `motionhub {' '.join(sys.argv[1:]) if sys.argv[0].endswith('motionhub') else 'datasets build ' + spec.name}`",
+            f"- Episodes: {len(info)}, frames: {frames}, fps: {spec.fps}, duration: {frames / spec.fps / 60:.1f} min",
+            f"- Build time: {seconds:.0f} s",
+            "",
+            "",
+            "Sources and licences of this build:",
+            "",
+        ]
+        + [
+            f"- {s.name}: {s.licence}{'' if s.publishable else ' (must never be published)'}. {s.citation}"
+            for s in spec.sources.values()
+        ]
+        + [
+            "",
+            "| task | frames |",
+            "|---|---|",
+        ]
+        + [f"| {t} | {n} |" for t, n in sorted(by_task.items())]
+    )
     return "\n".join(lines) + "\n"
 
 
@@ -105,8 +113,16 @@ def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> 
     except MotionhubError as exc:  # a source file is malformed: its error names the file and line
         raise BuildError(f"building {spec.name} failed: {exc}; nothing was written to {store.root}") from exc
     except Exception as exc:  # lerobot or the disk failed mid-build
-        raise BuildError(f"building {spec.name} failed ({type(exc).__name__}: {exc}); nothing was written to {store.root}") from exc
-    log.info("built %s: %d episodes in %.0f s -> %s", spec.repo_id, len(spec.episode_info), time.perf_counter() - start, final)
+        raise BuildError(
+            f"building {spec.name} failed ({type(exc).__name__}: {exc}); nothing was written to {store.root}"
+        ) from exc
+    log.info(
+        "built %s: %d episodes in %.0f s -> %s",
+        spec.repo_id,
+        len(spec.episode_info),
+        time.perf_counter() - start,
+        final,
+    )
     return final
 
 

@@ -16,14 +16,21 @@ from __future__ import annotations
 
 import csv
 import re
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.lerobot_io import Episode, state_feature
-from hub.datasets.pose_features import ROOT_TRAJECTORY_NAMES, contacts, pose_names, pose_vector, position_names, root_trajectory
+from hub.datasets.pose_features import (
+    ROOT_TRAJECTORY_NAMES,
+    contacts,
+    pose_names,
+    pose_vector,
+    position_names,
+    root_trajectory,
+)
 from hub.datasets.spec import DatasetSpec, Source
 from hub.demo import DEMO_DOG_CLIPS, demo_dog, dog_skeleton
 from hub.errors import SourceFormatError
@@ -43,7 +50,12 @@ MANN = Source(
     licence="CC BY-NC 4.0",
     citation="He Zhang, Sebastian Starke, Taku Komura, Jun Saito. Mode-Adaptive Neural Networks for Quadruped Motion Control. ACM TOG 37(4), SIGGRAPH 2018.",
 )
-DEMO = Source(key="demo", name="motionhub procedural demo motions (not captured motion)", licence="CC0-1.0", citation="motionhub hub/demo.py")
+DEMO = Source(
+    key="demo",
+    name="motionhub procedural demo motions (not captured motion)",
+    licence="CC0-1.0",
+    citation="motionhub hub/demo.py",
+)
 
 
 def motion_type(clip_name: str) -> str:
@@ -54,7 +66,9 @@ def motion_type(clip_name: str) -> str:
 def read_clips_csv(source: Path) -> list[dict]:
     path = source / "clips.csv"
     if not path.exists():
-        raise SourceFormatError("clips.csv not found: the dog mocap folder must hold clips.csv and the <clip>.bvh.gz files", path=path)
+        raise SourceFormatError(
+            "clips.csv not found: the dog mocap folder must hold clips.csv and the <clip>.bvh.gz files", path=path
+        )
     with path.open() as f:
         rows = list(csv.DictReader(f))
     for n, row in enumerate(rows, start=2):
@@ -92,7 +106,15 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
     """The dataset from the BVH folder ``source`` (all clips of clips.csv, or ``clips``), or the demo motions."""
     if source is None:
         skeleton = dog_skeleton()
-        items = [(name, lambda name=name: demo_dog(name), {"clip": f"demo_{name}", "file": "hub/demo.py", "source": "demo"}, name) for name in DEMO_DOG_CLIPS]
+        items = [
+            (
+                name,
+                lambda name=name: demo_dog(name),
+                {"clip": f"demo_{name}", "file": "hub/demo.py", "source": "demo"},
+                name,
+            )
+            for name in DEMO_DOG_CLIPS
+        ]
     else:
         rows = read_clips_csv(source)
         if clips:
@@ -102,25 +124,56 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
             rows = [r for r in rows if r["clip"] in clips]
         skeleton = read_bvh(source / rows[0]["file"]).skeleton
         items = [
-            (r["clip"], lambda r=r: read_bvh(source / r["file"]), {"clip": r["clip"], "file": r["file"], "source": MANN.key,
-             "clip_name_motion_imitation": r["clip_name_motion_imitation"]}, motion_type(r["clip_name_motion_imitation"]))
+            (
+                r["clip"],
+                lambda r=r: read_bvh(source / r["file"]),
+                {
+                    "clip": r["clip"],
+                    "file": r["file"],
+                    "source": MANN.key,
+                    "clip_name_motion_imitation": r["clip_name_motion_imitation"],
+                },
+                motion_type(r["clip_name_motion_imitation"]),
+            )
             for r in rows
-        ]  # fmt: skip
+        ]
     spec = DatasetSpec(
-        name=NAME, repo_id=DATASET_REPO_IDS[NAME], kind=NAME, robot_type="dog", fps=FPS, features=features(skeleton),
-        skeleton=skeleton, episodes=iter(()), sources={"demo": DEMO} if source is None else {MANN.key: MANN}, from_demo=source is None,
-        extra_meta={"feet": DOG_FEET, "root_frame": "Dog Code 5.0.1; smoothing sigma 0.1 s", "contacts": "height < 0.05 m and planar speed < 0.4 m/s"},
-    )  # fmt: skip
+        name=NAME,
+        repo_id=DATASET_REPO_IDS[NAME],
+        kind=NAME,
+        robot_type="dog",
+        fps=FPS,
+        features=features(skeleton),
+        skeleton=skeleton,
+        episodes=iter(()),
+        sources={"demo": DEMO} if source is None else {MANN.key: MANN},
+        from_demo=source is None,
+        extra_meta={
+            "feet": DOG_FEET,
+            "root_frame": "Dog Code 5.0.1; smoothing sigma 0.1 s",
+            "contacts": "height < 0.05 m and planar speed < 0.4 m/s",
+        },
+    )
 
     def episodes() -> Iterator[Episode]:
         for clip, load, info, task in items:
             motion = load()
             if motion.fps != FPS:
-                raise SourceFormatError(f"clip {clip} is at {motion.fps} fps; the dog mocap is 60 fps", path=info["file"])
+                raise SourceFormatError(
+                    f"clip {clip} is at {motion.fps} fps; the dog mocap is 60 fps", path=info["file"]
+                )
             if motion.skeleton.names != skeleton.names:
                 raise SourceFormatError(f"clip {clip} has a different hierarchy than {items[0][0]}", path=info["file"])
             for mirrored, m in ((False, motion), (True, mirror(motion))):
-                spec.episode_info.append({**info, "task": task, "mirrored": mirrored, "frames": m.num_frames, "licence": spec.sources[info["source"]].licence})
+                spec.episode_info.append(
+                    {
+                        **info,
+                        "task": task,
+                        "mirrored": mirrored,
+                        "frames": m.num_frames,
+                        "licence": spec.sources[info["source"]].licence,
+                    }
+                )
                 yield Episode(task=task, frames=episode_frames(m, mirrored))
 
     spec.episodes = episodes()

@@ -28,8 +28,8 @@ takes the mirrored type. ``meta/icub.urdf`` is the URDF it was retargeted to.
 from __future__ import annotations
 
 import fnmatch
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -53,10 +53,23 @@ NAME = "icub-retargets"
 URDF_FILE = "meta/icub.urdf"
 CONFIG = RetargetConfig()
 # (source, source task) -> walking type
-WALKING = {("bandai-namco", "walk"): "forward", ("bandai-namco", "walk-turn-left"): "turn-left", ("bandai-namco", "walk-turn-right"): "turn-right",
-           ("bandai-namco", "walk-back"): "backward", ("bandai-namco", "walk-left"): "sideways-left", ("bandai-namco", "walk-right"): "sideways-right",
-           ("cmu-131", "start-walk-stop"): "start-walk-stop", ("cmu-14", "sit"): "walk-about", ("deepmimic", "walk"): "forward"}  # fmt: skip
-MIRRORED = {"turn-left": "turn-right", "turn-right": "turn-left", "sideways-left": "sideways-right", "sideways-right": "sideways-left"}
+WALKING = {
+    ("bandai-namco", "walk"): "forward",
+    ("bandai-namco", "walk-turn-left"): "turn-left",
+    ("bandai-namco", "walk-turn-right"): "turn-right",
+    ("bandai-namco", "walk-back"): "backward",
+    ("bandai-namco", "walk-left"): "sideways-left",
+    ("bandai-namco", "walk-right"): "sideways-right",
+    ("cmu-131", "start-walk-stop"): "start-walk-stop",
+    ("cmu-14", "sit"): "walk-about",
+    ("deepmimic", "walk"): "forward",
+}
+MIRRORED = {
+    "turn-left": "turn-right",
+    "turn-right": "turn-left",
+    "sideways-left": "sideways-right",
+    "sideways-right": "sideways-left",
+}
 UPRIGHT = 0.9  # CMU 14: upright = hips above 90 % of the clip's standing height (95th percentile)
 MIN_STRETCH_S = 1.0
 
@@ -69,7 +82,9 @@ def walking_clips(source: Path, patterns: list[str] | None = None) -> list[Clip]
     if patterns:
         clips = [c for c in clips if any(fnmatch.fnmatch(c.id, p) for p in patterns)]
     if not clips:
-        raise SourceFormatError(f"no walking clips found{' matching ' + ', '.join(patterns) if patterns else ''}", path=source)
+        raise SourceFormatError(
+            f"no walking clips found{' matching ' + ', '.join(patterns) if patterns else ''}", path=source
+        )
     return clips
 
 
@@ -116,11 +131,16 @@ def quality(result: IcubMotion, human: Motion) -> dict:
     path = np.linalg.norm(np.diff(result.base_position[:, :2], axis=0), axis=1).sum()
     human_path = np.linalg.norm(np.diff(human.root_positions[:, :2], axis=0), axis=1).sum()
     duration = (len(result.joints) - 1) / result.fps
-    return {"ik_failed_frames": int((~result.converged).sum()), "ik_iterations_median": float(np.median(result.iterations)),
-            "orientation_error_deg_median": float(np.median(result.orientation_error_deg)),
-            "orientation_error_deg_p95": float(np.percentile(result.orientation_error_deg, 95)),
-            "base_height_m": float(np.median(result.base_position[:, 2])), "walking_speed_mps": float(path / duration),
-            "human_speed_mps": float(human_path / duration), "lowest_vertex_m": float(result.vertices[..., 2].min())}  # fmt: skip
+    return {
+        "ik_failed_frames": int((~result.converged).sum()),
+        "ik_iterations_median": float(np.median(result.iterations)),
+        "orientation_error_deg_median": float(np.median(result.orientation_error_deg)),
+        "orientation_error_deg_p95": float(np.percentile(result.orientation_error_deg, 95)),
+        "base_height_m": float(np.median(result.base_position[:, 2])),
+        "walking_speed_mps": float(path / duration),
+        "human_speed_mps": float(human_path / duration),
+        "lowest_vertex_m": float(result.vertices[..., 2].min()),
+    }
 
 
 def canonical_walk(motion: Motion, mapping: str | None) -> Motion:
@@ -129,7 +149,9 @@ def canonical_walk(motion: Motion, mapping: str | None) -> Motion:
     return resample(body, CONFIG.fps) if round(body.fps) != CONFIG.fps else body
 
 
-def icub_retargets_spec(source: Path | None, *, clips: list[str] | None = None, urdf: Path | None = None) -> DatasetSpec:
+def icub_retargets_spec(
+    source: Path | None, *, clips: list[str] | None = None, urdf: Path | None = None
+) -> DatasetSpec:
     """The dataset from the human folder ``source`` (all walking clips, or those matching ``clips``), or the demo walk."""
     urdf = Path(urdf) if urdf else adherent_urdf()
     robot = ICub(urdf)
@@ -140,20 +162,38 @@ def icub_retargets_spec(source: Path | None, *, clips: list[str] | None = None, 
         items = walking_clips(source, clips)
     used = {c.source for c in items}
     spec = DatasetSpec(
-        name=NAME, repo_id=DATASET_REPO_IDS[NAME], kind=NAME, robot_type="icub", fps=CONFIG.fps, features=features(), skeleton=canonical_human(),
-        episodes=iter(()), sources={k: HUMAN_SOURCES[k] for k in HUMAN_SOURCES if k in used}, from_demo=source is None,
-        extra_meta={"joint_names": list(ADHERENT_JOINTS), "urdf": URDF_FILE, "urdf_source": urdf.name, "base_frame": "root_link (+x backwards, +z up)",
-                    "world": "Z up, ground z = 0, metres", "foot_box": FOOT_BOX, "orientation_targets": list(TARGET_SEGMENTS),
-                    "retarget_config": CONFIG.__dict__, "robot_licence": "BSD-3-Clause (ami-iit/paper_viceconte_2021_ral_adherent @ a06d4ba)"},
+        name=NAME,
+        repo_id=DATASET_REPO_IDS[NAME],
+        kind=NAME,
+        robot_type="icub",
+        fps=CONFIG.fps,
+        features=features(),
+        skeleton=canonical_human(),
+        episodes=iter(()),
+        sources={k: HUMAN_SOURCES[k] for k in HUMAN_SOURCES if k in used},
+        from_demo=source is None,
+        extra_meta={
+            "joint_names": list(ADHERENT_JOINTS),
+            "urdf": URDF_FILE,
+            "urdf_source": urdf.name,
+            "base_frame": "root_link (+x backwards, +z up)",
+            "world": "Z up, ground z = 0, metres",
+            "foot_box": FOOT_BOX,
+            "orientation_targets": list(TARGET_SEGMENTS),
+            "retarget_config": CONFIG.__dict__,
+            "robot_licence": "BSD-3-Clause (ami-iit/paper_viceconte_2021_ral_adherent @ a06d4ba)",
+        },
         extra_files={URDF_FILE: urdf},
-    )  # fmt: skip
+    )
 
     def episodes() -> Iterator[Episode]:
         for clip in items:
             try:
                 body = canonical_walk(clip.load(), clip.mapping)
             except MotionhubError as exc:
-                raise SourceFormatError(f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)) from None
+                raise SourceFormatError(
+                    f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)
+                ) from None
             stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
             for start, stop in stretches:
                 part = body.slice(start, stop)
@@ -161,8 +201,17 @@ def icub_retargets_spec(source: Path | None, *, clips: list[str] | None = None, 
                     human = mirror(part) if mirrored else part
                     result = wbgr.retarget(human)
                     task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
-                    info = {"clip": clip.id, "source": clip.source, "task": task, "mirrored": mirrored, "licence": HUMAN_SOURCES[clip.source].licence,
-                            "frames": len(result.joints), "clip_frames_50hz": [start, stop], **clip.info, **quality(result, human)}  # fmt: skip
+                    info = {
+                        "clip": clip.id,
+                        "source": clip.source,
+                        "task": task,
+                        "mirrored": mirrored,
+                        "licence": HUMAN_SOURCES[clip.source].licence,
+                        "frames": len(result.joints),
+                        "clip_frames_50hz": [start, stop],
+                        **clip.info,
+                        **quality(result, human),
+                    }
                     spec.episode_info.append(info)
                     yield Episode(task=task, frames=icub_frames(result, human))
 
@@ -183,23 +232,44 @@ def check_icub(report, frames: dict, features: dict, meta: dict, root: Path) -> 
     frames = {k: v[order] for k, v in frames.items()}
     joints = frames["observation.state"].astype(np.float64)
     outside = (joints < robot.lower - 1e-6) | (joints > robot.upper + 1e-6)
-    report.add("every joint within its URDF limits in every frame", not outside.any(),
-               f"{int(outside.any(axis=1).sum())} frames outside, first joint {ADHERENT_JOINTS[int(np.argwhere(outside)[0][1])]}" if outside.any() else f"{len(joints)} frames")  # fmt: skip
-    vertices = world_vertices(robot, joints, frames["observation.base_position"], frames["observation.base_orientation"])
+    report.add(
+        "every joint within its URDF limits in every frame",
+        not outside.any(),
+        f"{int(outside.any(axis=1).sum())} frames outside, first joint {ADHERENT_JOINTS[int(np.argwhere(outside)[0][1])]}"
+        if outside.any()
+        else f"{len(joints)} frames",
+    )
+    vertices = world_vertices(
+        robot, joints, frames["observation.base_position"], frames["observation.base_orientation"]
+    )
     lowest = float(vertices[..., 2].min())
-    report.add("no foot below the ground by more than 1 cm", lowest > -0.01, f"lowest foot vertex {lowest * 1000:.1f} mm")
+    report.add(
+        "no foot below the ground by more than 1 cm", lowest > -0.01, f"lowest foot vertex {lowest * 1000:.1f} mm"
+    )
     held, switched = support_motion(vertices, frames["episode_index"], frames["observation.feet_contacts"])
     worst = float(held.max()) if len(held) else 0.0
-    rise = f"; where another vertex of the foot takes over, the robot rises by p99 {np.percentile(switched, 99) * 1000:.1f} mm, max {switched.max() * 1000:.1f} mm" if len(switched) else ""
-    report.add("in single support the contact point moves < 5 mm per frame", worst < 0.005, f"max {worst * 1000:.2g} mm over {len(held)} frames{rise}")
+    rise = (
+        f"; where another vertex of the foot takes over, the robot rises by p99 {np.percentile(switched, 99) * 1000:.1f} mm, max {switched.max() * 1000:.1f} mm"
+        if len(switched)
+        else ""
+    )
+    report.add(
+        "in single support the contact point moves < 5 mm per frame",
+        worst < 0.005,
+        f"max {worst * 1000:.2g} mm over {len(held)} frames{rise}",
+    )
 
 
-def world_vertices(robot: ICub, joints: np.ndarray, base_position: np.ndarray, base_quaternion: np.ndarray) -> np.ndarray:
+def world_vertices(
+    robot: ICub, joints: np.ndarray, base_position: np.ndarray, base_quaternion: np.ndarray
+) -> np.ndarray:
     """(T, 8, 3) foot-rectangle corners in the world from stored joints and root_link poses (pinocchio FK)."""
     from hub.rotations import quat_to_matrix
 
     root_in_urdf = robot.placements(np.zeros(32), [robot.base_id])[0]
-    rot = quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root_in_urdf.rotation.T  # URDF root in the world
+    rot = (
+        quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root_in_urdf.rotation.T
+    )  # URDF root in the world
     origin = np.asarray(base_position, dtype=np.float64) - rot @ root_in_urdf.translation
     local = np.stack([robot.foot_vertices(q) for q in joints])
     return np.einsum("tij,tkj->tki", rot, local) + origin[:, None]

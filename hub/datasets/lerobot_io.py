@@ -13,10 +13,10 @@ Two paths, the same files:
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Iterator
 
 import numpy as np
 
@@ -98,7 +98,9 @@ def write_episodes(
         raise MotionValueError(f"LeRobot needs an integer fps > 0, got {fps!r}")
     if any(ft["dtype"] in ("image", "video") for ft in features.values()):
         raise MotionValueError("motion datasets here are state-only: image and video features are not supported")
-    dataset = LeRobotDataset.create(repo_id, fps=fps, features=features, root=root, robot_type=robot_type, use_videos=False)
+    dataset = LeRobotDataset.create(
+        repo_id, fps=fps, features=features, root=root, robot_type=robot_type, use_videos=False
+    )
     count = 0
     try:
         for count, episode in enumerate(episodes, start=1):
@@ -109,8 +111,16 @@ def write_episodes(
                     dataset.add_frame({**{k: v[i] for k, v in arrays.items()}, "task": episode.task})
                 dataset.save_episode()
             elif mode == "fast":
-                buffer = {"size": n, "task": [episode.task] * n, "episode_index": count - 1, "index": [], "task_index": [],
-                          "frame_index": np.arange(n), "timestamp": np.arange(n) / fps, **arrays}  # fmt: skip
+                buffer = {
+                    "size": n,
+                    "task": [episode.task] * n,
+                    "episode_index": count - 1,
+                    "index": [],
+                    "task_index": [],
+                    "frame_index": np.arange(n),
+                    "timestamp": np.arange(n) / fps,
+                    **arrays,
+                }
                 with _without_image_embedding():
                     dataset.save_episode(episode_data=buffer)
             else:

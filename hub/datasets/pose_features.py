@@ -23,7 +23,14 @@ __all__ = [
     "contacts",
 ]
 
-ROOT_TRAJECTORY_NAMES = ["root.x", "root.y", "root.heading", "root.velocity.forward", "root.velocity.left", "root.yaw_rate"]
+ROOT_TRAJECTORY_NAMES = [
+    "root.x",
+    "root.y",
+    "root.heading",
+    "root.velocity.forward",
+    "root.velocity.left",
+    "root.yaw_rate",
+]
 
 
 def pose_names(skeleton: Skeleton) -> list[str]:

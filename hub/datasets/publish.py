@@ -51,7 +51,9 @@ def push_dataset(root: Path, repo_id: str, *, allow_unpublishable: bool = False,
     api = HfApi(endpoint=os.environ.get("HF_ENDPOINT"), token=os.environ.get("HF_TOKEN"))
     try:
         api.create_repo(repo_id, repo_type="dataset", exist_ok=True, private=private)
-        commit = api.upload_folder(folder_path=root, repo_id=repo_id, repo_type="dataset", commit_message=f"motionhub: upload {root.name}")
+        commit = api.upload_folder(
+            folder_path=root, repo_id=repo_id, repo_type="dataset", commit_message=f"motionhub: upload {root.name}"
+        )
         api.create_tag(repo_id, tag=CODEBASE_VERSION, repo_type="dataset", exist_ok=True)
     except (OSError, httpx.HTTPError) as exc:  # huggingface_hub's HTTP errors, and httpx's connection errors
         raise MotionhubError(f"push to {api.endpoint} failed: {exc}. Check HF_ENDPOINT and HF_TOKEN.") from exc

@@ -42,8 +42,13 @@ class ValidationReport:
 
     def text(self) -> str:
         lines = [f"validate {self.path}"]
-        lines += [f"  {'PASS' if ok else 'FAIL'}  {name}" + (f": {detail}" if detail else "") for name, ok, detail in self.checks]
-        lines.append("OK" if self.ok else f"FAILED ({sum(not ok for _, ok, _ in self.checks)} of {len(self.checks)} checks)")
+        lines += [
+            f"  {'PASS' if ok else 'FAIL'}  {name}" + (f": {detail}" if detail else "")
+            for name, ok, detail in self.checks
+        ]
+        lines.append(
+            "OK" if self.ok else f"FAILED ({sum(not ok for _, ok, _ in self.checks)} of {len(self.checks)} checks)"
+        )
         return "\n".join(lines)
 
 
@@ -82,15 +87,25 @@ def fk_from_pose(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
     return pose_fk(skeleton, state)[0]
 
 
-def check_kinematics(report: ValidationReport, skeleton: Skeleton, rotations: np.ndarray, positions: np.ndarray, what: str) -> None:
+def check_kinematics(
+    report: ValidationReport, skeleton: Skeleton, rotations: np.ndarray, positions: np.ndarray, what: str
+) -> None:
     """Stored positions (N, J*3) against FK of stored rotations, and constant bone lengths."""
     stored = positions.reshape(len(positions), skeleton.num_joints, 3).astype(np.float64)
     fk = fk_from_pose(skeleton, rotations)
     err = float(np.abs(fk - stored).max()) if len(stored) else 0.0
-    report.add(f"{what}: FK of the stored rotations reproduces the stored joint positions", err < FK_TOLERANCE_M, f"max error {err:.2e} m (tolerance {FK_TOLERANCE_M:g})")
+    report.add(
+        f"{what}: FK of the stored rotations reproduces the stored joint positions",
+        err < FK_TOLERANCE_M,
+        f"max error {err:.2e} m (tolerance {FK_TOLERANCE_M:g})",
+    )
     bones = np.linalg.norm(stored[:, 1:] - stored[:, list(skeleton.parents[1:])], axis=-1)
     drift = float(np.abs(bones - skeleton.bone_lengths()[1:]).max()) if len(stored) else 0.0
-    report.add(f"{what}: bone lengths constant and equal to meta/skeleton.json", drift < FK_TOLERANCE_M, f"max deviation {drift:.2e} m")
+    report.add(
+        f"{what}: bone lengths constant and equal to meta/skeleton.json",
+        drift < FK_TOLERANCE_M,
+        f"max deviation {drift:.2e} m",
+    )
 
 
 def validate_dataset(path: str | Path) -> ValidationReport:
@@ -98,19 +113,35 @@ def validate_dataset(path: str | Path) -> ValidationReport:
     root = Path(path)
     report = ValidationReport(root)
     info_path = root / "meta" / "info.json"
-    if not report.add("meta/info.json present", info_path.exists(), "" if info_path.exists() else f"{info_path} is missing"):
+    if not report.add(
+        "meta/info.json present", info_path.exists(), "" if info_path.exists() else f"{info_path} is missing"
+    ):
         return report
     try:
         info = json.loads(info_path.read_text())
     except json.JSONDecodeError as exc:
         report.add("meta/info.json parses", False, f"line {exc.lineno}: {exc.msg}")
         return report
-    report.add("codebase version", info.get("codebase_version") == CODEBASE_VERSION, f"{info.get('codebase_version')!r} (expected {CODEBASE_VERSION!r})")
+    report.add(
+        "codebase version",
+        info.get("codebase_version") == CODEBASE_VERSION,
+        f"{info.get('codebase_version')!r} (expected {CODEBASE_VERSION!r})",
+    )
     fps = info.get("fps")
     report.add("integer fps", isinstance(fps, int) and fps > 0, f"fps = {fps!r}")
     features = info.get("features", {})
-    bad_names = [k for k, ft in features.items() if ft.get("names") is not None and isinstance(ft["names"], list) and len(ft["names"]) != int(np.prod(ft["shape"]))]
-    report.add("feature names match their shapes", not bad_names, f"mismatched: {bad_names}" if bad_names else f"{len(features)} features")
+    bad_names = [
+        k
+        for k, ft in features.items()
+        if ft.get("names") is not None
+        and isinstance(ft["names"], list)
+        and len(ft["names"]) != int(np.prod(ft["shape"]))
+    ]
+    report.add(
+        "feature names match their shapes",
+        not bad_names,
+        f"mismatched: {bad_names}" if bad_names else f"{len(features)} features",
+    )
 
     skeleton = None
     try:
@@ -126,9 +157,19 @@ def validate_dataset(path: str | Path) -> ValidationReport:
     if episodes is None:
         return report
     referenced = sorted({(int(c), int(f)) for c, f in zip(episodes["data/chunk_index"], episodes["data/file_index"])})
-    files = [root / info.get("data_path", "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet").format(chunk_index=c, file_index=f) for c, f in referenced]
+    files = [
+        root
+        / info.get("data_path", "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet").format(
+            chunk_index=c, file_index=f
+        )
+        for c, f in referenced
+    ]
     missing = [str(p.relative_to(root)) for p in files if not p.exists()]
-    if not report.add("every data file named by meta/episodes exists", not missing, f"missing: {', '.join(missing)}" if missing else f"{len(files)} file(s)"):
+    if not report.add(
+        "every data file named by meta/episodes exists",
+        not missing,
+        f"missing: {', '.join(missing)}" if missing else f"{len(files)} file(s)",
+    ):
         return report
     frames = read_frames(root, files)
     _check_frames(report, frames, episodes, info)
@@ -144,22 +185,46 @@ def _read_episodes(root: Path, report: ValidationReport) -> dict[str, np.ndarray
     files = sorted((root / "meta" / "episodes").glob("chunk-*/file-*.parquet"))
     if not report.add("meta/episodes present", bool(files), "" if files else "no meta/episodes/chunk-*/file-*.parquet"):
         return None
-    table = pa.concat_tables([pq.read_table(f, columns=["episode_index", "length", "dataset_from_index", "dataset_to_index", "data/chunk_index", "data/file_index"]) for f in files])
+    table = pa.concat_tables(
+        [
+            pq.read_table(
+                f,
+                columns=[
+                    "episode_index",
+                    "length",
+                    "dataset_from_index",
+                    "dataset_to_index",
+                    "data/chunk_index",
+                    "data/file_index",
+                ],
+            )
+            for f in files
+        ]
+    )
     return {name: table.column(name).to_numpy() for name in table.column_names}
 
 
 def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: dict) -> None:
     fps = info.get("fps") or 1
     n = len(frames.get("index", []))
-    report.add("total frames", n == info.get("total_frames") == int(episodes["length"].sum()),
-               f"{n} rows, info.json {info.get('total_frames')}, episodes {int(episodes['length'].sum())}")  # fmt: skip
+    report.add(
+        "total frames",
+        n == info.get("total_frames") == int(episodes["length"].sum()),
+        f"{n} rows, info.json {info.get('total_frames')}, episodes {int(episodes['length'].sum())}",
+    )
     order = np.argsort(frames["index"], kind="stable")
     index, ep, fi, ts = (frames[k][order] for k in ("index", "episode_index", "frame_index", "timestamp"))
     report.add("global index contiguous", np.array_equal(index, np.arange(n)), "")
     problems = []
-    for e, length, lo, hi in zip(episodes["episode_index"], episodes["length"], episodes["dataset_from_index"], episodes["dataset_to_index"]):
+    for e, length, lo, hi in zip(
+        episodes["episode_index"], episodes["length"], episodes["dataset_from_index"], episodes["dataset_to_index"]
+    ):
         rows = np.nonzero(ep == e)[0]
-        if len(rows) != length or hi - lo != length or (len(rows) and (index[rows[0]] != lo or index[rows[-1]] != hi - 1)):
+        if (
+            len(rows) != length
+            or hi - lo != length
+            or (len(rows) and (index[rows[0]] != lo or index[rows[-1]] != hi - 1))
+        ):
             problems.append(f"episode {e}: {len(rows)} rows, length {length}, range {lo}..{hi}")
             continue
         if not np.array_equal(fi[rows], np.arange(length)):
@@ -169,12 +234,22 @@ def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: 
             problems.append(f"episode {e}: timestamp not monotonic at frame {int(np.argmax(steps <= 0)) + 1}")
         elif np.abs(ts[rows] - fi[rows] / fps).max() > TIMESTAMP_TOLERANCE_S:
             problems.append(f"episode {e}: timestamps are not frame_index / {fps}")
-    report.add("episode boundaries and monotonic timestamps", not problems, "; ".join(problems[:5]) + (f" (+{len(problems) - 5} more)" if len(problems) > 5 else ""))
+    report.add(
+        "episode boundaries and monotonic timestamps",
+        not problems,
+        "; ".join(problems[:5]) + (f" (+{len(problems) - 5} more)" if len(problems) > 5 else ""),
+    )
     nan = [k for k, v in frames.items() if np.issubdtype(v.dtype, np.floating) and not np.isfinite(v).all()]
-    report.add("no NaN or infinite values", not nan, f"in {', '.join(f'{k} (row {int(np.argwhere(~np.isfinite(frames[k]))[0][0])})' for k in nan)}" if nan else "")
+    report.add(
+        "no NaN or infinite values",
+        not nan,
+        f"in {', '.join(f'{k} (row {int(np.argwhere(~np.isfinite(frames[k]))[0][0])})' for k in nan)}" if nan else "",
+    )
 
 
-def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames: dict, features: dict, root: Path) -> None:
+def _check_kind(
+    report: ValidationReport, meta: dict, skeleton: Skeleton, frames: dict, features: dict, root: Path
+) -> None:
     from hub.datasets.pose_features import pose_names, position_names
 
     kind = meta["kind"]
@@ -183,7 +258,9 @@ def _check_kind(report: ValidationReport, meta: dict, skeleton: Skeleton, frames
         wrong = [k for k, names in expected.items() if features.get(k, {}).get("names") != names]
         report.add("feature names follow meta/skeleton.json", not wrong, f"differ: {wrong}" if wrong else "")
         if not wrong:
-            check_kinematics(report, skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose")
+            check_kinematics(
+                report, skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose"
+            )
     elif kind == "human-vr-tracks":
         from hub.datasets.human_vr import check_human_vr
 

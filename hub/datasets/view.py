@@ -31,7 +31,9 @@ def _episode(root: Path, episode: int) -> tuple[dict, dict, dict]:
     info = json.loads((root / "meta" / "info.json").read_text())
     meta = json.loads((root / MOTIONHUB_META_FILE).read_text())
     if not 0 <= episode < info["total_episodes"]:
-        raise MotionhubError(f"episode {episode} does not exist: the dataset has episodes 0..{info['total_episodes'] - 1}")
+        raise MotionhubError(
+            f"episode {episode} does not exist: the dataset has episodes 0..{info['total_episodes'] - 1}"
+        )
     frames = read_frames(root)
     rows = np.nonzero(frames["episode_index"] == episode)[0]
     rows = rows[np.argsort(frames["frame_index"][rows])]
@@ -60,15 +62,29 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
     fps = info["fps"]
     ep_meta = meta["episodes"][episode]
     rec = rr.RecordingStream(f"motionhub_{meta['name']}", recording_id=f"{meta['name']}-episode-{episode}")
-    blueprint = rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="world", name="motion"), rrb.TimeSeriesView(origin="plots", name="signals")))
+    blueprint = rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="world", name="motion"), rrb.TimeSeriesView(origin="plots", name="signals")
+        )
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     rec.save(out, default_blueprint=blueprint)
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    rec.log("description", rr.TextDocument(
-        f"# {meta['name']} episode {episode}\n\n- task: {ep_meta.get('task')}\n- clip: {ep_meta.get('clip')}\n- source licence: {ep_meta.get('licence')}\n"
-        f"- fps: {fps}\n- rerun-sdk {rr.__version__}\n", media_type=rr.MediaType.MARKDOWN), static=True)  # fmt: skip
+    rec.log(
+        "description",
+        rr.TextDocument(
+            f"# {meta['name']} episode {episode}\n\n- task: {ep_meta.get('task')}\n- clip: {ep_meta.get('clip')}\n- source licence: {ep_meta.get('licence')}\n"
+            f"- fps: {fps}\n- rerun-sdk {rr.__version__}\n",
+            media_type=rr.MediaType.MARKDOWN,
+        ),
+        static=True,
+    )
     bones = [(j, p) for j, p in enumerate(skeleton.parents) if p >= 0]
-    body = frames["reference.mask"].reshape(-1) > 0.5 if "reference.mask" in frames else np.ones(len(frames["frame_index"]), bool)
+    body = (
+        frames["reference.mask"].reshape(-1) > 0.5
+        if "reference.mask" in frames
+        else np.ones(len(frames["frame_index"]), bool)
+    )
     has_body = bool(body.any())
     world = episode_world_positions(meta["kind"], frames, skeleton.num_joints) if has_body else None
     trackers = frames.get("observation.trackers")
@@ -78,7 +94,9 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
         rec.set_time("time", duration=i / fps)
         if world is not None and body[i]:
             rec.log("world/skeleton/joints", rr.Points3D(world[i], radii=0.012))
-            rec.log("world/skeleton/bones", rr.LineStrips3D([[world[i, p], world[i, j]] for j, p in bones], radii=0.006))
+            rec.log(
+                "world/skeleton/bones", rr.LineStrips3D([[world[i, p], world[i, j]] for j, p in bones], radii=0.006)
+            )
         if trackers is not None:
             t = trackers[i].reshape(-1, 9).astype(np.float64)
             ok = frames["observation.tracker_mask"][i] > 0.5
@@ -89,7 +107,10 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
             for k, value in enumerate(frames.get(key, [[]] * (i + 1))[i]):
                 rec.log(f"plots/contacts/{k}", rr.Scalars(float(value)))
         if "retarget.orientation_error_deg" in frames:
-            rec.log("plots/orientation_error_deg", rr.Scalars(frames["retarget.orientation_error_deg"][i].astype(np.float64)))
+            rec.log(
+                "plots/orientation_error_deg",
+                rr.Scalars(frames["retarget.orientation_error_deg"][i].astype(np.float64)),
+            )
         if "observation.root_trajectory" in frames:
             rec.log("plots/speed", rr.Scalars(float(np.hypot(*frames["observation.root_trajectory"][i, 3:5]))))
     if meta["kind"] == "icub-retargets":
@@ -100,7 +121,16 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
         robot, (urdf, package_path) = ICub(root / URDF_FILE), mesh_model()
         # the mesh model writes its limits with fewer digits, and float32 storage rounds: keep inside by 1e-5 rad
         angles = np.clip(frames["observation.state"].astype(np.float64), robot.lower + 1e-5, robot.upper - 1e-5)
-        log_urdf_robot(rec, "world/icub", urdf, list(ADHERENT_JOINTS), angles, frames["observation.base_position"].astype(np.float64),
-                       frames["observation.base_orientation"].astype(np.float64), fps, package_path=package_path)  # fmt: skip
+        log_urdf_robot(
+            rec,
+            "world/icub",
+            urdf,
+            list(ADHERENT_JOINTS),
+            angles,
+            frames["observation.base_position"].astype(np.float64),
+            frames["observation.base_orientation"].astype(np.float64),
+            fps,
+            package_path=package_path,
+        )
     rec.flush()
     return out

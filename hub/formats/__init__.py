@@ -88,7 +88,9 @@ def read_motion(path: str | Path, **options) -> Motion | RobotMotion | Keypoints
         if asf is None:
             candidates = sorted(path.parent.glob("*.asf"))
             if len(candidates) != 1:
-                raise SourceFormatError(f"found {len(candidates)} .asf files beside the AMC; name the skeleton with asf=", path=path)
+                raise SourceFormatError(
+                    f"found {len(candidates)} .asf files beside the AMC; name the skeleton with asf=", path=path
+                )
             asf = candidates[0]
         return read_asf_amc(asf, path, fps=options.get("fps", 120.0))
     if fmt == "deepmimic":

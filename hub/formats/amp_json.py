@@ -39,7 +39,9 @@ _LEGS = {"FR_FL_RR_RL": ("FR", "FL", "RR", "RL"), "FL_FR_RL_RR": ("FL", "FR", "R
 
 def _leg_permutation(src: LegOrder, dst: LegOrder) -> list[int]:
     if src not in _LEGS or dst not in _LEGS:
-        raise UnsupportedConversionError(f"unknown leg order {src if src not in _LEGS else dst!r}; use one of {sorted(_LEGS)}")
+        raise UnsupportedConversionError(
+            f"unknown leg order {src if src not in _LEGS else dst!r}; use one of {sorted(_LEGS)}"
+        )
     return [_LEGS[src].index(leg) for leg in _LEGS[dst]]
 
 
@@ -92,7 +94,9 @@ def read_amp_json(path: str | Path, *, leg_order: LegOrder) -> RobotMotion:
     rows = data["Frames"]
     widths = {len(r) if isinstance(r, list) else -1 for r in rows}
     if not rows or len(widths) != 1 or widths.pop() not in (19, 61):
-        raise SourceFormatError("every frame must hold 19 (motion_imitation) or 61 (AMP) numbers", path=path, field="Frames")
+        raise SourceFormatError(
+            "every frame must hold 19 (motion_imitation) or 61 (AMP) numbers", path=path, field="Frames"
+        )
     frames = np.array(rows, dtype=np.float64)
     if not np.isfinite(frames).all():
         k = int(np.argwhere(~np.isfinite(frames))[0][0])
@@ -101,7 +105,11 @@ def read_amp_json(path: str | Path, *, leg_order: LegOrder) -> RobotMotion:
     if not dt > 0:
         raise SourceFormatError(f"FrameDuration must be > 0, got {dt}", path=path, field="FrameDuration")
     meta = {k: v for k, v in data.items() if k != "Frames"}
-    meta.update(source_format="amp-json" if frames.shape[1] == 61 else "motion_imitation-json", source_path=str(path), source_leg_order=leg_order)
+    meta.update(
+        source_format="amp-json" if frames.shape[1] == 61 else "motion_imitation-json",
+        source_path=str(path),
+        source_leg_order=leg_order,
+    )
     return RobotMotion(
         fps=normalize_fps(1.0 / dt),
         root_positions=frames[:, 0:3],
@@ -153,7 +161,9 @@ def write_amp_json(
     cols = [motion.root_positions, motion.root_rotations, _reorder(motion.joint_angles, CANONICAL_LEG_ORDER, leg_order)]
     if layout == "amp":
         if motion.toe_positions is None:
-            raise UnsupportedConversionError("AMP layout needs toe positions; write layout='motion_imitation' or add them")
+            raise UnsupportedConversionError(
+                "AMP layout needs toe positions; write layout='motion_imitation' or add them"
+            )
         vel = amp_velocities(motion)
         cols += [
             _reorder(motion.toe_positions, CANONICAL_LEG_ORDER, leg_order),

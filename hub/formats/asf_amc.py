@@ -157,7 +157,9 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
             raise SourceFormatError(f"unknown bone {name!r} (not in {Path(asf_path).name})", path=amc_path, line=n)
         if len(tok) - 1 != len(channel[name]):
             raise SourceFormatError(
-                f"bone {name} has {len(tok) - 1} values but its dof declares {len(channel[name])}", path=amc_path, line=n
+                f"bone {name} has {len(tok) - 1} values but its dof declares {len(channel[name])}",
+                path=amc_path,
+                line=n,
             )
         frames[-1][name] = _floats(tok[1:], amc_path, n, f"values of {name}")
     if not frames:
@@ -172,7 +174,9 @@ def read_asf_amc(asf_path: str | Path, amc_path: str | Path, *, fps: float = 120
         bone, parent = asf.bones[b], asf.parent[b]
         names.append(b)
         parents.append(names.index(parent))
-        offsets.append(np.zeros(3) if parent == "root" else asf.bones[parent]["length"] * asf.bones[parent]["direction"])
+        offsets.append(
+            np.zeros(3) if parent == "root" else asf.bones[parent]["length"] * asf.bones[parent]["direction"]
+        )
         end_sites.append(False)
         ax = np.radians(bone["axis"]) if asf.degrees else bone["axis"]
         c = euler_to_matrix(ax[None], bone["axis_order"].lower())[0]

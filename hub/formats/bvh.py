@@ -59,7 +59,9 @@ class _Tokens:
     def next(self, what: str) -> tuple[str, int]:
         if self.pos >= len(self.items):
             last = self.items[-1][1] if self.items else 1
-            raise SourceFormatError(f"file ends inside HIERARCHY while expecting {what}; is it truncated?", path=self.path, line=last)
+            raise SourceFormatError(
+                f"file ends inside HIERARCHY while expecting {what}; is it truncated?", path=self.path, line=last
+            )
         tok = self.items[self.pos]
         self.pos += 1
         return tok
@@ -92,17 +94,23 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Joint]:
         tok, line = tokens.next("ROOT, JOINT, End Site, '}' or MOTION")
         if tok in ("ROOT", "JOINT"):
             if (tok == "ROOT") != (not stack):
-                raise SourceFormatError(f"{tok} in the wrong place (nesting depth {len(stack)})", path=tokens.path, line=line)
+                raise SourceFormatError(
+                    f"{tok} in the wrong place (nesting depth {len(stack)})", path=tokens.path, line=line
+                )
             name, _ = tokens.next("a joint name")
             tokens.expect("{")
             tokens.expect("OFFSET")
             offset = tokens.floats(3, f"OFFSET of {name}")
             ctok, cline = tokens.next("CHANNELS")
             if ctok != "CHANNELS":
-                raise SourceFormatError(f"joint {name} has no CHANNELS line (found {ctok!r})", path=tokens.path, line=cline)
+                raise SourceFormatError(
+                    f"joint {name} has no CHANNELS line (found {ctok!r})", path=tokens.path, line=cline
+                )
             count_tok, _ = tokens.next("the channel count")
             if not count_tok.isdigit() or int(count_tok) not in (0, 3, 6):
-                raise SourceFormatError(f"joint {name} declares {count_tok} channels; expected 3 or 6", path=tokens.path, line=cline)
+                raise SourceFormatError(
+                    f"joint {name} declares {count_tok} channels; expected 3 or 6", path=tokens.path, line=cline
+                )
             channels = [tokens.next("a channel name")[0] for _ in range(int(count_tok))]
             bad = [c for c in channels if c not in _POS and c not in _ROT]
             if bad:
@@ -168,7 +176,9 @@ def _parse_motion(lines: list[str], start: int, n_channels: int, path: Path) -> 
         if not np.isfinite(frame_time) or frame_time <= 0:
             raise ValueError
     except ValueError:
-        raise SourceFormatError(f"expected 'Frame Time: seconds' (> 0), found {time_line!r}", path=path, line=tl) from None
+        raise SourceFormatError(
+            f"expected 'Frame Time: seconds' (> 0), found {time_line!r}", path=path, line=tl
+        ) from None
     rows = lines[i:]
     while rows and not rows[-1].strip():
         rows.pop()
@@ -179,7 +189,9 @@ def _parse_motion(lines: list[str], start: int, n_channels: int, path: Path) -> 
             line=i + len(rows),
         )
     if len(rows) > n_frames:
-        raise SourceFormatError(f"header says {n_frames} frames but {len(rows)} data lines follow", path=path, line=i + n_frames + 1)
+        raise SourceFormatError(
+            f"header says {n_frames} frames but {len(rows)} data lines follow", path=path, line=i + n_frames + 1
+        )
     split = [r.split() for r in rows]
     for k, values in enumerate(split):
         if len(values) != n_channels:
@@ -195,7 +207,9 @@ def _parse_motion(lines: list[str], start: int, n_channels: int, path: Path) -> 
             try:
                 np.array(values, dtype=np.float64)
             except ValueError:
-                raise SourceFormatError(f"frame {k} holds a value that is not a number", path=path, line=i + k + 1) from None
+                raise SourceFormatError(
+                    f"frame {k} holds a value that is not a number", path=path, line=i + k + 1
+                ) from None
         raise
     bad = ~np.isfinite(data)
     if bad.any():
@@ -229,7 +243,9 @@ def read_bvh(
     try:
         motion_at = next(i for i, line in enumerate(lines) if line.strip() == "MOTION")
     except StopIteration:
-        raise SourceFormatError("no MOTION section; is this a BVH file, or is it truncated?", path=path, line=len(lines)) from None
+        raise SourceFormatError(
+            "no MOTION section; is this a BVH file, or is it truncated?", path=path, line=len(lines)
+        ) from None
     joints = _parse_hierarchy(_Tokens(lines[: motion_at + 1], path))
     orders = {j.name: _rotation_order(j, path) for j in joints if not j.end_site}
     n_channels = sum(len(j.channels) for j in joints)
@@ -251,7 +267,9 @@ def read_bvh(
         pos_cols = [(k, _POS[c]) for k, c in enumerate(joint.channels) if c in _POS]
         if pos_cols:
             for k, axis in pos_cols:
-                translations[:, j, axis] = block[:, k] + (joint.offset[axis] if j == 0 and root_offset == "add" else 0.0)
+                translations[:, j, axis] = block[:, k] + (
+                    joint.offset[axis] if j == 0 and root_offset == "add" else 0.0
+                )
             per_joint_positions |= j > 0
         order = orders.get(joint.name)
         if order is not None:
@@ -259,7 +277,9 @@ def read_bvh(
             local[:, j] = euler_to_matrix(angles, order)
     if units is None:
         first = Skeleton(names, parents, raw_offsets)
-        units, reason = detect_units(forward_kinematics_matrices(first, local[:1], translations[:1, 0], translations[:1])[0][0], names)
+        units, reason = detect_units(
+            forward_kinematics_matrices(first, local[:1], translations[:1, 0], translations[:1])[0][0], names
+        )
     else:
         reason = "given"
     scale = unit_scale(units)
@@ -317,7 +337,9 @@ def write_bvh(
     axes = Y_UP_TO_Z_UP if up == "y" else np.eye(3)
     for j in range(1, sk.num_joints):
         if sk.end_sites[sk.parents[j]]:
-            raise MotionValueError(f"End Site {sk.names[sk.parents[j]]} has a child ({sk.names[j]}); BVH cannot store that")
+            raise MotionValueError(
+                f"End Site {sk.names[sk.parents[j]]} has a child ({sk.names[j]}); BVH cannot store that"
+            )
     with_positions = motion.local_translations is not None
     local = axes.T @ quat_to_matrix(motion.rotations) @ axes
     translations = motion.translations().copy()

@@ -62,7 +62,8 @@ def read_deepmimic(path: str | Path, character: str | Path | None = None) -> Mot
     character = Path(character) if character else path.parent.parent / "characters" / "humanoid3d.txt"
     if not character.exists():
         raise SourceFormatError(
-            f"character file {character} not found; pass character= (DeepMimic's data/characters/humanoid3d.txt)", path=path
+            f"character file {character} not found; pass character= (DeepMimic's data/characters/humanoid3d.txt)",
+            path=path,
         )
     joints, head_offset = _character(character)
     data = _load_json(path)
@@ -112,7 +113,9 @@ def read_deepmimic(path: str | Path, character: str | Path | None = None) -> Mot
     mats = axes @ np.stack(local, axis=1) @ axes.T
     dt = frames[0, 0]
     return Motion(
-        skeleton=Skeleton(tuple(names), tuple(parents), np.stack(offsets) @ axes.T, tuple(end_sites), infer_left_right(names)),
+        skeleton=Skeleton(
+            tuple(names), tuple(parents), np.stack(offsets) @ axes.T, tuple(end_sites), infer_left_right(names)
+        ),
         fps=1.0 / dt,
         root_positions=frames[:, 1:4] @ axes.T,
         rotations=matrix_to_quat(mats),

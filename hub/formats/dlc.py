@@ -57,7 +57,14 @@ def _frame_number(frame_id: str, k: int) -> int:
 
 
 def _assemble(
-    scorer: str, individuals: list[str] | None, bodyparts: list[str], coords: list[str], index: list[str], values: np.ndarray, path: Path, first_line: int
+    scorer: str,
+    individuals: list[str] | None,
+    bodyparts: list[str],
+    coords: list[str],
+    index: list[str],
+    values: np.ndarray,
+    path: Path,
+    first_line: int,
 ) -> Keypoints2D:
     """Build Keypoints2D from column labels and a (T, C) value table."""
     names = [f"{i}/{b}" for i, b in zip(individuals, bodyparts)] if individuals else list(bodyparts)
@@ -70,16 +77,22 @@ def _assemble(
     for p in points:
         for c in want:
             if (p, c) not in col:
-                raise SourceFormatError(f"body part {p!r} has no {c!r} column", path=path, line=first_line - 1, field="coords")
+                raise SourceFormatError(
+                    f"body part {p!r} has no {c!r} column", path=path, line=first_line - 1, field="coords"
+                )
     unknown = sorted(set(coords) - {"x", "y", "likelihood"})
     if unknown:
-        raise SourceFormatError(f"unknown coords {unknown}; expected x, y[, likelihood]", path=path, line=first_line - 1, field="coords")
+        raise SourceFormatError(
+            f"unknown coords {unknown}; expected x, y[, likelihood]", path=path, line=first_line - 1, field="coords"
+        )
     xy = np.stack([values[:, [col[(p, "x")], col[(p, "y")]]] for p in points], axis=1)
     likelihood = np.stack([values[:, col[(p, "likelihood")]] for p in points], axis=1) if "likelihood" in want else None
     bad = np.isinf(values)
     if bad.any():
         r, c = np.argwhere(bad)[0]
-        raise SourceFormatError(f"infinite value in column {c}", path=path, line=first_line + int(r), field=f"column {c}")
+        raise SourceFormatError(
+            f"infinite value in column {c}", path=path, line=first_line + int(r), field=f"column {c}"
+        )
     return Keypoints2D(
         bodyparts=tuple(points),
         xy=xy,
@@ -96,7 +109,7 @@ def read_dlc_csv(path: str | Path) -> Keypoints2D:
     path = Path(path)
     rows = list(csv.reader(read_text(path).splitlines()))
     header = []
-    for n, row in enumerate(rows[:4]):
+    for row in rows[:4]:
         if row and row[0] in _HEADER_ROWS:
             header.append(row)
         else:
@@ -113,7 +126,9 @@ def read_dlc_csv(path: str | Path) -> Keypoints2D:
     width = len(header[0])
     for k, row in enumerate(header):
         if len(row) != width:
-            raise SourceFormatError(f"header row {row[0]!r} has {len(row)} columns, the scorer row {width}", path=path, line=k + 1)
+            raise SourceFormatError(
+                f"header row {row[0]!r} has {len(row)} columns, the scorer row {width}", path=path, line=k + 1
+            )
     scorer_row = header[0]
     n_index = next((k for k in range(1, width) if scorer_row[k]), width)
     if n_index not in (1, 3) or n_index == width:
@@ -123,7 +138,7 @@ def read_dlc_csv(path: str | Path) -> Keypoints2D:
     individuals = header[1][n_index:] if len(header) == 4 else None
     first = len(header) + 1
     index, values = [], []
-    for k, row in enumerate(rows[len(header):]):
+    for k, row in enumerate(rows[len(header) :]):
         if not row:
             continue
         line = first + k
@@ -134,7 +149,9 @@ def read_dlc_csv(path: str | Path) -> Keypoints2D:
             values.append([float(v) if v.strip() else np.nan for v in row[n_index:]])
         except ValueError:
             c = next(c for c, v in enumerate(row[n_index:]) if v.strip() and not _is_float(v))
-            raise SourceFormatError(f"cell {row[n_index + c]!r} is not a number", path=path, line=line, field=f"column {n_index + c + 1}") from None
+            raise SourceFormatError(
+                f"cell {row[n_index + c]!r} is not a number", path=path, line=line, field=f"column {n_index + c + 1}"
+            ) from None
     if not values:
         raise SourceFormatError("no frames after the header", path=path, line=first)
     return _assemble(scorer_row[n_index], individuals, bodyparts, coords, index, np.array(values), path, first)
@@ -159,7 +176,9 @@ def read_dlc_h5(path: str | Path) -> Keypoints2D:
         raise SourceFormatError(f"not a readable DeepLabCut H5 table ({exc})", path=path) from None
     levels = list(df.columns.names)
     if levels not in (["scorer", "bodyparts", "coords"], ["scorer", "individuals", "bodyparts", "coords"]):
-        raise SourceFormatError(f"column levels are {levels}; expected scorer, [individuals,] bodyparts, coords", path=path, field="columns")
+        raise SourceFormatError(
+            f"column levels are {levels}; expected scorer, [individuals,] bodyparts, coords", path=path, field="columns"
+        )
     cols = df.columns
     individuals = list(cols.get_level_values("individuals")) if "individuals" in levels else None
     index = ["/".join(map(str, i)) if isinstance(i, tuple) else str(i) for i in df.index]

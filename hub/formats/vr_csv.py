@@ -66,7 +66,9 @@ def read_vr_csv(path: str | Path) -> VrTracks:
         raise SourceFormatError("empty file", path=path, line=1)
     header = rows[0]
     col = {name: k for k, name in enumerate(header)}
-    needed = ["delta_time_ms"] + [f"{d}_{q}" for d in VR_DEVICES for q in ("pos_x", "pos_y", "pos_z", "rot_x", "rot_y", "rot_z", "rot_w")]
+    needed = ["delta_time_ms"] + [
+        f"{d}_{q}" for d in VR_DEVICES for q in ("pos_x", "pos_y", "pos_z", "rot_x", "rot_y", "rot_z", "rot_w")
+    ]
     missing = [n for n in needed if n not in col]
     if missing:
         raise SourceFormatError(f"missing columns {missing}", path=path, line=1, field=missing[0])
@@ -103,7 +105,12 @@ def read_vr_csv(path: str | Path) -> VrTracks:
             norms = np.linalg.norm(block[ok, 3:], axis=1)
             if np.abs(norms - 1).max() > 0.05:
                 r = int(np.nonzero(ok)[0][np.argmax(np.abs(norms - 1))])
-                raise SourceFormatError(f"{device} quaternion has norm {norms.max():.3f}; expected unit quaternions", path=path, line=r + 2, field=f"{device}_rot_w")
+                raise SourceFormatError(
+                    f"{device} quaternion has norm {norms.max():.3f}; expected unit quaternions",
+                    path=path,
+                    line=r + 2,
+                    field=f"{device}_rot_w",
+                )
             rot[ok] = matrix_to_quat(UNITY_TO_Z_UP @ quat_to_matrix(block[ok, 3:]) @ UNITY_TO_Z_UP.T)
         positions[device], rotations[device], valid[device] = pos, rot, ok
     return VrTracks(
@@ -111,5 +118,10 @@ def read_vr_csv(path: str | Path) -> VrTracks:
         positions=positions,
         rotations=rotations,
         valid=valid,
-        meta={"source_format": "vr-csv", "source_path": str(path), "units": "cm", "axes": "unity (x right, y up, z forward, left-handed)"},
+        meta={
+            "source_format": "vr-csv",
+            "source_path": str(path),
+            "units": "cm",
+            "axes": "unity (x right, y up, z forward, left-handed)",
+        },
     )

@@ -9,8 +9,12 @@ from hub.io import atomic_write_text
 
 __all__ = ["model_card", "refresh_card"]
 
-VARIANT_TEXT = {"ours": "Dog Code: R + shared FSQ codebook", "nocb": "ablation NoCB: no FSQ codebook",
-                "nor": "ablation NoR: no rule-based retargeter (the human's limb rotations into E^I)", "nornocb": "ablation NoRNoCB: neither"}  # fmt: skip
+VARIANT_TEXT = {
+    "ours": "Dog Code: R + shared FSQ codebook",
+    "nocb": "ablation NoCB: no FSQ codebook",
+    "nor": "ablation NoR: no rule-based retargeter (the human's limb rotations into E^I)",
+    "nornocb": "ablation NoRNoCB: neither",
+}
 
 
 def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
@@ -30,7 +34,7 @@ datasets:
 - motionhub/human-vr-tracks
 ---
 
-# motionhub/dogcode{'' if variant == 'ours' else '-' + variant}
+# motionhub/dogcode{"" if variant == "ours" else "-" + variant}
 
 {VARIANT_TEXT[variant]}. Maps a VR user's six tracker poses (headset, two controllers, pelvis, two
 feet) to motion of the MANN dog, after Egan et al., *Dog Code: Human to Quadruped Embodiment using
@@ -44,15 +48,15 @@ Saito, SIGGRAPH 2018, CC BY-NC 4.0) and `motionhub/human-vr-tracks` (D^H: Bandai
 4.0; CMU mocap; Human3.6M, research only; ReActIdle, MIT; DeepMimic, MIT / CC BY-NC 4.0), so the
 checkpoint is **CC BY-NC 4.0, for non-commercial use**, and, because D^H holds Human3.6M clips,
 it must stay inside the project (not published) unless retrained without them. Dataset revisions:
-{', '.join(f'{k} {v[:12]}' for k, v in training['dataset_revisions'].items())}.
+{", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
 
 ## Training
 
-Preset `{training['preset']}` on {training['machine']}: {training['seconds']:.0f} s;
-{training['dog_windows']} dog windows, {training['intermediate_windows']} intermediate windows
+Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s;
+{training["dog_windows"]} dog windows, {training["intermediate_windows"]} intermediate windows
 (60 frames, 10 overlap, 20 fps; mirrored copies included).
 
-Losses (first -> last generator step): {', '.join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ('rec', 'fk', 'ee', 'lc', 'adv') if k in training['last_losses'])}.
+Losses (first -> last generator step): {", ".join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ("rec", "fk", "ee", "lc", "adv") if k in training["last_losses"])}.
 
 {_evaluation(evaluation)}## Configuration
 
@@ -65,14 +69,24 @@ Losses (first -> last generator step): {', '.join(f"{k} {training['first_losses'
 def _evaluation(evaluation: dict | None) -> str:
     if not evaluation:
         return "## Evaluation\n\nNot scored yet: `motionhub eval run dogcode-table1` writes Table 1 here.\n\n"
-    rows = "\n".join(f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |" for row, v in evaluation["table"].items())
-    text = (f"## Evaluation\n\nDog Code's Table 1 (GMM-Mahalanobis of the dog mocap fits, lower is more dog-like) on held-out human "
-            f"clips ({', '.join(evaluation['test_clips'])}; {evaluation['test_seconds']:.1f} s), `motionhub eval run dogcode-table1`, "
-            f"{evaluation['date']}:\n\n| row | this model | IK | ratio |\n|---|---|---|---|\n{rows}\n")
+    rows = "\n".join(
+        f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |"
+        for row, v in evaluation["table"].items()
+    )
+    text = (
+        f"## Evaluation\n\nDog Code's Table 1 (GMM-Mahalanobis of the dog mocap fits, lower is more dog-like) on held-out human "
+        f"clips ({', '.join(evaluation['test_clips'])}; {evaluation['test_seconds']:.1f} s), `motionhub eval run dogcode-table1`, "
+        f"{evaluation['date']}:\n\n| row | this model | IK | ratio |\n|---|---|---|---|\n{rows}\n"
+    )
     if evaluation.get("synchrony"):
-        sync, alone = (", ".join(f"{side} {s['precision']:.2f} / {s['recall']:.2f}" for side, s in evaluation[k].items()) for k in ("synchrony", "synchrony_networks_only"))
-        text += (f"\nSynchrony of the human feet and the front paws (precision / recall within 100 ms): {sync}; without the planting "
-                 f"stage (`Mapper(..., plant=False)`): {alone}.\n")
+        sync, alone = (
+            ", ".join(f"{side} {s['precision']:.2f} / {s['recall']:.2f}" for side, s in evaluation[k].items())
+            for k in ("synchrony", "synchrony_networks_only")
+        )
+        text += (
+            f"\nSynchrony of the human feet and the front paws (precision / recall within 100 ms): {sync}; without the planting "
+            f"stage (`Mapper(..., plant=False)`): {alone}.\n"
+        )
     return text + "\n"
 
 

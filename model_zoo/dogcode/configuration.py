@@ -19,7 +19,16 @@ from dataclasses import asdict, dataclass, field, fields, replace
 __all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
 
 VARIANTS = ("ours", "nocb", "nor", "nornocb")
-DOG_TASKS = ("walk", "run", "turn", "walk_run", "sit", "sit_stand", "sit_walk", "shake")  # locomotion, idle, sitting, paw raising ("shake"; not "beg": on the hind legs)
+DOG_TASKS = (
+    "walk",
+    "run",
+    "turn",
+    "walk_run",
+    "sit",
+    "sit_stand",
+    "sit_walk",
+    "shake",
+)  # locomotion, idle, sitting, paw raising ("shake"; not "beg": on the hind legs)
 
 
 @dataclass(frozen=True)
@@ -47,8 +56,12 @@ class DogCodeConfig:
     weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 10.0, "ee": 100.0, "lc": 0.1, "adv": 0.1})
     seed: int = 0
     dog_tasks: tuple[str, ...] = DOG_TASKS
-    test_clips: tuple[str, ...] = ("cmu_subject14/14_30", "bandai_namco/dataset-2/dataset-2_walk_normal_001",
-                                   "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001", "reactidle/003_genuine")  # fmt: skip
+    test_clips: tuple[str, ...] = (
+        "cmu_subject14/14_30",
+        "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+        "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
+        "reactidle/003_genuine",
+    )
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -66,7 +79,7 @@ class DogCodeConfig:
         return asdict(self)
 
     @classmethod
-    def from_checkpoint(cls, config: dict) -> "DogCodeConfig":
+    def from_checkpoint(cls, config: dict) -> DogCodeConfig:
         """The config of a saved model (its config.json also holds the model's ``skeleton`` and ``input_dim``)."""
         known = {f.name for f in fields(cls)}
         unknown = set(config) - known - {"skeleton", "input_dim"}

@@ -28,12 +28,30 @@ from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.configuration import DogCodeConfig
 from model_zoo.dogcode.retargeter import FRONT_CHAINS, Retargeter, neutral_pose
 
-__all__ = ["DogData", "HumanClip", "load_dog", "load_human", "front_columns", "rear_columns", "resample_tracks", "mirror_tracks", "human_chains", "intermediate_windows"]
+__all__ = [
+    "DogData",
+    "HumanClip",
+    "load_dog",
+    "load_human",
+    "front_columns",
+    "rear_columns",
+    "resample_tracks",
+    "mirror_tracks",
+    "human_chains",
+    "intermediate_windows",
+]
 
 HUMAN_LEGS = ("UpLeg", "Leg", "Foot", "Toe")
 HUMAN_ARMS = ("Arm", "ForeArm", "Hand", "Hand_end")
 MIRROR = np.diag([1.0, -1.0, 1.0])
-TRACKER_SWAP = [next(j for j, u in enumerate(TRACKERS) if u.name == t.name.replace("left", "#").replace("right", "left").replace("#", "right")) for t in TRACKERS]
+TRACKER_SWAP = [
+    next(
+        j
+        for j, u in enumerate(TRACKERS)
+        if u.name == t.name.replace("left", "#").replace("right", "left").replace("#", "right")
+    )
+    for t in TRACKERS
+]
 
 
 @dataclass
@@ -88,7 +106,9 @@ def load_dog(root: Path, cfg: DogCodeConfig) -> DogData:
     return DogData(skeleton, names, np.stack(front), np.stack(rear), neutral, keep)
 
 
-def resample_tracks(positions: np.ndarray, rotations: np.ndarray, fps_in: float, fps_out: float) -> tuple[np.ndarray, np.ndarray]:
+def resample_tracks(
+    positions: np.ndarray, rotations: np.ndarray, fps_in: float, fps_out: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Trackers on a new rate: positions linearly, rotations by slerp; the retained grid starts at 0."""
     n = len(positions)
     grid = np.arange(int(np.floor((n - 1) / fps_in * fps_out + 1e-6)) + 1) * fps_in / fps_out
@@ -111,7 +131,13 @@ def human_chains(body: np.ndarray, sitting: np.ndarray) -> np.ndarray:
     names = pose_names(canon)
 
     def cols(parts: tuple[str, ...]) -> list[int]:
-        return [names.index(f"{side}{p}.rot6d.{k}") for side in ("Left", "Right") for p in parts if f"{side}{p}.rot6d.0" in names for k in range(6)]
+        return [
+            names.index(f"{side}{p}.rot6d.{k}")
+            for side in ("Left", "Right")
+            for p in parts
+            if f"{side}{p}.rot6d.0" in names
+            for k in range(6)
+        ]
 
     legs, arms = body[:, cols(HUMAN_LEGS)], body[:, cols(("Shoulder", *HUMAN_ARMS[:3]))]
     return np.where(sitting[:, None] > 0.5, arms, legs)
@@ -136,14 +162,22 @@ def load_human(root: Path, cfg: DogCodeConfig, retargeter: Retargeter, *, test: 
     return clips
 
 
-def intermediate_windows(clips: list[HumanClip], retargeter: Retargeter, cfg: DogCodeConfig, *, mirrored: bool = True) -> np.ndarray:
+def intermediate_windows(
+    clips: list[HumanClip], retargeter: Retargeter, cfg: DogCodeConfig, *, mirrored: bool = True
+) -> np.ndarray:
     """D^I (or NoR's human chains) as (N, 60, 48) windows."""
     out = []
     for clip in clips:
         mirror = mirrored and cfg.uses_retargeter  # NoR reads the (unmirrored) body
-        versions = [(clip.positions, clip.rotations)] + ([mirror_tracks(clip.positions, clip.rotations)] if mirror else [])
+        versions = [(clip.positions, clip.rotations)] + (
+            [mirror_tracks(clip.positions, clip.rotations)] if mirror else []
+        )
         for pos, rot in versions:
             r = retargeter.retarget(pos, rot, clip.fps)
-            data = r.poses[:, front_columns(retargeter.names)] if cfg.uses_retargeter else human_chains(clip.body, r.sitting)
+            data = (
+                r.poses[:, front_columns(retargeter.names)]
+                if cfg.uses_retargeter
+                else human_chains(clip.body, r.sitting)
+            )
             out += _windows(data, cfg)
     return np.stack(out)

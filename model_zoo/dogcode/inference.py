@@ -47,7 +47,16 @@ from model_zoo.dogcode.modeling import DogCode, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, online_terms
 
-__all__ = ["DogMotion", "Mapper", "OnlineFrame", "OnlineMapper", "update_sessions", "load_model", "dog_motion_to_motion", "PAW_TIPS"]
+__all__ = [
+    "DogMotion",
+    "Mapper",
+    "OnlineFrame",
+    "OnlineMapper",
+    "update_sessions",
+    "load_model",
+    "dog_motion_to_motion",
+    "PAW_TIPS",
+]
 
 PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
 
@@ -88,13 +97,19 @@ def _orthonormal(poses: np.ndarray) -> np.ndarray:
 class Mapper:
     """Human trackers -> dog motion with ``model`` (None: R alone, the IK baseline)."""
 
-    def __init__(self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None, *, plant: bool = True) -> None:
+    def __init__(
+        self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None, *, plant: bool = True
+    ) -> None:
         self.model, self.plant = model, plant  # plant: the front-paw planting stage after the networks (planting.py)
         neutral = model.neutral_pose.numpy().astype(np.float64) if model is not None else neutral
         self.retargeter = Retargeter(skeleton, neutral)
         self.names = self.retargeter.names
         self.front, self.rear = front_columns(self.names), rear_columns(self.names)
-        self.window, self.overlap, self.fps = (model.config["window"], model.config["overlap"], model.config["fps"]) if model is not None else (60, 10, 20)
+        self.window, self.overlap, self.fps = (
+            (model.config["window"], model.config["overlap"], model.config["fps"])
+            if model is not None
+            else (60, 10, 20)
+        )
         self.uses_retargeter = model is None or model.config["variant"] in ("ours", "nocb")
         self.skeleton, self.tips = skeleton, [skeleton.index(n) for n in PAW_TIPS]
         self.rest_height = float(fk_from_pose(skeleton, self.retargeter.neutral[None])[0, self.tips, 2].min())
@@ -132,15 +147,19 @@ class Mapper:
             weight[a:b] += w
         return out_f / weight, out_r / weight
 
-    def map(self, positions: np.ndarray, rotations: np.ndarray, fps: float, body: np.ndarray | None = None) -> DogMotion:
+    def map(
+        self, positions: np.ndarray, rotations: np.ndarray, fps: float, body: np.ndarray | None = None
+    ) -> DogMotion:
         """Map trackers (T, 6, 3) and (T, 6, 3, 3) at ``fps``; ``body`` (canonical reference pose at 20 fps) only for NoR."""
         if not np.isfinite(fps) or fps <= 0:
             raise MotionValueError(f"fps must be a positive number, got {fps}")
         if fps != self.fps:
             positions, rotations = resample_tracks(positions, rotations, fps, self.fps)
         if len(positions) < self.window:
-            raise MotionValueError(f"the sequence is {len(positions)} frames at {self.fps} fps; Dog Code needs at least one window of {self.window} frames "
-                                   f"({self.window / self.fps:.0f} s)")  # fmt: skip
+            raise MotionValueError(
+                f"the sequence is {len(positions)} frames at {self.fps} fps; Dog Code needs at least one window of {self.window} frames "
+                f"({self.window / self.fps:.0f} s)"
+            )
         r = self.retargeter.retarget(positions, rotations, self.fps)
         poses = r.poses.copy()
         if self.model is not None:
@@ -155,11 +174,18 @@ class Mapper:
             poses, fk = self._grounded(_orthonormal(poses))
             if self.plant:
                 poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading, fk)
-        return DogMotion(self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted)  # R, grounding and planting keep 6D orthonormal
+        return DogMotion(
+            self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted
+        )  # R, grounding and planting keep 6D orthonormal
 
-
-    def map_last(self, windows: np.ndarray, last: np.ndarray, planted: np.ndarray, streams: list[EncoderStream] | None = None,
-                 ends: list[int] | None = None) -> np.ndarray:  # fmt: skip
+    def map_last(
+        self,
+        windows: np.ndarray,
+        last: np.ndarray,
+        planted: np.ndarray,
+        streams: list[EncoderStream] | None = None,
+        ends: list[int] | None = None,
+    ) -> np.ndarray:
         """Online updates of B sessions: R's front legs over each window (B, window, 48), R's last poses (B, 129) and
         the planted front paws over the windows (B, window, 2) -> each window's last dog pose (B, 129), decoded for
         that frame only (``DogCode.map_last_frame``; with the sessions' ``streams`` and how many frames each window has
@@ -170,7 +196,10 @@ class Mapper:
         if self.model is None:
             return last
         with torch.no_grad():
-            front, rear = (x.numpy().astype(np.float64) for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32), streams, ends))
+            front, rear = (
+                x.numpy().astype(np.float64)
+                for x in self.model.map_last_frame(torch.as_tensor(windows, dtype=torch.float32), streams, ends)
+            )
         last[:, self.front], last[:, self.rear] = front, rear
         last, fk = self._grounded(_orthonormal(last))
         if self.plant:
@@ -186,7 +215,9 @@ def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:
     local[:, skeleton.rotating] = rot6d_to_matrix(dog.poses[:, : 6 * n].reshape(-1, n, 6))
     yaw = yaw_matrix(dog.heading)
     local[:, 0] = yaw @ local[:, 0]
-    root = np.einsum("tij,tj->ti", yaw, dog.poses[:, -3:]) + np.concatenate([dog.root_xy, np.zeros((len(dog.poses), 1))], axis=1)
+    root = np.einsum("tij,tj->ti", yaw, dog.poses[:, -3:]) + np.concatenate(
+        [dog.root_xy, np.zeros((len(dog.poses), 1))], axis=1
+    )
     return Motion(skeleton, float(dog.fps), root, matrix_to_quat(local), meta={"mapped_by": "motionhub dogcode"})
 
 
@@ -199,13 +230,19 @@ class OnlineMapper:
 
     def __init__(self, mapper: Mapper, *, half_life_s: float = 0.1, background: bool = True) -> None:
         if mapper.model is not None and not mapper.uses_retargeter:
-            raise MotionValueError(f"online mapping reads R's output; the {mapper.model.config['variant']} variant reads the human body")
+            raise MotionValueError(
+                f"online mapping reads R's output; the {mapper.model.config['variant']} variant reads the human body"
+            )
         self.mapper, self.half_life_s = mapper, half_life_s
         self._lock = threading.Lock()
-        self._sample: tuple[float, np.ndarray, np.ndarray] | None = None  # the newest tracker frame: t, positions, quaternions
+        self._sample: tuple[float, np.ndarray, np.ndarray] | None = (
+            None  # the newest tracker frame: t, positions, quaternions
+        )
         self._start, self._made = 0.0, 0  # 20 fps frames fall at start + k / fps; how many have been made
         self._made_at = 0.0  # when the oldest frame not yet updated was made
-        self._pending: list[tuple[np.ndarray, np.ndarray]] = []  # frames made and not yet retargeted: positions, rotations
+        self._pending: list[
+            tuple[np.ndarray, np.ndarray]
+        ] = []  # frames made and not yet retargeted: positions, rotations
         self._retargeter = OnlineRetargeter(mapper.retargeter, mapper.fps)
         self._front: np.ndarray | None = None  # (window, 48) R's front legs over the last window frames (float32)
         self._planted: np.ndarray | None = None  # (window, 2) and its planted front paws
@@ -216,7 +253,9 @@ class OnlineMapper:
         self._since = 0.0
         self.sitting, self.planted = 0.0, (False, False)
         self.updates = 0
-        self.update_seconds: deque[float] = deque(maxlen=1200)  # the last minute's, each from the frame's push to its target
+        self.update_seconds: deque[float] = deque(
+            maxlen=1200
+        )  # the last minute's, each from the frame's push to its target
         self._wake, self._closed = threading.Event(), threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name="dogcode-online") if background else None
         if self._thread is not None:
@@ -227,10 +266,14 @@ class OnlineMapper:
         quaternions (6, 4). True when it completes a 20 fps frame, so that an update is due."""
         positions, rotations = np.asarray(positions, dtype=np.float64), np.asarray(rotations, dtype=np.float64)
         if positions.shape != (len(TRACKERS), 3) or rotations.shape not in ((len(TRACKERS), 3, 3), (len(TRACKERS), 4)):
-            raise MotionValueError(f"a tracker frame is positions (6, 3) and rotations (6, 3, 3) or quaternions (6, 4), got {positions.shape} and {rotations.shape}")  # fmt: skip
+            raise MotionValueError(
+                f"a tracker frame is positions (6, 3) and rotations (6, 3, 3) or quaternions (6, 4), got {positions.shape} and {rotations.shape}"
+            )
         finite = np.isfinite(positions).all(-1) & np.isfinite(rotations.reshape(len(TRACKERS), -1)).all(-1)
         if not finite.all():
-            raise MotionValueError(f"tracker {TRACKERS[int(np.argmin(finite))].name} is missing (NaN): all six are needed")
+            raise MotionValueError(
+                f"tracker {TRACKERS[int(np.argmin(finite))].name} is missing (NaN): all six are needed"
+            )
         quats = rotations if rotations.ndim == 2 else matrix_to_quat(rotations)
         with self._lock:
             if self._sample is not None and t <= self._sample[0]:
@@ -336,14 +379,25 @@ def update_sessions(sessions: list[OnlineMapper]) -> int:
         raise ValueError("update_sessions batches sessions of one Mapper")
     counts = [len(frames) for _, frames, _ in taken]
     frames = [f for _, session_frames, _ in taken for f in session_frames]
-    terms = online_terms([s._retargeter for s, _, _ in taken], np.stack([p for p, _ in frames]), np.stack([q for _, q in frames]), counts)
+    terms = online_terms(
+        [s._retargeter for s, _, _ in taken], np.stack([p for p, _ in frames]), np.stack([q for _, q in frames]), counts
+    )
     r = mapper.retargeter.retargeted([terms])[0]
     ends = np.cumsum(counts)
-    windows = [s._window(r.poses[a:b, mapper.front], r.planted[a:b]) for (s, _, _), a, b in zip(taken, ends - counts, ends)]
+    windows = [
+        s._window(r.poses[a:b, mapper.front], r.planted[a:b]) for (s, _, _), a, b in zip(taken, ends - counts, ends)
+    ]
     last = ends - 1
-    poses = mapper.map_last(np.stack([w for w, _ in windows]), r.poses[last], np.stack([p for _, p in windows]), [s._stream for s, _, _ in taken],
-                            [s._taken for s, _, _ in taken])  # fmt: skip
+    poses = mapper.map_last(
+        np.stack([w for w, _ in windows]),
+        r.poses[last],
+        np.stack([p for _, p in windows]),
+        [s._stream for s, _, _ in taken],
+        [s._taken for s, _, _ in taken],
+    )
     done = time.perf_counter()
     for (s, _, made_at), k, pose in zip(taken, last, poses):
-        s.set_target(OnlineFrame(pose, float(r.sitting[k]), (bool(r.planted[k, 0]), bool(r.planted[k, 1]))), done - made_at)
+        s.set_target(
+            OnlineFrame(pose, float(r.sitting[k]), (bool(r.planted[k, 0]), bool(r.planted[k, 1]))), done - made_at
+        )
     return len(taken)

@@ -41,11 +41,15 @@ def tracker_quaternions(trackers) -> tuple[np.ndarray, np.ndarray]:
     except (TypeError, ValueError):
         raise MotionValueError("trackers must be numbers: frames x 6 devices x [x, y, z, qx, qy, qz, qw]") from None
     if array.ndim != 3 or array.shape[1:] != (len(TRACKERS), 7):
-        raise MotionValueError(f"trackers must have shape (frames, 6, 7) (devices {', '.join(t.name for t in TRACKERS)}), got {array.shape}")
+        raise MotionValueError(
+            f"trackers must have shape (frames, 6, 7) (devices {', '.join(t.name for t in TRACKERS)}), got {array.shape}"
+        )
     bad = ~np.isfinite(array).all(axis=-1)
     if bad.any():
         t, k = np.argwhere(bad)[0]
-        raise MotionValueError(f"trackers[{t}][{k}] ({TRACKERS[k].name}) is missing (NaN or infinite): all six devices are needed in every frame")
+        raise MotionValueError(
+            f"trackers[{t}][{k}] ({TRACKERS[k].name}) is missing (NaN or infinite): all six devices are needed in every frame"
+        )
     norms = np.linalg.norm(array[..., 3:], axis=-1)
     if (norms < 1e-6).any():
         t, k = np.argwhere(norms < 1e-6)[0]
@@ -59,7 +63,9 @@ def _mapping_for(motion: Motion) -> str:
         needed = {s if isinstance(s, str) else s[1] for s in mapping.values()}
         if needed <= names:
             return key
-    raise MotionValueError(f"the skeleton ({len(names)} joints, first {sorted(names)[:4]}) is none of the human skeletons motionhub maps: {', '.join(SOURCE_MAPS)}")
+    raise MotionValueError(
+        f"the skeleton ({len(names)} joints, first {sorted(names)[:4]}) is none of the human skeletons motionhub maps: {', '.join(SOURCE_MAPS)}"
+    )
 
 
 def trackers_from_motion(motion: Motion) -> tuple[np.ndarray, np.ndarray, float]:

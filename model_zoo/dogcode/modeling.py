@@ -35,12 +35,16 @@ class FSQ(nn.Module):
         if levels < 2:
             raise ValueError("FSQ needs L >= 2")
         self.levels = levels
-        self.half = (levels - 1) / 2  # floor(L/2) for odd L; for even L the grid is shifted by 1/2 (the paper's "slight adjustment")
+        self.half = (
+            levels - 1
+        ) / 2  # floor(L/2) for odd L; for even L the grid is shifted by 1/2 (the paper's "slight adjustment")
         self.offset = 0.0 if levels % 2 else 0.5
 
     def forward(self, z: torch.Tensor) -> torch.Tensor:
         bounded = self.half * torch.tanh(z) - self.offset
-        if not (torch.is_grad_enabled() and z.requires_grad):  # no gradient to pass: b + (round(b) - b) is round(b) exactly
+        if not (
+            torch.is_grad_enabled() and z.requires_grad
+        ):  # no gradient to pass: b + (round(b) - b) is round(b) exactly
             return torch.round(bounded) + self.offset
         return bounded + (torch.round(bounded) - bounded).detach() + self.offset
 
@@ -58,7 +62,13 @@ def _conv(c_in: int, c_out: int, kernel: int, stride: int = 1) -> nn.Conv1d:
 class ChainEncoder(nn.Module):
     def __init__(self, c_in: int, hidden: int, latent: int, kernel: int) -> None:
         super().__init__()
-        self.net = nn.Sequential(_conv(c_in, hidden, kernel, 2), nn.ELU(), _conv(hidden, hidden, kernel, 2), nn.ELU(), _conv(hidden, latent, kernel))
+        self.net = nn.Sequential(
+            _conv(c_in, hidden, kernel, 2),
+            nn.ELU(),
+            _conv(hidden, hidden, kernel, 2),
+            nn.ELU(),
+            _conv(hidden, latent, kernel),
+        )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, T) -> (B, n, T / 4)
         return self.net(x)
@@ -68,8 +78,15 @@ class Decoder(nn.Module):
     def __init__(self, c_in: int, hidden: int, c_out: int, kernel: int) -> None:
         super().__init__()
         up = nn.Upsample(scale_factor=2, mode="linear", align_corners=False)
-        self.net = nn.Sequential(up, _conv(c_in, hidden, kernel), nn.ELU(), nn.Upsample(scale_factor=2, mode="linear", align_corners=False),
-                                 _conv(hidden, hidden, kernel), nn.ELU(), _conv(hidden, c_out, kernel))  # fmt: skip
+        self.net = nn.Sequential(
+            up,
+            _conv(c_in, hidden, kernel),
+            nn.ELU(),
+            nn.Upsample(scale_factor=2, mode="linear", align_corners=False),
+            _conv(hidden, hidden, kernel),
+            nn.ELU(),
+            _conv(hidden, c_out, kernel),
+        )
 
     def forward(self, z: torch.Tensor) -> torch.Tensor:  # (B, 2n, T / 4) -> (B, C, T)
         return self.net(z)
@@ -112,8 +129,13 @@ class Domain(nn.Module):
         return self.decoder(z).transpose(1, 2)
 
 
-class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["dogcode", "motion-retargeting", "quadruped"],
-              license="cc-by-nc-4.0"):  # fmt: skip
+class DogCode(
+    nn.Module,
+    PyTorchModelHubMixin,
+    library_name="motionhub",
+    tags=["dogcode", "motion-retargeting", "quadruped"],
+    license="cc-by-nc-4.0",
+):
     """E^I, D^I, C^I (intermediate domain), E^Q, D^Q, C^Q (dog front legs), D^Qrear, C^Qrear, buffers."""
 
     def __init__(self, config: dict, skeleton: dict, input_dim: int = 48) -> None:
@@ -123,10 +145,19 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
         chain = config["chain_dim"]
         self.intermediate = Domain(input_dim // 2, config, quantize)
         self.dog = Domain(chain, config, quantize)
-        self.rear_decoder = Decoder(2 * config["latent"], config["decoder_hidden"], config["rear_dim"], config["kernel"])
+        self.rear_decoder = Decoder(
+            2 * config["latent"], config["decoder_hidden"], config["rear_dim"], config["kernel"]
+        )
         self.rear_discriminator = Discriminator(2 * chain + config["rear_dim"], tuple(config["discriminator_hidden"]))
-        for name, size in (("i_mean", input_dim), ("i_std", input_dim), ("q_mean", 2 * chain), ("q_std", 2 * chain),
-                           ("rear_mean", config["rear_dim"]), ("rear_std", config["rear_dim"]), ("neutral_pose", 6 * 21 + 3)):  # fmt: skip
+        for name, size in (
+            ("i_mean", input_dim),
+            ("i_std", input_dim),
+            ("q_mean", 2 * chain),
+            ("q_std", 2 * chain),
+            ("rear_mean", config["rear_dim"]),
+            ("rear_std", config["rear_dim"]),
+            ("neutral_pose", 6 * 21 + 3),
+        ):
             self.register_buffer(name, torch.ones(size) if name.endswith("std") else torch.zeros(size))
 
     def set_normalisation(self, i: torch.Tensor, q: torch.Tensor, rear: torch.Tensor, neutral: torch.Tensor) -> None:
@@ -143,8 +174,9 @@ class DogCode(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["
         rear = self.rear_decoder(z).transpose(1, 2) * self.rear_std + self.rear_mean
         return front, rear
 
-    def map_last_frame(self, intermediate: torch.Tensor, streams: list[EncoderStream] | None = None,
-                       ends: list[int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:  # fmt: skip
+    def map_last_frame(
+        self, intermediate: torch.Tensor, streams: list[EncoderStream] | None = None, ends: list[int] | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor]:
         """The last frame of ``map_front`` (B, 48) and (B, 69), exactly, for a fraction of the decoders' work.
 
         With padding p = kernel // 2, each convolution's last output frame reads its last p + 1 input
@@ -179,10 +211,15 @@ def _last_decoded(decoders: list[Decoder], z: torch.Tensor) -> list[torch.Tensor
     p = decoders[0].net[1].padding[0]
     h = act(_matmul_conv(pad(up(z)[..., 1:], (0, p)), w1, b1))
     h = act(_matmul_conv(pad(up(h)[..., 1:], (0, p)), w2, b2))
-    return [_matmul_conv(pad(part, (0, p)), *_stacked([d], 6))[..., -1] for d, part in zip(decoders, h.chunk(len(decoders), dim=1))]
+    return [
+        _matmul_conv(pad(part, (0, p)), *_stacked([d], 6))[..., -1]
+        for d, part in zip(decoders, h.chunk(len(decoders), dim=1))
+    ]
 
 
-def _matmul_conv(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1) -> torch.Tensor:
+def _matmul_conv(
+    x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor, *, stride: int = 1, dilation: int = 1
+) -> torch.Tensor:
     """``conv1d`` without padding, as unfold and one (batched) matrix product, with the weights as ``_stacked`` lays
     them out ((groups, C/groups x k, out/groups), bias (groups, 1, out/groups)): the online path's inputs are a few
     frames long, where oneDNN's convolution costs 20-150 us a call whatever its size (benchmarks/README.md)."""
@@ -250,10 +287,14 @@ def _stream_layout(window: int, p: int) -> _StreamLayout:
     convolution's outputs from m = 2 (last c2 output + 1) - p on: those at position 2m <= T-1-p from c1 (index
     2m - p), the rest from the window with its zero padding."""
     if window % 4 or window // 4 - 2 * p - 1 < 0 or 4 * (window // 4 - 2 * p - 1) < 3 * p:
-        raise ValueError(f"a streamed encoder needs windows of 4k frames long enough for kernel {2 * p + 1}, got {window}")
+        raise ValueError(
+            f"a streamed encoder needs windows of 4k frames long enough for kernel {2 * p + 1}, got {window}"
+        )
     i2, last2 = window // 4 - 2 * p - 1, (window - 1 - 3 * p) // 4
     m, last1 = 2 * (last2 + 1) - p, (window - 1 - p) // 2
-    return _StreamLayout(slice(2 * m - p, 2 * last1 - p + 1, 2), 2 * (last1 + 1) - p, slice(4 * i2 - 3 * p, 4 * last2 - 3 * p + 1, 4))
+    return _StreamLayout(
+        slice(2 * m - p, 2 * last1 - p + 1, 2), 2 * (last1 + 1) - p, slice(4 * i2 - 3 * p, 4 * last2 - 3 * p + 1, 4)
+    )
 
 
 def _stacked(modules: list[nn.Module], k: int, groups: int = 1) -> tuple[torch.Tensor, torch.Tensor]:
@@ -272,7 +313,9 @@ def _stacked(modules: list[nn.Module], k: int, groups: int = 1) -> tuple[torch.T
     return cached[1], cached[2]
 
 
-def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], ends: list[int], p: int) -> tuple[torch.Tensor, torch.Tensor]:
+def _moved_on(
+    weights: list, x: torch.Tensor, streams: list[EncoderStream], ends: list[int], p: int
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Each window's c1 (B, 2H, T-2p) and c2 (B, 2H, T-6p), the streams moved on to their ``ends``: the windows moved
     on by the same number of frames in one batch, a stream seen for the first time (or moved on by its whole c2) anew."""
     (w1, b1), (w2, b2), _ = weights
@@ -288,8 +331,16 @@ def _moved_on(weights: list, x: torch.Tensor, streams: list[EncoderStream], ends
             a1 = act(conv(xs, w1, b1))
             a2 = act(conv(a1, w2, b2, dilation=2))
         else:
-            a1 = torch.cat([torch.stack([streams[b].c1 for b in rows])[..., n:], act(conv(xs[..., -(2 * p + n) :], w1, b1))], -1)
-            a2 = torch.cat([torch.stack([streams[b].c2 for b in rows])[..., n:], act(conv(a1[..., -(4 * p + n) :], w2, b2, dilation=2))], -1)
+            a1 = torch.cat(
+                [torch.stack([streams[b].c1 for b in rows])[..., n:], act(conv(xs[..., -(2 * p + n) :], w1, b1))], -1
+            )
+            a2 = torch.cat(
+                [
+                    torch.stack([streams[b].c2 for b in rows])[..., n:],
+                    act(conv(a1[..., -(4 * p + n) :], w2, b2, dilation=2)),
+                ],
+                -1,
+            )
         for b, v1, v2 in zip(rows, a1.unbind(0), a2.unbind(0)):
             streams[b].c1, streams[b].c2, c1[b], c2[b] = v1, v2, v1, v2
     return (a1, a2) if len(groups) == 1 else (torch.stack(c1), torch.stack(c2))  # one group: all the windows, in order

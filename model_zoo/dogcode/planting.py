@@ -23,7 +23,10 @@ from hub.skeleton import Skeleton
 
 __all__ = ["PawPlanter"]
 
-FRONT_LEGS = (("LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end"), ("RightArm", "RightForeArm", "RightHand", "RightHand_end"))
+FRONT_LEGS = (
+    ("LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end"),
+    ("RightArm", "RightForeArm", "RightHand", "RightHand_end"),
+)
 
 
 class PawPlanter:
@@ -31,9 +34,13 @@ class PawPlanter:
 
     def __init__(self, skeleton: Skeleton, names: list[str], rest_height: float, blend_frames: int = 2) -> None:
         self.skeleton, self.rest_height, self.blend_frames = skeleton, rest_height, blend_frames
-        self.joints = tuple(np.array([skeleton.index(leg[k]) for leg in FRONT_LEGS]) for k in range(4))  # arm, forearm, hand, tip: (left, right)
+        self.joints = tuple(
+            np.array([skeleton.index(leg[k]) for leg in FRONT_LEGS]) for k in range(4)
+        )  # arm, forearm, hand, tip: (left, right)
         self.shoulder = np.asarray(skeleton.parents)[self.joints[0]]  # the upper arms' parents
-        self.lengths = tuple(np.linalg.norm(skeleton.offsets[j], axis=-1)[:, None] for j in self.joints[1:3])  # upper arm, forearm: (2, 1)
+        self.lengths = tuple(
+            np.linalg.norm(skeleton.offsets[j], axis=-1)[:, None] for j in self.joints[1:3]
+        )  # upper arm, forearm: (2, 1)
         self.columns = [[names.index(f"{j}.rot6d.{k}") for j in leg[:3] for k in range(6)] for leg in FRONT_LEGS]
 
     def weights(self, planted: np.ndarray) -> np.ndarray:
@@ -49,8 +56,14 @@ class PawPlanter:
         since[~planted.any(axis=1)] = np.inf
         return np.clip(1.0 - since / (self.blend_frames + 1), 0.0, 1.0)
 
-    def plant(self, poses: np.ndarray, planted: np.ndarray, root_xy: np.ndarray | None = None, heading: np.ndarray | None = None,
-              fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:  # fmt: skip
+    def plant(
+        self,
+        poses: np.ndarray,
+        planted: np.ndarray,
+        root_xy: np.ndarray | None = None,
+        heading: np.ndarray | None = None,
+        fk: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
         """Poses (T, 129, root-centric) with the planted paws on the ground; with the root trajectory (offline) each
         paw also stays where it touched down until it lifts. ``fk``: the poses' FK (positions, world rotations),
         where the caller has it."""
@@ -60,7 +73,9 @@ class PawPlanter:
             targets[..., :2] = _held(tips, planted, root_xy, heading)
         return self.reach(poses, targets, self.weights(planted), fk)
 
-    def ground_targets(self, poses: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def ground_targets(
+        self, poses: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The front paw tips (T, 2, 3) of root-centric poses, and the same on the ground."""
         positions = (fk if fk is not None else pose_fk(self.skeleton, poses))[0]
         tips = positions[:, self.joints[3]]
@@ -68,7 +83,13 @@ class PawPlanter:
         targets[..., 2] = self.rest_height
         return tips, targets
 
-    def reach(self, poses: np.ndarray, targets: np.ndarray, weights: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    def reach(
+        self,
+        poses: np.ndarray,
+        targets: np.ndarray,
+        weights: np.ndarray,
+        fk: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray:
         """Two-bone IK of each front leg towards tip + weight x (target - tip), root frame; weight 0 leaves a leg as it
         is. Both legs at once: each array below is (frames, leg, ...)."""
         out = poses.copy()
@@ -85,8 +106,14 @@ class PawPlanter:
         w_arm = swing(p[:, fore] - p[:, arm], elbow - p[:, arm]) @ w[:, arm]
         w_fore = w_arm @ (np.swapaxes(w[:, arm], -1, -2) @ w[:, fore])
         w_fore = swing(np.einsum("tlij,lj->tli", w_fore, self.skeleton.offsets[hand]), wrist - elbow) @ w_fore
-        local = np.stack([np.swapaxes(w[:, self.shoulder], -1, -2) @ w_arm, np.swapaxes(w_arm, -1, -2) @ w_fore,
-                          np.swapaxes(w_fore, -1, -2) @ w[:, hand]], axis=2)  # fmt: skip
+        local = np.stack(
+            [
+                np.swapaxes(w[:, self.shoulder], -1, -2) @ w_arm,
+                np.swapaxes(w_arm, -1, -2) @ w_fore,
+                np.swapaxes(w_fore, -1, -2) @ w[:, hand],
+            ],
+            axis=2,
+        )
         rot6d = matrix_to_rot6d(local).reshape(len(rows), 2, 18)
         for side in range(2):
             moved = weights[rows, side] > 0

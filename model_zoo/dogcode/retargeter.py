@@ -50,13 +50,32 @@ from hub.geometry import reachable_at_height, swing, two_bone
 from hub.human_body import TRACKERS
 from hub.kinematics import forward_kinematics_matrices
 from hub.root_frame import yaw_matrix
-from hub.rotations import axis_angle_to_matrix, matrix_to_axis_angle, matrix_to_quat, matrix_to_rot6d, quat_to_matrix, rot6d_to_matrix
+from hub.rotations import (
+    axis_angle_to_matrix,
+    matrix_to_axis_angle,
+    matrix_to_quat,
+    matrix_to_rot6d,
+    quat_to_matrix,
+    rot6d_to_matrix,
+)
 from hub.skeleton import Skeleton
 from hub.transforms import slerp
 
-__all__ = ["RetargeterConfig", "Retargeted", "Retargeter", "OnlineRetargeter", "online_terms", "human_joints", "FRONT_CHAINS", "neutral_pose"]
+__all__ = [
+    "RetargeterConfig",
+    "Retargeted",
+    "Retargeter",
+    "OnlineRetargeter",
+    "online_terms",
+    "human_joints",
+    "FRONT_CHAINS",
+    "neutral_pose",
+]
 
-FRONT_CHAINS = {"left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"), "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand")}
+FRONT_CHAINS = {
+    "left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
+    "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand"),
+}
 TRACKER_INDEX = {t.name: k for k, t in enumerate(TRACKERS)}
 HUMAN_LEG_M = 0.83  # canonical hip-to-ankle (hub.human_body: thigh 0.42 + shank 0.41)
 HUMAN_ARM_M = 0.53  # canonical shoulder-to-wrist (0.28 + 0.25)
@@ -64,12 +83,18 @@ HUMAN_ARM_M = 0.53  # canonical shoulder-to-wrist (0.28 + 0.25)
 
 @dataclass(frozen=True)
 class RetargeterConfig:
-    standing_pelvis_m: float = 0.95  # pelvis tracker height of the canonical human standing (updated online by the highest seen)
+    standing_pelvis_m: float = (
+        0.95  # pelvis tracker height of the canonical human standing (updated online by the highest seen)
+    )
     sit_below: float = 0.72
     stand_above: float = 0.82
     blend_s: float = 0.3
     standing_foot: tuple[float, float] = (0.0, 0.0)  # ankle - hip of a standing human, horizontal, root frame
-    resting_arm: tuple[float, float, float] = (0.20, 0.0, -0.42)  # wrist - shoulder with the hands on the thighs, seated
+    resting_arm: tuple[float, float, float] = (
+        0.20,
+        0.0,
+        -0.42,
+    )  # wrist - shoulder with the hands on the thighs, seated
     head_limit_deg: float = 60.0
     plant_clearance_m: float = 0.05  # a human foot this close to the floor is down (the contact height of hub.contacts); a hand this little raised rests
     smoothing_s: float = 0.1  # the root frame's smoothing, as hub.root_frame
@@ -84,7 +109,9 @@ class Retargeted:
     state: np.ndarray  # (T,) 0 standing, 1 sitting (before the blend)
     root_xy: np.ndarray  # (T, 2) the dog's root on the ground (the human's, scaled), world
     heading: np.ndarray  # (T,) radians
-    planted: np.ndarray  # (T, 2) bool, left and right front paw: R puts it on the ground (its foot down or, seated, its hand at rest)
+    planted: (
+        np.ndarray
+    )  # (T, 2) bool, left and right front paw: R puts it on the ground (its foot down or, seated, its hand at rest)
 
 
 def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np.ndarray:
@@ -98,7 +125,9 @@ def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np
     upright = np.abs(height - reference) < 0.05
     if upright.sum() < 10:
         raise MotionValueError("too few standing frames to take a neutral pose from")
-    keep = upright & (speed <= max(0.1, float(np.percentile(speed[upright], 10))))  # the slowest, where the data has no idling
+    keep = upright & (
+        speed <= max(0.1, float(np.percentile(speed[upright], 10)))
+    )  # the slowest, where the data has no idling
     if keep.sum() < 10:
         raise MotionValueError("too few standing frames to take a neutral pose from")
     n = int(skeleton.rotating.sum())
@@ -110,6 +139,7 @@ def neutral_pose(skeleton: Skeleton, poses: np.ndarray, speed: np.ndarray) -> np
 
 def human_joints(positions: np.ndarray, rotations: np.ndarray) -> dict[str, np.ndarray]:
     """Joint positions (T, 3) from tracker positions (T, 6, 3) and rotations (T, 6, 3, 3) (module docstring)."""
+
     def joint(name: str) -> np.ndarray:
         k = TRACKER_INDEX[name]
         return positions[:, k] - rotations[:, k] @ np.asarray(TRACKERS[k].offset)
@@ -140,7 +170,9 @@ class Retargeter:
         self.local0 = local
         pos, world = forward_kinematics_matrices(skeleton, local[None], self.neutral[None, -3:])
         self.pos0, self.world0 = pos[0], world[0]
-        self.pose0 = np.concatenate([matrix_to_rot6d(local[self.rotating]).reshape(-1), self.neutral[-3:]])  # as R writes the neutral joints
+        self.pose0 = np.concatenate(
+            [matrix_to_rot6d(local[self.rotating]).reshape(-1), self.neutral[-3:]]
+        )  # as R writes the neutral joints
         self._side, self._head_columns = self._sides(), self._columns(skeleton.index("Head"))
         i = skeleton.index
         leg = np.linalg.norm(skeleton.offsets[i("LeftForeArm")]) + np.linalg.norm(skeleton.offsets[i("LeftHand")])
@@ -152,9 +184,13 @@ class Retargeter:
         """The two front chains' constants, stacked left, right (2, ...): joint indices, bone lengths, and the pose
         vector's columns of their Arm, ForeArm and Hand."""
         sk = self.skeleton
-        shoulder, arm, fore, hand = (np.array([sk.index(FRONT_CHAINS[side][k]) for side in ("left", "right")]) for k in range(4))
+        shoulder, arm, fore, hand = (
+            np.array([sk.index(FRONT_CHAINS[side][k]) for side in ("left", "right")]) for k in range(4)
+        )
         l1, l2 = np.linalg.norm(sk.offsets[fore], axis=-1), np.linalg.norm(sk.offsets[hand], axis=-1)
-        columns = np.concatenate([self._columns(j) for j in np.stack([arm, fore, hand], axis=1).reshape(-1)])  # left's three, right's
+        columns = np.concatenate(
+            [self._columns(j) for j in np.stack([arm, fore, hand], axis=1).reshape(-1)]
+        )  # left's three, right's
         return {"shoulder": shoulder, "arm": arm, "fore": fore, "hand": hand, "l1": l1, "l2": l2, "columns": columns}
 
     def _columns(self, joint: int) -> np.ndarray:
@@ -170,7 +206,9 @@ class Retargeter:
         a, e0, h0 = self.pos0[c["arm"]], self.pos0[c["fore"]], self.pos0[c["hand"]]
         l1, l2 = c["l1"], c["l2"]
         target = target.copy()
-        target[..., 2] = np.minimum(target[..., 2], a[:, 2] - 0.02)  # a dog raises its paw up to shoulder height, not above
+        target[..., 2] = np.minimum(
+            target[..., 2], a[:, 2] - 0.02
+        )  # a dog raises its paw up to shoulder height, not above
         target = reachable_at_height(a, target, 0.99 * (l1 + l2))  # clipping the distance instead lifted planted paws
         # The elbow bends towards a pole 1 m out along the neutral bend: exact at the neutral pose, and never
         # degenerate when the paw is pulled in along the upper arm (a bend taken from the elbow itself would flip).
@@ -183,11 +221,15 @@ class Retargeter:
         w_fore = swing(np.einsum("tsij,sj->tsi", w_fore, self.skeleton.offsets[c["hand"]]), wrist - elbow) @ w_fore
         w_hand = np.broadcast_to(self.world0[c["hand"]], w_fore.shape) if flat_paw else w_fore @ self.local0[c["hand"]]
         world = np.stack([w_arm, w_fore, w_hand], axis=2)
-        parents = np.concatenate([np.broadcast_to(self.world0[c["shoulder"]][:, None], world[:, :, :1].shape), world[:, :, :2]], axis=2)
+        parents = np.concatenate(
+            [np.broadcast_to(self.world0[c["shoulder"]][:, None], world[:, :, :1].shape), world[:, :, :2]], axis=2
+        )
         return np.swapaxes(parents, -1, -2) @ world
 
     # -- states -----------------------------------------------------------------------------------
-    def states(self, pelvis_height: np.ndarray, fps: float, carry: tuple[float, bool, float] | None = None) -> tuple[np.ndarray, np.ndarray, tuple]:
+    def states(
+        self, pelvis_height: np.ndarray, fps: float, carry: tuple[float, bool, float] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, tuple]:
         """Sitting state (T,) with hysteresis, the blended arm weight (T,), and the carry (the highest pelvis seen,
         sitting, weight) that continues them on the next frames (``OnlineRetargeter``)."""
         cfg = self.config
@@ -228,8 +270,16 @@ class Retargeter:
         out, start = [], 0
         for t in terms:
             n = len(t["weight"])
-            out.append(Retargeted(poses=poses[start : start + n], sitting=t["weight"], state=t["state"], root_xy=t["origin"] * self.scale,
-                                  heading=t["heading"], planted=planted[start : start + n]))  # fmt: skip
+            out.append(
+                Retargeted(
+                    poses=poses[start : start + n],
+                    sitting=t["weight"],
+                    state=t["state"],
+                    root_xy=t["origin"] * self.scale,
+                    heading=t["heading"],
+                    planted=planted[start : start + n],
+                )
+            )
             start += n
         return out
 
@@ -249,9 +299,13 @@ class Retargeter:
         step[..., :2] -= cfg.standing_foot
         step[..., 2] = both("ankle")[..., 2] - frames["floor"][:, None]  # the foot's clearance
         legs = stance0 + self.scale * step
-        arms = hand0 + self.scale_arm * (np.einsum("tij,tsj->tsi", to_root, both("wrist") - both("shoulder")) - np.asarray(cfg.resting_arm))
+        arms = hand0 + self.scale_arm * (
+            np.einsum("tij,tsj->tsi", to_root, both("wrist") - both("shoulder")) - np.asarray(cfg.resting_arm)
+        )
         w = weight[:, None]
-        lift = (1.0 - w) * (legs[..., 2] - hand0[:, 2]) / self.scale + w * (arms[..., 2] - hand0[:, 2]) / self.scale_arm  # the human's, m
+        lift = (1.0 - w) * (legs[..., 2] - hand0[:, 2]) / self.scale + w * (
+            arms[..., 2] - hand0[:, 2]
+        ) / self.scale_arm  # the human's, m
         chain = np.empty((n_frames, 2, 3, 3, 3))
         by_legs, by_arms = weight < 1.0, weight > 0.0  # each solution only where it has weight
         m_leg = self._chains(legs[by_legs], True) if by_legs.any() else chain[:0]
@@ -259,7 +313,11 @@ class Retargeter:
         chain[by_legs], chain[by_arms] = m_leg, m_arm
         blending = by_legs & by_arms
         if blending.any():  # slerp where the blend is under way
-            q = slerp(matrix_to_quat(m_leg[blending[by_legs]]), matrix_to_quat(m_arm[blending[by_arms]]), weight[blending, None, None, None])
+            q = slerp(
+                matrix_to_quat(m_leg[blending[by_legs]]),
+                matrix_to_quat(m_arm[blending[by_arms]]),
+                weight[blending, None, None, None],
+            )
             chain[blending] = quat_to_matrix(q)
         head_rel = to_root @ frames["headset"]
         cos = np.clip((np.trace(head_rel, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
@@ -298,7 +356,9 @@ class OnlineRetargeter:
         """The per-frame terms of the next frames (for ``Retargeter.retargeted``), the carry moved on past them."""
         return online_terms([self], positions, rotations, [len(positions)])
 
-    def _carried(self, heading: np.ndarray, pelvis_height: np.ndarray, lowest_ankle: np.ndarray, hips_xy: np.ndarray) -> tuple:
+    def _carried(
+        self, heading: np.ndarray, pelvis_height: np.ndarray, lowest_ankle: np.ndarray, hips_xy: np.ndarray
+    ) -> tuple:
         """The terms that continue the sequence so far (the pelvis heading unwrapped and smoothed, the hips' smoothed,
         the sitting state and blend, the floor) of the next frames, and the carry moved on past them."""
         heading = _unwrap_after(self._unwrapped, heading) if self._unwrapped is not None else np.unwrap(heading)
@@ -309,7 +369,9 @@ class OnlineRetargeter:
         return self._heading.push(heading), self._origin.push(hips_xy), state, weight, floor
 
 
-def online_terms(sessions: list[OnlineRetargeter], positions: np.ndarray, rotations: np.ndarray, counts: list[int]) -> dict:
+def online_terms(
+    sessions: list[OnlineRetargeter], positions: np.ndarray, rotations: np.ndarray, counts: list[int]
+) -> dict:
     """The per-frame terms (for ``Retargeter.retargeted``) of the next frames of several live sessions, stacked in
     order (``counts`` frames each; positions (N, 6, 3), rotations (N, 6, 3, 3)): what reads a frame alone is done
     on all of them at once, what carries over (``OnlineRetargeter._carried``) session by session."""
@@ -318,7 +380,10 @@ def online_terms(sessions: list[OnlineRetargeter], positions: np.ndarray, rotati
     heading, height = _pelvis_heading(rotations), positions[:, TRACKER_INDEX["pelvis"], 2]
     lowest = np.minimum(joints["left_ankle"][:, 2], joints["right_ankle"][:, 2])
     ends = np.cumsum(counts)
-    carried = [s._carried(heading[a:b], height[a:b], lowest[a:b], joints["hips"][a:b, :2]) for s, a, b in zip(sessions, ends - counts, ends)]
+    carried = [
+        s._carried(heading[a:b], height[a:b], lowest[a:b], joints["hips"][a:b, :2])
+        for s, a, b in zip(sessions, ends - counts, ends)
+    ]
     return _terms(joints, rotations, *(np.concatenate(x) for x in zip(*carried)))
 
 
@@ -345,17 +410,34 @@ class _TrailingGaussian:
         return out
 
 
-def _terms(joints: dict, rotations: np.ndarray, heading: np.ndarray, origin: np.ndarray, state: np.ndarray, weight: np.ndarray,
-           floor: np.ndarray) -> dict:  # fmt: skip
+def _terms(
+    joints: dict,
+    rotations: np.ndarray,
+    heading: np.ndarray,
+    origin: np.ndarray,
+    state: np.ndarray,
+    weight: np.ndarray,
+    floor: np.ndarray,
+) -> dict:
     """What R's frames need beyond each frame's trackers: the human joints, the smoothed root frame, the sitting state
     and blend, the human's floor (all (K, ...))."""
-    return {**joints, "to_root": np.swapaxes(yaw_matrix(heading), -1, -2), "heading": heading, "origin": origin, "state": state,
-            "weight": weight, "floor": floor, "headset": rotations[:, TRACKER_INDEX["headset"]]}  # fmt: skip
+    return {
+        **joints,
+        "to_root": np.swapaxes(yaw_matrix(heading), -1, -2),
+        "heading": heading,
+        "origin": origin,
+        "state": state,
+        "weight": weight,
+        "floor": floor,
+        "headset": rotations[:, TRACKER_INDEX["headset"]],
+    }
 
 
 def _check_trackers(positions: np.ndarray, rotations: np.ndarray) -> None:
     if positions.ndim != 3 or positions.shape[1:] != (len(TRACKERS), 3) or rotations.shape != (*positions.shape, 3):
-        raise MotionValueError(f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}")
+        raise MotionValueError(
+            f"trackers must be positions (T, 6, 3) and rotations (T, 6, 3, 3), got {positions.shape} and {rotations.shape}"
+        )
     if not (np.isfinite(positions).all() and np.isfinite(rotations).all()):
         row, k = np.argwhere(~np.isfinite(positions).all(axis=-1) | ~np.isfinite(rotations).all(axis=(-1, -2)))[0]
         raise MotionValueError(f"tracker {TRACKERS[k].name} is missing (NaN) at frame {row}: R needs all six trackers")

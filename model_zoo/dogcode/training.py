@@ -58,13 +58,26 @@ class ChainFK:
 def dog_chain_fk(retargeter: Retargeter) -> ChainFK:
     sk = retargeter.skeleton
     parents = np.stack([retargeter.world0[sk.parents[sk.index(FRONT_CHAINS[s][0])]] for s in ("left", "right")])
-    offsets = np.stack([[sk.offsets[sk.index(c)] for c in (*FRONT_CHAINS[s][1:], FRONT_CHAINS[s][3] + "_end")] for s in ("left", "right")])
+    offsets = np.stack(
+        [
+            [sk.offsets[sk.index(c)] for c in (*FRONT_CHAINS[s][1:], FRONT_CHAINS[s][3] + "_end")]
+            for s in ("left", "right")
+        ]
+    )
     return ChainFK(parents, offsets)
 
 
 def human_chain_fk(scale: float) -> ChainFK:
     canon = canonical_human()
-    offsets = np.stack([[canon.offsets[canon.index(f"{side}{p}")] for p in (*HUMAN_LEGS[1:], "Toe_end")] for side in ("Left", "Right")]) * scale
+    offsets = (
+        np.stack(
+            [
+                [canon.offsets[canon.index(f"{side}{p}")] for p in (*HUMAN_LEGS[1:], "Toe_end")]
+                for side in ("Left", "Right")
+            ]
+        )
+        * scale
+    )
     return ChainFK(np.stack([np.eye(3)] * 2), offsets)
 
 
@@ -85,14 +98,25 @@ class Trainer:
         self.rear = torch.as_tensor(dog.rear, dtype=torch.float32)
         self.i = torch.as_tensor(intermediate, dtype=torch.float32)
         self.model = DogCode(cfg.to_dict(), dog.skeleton.to_dict(), input_dim=self.i.shape[-1])
-        self.model.set_normalisation(self.i.reshape(-1, self.i.shape[-1]), self.q.reshape(-1, 48), self.rear.reshape(-1, cfg.rear_dim),
-                                     torch.as_tensor(dog.neutral, dtype=torch.float32))  # fmt: skip
+        self.model.set_normalisation(
+            self.i.reshape(-1, self.i.shape[-1]),
+            self.q.reshape(-1, 48),
+            self.rear.reshape(-1, cfg.rear_dim),
+            torch.as_tensor(dog.neutral, dtype=torch.float32),
+        )
         self.fk_q = dog_chain_fk(retargeter)
         self.fk_i = self.fk_q if cfg.uses_retargeter else human_chain_fk(retargeter.scale)
         m = self.model
-        ae = [*m.intermediate.encoders.parameters(), *m.intermediate.decoder.parameters(), *m.dog.encoders.parameters(), *m.dog.decoder.parameters()]
+        ae = [
+            *m.intermediate.encoders.parameters(),
+            *m.intermediate.decoder.parameters(),
+            *m.dog.encoders.parameters(),
+            *m.dog.decoder.parameters(),
+        ]
         self.opt_ae = torch.optim.Adam(ae, lr=cfg.learning_rate)
-        self.opt_disc = torch.optim.Adam([*m.intermediate.discriminator.parameters(), *m.dog.discriminator.parameters()], lr=cfg.learning_rate)
+        self.opt_disc = torch.optim.Adam(
+            [*m.intermediate.discriminator.parameters(), *m.dog.discriminator.parameters()], lr=cfg.learning_rate
+        )
         self.opt_rear = torch.optim.Adam(m.rear_decoder.parameters(), lr=cfg.learning_rate)
         self.opt_rear_disc = torch.optim.Adam(m.rear_discriminator.parameters(), lr=cfg.learning_rate)
 
@@ -109,8 +133,16 @@ class Trainer:
         m = self.model
         xi, xq = self._norm(mi, "i"), self._norm(mq, "q")
         zi, zq = m.intermediate.encode(xi), m.dog.encode(xq)
-        return {"xi": xi, "xq": xq, "zi": zi, "zq": zq, "xi_hat": m.intermediate.decode(zi), "xq_hat": m.dog.decode(zq),
-                "xiq": m.dog.decode(zi), "xqi": m.intermediate.decode(zq)}  # fmt: skip
+        return {
+            "xi": xi,
+            "xq": xq,
+            "zi": zi,
+            "zq": zq,
+            "xi_hat": m.intermediate.decode(zi),
+            "xq_hat": m.dog.decode(zq),
+            "xiq": m.dog.decode(zi),
+            "xqi": m.intermediate.decode(zq),
+        }
 
     def autoencoder_losses(self, mi: torch.Tensor, mq: torch.Tensor) -> dict:
         m, w, o = self.model, self.cfg.weights, self._forward(mi, mq)
@@ -118,8 +150,10 @@ class Trainer:
         fk_i, fk_q = self.fk_i(mi), self.fk_q(mq)
         losses = {
             "rec": F.mse_loss(o["xi_hat"], o["xi"]) + F.mse_loss(o["xq_hat"], o["xq"]),
-            "fk": F.mse_loss(self.fk_i(self._denorm(o["xi_hat"], "i")), fk_i) + F.mse_loss(self.fk_q(self._denorm(o["xq_hat"], "q")), fk_q),
-            "ee": F.mse_loss(self.fk_q(miq)[..., 3, :], fk_i[..., 3, :]) + F.mse_loss(self.fk_i(mqi)[..., 3, :], fk_q[..., 3, :]),
+            "fk": F.mse_loss(self.fk_i(self._denorm(o["xi_hat"], "i")), fk_i)
+            + F.mse_loss(self.fk_q(self._denorm(o["xq_hat"], "q")), fk_q),
+            "ee": F.mse_loss(self.fk_q(miq)[..., 3, :], fk_i[..., 3, :])
+            + F.mse_loss(self.fk_i(mqi)[..., 3, :], fk_q[..., 3, :]),
             "lc": F.l1_loss(m.dog.encode(o["xiq"]), o["zi"]) + F.l1_loss(m.intermediate.encode(o["xqi"]), o["zq"]),
             "adv": _bce(m.dog.discriminator(o["xiq"]), 1.0) + _bce(m.intermediate.discriminator(o["xqi"]), 1.0),
         }
@@ -130,8 +164,12 @@ class Trainer:
         m = self.model
         with torch.no_grad():
             o = self._forward(mi, mq)
-        return (_bce(m.dog.discriminator(o["xq"]), 1.0) + _bce(m.dog.discriminator(o["xiq"]), 0.0)
-                + _bce(m.intermediate.discriminator(o["xi"]), 1.0) + _bce(m.intermediate.discriminator(o["xqi"]), 0.0))  # fmt: skip
+        return (
+            _bce(m.dog.discriminator(o["xq"]), 1.0)
+            + _bce(m.dog.discriminator(o["xiq"]), 0.0)
+            + _bce(m.intermediate.discriminator(o["xi"]), 1.0)
+            + _bce(m.intermediate.discriminator(o["xqi"]), 0.0)
+        )
 
     def step_autoencoders(self, step: int) -> dict:
         mi, mq = self._batch(self.i), self._batch(self.q)
@@ -200,7 +238,12 @@ def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -
     intermediate = intermediate_windows(clips, retargeter, cfg)
     trainer = Trainer(cfg, dog, intermediate, retargeter)
     record = trainer.fit(progress)
-    info = {"dog_windows": len(dog.front), "intermediate_windows": len(intermediate), "human_clips": [c.clip for c in clips], "seconds": record.seconds}
+    info = {
+        "dog_windows": len(dog.front),
+        "intermediate_windows": len(intermediate),
+        "human_clips": [c.clip for c in clips],
+        "seconds": record.seconds,
+    }
     return trainer.model, record, info
 
 
@@ -208,7 +251,9 @@ def repo_id(variant: str) -> str:
     return "motionhub/dogcode" if variant == "ours" else f"motionhub/dogcode-{variant}"
 
 
-def save_model(model: DogCode, path: Path, record: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict) -> Path:
+def save_model(
+    model: DogCode, path: Path, record: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
+) -> Path:
     """Write the checkpoint (config.json + model.safetensors) and its model card into ``path``."""
     import json
     import os
@@ -219,8 +264,15 @@ def save_model(model: DogCode, path: Path, record: TrainingLog, info: dict, *, p
     path.mkdir(parents=True, exist_ok=True)
     model.save_pretrained(path)
     first, last = record.losses[0], _last_generator_losses(record)
-    training = {"preset": preset_name, "seconds": round(record.seconds, 1), "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
-                "first_losses": first, "last_losses": last, "dataset_revisions": dataset_revisions, **info}  # fmt: skip
+    training = {
+        "preset": preset_name,
+        "seconds": round(record.seconds, 1),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
+        "first_losses": first,
+        "last_losses": last,
+        "dataset_revisions": dataset_revisions,
+        **info,
+    }
     (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
     (path / "README.md").write_text(model_card(model.config, training))
     return path

@@ -20,7 +20,11 @@ from hub.store import HubStore
 from tests.conftest import shared_path
 
 DOG_CLIPS = ["D1_010_KAN01_002", "D1_007_KAN01_001"]
-HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "h36m_expmap/S8/sittingdown_1", "xr_motion_samples/who_is_alyx__fixed_cutout"]
+HUMAN_CLIPS = [
+    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+    "h36m_expmap/S8/sittingdown_1",
+    "xr_motion_samples/who_is_alyx__fixed_cutout",
+]
 MOTIONHUB = str(Path(sys.executable).with_name("motionhub"))
 
 
@@ -33,9 +37,13 @@ def _free_port() -> int:
 @pytest.fixture(scope="session")
 def served_store(tmp_path_factory) -> HubStore:
     store = HubStore(tmp_path_factory.mktemp("served"))
-    dog = build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
+    dog = build_dataset(
+        dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store
+    )
     build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
-    info_names = __import__("json").loads((dog / "meta/info.json").read_text())["features"]["observation.state"]["names"]
+    info_names = __import__("json").loads((dog / "meta/info.json").read_text())["features"]["observation.state"][
+        "names"
+    ]
     frames = read_frames(dog)
     features, names = pose_features(frames["observation.state"], info_names, "half")
     gmm = PoseGMM.fit(features, GMMConfig(part="half", feature_names=names, max_iter=50))
@@ -50,14 +58,20 @@ def _tiny_dogcode(store: HubStore) -> None:
     from model_zoo.dogcode.training import repo_id, save_model, train
 
     cfg = preset("budget", encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=4, rear_steps=2, test_clips=())
-    model, record, info = train(cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks"))
+    model, record, info = train(
+        cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
+    )
     save_model(model, store.model_dir(repo_id("ours")), record, info, preset_name="test", dataset_revisions={})
 
 
 def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:
     port = _free_port()
-    proc = subprocess.Popen([MOTIONHUB, "serve", "--port", str(port), "--home", str(store.root), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env={**os.environ, "MOTIONHUB_HOME": str(store.root)})  # fmt: skip
+    proc = subprocess.Popen(
+        [MOTIONHUB, "serve", "--port", str(port), "--home", str(store.root), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        env={**os.environ, "MOTIONHUB_HOME": str(store.root)},
+    )
     url = f"http://127.0.0.1:{port}"
     if wait_until_ready(url, timeout_s=60):
         return proc, url

@@ -18,14 +18,31 @@ def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(MOTIONHUB + list(args), capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.parametrize("command", [[], ["motion"], ["motion", "info"], ["motion", "export"], ["demo"], ["serve"], ["eval"], ["datasets"], ["models"], ["models", "train"], ["map"]])
+@pytest.mark.parametrize(
+    "command",
+    [
+        [],
+        ["motion"],
+        ["motion", "info"],
+        ["motion", "export"],
+        ["demo"],
+        ["serve"],
+        ["eval"],
+        ["datasets"],
+        ["models"],
+        ["models", "train"],
+        ["map"],
+    ],
+)
 def test_every_command_has_help(command):
     result = run(*command, "--help")
     assert result.returncode == 0 and "usage: motionhub" in result.stdout
 
 
 def test_motion_info_reports_frames_fps_joints_duration_units():
-    result = run("motion", "info", str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")), "--json")
+    result = run(
+        "motion", "info", str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")), "--json"
+    )
     assert result.returncode == 0, result.stderr
     import json
 
@@ -52,7 +69,19 @@ def test_motion_export_positions_csv_and_bvh(tmp_path):
 def test_motion_export_amp_json_between_leg_orders(tmp_path):
     src = shared_path("quadruped/amp_for_hardware/zerenluo123_a1/datasets/mocap_motions_a1/trot0.txt")
     out = tmp_path / "trot0_fr.txt"
-    result = run("motion", "export", str(src), "--leg-order", "FL_FR_RL_RR", "--to", "amp-json", "--out-leg-order", "FR_FL_RR_RL", "--out", str(out))
+    result = run(
+        "motion",
+        "export",
+        str(src),
+        "--leg-order",
+        "FL_FR_RL_RR",
+        "--to",
+        "amp-json",
+        "--out-leg-order",
+        "FR_FL_RR_RL",
+        "--out",
+        str(out),
+    )
     assert result.returncode == 0, result.stderr
     assert run("motion", "info", str(out), "--leg-order", "FR_FL_RR_RL").returncode == 0
 
@@ -68,7 +97,15 @@ def test_bad_input_is_one_clear_line_and_leaves_no_file(tmp_path):
 
 
 def test_export_of_a_skeleton_motion_to_amp_json_explains_why_not(tmp_path):
-    result = run("motion", "export", str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")), "--to", "amp-json", "--out", str(tmp_path / "x.txt"))
+    result = run(
+        "motion",
+        "export",
+        str(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz")),
+        "--to",
+        "amp-json",
+        "--out",
+        str(tmp_path / "x.txt"),
+    )
     assert result.returncode == 1 and "retargeting onto a robot" in result.stderr
     assert not (tmp_path / "x.txt").exists()
 
@@ -79,16 +116,43 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
     env = dict(os.environ, MOTIONHUB_SHARED_DATA=str(tmp_path / "absent"))
     from tests.api.conftest import _free_port
 
-    result = subprocess.run(MOTIONHUB + ["demo", "--out", str(tmp_path / "demo"), "--home", str(tmp_path / "hub"), "--no-serve", "--port", str(_free_port()),
-                                        "--train-steps", "10"],
-                            capture_output=True, text=True, env=env, timeout=600)  # fmt: skip
+    result = subprocess.run(
+        MOTIONHUB
+        + [
+            "demo",
+            "--out",
+            str(tmp_path / "demo"),
+            "--home",
+            str(tmp_path / "hub"),
+            "--no-serve",
+            "--port",
+            str(_free_port()),
+            "--train-steps",
+            "10",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     assert result.returncode == 0, result.stderr
     assert "procedural demo motions" in result.stderr
     assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
     assert "motionhub/dog-mocap" in result.stderr and "validate OK" in result.stderr
-    assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == ["dog-mocap", "human-vr-tracks", "icub-retargets"]
-    assert "snapshot_download('motionhub/dog-mocap'" in result.stderr and "/v1/eval/score (120 dog poses) -> {" in result.stderr
-    assert "motionhub/dogcode: trained" in result.stderr and "/v1/map/human-to-quadruped (" in result.stderr and "dog poses at 20 fps" in result.stderr
+    assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == [
+        "dog-mocap",
+        "human-vr-tracks",
+        "icub-retargets",
+    ]
+    assert (
+        "snapshot_download('motionhub/dog-mocap'" in result.stderr
+        and "/v1/eval/score (120 dog poses) -> {" in result.stderr
+    )
+    assert (
+        "motionhub/dogcode: trained" in result.stderr
+        and "/v1/map/human-to-quadruped (" in result.stderr
+        and "dog poses at 20 fps" in result.stderr
+    )
 
 
 def test_models_train_and_map_a_bvh_to_a_dog_bvh(served_store, tmp_path):
@@ -98,21 +162,43 @@ def test_models_train_and_map_a_bvh_to_a_dog_bvh(served_store, tmp_path):
     home = tmp_path / "hub"
     for sub in ("datasets/motionhub/dog-mocap", "datasets/motionhub/human-vr-tracks"):
         shutil.copytree(served_store.root / sub, home / sub)
-    train = subprocess.run(MOTIONHUB + ["models", "train", "dogcode", "--home", str(home), "--steps", "4", "--rear-steps", "2"],
-                           capture_output=True, text=True, timeout=600)  # fmt: skip
+    train = subprocess.run(
+        MOTIONHUB + ["models", "train", "dogcode", "--home", str(home), "--steps", "4", "--rear-steps", "2"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert train.returncode == 0, train.stderr
-    assert "trained motionhub/dogcode" in train.stdout and (home / "models/motionhub/dogcode/model.safetensors").exists()
+    assert (
+        "trained motionhub/dogcode" in train.stdout and (home / "models/motionhub/dogcode/model.safetensors").exists()
+    )
     card = (home / "models/motionhub/dogcode/README.md").read_text()
     assert "license: cc-by-nc-4.0" in card and "motionhub/dog-mocap" in card
     out = tmp_path / "dog.bvh"
     human = shared_path("human/cmu_subject131/131_01.bvh")
-    done = subprocess.run(MOTIONHUB + ["map", str(human), "--out", str(out), "--home", str(home)], capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        MOTIONHUB + ["map", str(human), "--out", str(out), "--home", str(home)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     dog = read_bvh(out)
     assert dog.fps == 20 and dog.skeleton.names[:3] == ("Hips", "Spine", "Spine1") and dog.num_frames > 100
     assert np.isfinite(dog.positions()).all()
     as_json = tmp_path / "dog.json"
-    assert subprocess.run(MOTIONHUB + ["map", str(human), "--out", str(as_json), "--home", str(home)], capture_output=True, timeout=300).returncode == 0
+    assert (
+        subprocess.run(
+            MOTIONHUB + ["map", str(human), "--out", str(as_json), "--home", str(home)],
+            capture_output=True,
+            timeout=300,
+        ).returncode
+        == 0
+    )
     assert len(json.loads(as_json.read_text())["poses"][0]) == 129
-    bad = subprocess.run(MOTIONHUB + ["map", str(tmp_path / "nope.bvh"), "--out", str(tmp_path / "x.bvh"), "--home", str(home)], capture_output=True, text=True)
+    bad = subprocess.run(
+        MOTIONHUB + ["map", str(tmp_path / "nope.bvh"), "--out", str(tmp_path / "x.bvh"), "--home", str(home)],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 1 and "nope.bvh" in bad.stderr and not (tmp_path / "x.bvh").exists()

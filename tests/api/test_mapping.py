@@ -24,33 +24,47 @@ def trackers(served_store) -> np.ndarray:
 
 
 def test_map_human_to_quadruped_json(server, trackers):
-    r = httpx.post(f"{server}/v1/map/human-to-quadruped", json={"fps": 30, "trackers": trackers[:120].tolist()}, timeout=60)
+    r = httpx.post(
+        f"{server}/v1/map/human-to-quadruped", json={"fps": 30, "trackers": trackers[:120].tolist()}, timeout=60
+    )
     assert r.status_code == 200, r.text
     body = r.json()
     assert body["fps"] == 20 and len(body["poses"]) == 80 and len(body["poses"][0]) == 129 == len(body["names"])
-    assert np.asarray(body["joint_positions"]).shape == (80, 27, 3) and len(body["sitting"]) == 80 and np.asarray(body["planted"]).shape == (80, 2) and body["model"] == "motionhub/dogcode"
+    assert (
+        np.asarray(body["joint_positions"]).shape == (80, 27, 3)
+        and len(body["sitting"]) == 80
+        and np.asarray(body["planted"]).shape == (80, 2)
+        and body["model"] == "motionhub/dogcode"
+    )
 
 
 def test_map_human_to_quadruped_bvh(server):
     from tests.conftest import shared_path
 
     bvh = shared_path("human/cmu_subject131/131_01.bvh").read_bytes()
-    r = httpx.post(f"{server}/v1/map/human-to-quadruped", content=bvh, headers={"content-type": "text/plain"}, timeout=120)
+    r = httpx.post(
+        f"{server}/v1/map/human-to-quadruped", content=bvh, headers={"content-type": "text/plain"}, timeout=120
+    )
     assert r.status_code == 200, r.text
     assert len(r.json()["poses"]) > 60
 
 
-@pytest.mark.parametrize("body, reason", [
-    ({"fps": 30, "trackers": [[[0.0, 0, 1, 0, 0, 0, 1]] * 6] * 10}, "at least one window"),
-    ({"fps": 30, "trackers": [[[0.0] * 7] * 6] * 100}, "zero quaternion"),
-    ({"fps": 30, "trackers": [[[0.0] * 7] * 5] * 100}, "shape"),
-    ({"fps": -1, "trackers": [[[0.0, 0, 0, 0, 0, 0, 1]] * 6] * 100}, "fps"),
-    ({"trackers": [[[0.0, 0, 0, 0, 0, 0, 1]] * 6] * 100}, "fps"),
-    ({"fps": 30, "trackers": [[[float("nan")] * 7] * 6] * 100}, None),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "body, reason",
+    [
+        ({"fps": 30, "trackers": [[[0.0, 0, 1, 0, 0, 0, 1]] * 6] * 10}, "at least one window"),
+        ({"fps": 30, "trackers": [[[0.0] * 7] * 6] * 100}, "zero quaternion"),
+        ({"fps": 30, "trackers": [[[0.0] * 7] * 5] * 100}, "shape"),
+        ({"fps": -1, "trackers": [[[0.0, 0, 0, 0, 0, 0, 1]] * 6] * 100}, "fps"),
+        ({"trackers": [[[0.0, 0, 0, 0, 0, 0, 1]] * 6] * 100}, "fps"),
+        ({"fps": 30, "trackers": [[[float("nan")] * 7] * 6] * 100}, None),
+    ],
+)
 def test_bad_mapping_input_is_422_with_the_reason(server, trackers, body, reason):
     content = json.dumps(body).replace("NaN", "null") if reason is None else json.dumps(body)
-    r = httpx.post(f"{server}/v1/map/human-to-quadruped", content=content, headers={"content-type": "application/json"}, timeout=60)
+    r = httpx.post(
+        f"{server}/v1/map/human-to-quadruped", content=content, headers={"content-type": "application/json"}, timeout=60
+    )
     assert r.status_code == 422, r.text
     if reason:
         assert reason in r.text
@@ -82,22 +96,39 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
     replies = asyncio.run(_stream(server, trackers[:60], 30.0))
     poses = [r["pose"] for r in replies if r.get("pose") is not None]
     assert len(poses) > 20 and all(len(p) == 129 for p in poses)
-    assert all(len(r["planted"]) == 2 and all(isinstance(x, bool) for x in r["planted"]) for r in replies if "planted" in r)
+    assert all(
+        len(r["planted"]) == 2 and all(isinstance(x, bool) for x in r["planted"]) for r in replies if "planted" in r
+    )
     assert any(any(r["planted"]) for r in replies if r.get("pose") is not None)  # a walking human's feet plant the paws
-    assert replies[-1]["updates"] == 40 and replies[-1]["update_ms"] > 0  # one update per 20 fps frame of the client's 2 s
+    assert (
+        replies[-1]["updates"] == 40 and replies[-1]["update_ms"] > 0
+    )  # one update per 20 fps frame of the client's 2 s
 
     async def bad() -> list[dict]:
         async with websockets.connect(server.replace("http", "ws") + "/v1/map/stream") as ws:
-            assert "permessage-deflate" not in ws.response.headers.get("Sec-WebSocket-Extensions", "")  # the client asks; the server declines
+            assert "permessage-deflate" not in ws.response.headers.get(
+                "Sec-WebSocket-Extensions", ""
+            )  # the client asks; the server declines
             out = []
-            for message in ("not json", json.dumps({"t": 0.0}), json.dumps({"t": 0.0, "trackers": [[0.0] * 7] * 5}),
-                            json.dumps({"t": 0.0, "trackers": trackers[0].tolist()}), json.dumps({"t": 0.0, "trackers": trackers[1].tolist()})):  # fmt: skip
+            for message in (
+                "not json",
+                json.dumps({"t": 0.0}),
+                json.dumps({"t": 0.0, "trackers": [[0.0] * 7] * 5}),
+                json.dumps({"t": 0.0, "trackers": trackers[0].tolist()}),
+                json.dumps({"t": 0.0, "trackers": trackers[1].tolist()}),
+            ):
                 await ws.send(message)
                 out.append(json.loads(await ws.recv()))
             return out
 
     out = asyncio.run(bad())
-    assert "error" in out[0] and "error" in out[1] and "shape" in out[2]["error"] and "error" not in out[3] and "not after" in out[4]["error"]
+    assert (
+        "error" in out[0]
+        and "error" in out[1]
+        and "shape" in out[2]["error"]
+        and "error" not in out[3]
+        and "not after" in out[4]["error"]
+    )
 
 
 def test_live_updates_batch_the_sessions_due_in_one_pass(served_store, trackers, monkeypatch):

@@ -18,7 +18,13 @@ from schemathesis.checks import (
 
 # What the issue asks: no 5xx, and responses that match the schema. (Not "every schema-valid body
 # is accepted": a string is schema-valid text/plain but is rarely a valid BVH.)
-CHECKS = [not_a_server_error, status_code_conformance, content_type_conformance, response_headers_conformance, response_schema_conformance]
+CHECKS = [
+    not_a_server_error,
+    status_code_conformance,
+    content_type_conformance,
+    response_headers_conformance,
+    response_schema_conformance,
+]
 
 
 def test_openapi_no_server_errors_and_valid_responses(server):
@@ -29,7 +35,9 @@ def test_openapi_no_server_errors_and_valid_responses(server):
     for operation in operations:
 
         @given(case=operation.as_strategy())
-        @settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True, database=None)
+        @settings(
+            max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True, database=None
+        )
         def check(case):
             case.call_and_validate(checks=CHECKS, timeout=30)
 

@@ -34,25 +34,50 @@ print(json.dumps({"snapshot": path, "frames": len(ds), "fps": ds.fps, "tracker_d
 
 
 def test_unchanged_hf_clients_download_from_the_service(server, served_store, tmp_path):
-    env = {**os.environ, "HF_ENDPOINT": server, "HF_HOME": str(tmp_path / "hf"), "HF_LEROBOT_HOME": str(tmp_path / "lerobot")}
+    env = {
+        **os.environ,
+        "HF_ENDPOINT": server,
+        "HF_HOME": str(tmp_path / "hf"),
+        "HF_LEROBOT_HOME": str(tmp_path / "lerobot"),
+    }
     env.pop("HF_HUB_OFFLINE", None)
     repo_root = str(__import__("pathlib").Path(__file__).resolve().parents[2])
-    result = subprocess.run([sys.executable, "-c", CLIENT_SCRIPT, repo_root], capture_output=True, text=True, env=env, timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-c", CLIENT_SCRIPT, repo_root], capture_output=True, text=True, env=env, timeout=300
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     out = json.loads(result.stdout.strip().splitlines()[-1])
     snapshot = __import__("pathlib").Path(out["snapshot"])
     original = served_store.dataset_dir("motionhub/dog-mocap")
-    assert (snapshot / "data/chunk-000/file-000.parquet").read_bytes() == (original / "data/chunk-000/file-000.parquet").read_bytes()
+    assert (snapshot / "data/chunk-000/file-000.parquet").read_bytes() == (
+        original / "data/chunk-000/file-000.parquet"
+    ).read_bytes()
     meta = json.loads((served_store.dataset_dir("motionhub/human-vr-tracks") / "meta/info.json").read_text())
-    assert out["frames"] == meta["total_frames"] and out["fps"] == 30 and out["tracker_dims"] == 54 and out["gmm_dim"] == 48
+    assert (
+        out["frames"] == meta["total_frames"]
+        and out["fps"] == 30
+        and out["tracker_dims"] == 54
+        and out["gmm_dim"] == 48
+    )
 
 
 def test_datasets_pull_from_the_service(server, tmp_path):
     env = {**os.environ, "HF_ENDPOINT": server, "HF_HOME": str(tmp_path / "hf")}
     motionhub = str(__import__("pathlib").Path(sys.executable).with_name("motionhub"))
-    result = subprocess.run([motionhub, "datasets", "pull", "motionhub/dog-mocap", "--home", str(tmp_path / "store")], capture_output=True, text=True, env=env, timeout=300)
+    result = subprocess.run(
+        [motionhub, "datasets", "pull", "motionhub/dog-mocap", "--home", str(tmp_path / "store")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert result.returncode == 0, result.stderr[-2000:]
-    check = subprocess.run([motionhub, "datasets", "validate", str(tmp_path / "store/datasets/motionhub/dog-mocap")], capture_output=True, text=True, timeout=120)
+    check = subprocess.run(
+        [motionhub, "datasets", "validate", str(tmp_path / "store/datasets/motionhub/dog-mocap")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert check.returncode == 0, check.stdout
 
 
@@ -60,7 +85,9 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store):
     refs = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/refs").json()
     assert [t["name"] for t in refs["tags"]] == ["v3.0"]
     info = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/revision/v3.0").json()
-    assert info["sha"] == refs["branches"][0]["targetCommit"] and "meta/info.json" in {s["rfilename"] for s in info["siblings"]}
+    assert info["sha"] == refs["branches"][0]["targetCommit"] and "meta/info.json" in {
+        s["rfilename"] for s in info["siblings"]
+    }
     assert info["sha"] == content_revision(served_store.dataset_dir("motionhub/dog-mocap"))  # the revision eval records
     tree = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/meta").json()
     assert {"meta/info.json", "meta/episodes"} <= {e["path"] for e in tree}
@@ -68,20 +95,33 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store):
     local = served_store.dataset_dir("motionhub/dog-mocap") / "meta/info.json"
     assert head.status_code == 200 and int(head.headers["content-length"]) == local.stat().st_size
     assert head.headers["x-repo-commit"] == info["sha"] and head.headers["etag"].startswith('"')
-    part = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/{info['sha']}/meta/info.json", headers={"Range": "bytes=10-19"})
+    part = httpx.get(
+        f"{server}/datasets/motionhub/dog-mocap/resolve/{info['sha']}/meta/info.json", headers={"Range": "bytes=10-19"}
+    )
     assert part.status_code == 206 and part.content == local.read_bytes()[10:20]
     missing = httpx.get(f"{server}/api/datasets/motionhub/nope/revision/main")
-    assert missing.status_code == 404 and missing.headers["x-error-code"] == "RepoNotFound" and "motionhub/nope" in missing.json()["error"]
+    assert (
+        missing.status_code == 404
+        and missing.headers["x-error-code"] == "RepoNotFound"
+        and "motionhub/nope" in missing.json()["error"]
+    )
     bad_rev = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/v9.9/meta/info.json")
     assert bad_rev.status_code == 404 and bad_rev.headers["x-error-code"] == "RevisionNotFound"
 
 
 def test_catalogue(server):
     datasets = httpx.get(f"{server}/v1/datasets").json()
-    assert datasets["count"] == 2 and {d["repo_id"] for d in datasets["data"]} == {"motionhub/dog-mocap", "motionhub/human-vr-tracks"}
+    assert datasets["count"] == 2 and {d["repo_id"] for d in datasets["data"]} == {
+        "motionhub/dog-mocap",
+        "motionhub/human-vr-tracks",
+    }
     human = httpx.get(f"{server}/v1/datasets/motionhub/human-vr-tracks").json()
     assert human["publishable"] is False and any("Human3.6M" in s["licence"] for s in human["sources"].values())
-    assert "observation.trackers" in human["features"] and len(human["episode_list"]) == 3 and "# motionhub/human-vr-tracks" in human["card"]
+    assert (
+        "observation.trackers" in human["features"]
+        and len(human["episode_list"]) == 3
+        and "# motionhub/human-vr-tracks" in human["card"]
+    )
     models = httpx.get(f"{server}/v1/models").json()
     assert sorted(m["repo_id"] for m in models["data"]) == ["motionhub/dog-gmm-half-pose", "motionhub/dogcode"]
     model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose").json()
@@ -91,27 +131,59 @@ def test_catalogue(server):
 
 
 def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
-    r = httpx.post(f"{server}/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:300].tolist()}}, timeout=60)
+    r = httpx.post(
+        f"{server}/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:300].tolist()}}, timeout=60
+    )
     assert r.status_code == 200, r.text
     assert r.headers["connection"] == "close"  # the next score may go to another worker process
     body = r.json()
-    assert body["frames"] == 300 and set(body["scores"]) == {"gmm_half_pose"}  # the default pose scores that this store has
+    assert body["frames"] == 300 and set(body["scores"]) == {
+        "gmm_half_pose"
+    }  # the default pose scores that this store has
     with httpx.Client(base_url=server, timeout=60) as client:  # a keep-alive client reconnects by itself
-        assert all(client.post("/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}}).status_code == 200 for _ in range(3))
+        assert all(
+            client.post("/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}}).status_code
+            == 200
+            for _ in range(3)
+        )
     assert len(body["scores"]["gmm_half_pose"]["per_frame"]) == 300
     report = httpx.get(f"{server}/v1/reports/{body['report_id']}", timeout=60)
     assert report.status_code == 200 and report.content[:4] == b"RRF2"
     bvh = gzip.decompress(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz").read_bytes())
-    both = httpx.post(f"{server}/v1/eval/score?metrics=gmm_half_pose,jitter", json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}})
-    assert set(both.json()["scores"]) == {"gmm_half_pose", "jitter"} and both.json()["scores"]["jitter"]["unit"] == "m/s^3"
-    missing = httpx.post(f"{server}/v1/eval/score?metrics=gmm_full_window", json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}})
+    both = httpx.post(
+        f"{server}/v1/eval/score?metrics=gmm_half_pose,jitter",
+        json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}},
+    )
+    assert (
+        set(both.json()["scores"]) == {"gmm_half_pose", "jitter"} and both.json()["scores"]["jitter"]["unit"] == "m/s^3"
+    )
+    missing = httpx.post(
+        f"{server}/v1/eval/score?metrics=gmm_full_window",
+        json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}},
+    )
     assert missing.status_code == 409 and "motionhub eval run datasets" in missing.json()["detail"]
-    r = httpx.post(f"{server}/v1/eval/score?metrics=gmm_half_pose", content=bvh, headers={"content-type": "text/plain"}, timeout=60)
+    r = httpx.post(
+        f"{server}/v1/eval/score?metrics=gmm_half_pose", content=bvh, headers={"content-type": "text/plain"}, timeout=60
+    )
     assert r.status_code == 200 and r.json()["frames"] == 155
     buf = io.BytesIO()
-    pq.write_table(pa.table({"observation.state": pa.FixedSizeListArray.from_arrays(pa.array(dog_poses[:50].ravel(), pa.float32()), 129),
-                             "timestamp": pa.array(np.arange(50) / 60, pa.float32())}), buf)  # fmt: skip
-    r = httpx.post(f"{server}/v1/eval/score", content=buf.getvalue(), headers={"content-type": "application/vnd.apache.parquet"}, timeout=60)
+    pq.write_table(
+        pa.table(
+            {
+                "observation.state": pa.FixedSizeListArray.from_arrays(
+                    pa.array(dog_poses[:50].ravel(), pa.float32()), 129
+                ),
+                "timestamp": pa.array(np.arange(50) / 60, pa.float32()),
+            }
+        ),
+        buf,
+    )
+    r = httpx.post(
+        f"{server}/v1/eval/score",
+        content=buf.getvalue(),
+        headers={"content-type": "application/vnd.apache.parquet"},
+        timeout=60,
+    )
     assert r.status_code == 200 and r.json()["frames"] == 50 and abs(r.json()["fps"] - 60) < 0.01
 
 
@@ -141,25 +213,45 @@ def test_unknown_metric_and_nan_are_422(server, dog_poses):
     assert r.status_code == 422 and "unknown metrics ['fid']" in r.json()["detail"]
     poses = dog_poses[:10].tolist()
     poses[3][5] = 1e400  # infinite in JSON
-    r = httpx.post(f"{server}/v1/eval/score", content=json.dumps({"motion": {"poses": poses}}).replace("Infinity", "1e400"), headers={"content-type": "application/json"})
+    r = httpx.post(
+        f"{server}/v1/eval/score",
+        content=json.dumps({"motion": {"poses": poses}}).replace("Infinity", "1e400"),
+        headers={"content-type": "application/json"},
+    )
     assert r.status_code == 422 and "pose 3" in r.json()["detail"]
 
 
 HOSTILE = [
-    "../../../etc/passwd", "..%2F..%2F..%2Fetc%2Fpasswd", "%2e%2e/%2e%2e/etc/passwd", "meta/../../dog-mocap/meta/info.json",
-    "/etc/passwd", "%2Fetc%2Fpasswd", "meta/..%2F..%2F..%2F..%2Fetc%2Fpasswd", "meta/%00info.json", "....//....//etc/passwd",
-    "meta/info.json/..", "~/.bashrc", "C:%5Cwindows%5Cwin.ini", "meta//info.json%00.parquet", "escape.txt",
+    "../../../etc/passwd",
+    "..%2F..%2F..%2Fetc%2Fpasswd",
+    "%2e%2e/%2e%2e/etc/passwd",
+    "meta/../../dog-mocap/meta/info.json",
+    "/etc/passwd",
+    "%2Fetc%2Fpasswd",
+    "meta/..%2F..%2F..%2F..%2Fetc%2Fpasswd",
+    "meta/%00info.json",
+    "....//....//etc/passwd",
+    "meta/info.json/..",
+    "~/.bashrc",
+    "C:%5Cwindows%5Cwin.ini",
+    "meta//info.json%00.parquet",
+    "escape.txt",
 ]
 
 
 @pytest.mark.parametrize("path", HOSTILE)
 def test_hostile_paths_never_leave_the_store(server, served_store, path):
-    for url in (f"{server}/datasets/motionhub/dog-mocap/resolve/main/{path}", f"{server}/motionhub/dog-gmm-half-pose/resolve/main/{path}"):
+    for url in (
+        f"{server}/datasets/motionhub/dog-mocap/resolve/main/{path}",
+        f"{server}/motionhub/dog-gmm-half-pose/resolve/main/{path}",
+    ):
         r = httpx.get(url)
         assert r.status_code in (400, 404), (url, r.status_code, r.text[:200])
         assert b"root:" not in r.content
     r = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/{path}")
-    assert r.status_code in (200, 400, 404), r.status_code  # 200 only where the client normalised it to a folder of the repo
+    assert r.status_code in (200, 400, 404), (
+        r.status_code
+    )  # 200 only where the client normalised it to a folder of the repo
     if r.status_code == 200:
         indexed = {s["rfilename"] for s in httpx.get(f"{server}/api/datasets/motionhub/dog-mocap").json()["siblings"]}
         assert all(e["path"] in indexed or any(f.startswith(e["path"] + "/") for f in indexed) for e in r.json())

@@ -121,7 +121,11 @@ def test_step_events_and_synchrony_hand_case():
     assert (same.precision, same.recall, same.median_lag_s) == (1.0, 1.0, 0.0)
     late = limb_synchrony(paw, 60, _stepping(30, 1.0, 0.05), 30)
     # every source event is matched; the target, starting in stance, has one extra lift-off at 0.05 s
-    assert late.recall == 1.0 and late.target_events == late.source_events + 1 and late.median_lag_s == pytest.approx(0.05, abs=1 / 30)
+    assert (
+        late.recall == 1.0
+        and late.target_events == late.source_events + 1
+        and late.median_lag_s == pytest.approx(0.05, abs=1 / 30)
+    )
     off = limb_synchrony(paw, 60, _stepping(60, 1.0, 0.5), 60)
     assert off.precision == 0.0 and off.recall == 0.0  # half a period out of phase: nothing within 100 ms
 
@@ -129,7 +133,9 @@ def test_step_events_and_synchrony_hand_case():
 def test_synchrony_target_scale_compares_lifts_of_the_same_size():
     human = _stepping(60, 1.0, 0.0) * np.array([1.0, 1.0, 2.0])  # a foot lifted 20 cm
     dog = _stepping(60, 1.0, 0.0) * np.array([0.48, 1.0, 0.96])  # the same step at 0.48 of the size
-    scaled = limb_synchrony(human, 60, dog, 60, target_scale=0.48, speed=np.inf, tolerance_s=0.02)  # by height alone, as the Dog Code suite
+    scaled = limb_synchrony(
+        human, 60, dog, 60, target_scale=0.48, speed=np.inf, tolerance_s=0.02
+    )  # by height alone, as the Dog Code suite
     assert (scaled.precision, scaled.recall, scaled.median_lag_s) == (1.0, 1.0, 0.0)
     unscaled = limb_synchrony(human, 60, dog, 60, speed=np.inf, tolerance_s=0.02)
     assert unscaled.matched == 0  # the same 5 cm is crossed 2 frames later (and earlier) in the smaller lift

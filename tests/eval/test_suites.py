@@ -39,12 +39,21 @@ def test_gmm_orders_real_noisy_and_stiff_motion(result):
     for name, scores in result.results["gmm"].items():
         assert scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"], (name, scores)
     assert all(result.checks.values()), result.checks
-    assert set(result.results["gmm"]) == {"dog-gmm-half-pose", "dog-gmm-half-window5-60fps", "dog-gmm-full-pose", "dog-gmm-full-window5-60fps"}
+    assert set(result.results["gmm"]) == {
+        "dog-gmm-half-pose",
+        "dog-gmm-half-window5-60fps",
+        "dog-gmm-full-pose",
+        "dog-gmm-full-window5-60fps",
+    }
 
 
 def test_fits_are_stored_as_reproducible_model_repos(result, store):
     gmm = PoseGMM.from_pretrained(store.model_dir("motionhub/dog-gmm-half-pose"))
-    assert gmm.config.dataset_revision == result.revisions["motionhub/dog-mocap"] == content_revision(store.dataset_dir("motionhub/dog-mocap"))
+    assert (
+        gmm.config.dataset_revision
+        == result.revisions["motionhub/dog-mocap"]
+        == content_revision(store.dataset_dir("motionhub/dog-mocap"))
+    )
     assert gmm.config.seed == 0 and gmm.config.train_episodes and len(gmm.config.feature_names) == 48
     assert "CC BY-NC 4.0" in (store.model_dir("motionhub/dog-gmm-half-pose") / "README.md").read_text()
 
@@ -67,7 +76,15 @@ def test_report_files_and_recording(result, tmp_path):
     assert "| dog-gmm-half-pose score, held-out real |" in paths["markdown"].read_text()
     store = RrdReader(str(paths["rrd"])).store()
     entities = store.schema().entity_paths()
-    for path in ("/world/dog/real/joints", "/world/dog/stiff/bones", "/world/human/trackers", "/metrics/gmm_half_pose/real", "/report", "/world/aliengo", "/world/aliengo/base"):
+    for path in (
+        "/world/dog/real/joints",
+        "/world/dog/stiff/bones",
+        "/world/human/trackers",
+        "/metrics/gmm_half_pose/real",
+        "/report",
+        "/world/aliengo",
+        "/world/aliengo/base",
+    ):
         assert path in entities, path
     frames = len(result.series["metrics/gmm_half_pose/real"])
     assert frames == result.skeletons[0]["positions"].shape[0]
@@ -77,9 +94,17 @@ def test_eval_cli(store, tmp_path):
     env = {"MOTIONHUB_HOME": str(store.root), "PATH": str(Path(sys.executable).parent)}
     listing = subprocess.run(MOTIONHUB + ["eval", "list"], capture_output=True, text=True, timeout=60, env=env)
     assert listing.returncode == 0 and "datasets" in listing.stdout
-    view = subprocess.run(MOTIONHUB + ["eval", "view", str(tmp_path / "missing.rrd")], capture_output=True, text=True, timeout=60, env=env)
+    view = subprocess.run(
+        MOTIONHUB + ["eval", "view", str(tmp_path / "missing.rrd")], capture_output=True, text=True, timeout=60, env=env
+    )
     assert view.returncode == 1 and "does not exist" in view.stderr
     for verb in ("run", "view", "list"):
         assert subprocess.run(MOTIONHUB + ["eval", verb, "--help"], capture_output=True, timeout=60).returncode == 0
-    bad = subprocess.run(MOTIONHUB + ["eval", "run", "nope", "--home", str(store.root)], capture_output=True, text=True, timeout=60, env=env)
+    bad = subprocess.run(
+        MOTIONHUB + ["eval", "run", "nope", "--home", str(store.root)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+    )
     assert bad.returncode == 1 and "unknown suite 'nope'; available: datasets" in bad.stderr

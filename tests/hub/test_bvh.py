@@ -14,7 +14,10 @@ JOINT_POS = "quadruped/motion_imitation/retarget_motion/data"
 
 
 def _joint_pos(name: str) -> np.ndarray:
-    rows = [[float(v) for v in line.replace("\t", "").split(",") if v.strip()] for line in open(shared_path(f"{JOINT_POS}/{name}_joint_pos.txt"))]
+    rows = [
+        [float(v) for v in line.replace("\t", "").split(",") if v.strip()]
+        for line in open(shared_path(f"{JOINT_POS}/{name}_joint_pos.txt"))
+    ]
     return np.array(rows).reshape(len(rows), 27, 3)
 
 
@@ -58,7 +61,9 @@ def test_dog_bvh_format_facts(dog_bvh_dir):
     m = read_bvh(dog_bvh_dir / "D1_007_KAN01_001.bvh.gz")
     assert (m.fps, m.skeleton.num_joints, sum(m.skeleton.end_sites), m.meta["units"]) == (60, 27, 6, "cm")
     toes = [m.skeleton.index(f"{s}{p}_end") for s in ("Left", "Right") for p in ("Hand", "Foot")]
-    assert -0.01 < np.percentile(m.positions()[:, toes, 2], 1) < 0.015  # ground is z = 0 when the ROOT OFFSET is ignored
+    assert (
+        -0.01 < np.percentile(m.positions()[:, toes, 2], 1) < 0.015
+    )  # ground is z = 0 when the ROOT OFFSET is ignored
     pos = m.positions()
     neck_minus_hips = pos[:, m.skeleton.index("Neck")] - pos[:, 0]
     left_minus_right = pos[:, m.skeleton.index("LeftShoulder")] - pos[:, m.skeleton.index("RightShoulder")]
@@ -90,7 +95,9 @@ def test_bvh_write_then_read_reproduces_positions(tmp_path, label, relative, opt
 
 def test_other_human_sources_write_then_read_as_bvh(tmp_path):
     clips = {
-        "cmu14": lambda: read_asf_amc(shared_path("human/cmu_subject14/14.asf"), shared_path("human/cmu_subject14/14_30.amc")).slice(0, 600),
+        "cmu14": lambda: read_asf_amc(
+            shared_path("human/cmu_subject14/14.asf"), shared_path("human/cmu_subject14/14_30.amc")
+        ).slice(0, 600),
         "h36m": lambda: read_h36m_expmap(shared_path("human/h36m_expmap/S7/sitting_2.txt")).slice(0, 600),
         "deepmimic": lambda: read_deepmimic(shared_path("human/deepmimic/motions/humanoid3d_walk.txt")),
     }
@@ -154,17 +161,47 @@ def test_small_bvh_reads(tmp_path):
 @pytest.mark.parametrize(
     "edit, message, line",
     [
-        (lambda t: t.rsplit("\n", 2)[0] + "\n", r"header says 2 frames but only 1 data lines follow; is the file truncated\?", 19),
+        (
+            lambda t: t.rsplit("\n", 2)[0] + "\n",
+            r"header says 2 frames but only 1 data lines follow; is the file truncated\?",
+            19,
+        ),
         (lambda t: t.split("MOTION")[0][:-60], r"no MOTION section", None),
-        (lambda t: t.replace("1 90 0 0 0 0 20 0 0", "1 90 0 0 0 0 20 0"), r"frame 1 has 8 channel values but HIERARCHY declares 9", 20),
+        (
+            lambda t: t.replace("1 90 0 0 0 0 20 0 0", "1 90 0 0 0 0 20 0"),
+            r"frame 1 has 8 channel values but HIERARCHY declares 9",
+            20,
+        ),
         (lambda t: t.replace("1 90 0 0 0 0 20 0 0", "1 90 0 0 nan 0 20 0 0"), r"frame 1 channel 4 is nan", 20),
         (lambda t: t.replace("0 90 0 0 0 0 10 0 0", "0 90 0 inf 0 0 10 0 0"), r"frame 0 channel 3 is inf", 19),
-        (lambda t: t.replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Zrotation Yrotation"), r"rotation channels 'ZZY'", 9),
+        (
+            lambda t: t.replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Zrotation Yrotation"),
+            r"rotation channels 'ZZY'",
+            9,
+        ),
         (lambda t: t.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"), r"unknown channel 'Wrotation'", 9),
-        (lambda t: t.replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 4 Zrotation Xrotation Yrotation"), r"declares 4 channels", 9),
-        (lambda t: t.replace("OFFSET 0 10 0\n    CHANNELS", "OFFSET 0 nan 0\n    CHANNELS"), r"OFFSET of Spine has NaN", 8),
+        (
+            lambda t: t.replace("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 4 Zrotation Xrotation Yrotation"),
+            r"declares 4 channels",
+            9,
+        ),
+        (
+            lambda t: t.replace("OFFSET 0 10 0\n    CHANNELS", "OFFSET 0 nan 0\n    CHANNELS"),
+            r"OFFSET of Spine has NaN",
+            8,
+        ),
     ],
-    ids=["truncated-frames", "truncated-hierarchy", "channel-count", "nan", "inf", "rotation-order", "channel-name", "channel-number", "nan-offset"],
+    ids=[
+        "truncated-frames",
+        "truncated-hierarchy",
+        "channel-count",
+        "nan",
+        "inf",
+        "rotation-order",
+        "channel-name",
+        "channel-number",
+        "nan-offset",
+    ],
 )
 def test_malformed_bvh_names_file_and_line(tmp_path, edit, message, line):
     path = _write(tmp_path, edit(GOOD))

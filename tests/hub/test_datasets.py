@@ -110,12 +110,16 @@ def _task_of(root: Path, episode: int) -> str:
 # -- human-vr-tracks -----------------------------------------------------------------------------
 def test_human_vr_tracks_accounts_for_every_clip_after_resampling(human_root, monkeypatch):
     meta = json.loads((human_root / MOTIONHUB_META_FILE).read_text())
-    assert [e["clip"] for e in meta["episodes"]] == sorted(HUMAN_CLIPS, key=HUMAN_CLIPS.index) or len(meta["episodes"]) == len(HUMAN_CLIPS)
+    assert [e["clip"] for e in meta["episodes"]] == sorted(HUMAN_CLIPS, key=HUMAN_CLIPS.index) or len(
+        meta["episodes"]
+    ) == len(HUMAN_CLIPS)
     assert {e["clip"] for e in meta["episodes"]} == set(HUMAN_CLIPS)
     for e in meta["episodes"]:
         assert e["frames"] == expected_frames(e["source_duration_s"]), e["clip"]
     ds = _load(human_root, "motionhub/human-vr-tracks", monkeypatch)
-    assert ds.fps == 30 and ds.num_episodes == len(HUMAN_CLIPS) and len(ds) == sum(e["frames"] for e in meta["episodes"])
+    assert (
+        ds.fps == 30 and ds.num_episodes == len(HUMAN_CLIPS) and len(ds) == sum(e["frames"] for e in meta["episodes"])
+    )
     tasks = {e["clip"]: e["task"] for e in meta["episodes"]}
     assert tasks["bandai_namco/dataset-2-takes/dataset-2_wave-left-hand_active_002"] == "wave-left-hand"
     assert tasks["cmu_subject131/131_03"] == "start-hop-stop" and tasks["reactidle/003_genuine"] == "idle"
@@ -146,7 +150,9 @@ def test_human_vr_trackers_are_rigid_offsets_of_the_body(human_root):
 def test_human_vr_headset_is_in_front_of_the_eyes_and_feet_trackers_low(human_root):
     frames = read_frames(human_root)
     meta = json.loads((human_root / MOTIONHUB_META_FILE).read_text())
-    walk = frames["episode_index"] == next(e["episode_index"] for e in meta["episodes"] if e["clip"].endswith("walk_normal_001"))
+    walk = frames["episode_index"] == next(
+        e["episode_index"] for e in meta["episodes"] if e["clip"].endswith("walk_normal_001")
+    )
     t = frames["observation.trackers"][walk].reshape(-1, 6, 9)
     assert 1.55 < np.median(t[:, 0, 2]) < 1.8  # headset height while walking
     assert np.median(t[:, 4:, 2]) < 0.2 and 0.8 < np.median(t[:, 3, 2]) < 1.1  # feet low, pelvis at the hips
@@ -180,7 +186,10 @@ def test_push_with_the_flag_warns_and_uses_hf_endpoint(human_root, monkeypatch, 
 
     monkeypatch.setenv("HF_ENDPOINT", "http://127.0.0.1:9")  # nothing listens on the discard port
     monkeypatch.setenv("HF_TOKEN", "hf_test")
-    with caplog.at_level(logging.WARNING, logger="motionhub.datasets"), pytest.raises(MotionhubError, match=r"push to http://127.0.0.1:9 failed"):
+    with (
+        caplog.at_level(logging.WARNING, logger="motionhub.datasets"),
+        pytest.raises(MotionhubError, match=r"push to http://127.0.0.1:9 failed"),
+    ):
         push_dataset(human_root, "someone/human-vr-tracks", allow_unpublishable=True)
     assert any("forbids redistribution" in r.message and "Human3.6M" in r.message for r in caplog.records)
 
@@ -240,14 +249,18 @@ def test_validate_fails_on_a_non_monotonic_timestamp(dog_root, tmp_path):
 def test_validate_cli_exits_nonzero_with_the_problem(dog_root, tmp_path):
     root = _copy(dog_root, tmp_path)
     (root / "meta/skeleton.json").unlink()
-    result = subprocess.run(MOTIONHUB + ["datasets", "validate", str(root)], capture_output=True, text=True, timeout=120)
+    result = subprocess.run(
+        MOTIONHUB + ["datasets", "validate", str(root)], capture_output=True, text=True, timeout=120
+    )
     assert result.returncode == 1 and "FAIL  meta/skeleton.json present and valid" in result.stdout
 
 
 # -- builds ----------------------------------------------------------------------------------------
 def test_build_is_idempotent(dog_root, store, tmp_path):
     before = pq.read_table(dog_root / "data/chunk-000/file-000.parquet")
-    again = build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
+    again = build_dataset(
+        dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store
+    )
     assert again == dog_root and pq.read_table(again / "data/chunk-000/file-000.parquet").equals(before)
     assert not list((store.root / "tmp").iterdir())
 
@@ -261,7 +274,12 @@ def test_failed_build_leaves_nothing(tmp_path):
         data = gzip.decompress((real / f"{clip}.bvh.gz").read_bytes())
         (source / f"{clip}.bvh.gz").write_bytes(gzip.compress(data if clip == "D1_001_KAN01_001" else data[:-20000]))
     lines = (source / "clips.csv").read_text().splitlines()
-    (source / "clips.csv").write_text("\n".join([lines[0]] + [l for l in lines[1:] if l.split(",")[1] in ("D1_001_KAN01_001", "D1_003_KAN01_001")]) + "\n")
+    (source / "clips.csv").write_text(
+        "\n".join(
+            [lines[0]] + [line for line in lines[1:] if line.split(",")[1] in ("D1_001_KAN01_001", "D1_003_KAN01_001")]
+        )
+        + "\n"
+    )
     store = HubStore(tmp_path / "hub")
     with pytest.raises(BuildError, match=r"D1_003_KAN01_001.bvh.gz:\d+: .*nothing was written"):
         build_dataset(dataset_spec("dog-mocap", source), store)

@@ -21,15 +21,35 @@ from hub.formats.amp_json import RobotMotion
 from tests.conftest import shared_path
 
 DLC_FILES = {
-    "video2d/autogaita_mouse_beam/PCCD3_Mouse15_25mm_run3-6DLC_resnet50_SIMINewOct24shuffle1_200000.csv": (831, 15, True),
-    "video2d/autogaita_mouse_beam/PCCD3_Mouse15_25mm_run3-6DLC_resnet50_BeamTraining1Dec27shuffle1_20000.csv": (831, 3, True),
-    "video2d/autogaita_mouse_beam/PCCD3_Mouse14_25mm_run3-6DLC_resnet50_SIMINewOct24shuffle1_200000.csv": (430, 15, True),
-    "video2d/autogaita_mouse_beam/PCCD3_Mouse14_25mm_run3-6DLC_resnet50_BeamTraining1Dec27shuffle1_20000.csv": (430, 3, True),
+    "video2d/autogaita_mouse_beam/PCCD3_Mouse15_25mm_run3-6DLC_resnet50_SIMINewOct24shuffle1_200000.csv": (
+        831,
+        15,
+        True,
+    ),
+    "video2d/autogaita_mouse_beam/PCCD3_Mouse15_25mm_run3-6DLC_resnet50_BeamTraining1Dec27shuffle1_20000.csv": (
+        831,
+        3,
+        True,
+    ),
+    "video2d/autogaita_mouse_beam/PCCD3_Mouse14_25mm_run3-6DLC_resnet50_SIMINewOct24shuffle1_200000.csv": (
+        430,
+        15,
+        True,
+    ),
+    "video2d/autogaita_mouse_beam/PCCD3_Mouse14_25mm_run3-6DLC_resnet50_BeamTraining1Dec27shuffle1_20000.csv": (
+        430,
+        3,
+        True,
+    ),
     "video2d/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.csv": (116, 4, False),
     "video2d/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.h5": (116, 4, False),
     "video2d/deeplabcut_examples/Reaching-Mackenzie__reachingvideo1__CollectedData_Mackenzie.csv": (55, 5, False),
     "video2d/deeplabcut_examples/golden_mouse__CollectedData_shaokai.csv": (20, 27, False),
-    "video2d/deeplabcut_examples/golden_mouse__videos__golden_mouseDLC_dlcrnetms5_golden_mouseOct19shuffle1_2000.h5": (4860, 27, True),
+    "video2d/deeplabcut_examples/golden_mouse__videos__golden_mouseDLC_dlcrnetms5_golden_mouseOct19shuffle1_2000.h5": (
+        4860,
+        27,
+        True,
+    ),
 }
 
 
@@ -46,7 +66,10 @@ def test_every_deeplabcut_file_parses(relative):
 def test_every_deeplabcut_file_in_video2d_is_covered():
     folder = shared_path("video2d")
     found = {str(p.relative_to(folder.parent)) for p in folder.rglob("*") if p.suffix in (".csv", ".h5")}
-    not_dlc = {"video2d/deeplabcut_examples/conversion_table_quadruped.csv", "video2d/stanford_extra/keypoint_definitions.csv"}
+    not_dlc = {
+        "video2d/deeplabcut_examples/conversion_table_quadruped.csv",
+        "video2d/stanford_extra/keypoint_definitions.csv",
+    }
     assert found - not_dlc == set(DLC_FILES)
 
 
@@ -55,7 +78,9 @@ def test_deeplabcut_index_styles_and_h5_agree():
     h5 = read_dlc(shared_path("video2d/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.h5"))
     assert csv.bodyparts == h5.bodyparts == ("snout", "leftear", "rightear", "tailbase")
     assert np.array_equal(csv.xy, h5.xy) and csv.frame_ids == h5.frame_ids
-    golden = read_dlc(shared_path("video2d/deeplabcut_examples/golden_mouse__CollectedData_shaokai.csv"))  # three index columns
+    golden = read_dlc(
+        shared_path("video2d/deeplabcut_examples/golden_mouse__CollectedData_shaokai.csv")
+    )  # three index columns
     assert golden.frame_ids[0] == "labeled-data/golden_mouse/img0067.png" and golden.frame_numbers[0] == 67
     assert np.isnan(golden.xy[0, 0]).all()  # nose unlabelled in img0067
 
@@ -63,7 +88,11 @@ def test_deeplabcut_index_styles_and_h5_agree():
 @pytest.mark.parametrize(
     "text, message, line",
     [
-        ("bodyparts,a,a\ncoords,x,y\n0,1,2\n", r"header rows must be scorer, \[individuals,\] bodyparts, coords; row 1 starts with 'bodyparts'", 1),
+        (
+            "bodyparts,a,a\ncoords,x,y\n0,1,2\n",
+            r"header rows must be scorer, \[individuals,\] bodyparts, coords; row 1 starts with 'bodyparts'",
+            1,
+        ),
         ("scorer,s,s\nbodyparts,a,a\n0,1,2\n", r"row 3 starts with '0'", 3),
         ("scorer,s,s\nbodyparts,a,a\ncoords,x,z\n0,1,2\n", r"body part 'a' has no 'y' column", 3),
         ("scorer,s,s\nbodyparts,a,a\ncoords,x,y\n0,1,two\n", r"cell 'two' is not a number", 4),
@@ -81,7 +110,15 @@ def test_deeplabcut_wrong_header_names_the_line(tmp_path, text, message, line):
 
 def test_vr_csv_all_samples_with_missing_hands_masked():
     folder = shared_path("human/xr_motion_samples")
-    rows = {"who_is_alyx": 340, "liebers_labstudy21": 517, "rmiller_ball22": 225, "moore_cross": 1350, "boxrr": 1445, "vr_net": 797, "liebers_beatsaber": 470}
+    rows = {
+        "who_is_alyx": 340,
+        "liebers_labstudy21": 517,
+        "rmiller_ball22": 225,
+        "moore_cross": 1350,
+        "boxrr": 1445,
+        "vr_net": 797,
+        "liebers_beatsaber": 470,
+    }
     for path in sorted(folder.glob("*.csv")):
         tracks = read_vr_csv(path)
         assert tracks.num_samples == next(n for k, n in rows.items() if path.name.startswith(k))
@@ -98,7 +135,9 @@ def test_vr_csv_all_samples_with_missing_hands_masked():
 def test_vr_csv_axes_are_z_up_and_quaternion_order_comes_from_names():
     tracks = read_vr_csv(shared_path("human/xr_motion_samples/who_is_alyx__fixed_cutout.csv"))
     assert 1.45 < np.median(tracks.positions["head"][:, 2]) < 1.7  # head y 150-164 cm in Unity -> z
-    bowling = read_vr_csv(shared_path("human/xr_motion_samples/liebers_labstudy21_bowling__fixed.csv"))  # w,x,y,z columns
+    bowling = read_vr_csv(
+        shared_path("human/xr_motion_samples/liebers_labstudy21_bowling__fixed.csv")
+    )  # w,x,y,z columns
     assert 1.6 < np.median(bowling.positions["head"][:, 2]) < 1.9
     # The headset looks along its own forward axis; that axis lies near the horizontal plane.
     for t in (tracks, bowling):
@@ -153,14 +192,20 @@ def test_amp_json_leg_order_is_required():
     with pytest.raises(UnsupportedConversionError, match="unknown leg order"):
         read_amp_json(path, leg_order="LF_RF_LH_RH")
     with pytest.raises(UnsupportedConversionError, match="needs toe positions"):
-        write_amp_json(RobotMotion(30, np.zeros((2, 3)), np.tile([0, 0, 0, 1.0], (2, 1)), np.zeros((2, 12))), "x.txt", leg_order="FL_FR_RL_RR")
+        write_amp_json(
+            RobotMotion(30, np.zeros((2, 3)), np.tile([0, 0, 0, 1.0], (2, 1)), np.zeros((2, 12))),
+            "x.txt",
+            leg_order="FL_FR_RL_RR",
+        )
 
 
 def test_deepmimic_walk():
     m = read_deepmimic(shared_path("human/deepmimic/motions/humanoid3d_walk.txt"))
     pos = m.positions()
     assert (m.num_frames, m.fps) == (39, 30)
-    assert abs(pos[-1, 0, 0] - pos[0, 0, 0] - 1.24) < 0.02 and abs(pos[:, 0, 2].mean() - 0.85) < 0.02  # +X forward, Z up
+    assert (
+        abs(pos[-1, 0, 0] - pos[0, 0, 0] - 1.24) < 0.02 and abs(pos[:, 0, 2].mean() - 0.85) < 0.02
+    )  # +X forward, Z up
     left = pos[:, m.skeleton.index("left_hip")] - pos[:, 0]
     assert (left[:, 1] > 0).all()  # left is +Y
 

@@ -11,7 +11,9 @@ from tests.conftest import shared_path
 CASES = {
     "bandai": lambda: read_bvh(shared_path("human/bandai_namco/dataset-2/dataset-2_walk_normal_001.bvh")),
     "cmu-bvh": lambda: read_bvh(shared_path("human/cmu_subject131/131_01.bvh")),
-    "cmu-asf": lambda: read_asf_amc(shared_path("human/cmu_subject14/14.asf"), shared_path("human/cmu_subject14/14_30.amc")).slice(0, 1200),
+    "cmu-asf": lambda: read_asf_amc(
+        shared_path("human/cmu_subject14/14.asf"), shared_path("human/cmu_subject14/14_30.amc")
+    ).slice(0, 1200),
     "h36m": lambda: read_h36m_expmap(shared_path("human/h36m_expmap/S7/sitting_2.txt")).slice(0, 1200),
     "reactidle": lambda: read_bvh(shared_path("human/reactidle/003_genuine.bvh"), root_offset="add"),
     "deepmimic": lambda: read_deepmimic(shared_path("human/deepmimic/motions/humanoid3d_walk.txt")),
@@ -62,7 +64,9 @@ def test_seated_sources_stay_seated():
     for key in ("cmu-asf", "h36m"):
         canon = retarget_to_canonical(CASES[key](), SOURCE_MAPS[key])
         hips = canon.positions()[:, 0, 2]
-        assert np.percentile(hips, 20) < 0.7 and hips.max() > 0.85, key  # seated a fifth of the time or more, standing at some point
+        assert np.percentile(hips, 20) < 0.7 and hips.max() > 0.85, (
+            key
+        )  # seated a fifth of the time or more, standing at some point
 
 
 def test_trackers_are_rigid_offsets():

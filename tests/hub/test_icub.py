@@ -87,7 +87,9 @@ def test_t_pose_reference_puts_the_arms_sideways(wbgr, robot):
     assert np.median(errors) < 1.0  # legs, torso, head meet the T-pose exactly; the arms up to the shoulder-pitch limit
     pelvis = robot.placements(joints, [robot.frame_ids["Pelvis"]])[0]
     for side, sign in (("l", 1), ("r", -1)):
-        shoulder, wrist = (robot.data.oMi[robot.model.getJointId(f"{side}_{j}")].translation for j in ("shoulder_yaw", "wrist_pitch"))
+        shoulder, wrist = (
+            robot.data.oMi[robot.model.getJointId(f"{side}_{j}")].translation for j in ("shoulder_yaw", "wrist_pitch")
+        )
         direction = pelvis.rotation.T @ (wrist - shoulder)
         assert sign * direction[1] / np.linalg.norm(direction) > np.cos(np.radians(25))
 
@@ -107,10 +109,16 @@ def test_retarget_quality_on_real_clips(clip, request, robot):
     assert np.abs(vertices - result.vertices).max() < 1e-9
     held, switched = support_motion(vertices, np.zeros(n, int), result.contacts)
     assert len(held) > n / 4 and held.max() < 0.005
-    assert len(switched) == 0 or switched.max() < 0.005  # re-anchoring on another vertex of the foot lifts the robot a little
+    assert (
+        len(switched) == 0 or switched.max() < 0.005
+    )  # re-anchoring on another vertex of the foot lifts the robot a little
     assert 0.55 < np.median(result.base_position[:, 2]) < 0.70  # root_link 0.62 m above the soles at q = 0
     # both feet take turns: steps happen
-    assert result.contacts[:, 0].mean() > 0.3 and result.contacts[:, 1].mean() > 0.3 and (result.contacts.sum(axis=1) >= 1).all()
+    assert (
+        result.contacts[:, 0].mean() > 0.3
+        and result.contacts[:, 1].mean() > 0.3
+        and (result.contacts.sum(axis=1) >= 1).all()
+    )
 
 
 def test_turn_turns_and_its_mirror_turns_the_other_way(turn, wbgr):
@@ -118,7 +126,9 @@ def test_turn_turns_and_its_mirror_turns_the_other_way(turn, wbgr):
     turned = np.degrees(_heading(result.base_quaternion)[-1] - _heading(result.base_quaternion)[0])
     assert turned > 60  # walk-turn-left: +67 to +100 deg in the source (SOURCES.md)
     mirrored = wbgr.retarget(mirror(human))
-    assert np.degrees(_heading(mirrored.base_quaternion)[-1] - _heading(mirrored.base_quaternion)[0]) == pytest.approx(-turned, abs=3)
+    assert np.degrees(_heading(mirrored.base_quaternion)[-1] - _heading(mirrored.base_quaternion)[0]) == pytest.approx(
+        -turned, abs=3
+    )
     left, right = ADHERENT_JOINTS.index("l_knee"), ADHERENT_JOINTS.index("r_knee")
     assert np.abs(mirrored.joints[:, left] - result.joints[:, right]).mean() < np.radians(3)
 
@@ -232,8 +242,12 @@ def test_a_clip_with_missing_joints_fails_the_build_naming_the_file(tmp_path):
     shutil.copytree(bandai / "cfg", source / "cfg")
     (source / "dataset-2").mkdir()
     clip = Path(WALK).name
-    (source / "dataset-2" / f"{clip}.bvh").write_text((bandai / "dataset-2" / f"{clip}.bvh").read_text().replace("LowerLeg_L", "Shin_L"))
-    (source / "dataset-2" / f"{clip}.json").write_text(json.dumps(json.loads((bandai / "dataset-2" / f"{clip}.json").read_text())))
+    (source / "dataset-2" / f"{clip}.bvh").write_text(
+        (bandai / "dataset-2" / f"{clip}.bvh").read_text().replace("LowerLeg_L", "Shin_L")
+    )
+    (source / "dataset-2" / f"{clip}.json").write_text(
+        json.dumps(json.loads((bandai / "dataset-2" / f"{clip}.json").read_text()))
+    )
     store = HubStore(tmp_path / "hub")
     with pytest.raises(BuildError, match=rf"{clip}.bvh.*lacks the joints \['LowerLeg_L'\]"):
         build_dataset(dataset_spec("icub-retargets", source.parent), store)

@@ -35,9 +35,27 @@ def test_skeleton_rejects_bad_structure():
 
 def test_left_right_maps_of_the_sources():
     assert ("LeftUpLeg", "RightUpLeg") in dog_skeleton().left_right
-    assert infer_left_right(["UpperArm_L", "UpperArm_R", "thigh.L", "thigh.R", "lfemur", "rfemur", "LHipJoint", "RHipJoint", "left_hip", "right_hip", "lowerback"]) == (
-        ("UpperArm_L", "UpperArm_R"), ("thigh.L", "thigh.R"), ("lfemur", "rfemur"), ("LHipJoint", "RHipJoint"), ("left_hip", "right_hip"),
-    )  # fmt: skip
+    assert infer_left_right(
+        [
+            "UpperArm_L",
+            "UpperArm_R",
+            "thigh.L",
+            "thigh.R",
+            "lfemur",
+            "rfemur",
+            "LHipJoint",
+            "RHipJoint",
+            "left_hip",
+            "right_hip",
+            "lowerback",
+        ]
+    ) == (
+        ("UpperArm_L", "UpperArm_R"),
+        ("thigh.L", "thigh.R"),
+        ("lfemur", "rfemur"),
+        ("LHipJoint", "RHipJoint"),
+        ("left_hip", "right_hip"),
+    )
 
 
 def test_mann_dog_rest_frame_mirror_axis(dog_bvh_dir):

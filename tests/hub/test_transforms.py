@@ -20,7 +20,11 @@ def _same_rotations(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.minimum(np.abs(a - b), np.abs(a + b)).max())
 
 
-@pytest.mark.parametrize("load", [lambda: _dog("D1_007_KAN01_001"), lambda: demo_dog("walk"), lambda: demo_human("walk")], ids=["dog", "demo-dog", "demo-human"])
+@pytest.mark.parametrize(
+    "load",
+    [lambda: _dog("D1_007_KAN01_001"), lambda: demo_dog("walk"), lambda: demo_human("walk")],
+    ids=["dog", "demo-dog", "demo-human"],
+)
 def test_mirroring_twice_is_the_identity(load):
     motion = load()
     twice = mirror(mirror(motion))

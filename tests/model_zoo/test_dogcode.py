@@ -23,7 +23,11 @@ from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
 
 DOG_CLIPS = ["D1_007_KAN01_001", "D1_001_KAN01_001"]
-HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "h36m_expmap/S8/sittingdown_1", "cmu_subject14/14_30"]
+HUMAN_CLIPS = [
+    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+    "h36m_expmap/S8/sittingdown_1",
+    "cmu_subject14/14_30",
+]
 TINY = dict(encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=40, rear_steps=10)
 
 
@@ -82,14 +86,26 @@ def test_retargeter_walk_moves_the_paws_in_step_and_mirrors(data):
     walk = next(c for c in clips + test if "walk_normal" in c.clip)
     r = retargeter.retarget(walk.positions, walk.rotations, walk.fps)
     assert r.state.max() == 0  # a walk never switches to the arms
-    pos = dog_motion_to_motion(Mapper(None, dog.skeleton, dog.neutral).map(walk.positions, walk.rotations, walk.fps), dog.skeleton).positions()
+    pos = dog_motion_to_motion(
+        Mapper(None, dog.skeleton, dog.neutral).map(walk.positions, walk.rotations, walk.fps), dog.skeleton
+    ).positions()
     paws = pos[:, [dog.skeleton.index("LeftHand_end"), dog.skeleton.index("RightHand_end")], 2]
     assert (paws.max(axis=0) - paws.min(axis=0) > 0.04).all()  # both paws lift
     assert np.corrcoef(paws[:, 0], paws[:, 1])[0, 1] < 0  # alternately, like the human feet
     ankles = human_joints(walk.positions, walk.rotations)
-    for k, side in enumerate(("left", "right")):  # each paw lifts and lands with its human foot, planted at the neutral paw's height
-        sync = limb_synchrony(ankles[f"{side}_ankle"], walk.fps, pos[:, dog.skeleton.index(f"{side.capitalize()}Hand_end")], walk.fps,
-                              source_baseline="low", target_baseline="low", speed=np.inf, target_scale=retargeter.scale)  # fmt: skip
+    for k, side in enumerate(
+        ("left", "right")
+    ):  # each paw lifts and lands with its human foot, planted at the neutral paw's height
+        sync = limb_synchrony(
+            ankles[f"{side}_ankle"],
+            walk.fps,
+            pos[:, dog.skeleton.index(f"{side.capitalize()}Hand_end")],
+            walk.fps,
+            source_baseline="low",
+            target_baseline="low",
+            speed=np.inf,
+            target_scale=retargeter.scale,
+        )
         assert min(sync.precision, sync.recall) >= 0.9 and sync.matched >= 8, sync
         assert np.percentile(paws[:, k], 20) - paws[:, k].min() < 0.005
     m_pos, m_rot = mirror_tracks(walk.positions, walk.rotations)
@@ -121,7 +137,7 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
     mi, mq = trained.i[:16], trained.q[:16]
     with torch.no_grad():
         before = {k: float(v) for k, v in trained.autoencoder_losses(mi, mq).items()}
-    for step in range(0, 60, 2):  # generator steps only, on the fixed batch
+    for _step in range(0, 60, 2):  # generator steps only, on the fixed batch
         losses = trained.autoencoder_losses(mi, mq)
         trained.opt_ae.zero_grad()
         losses["total"].backward()
@@ -144,8 +160,14 @@ def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
     from model_zoo.dogcode.training import TrainingLog
 
     record = TrainingLog(steps=[0], losses=[{"rec": 1.0, "total": 1.0}], seconds=1.0)
-    path = save_model(trained.model, tmp_path / "dogcode", record, {"dog_windows": 1, "intermediate_windows": 1, "human_clips": []},
-                      preset_name="budget", dataset_revisions={"motionhub/dog-mocap": "0" * 40})  # fmt: skip
+    path = save_model(
+        trained.model,
+        tmp_path / "dogcode",
+        record,
+        {"dog_windows": 1, "intermediate_windows": 1, "human_clips": []},
+        preset_name="budget",
+        dataset_revisions={"motionhub/dog-mocap": "0" * 40},
+    )
     assert {"config.json", "model.safetensors", "README.md"} <= {p.name for p in path.iterdir()}
     assert "cc-by-nc-4.0" in (path / "README.md").read_text()
     loaded = load_model(path)
@@ -178,8 +200,12 @@ def test_streamed_encoder_is_the_windowed_one_as_windows_move_on(trained):
             ends = [e + n for e, n in zip(ends, new)]
             windows = torch.stack([sequence[np.clip(np.arange(e - 59, e + 1), 0, None)] for e in ends])
             front, rear = model.map_front(windows)
-            got_front, got_rear = model.map_last_frame(windows, streams, [e + 1 for e in ends])  # frames taken in: 0 .. e
-            assert torch.allclose(got_front, front[:, -1], atol=1e-5) and torch.allclose(got_rear, rear[:, -1], atol=1e-5)
+            got_front, got_rear = model.map_last_frame(
+                windows, streams, [e + 1 for e in ends]
+            )  # frames taken in: 0 .. e
+            assert torch.allclose(got_front, front[:, -1], atol=1e-5) and torch.allclose(
+                got_rear, rear[:, -1], atol=1e-5
+            )
     assert max(ends) < len(sequence)
 
 
@@ -218,20 +244,30 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
     tips = dog_motion_to_motion(poses, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[:2]]]
     full = planter.weights(r.planted) == 1.0
     assert r.planted.mean() > 0.3 and np.abs(tips[..., 2][full] - planter.rest_height).max() < 1e-6
-    assert (tips[..., 2][~r.planted] < tips[..., 2][full].mean() + 0.01).mean() > 0.3  # the others are left as they were
+    assert (
+        tips[..., 2][~r.planted] < tips[..., 2][full].mean() + 0.01
+    ).mean() > 0.3  # the others are left as they were
     held = full[1:] & full[:-1]
     step = np.linalg.norm(np.diff(tips[..., :2], axis=0), axis=-1)
     swinging = ~r.planted[1:] & ~r.planted[:-1]
     assert np.percentile(step[held], 25) < 1e-9  # held where it landed,
-    assert np.median(step[held]) < 0.2 * np.median(step[swinging])  # but a stance longer than the leg's reach slides at its end
-    assert np.array_equal(planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out)  # no pull, no change
-    windows = np.stack([r.planted[k : k + 60] for k in range(len(r.planted) - 60)])  # online: the last frame of each window
+    assert np.median(step[held]) < 0.2 * np.median(
+        step[swinging]
+    )  # but a stance longer than the leg's reach slides at its end
+    assert np.array_equal(
+        planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out
+    )  # no pull, no change
+    windows = np.stack(
+        [r.planted[k : k + 60] for k in range(len(r.planted) - 60)]
+    )  # online: the last frame of each window
     assert np.array_equal(planter.last_weights(windows), [planter.weights(w)[-1] for w in windows])
 
 
 def test_online_mapper_updates_and_inertializes(trained, data):
     cfg, dog, _, _, test = data
-    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), background=False)  # the test drives update() itself
+    online = OnlineMapper(
+        Mapper(trained.model.eval(), dog.skeleton), background=False
+    )  # the test drives update() itself
     clip = test[0]
     assert online.pose() is None and not online.update()
     for k in range(70):
@@ -243,7 +279,9 @@ def test_online_mapper_updates_and_inertializes(trained, data):
     online.update()
     target = online._target
     shown = online.pose()
-    assert np.abs(shown - first).max() < np.abs(target - first).max() + 1e-6  # the new target is reached smoothly, not in a jump
+    assert (
+        np.abs(shown - first).max() < np.abs(target - first).max() + 1e-6
+    )  # the new target is reached smoothly, not in a jump
     time.sleep(0.6)  # 6 half-lives
     assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
     with pytest.raises(MotionValueError, match="not after"):
@@ -270,13 +308,22 @@ def test_online_retargeter_is_r_of_the_sequence_so_far_frame_by_frame(data):
     clip = next(c for c in test if c.clip == "cmu_subject14/14_30")
     n = len(clip.positions)
     prefixes = [retargeter.retarget(clip.positions[: k + 1], clip.rotations[: k + 1], clip.fps) for k in range(n)]
-    want = {key: np.stack([getattr(r, key)[-1] for r in prefixes]) for key in ("poses", "planted", "sitting", "heading", "root_xy")}
+    want = {
+        key: np.stack([getattr(r, key)[-1] for r in prefixes])
+        for key in ("poses", "planted", "sitting", "heading", "root_xy")
+    }
     for chunk in (1, 3):
         online = OnlineRetargeter(retargeter, clip.fps)
-        got = [online.step(clip.positions[a : a + chunk], clip.rotations[a : a + chunk]) for a in range(0, n - n % chunk, chunk)]
+        got = [
+            online.step(clip.positions[a : a + chunk], clip.rotations[a : a + chunk])
+            for a in range(0, n - n % chunk, chunk)
+        ]
         for key in want:
             frames = np.concatenate([getattr(r, key) for r in got])
-            assert frames.shape == want[key][: len(frames)].shape and np.abs(frames.astype(float) - want[key][: len(frames)]).max() < 1e-9, key
+            assert (
+                frames.shape == want[key][: len(frames)].shape
+                and np.abs(frames.astype(float) - want[key][: len(frames)]).max() < 1e-9
+            ), key
     assert len(np.flatnonzero(np.diff(prefixes[-1].state))) >= 3  # the carry went through the switches
 
 
@@ -290,7 +337,9 @@ def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
     for k in range(3 * 80):
         j, w = divmod(k, 3)
         pos = clip.positions[j] + (clip.positions[j + 1] - clip.positions[j]) * w / 3
-        updates += at_60.push(0.5 + k / 60.0, pos, clip.rotations[j] if w == 0 else clip.rotations[j + 1]) and at_60.update()
+        updates += (
+            at_60.push(0.5 + k / 60.0, pos, clip.rotations[j] if w == 0 else clip.rotations[j + 1]) and at_60.update()
+        )
     assert updates == 80 and at_60.updates == 80
     r = OnlineRetargeter(mapper.retargeter, 20.0).step(clip.positions[:80], clip.rotations[:80])
     assert np.abs(at_60._front - r.poses[-60:, mapper.front]).max() < 1e-6  # float32, as the networks read it
@@ -299,7 +348,14 @@ def test_online_updates_follow_the_sessions_20fps_clock(trained, data):
     bursts = OnlineMapper(mapper, background=False)
     times = np.cumsum(np.random.default_rng(0).uniform(0.01, 0.16, 60))
     due = [bursts.push(t, clip.positions[k], clip.rotations[k]) for k, t in enumerate(times)]
-    assert sum(due) == sum(np.floor((t - times[0]) * 20 + 1e-6) > np.floor((s - times[0]) * 20 + 1e-6) for s, t in zip(times, times[1:])) + 1
+    assert (
+        sum(due)
+        == sum(
+            np.floor((t - times[0]) * 20 + 1e-6) > np.floor((s - times[0]) * 20 + 1e-6)
+            for s, t in zip(times, times[1:])
+        )
+        + 1
+    )
     assert bursts.update() and not bursts.update()  # one update for everything made since the last
 
 
@@ -334,7 +390,9 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     datasets_suite(store, DatasetsSuiteConfig(max_samples=2000, max_window_samples=500, max_iter=20))
     for variant in VARIANTS:
         cfg = preset("budget", variant=variant, **{**TINY, "steps": 4, "rear_steps": 2})
-        model, record, info = train(cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks"))
+        model, record, info = train(
+            cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
+        )
         save_model(model, store.model_dir(repo_id(variant)), record, info, preset_name="test", dataset_revisions={})
     result = dogcode_table1(store)
     table = result.results["table"]
@@ -346,7 +404,10 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
         assert set(result.results[key]) == {"left", "right"}
     assert result.results["synchrony_ik"]["left"]["precision"] >= 0.9  # R alone steps with the human on the real walk
     card = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
-    assert "## Evaluation" in card and f"| full pose | {table['full_pose']['Ours']:.2f} | {table['full_pose']['IK']:.2f} |" in card
+    assert (
+        "## Evaluation" in card
+        and f"| full pose | {table['full_pose']['Ours']:.2f} | {table['full_pose']['IK']:.2f} |" in card
+    )
     assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
     paths = write_report(result, tmp_path / "table1", command="motionhub eval run dogcode-table1")
     saved = json.loads(paths["json"].read_text())["results"]
