@@ -7,12 +7,13 @@ from typing import Annotated
 from fastapi import Depends, Request
 
 from api.repos import RepoIndex
-from api.scoring_service import Scorer
 from api.settings import Settings
+from eval.scoring import Scorer
 
 
 def get_index(request: Request) -> RepoIndex:
-    return request.app.state.index
+    """The store's index, re-read if the store may have changed since (``RepoIndex.current``)."""
+    return request.app.state.index.current()
 
 
 def get_settings(request: Request) -> Settings:

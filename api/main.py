@@ -2,7 +2,8 @@
 
     motionhub serve --host 127.0.0.1 --port 8000 --home ~/.cache/motionhub
 
-Routes: the Hugging Face read API (``api/routes/hf_compat.py``), the catalogue, scoring, health.
+Routes: the Hugging Face read API (``api/routes/hf_compat.py``), the catalogue, scoring, health, and the routes of
+each registered method that serves (``api/routes/methods.py``, from ``model_zoo.registry``).
 A client's mistake never gets a 5xx: motionhub's own errors become 4xx with the field and the
 reason, and bodies above ``max_body_bytes`` get 413 before they are read.
 """
@@ -15,13 +16,15 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
-from api.mapping_service import MappingService
+from api.live import LiveUpdates
 from api.repos import RepoIndex
-from api.routes import catalogue, hf_compat, mapping, scoring
+from api.routes import catalogue, hf_compat, scoring
+from api.routes.methods import methods_router
 from api.schemas import Health, Ready
-from api.scoring_service import Scorer
+from api.served import ServedModels
 from api.settings import Settings
-from hub.errors import MotionhubError, MotionValueError, SourceFormatError
+from eval.scoring import Scorer
+from hub.errors import InputError, MotionhubError, NotFoundError, UnknownNameError, UnsupportedMediaTypeError
 from hub.store import HubStore
 
 __all__ = ["create_app", "create_app_from_env"]
@@ -40,9 +43,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         import torch
 
         torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's online updates included)
-        app.state.index = RepoIndex(store).refresh()
+        index.refresh()
         app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
-        app.state.mapping = MappingService(store).load()
+        models.load()
         # What start-up loaded (torch, the models, the index: some 240k objects) is kept out of the cyclic garbage
         # collector: a full collection over it took 60-200 ms here, a pause in whatever request or 20 Hz update it hit.
         gc.freeze()
@@ -55,14 +58,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
         description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.",
     )
+    index = RepoIndex(store)
+    models = ServedModels(index)  # the methods' routes are mounted from their registrations below
     app.state.settings, app.state.ready = settings, False
+    app.state.index, app.state.models, app.state.live = index, models, LiveUpdates()
 
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
 
     @app.exception_handler(MotionhubError)
     async def motionhub_error(request: Request, exc: MotionhubError) -> JSONResponse:
-        status = 422 if isinstance(exc, (MotionValueError, SourceFormatError)) else 409
-        return JSONResponse({"detail": str(exc)}, status_code=status)
+        return JSONResponse({"detail": str(exc)}, status_code=_status_of(exc))
 
     @app.get("/health", response_model=Health, tags=["health"])
     def read_health() -> Health:
@@ -86,9 +91,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(catalogue.router)
     app.include_router(scoring.router)
-    app.include_router(mapping.router)
+    app.include_router(methods_router(models))
     app.include_router(hf_compat.router)
     return app
+
+
+def _status_of(exc: MotionhubError) -> int:
+    """415 for a body the route does not read, 422 for any other mistake in the request (a value, a file, a name), 404
+    for an id that is not there, 409 for a store that lacks what the route needs (a checkpoint: train it first)."""
+    if isinstance(exc, UnsupportedMediaTypeError):
+        return 415
+    if isinstance(exc, InputError | UnknownNameError):
+        return 422
+    return 404 if isinstance(exc, NotFoundError) else 409
 
 
 class _BodyTooLarge(Exception):

@@ -5,6 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from hub.errors import ConfigError
+
 __all__ = ["Settings"]
 
 
@@ -25,4 +27,4 @@ class Settings:
 
     def __post_init__(self) -> None:
         if self.max_body_bytes <= 0 or self.max_score_frames <= 0 or self.max_reports <= 0:
-            raise ValueError("max_body_bytes, max_score_frames and max_reports must be positive")
+            raise ConfigError("max_body_bytes, max_score_frames and max_reports must be positive")

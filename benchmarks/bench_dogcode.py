@@ -37,7 +37,7 @@ import torch  # noqa: E402
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 from api.readiness import wait_until_ready  # noqa: E402
-from hub.datasets.validate import read_frames  # noqa: E402
+from hub.datasets.frames import read_frames  # noqa: E402
 from hub.rotations import matrix_to_quat, rot6d_to_matrix  # noqa: E402
 from hub.skeleton import Skeleton  # noqa: E402
 from hub.store import HubStore  # noqa: E402

@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 from api.readiness import wait_until_ready  # noqa: E402
-from api.scoring_service import GMM_METRICS  # noqa: E402
+from eval.scoring import GMM_METRICS  # noqa: E402
 from hub.store import HubStore  # noqa: E402
 
 

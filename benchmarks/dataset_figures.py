@@ -18,7 +18,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import numpy as np  # noqa: E402
 
 from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE  # noqa: E402
-from hub.datasets.validate import fk_from_pose, read_frames, validate_dataset  # noqa: E402
+from hub.datasets.frames import read_frames  # noqa: E402
+from hub.datasets.validate import validate_dataset  # noqa: E402
+from hub.kinematics import pose_fk  # noqa: E402
 from hub.skeleton import Skeleton  # noqa: E402
 from hub.store import HubStore  # noqa: E402
 
@@ -55,7 +57,7 @@ def main() -> None:
     for source, (n, f) in sorted(by_source.items()):
         print(f"| {source} | {n} | {f} | {f / fps / 60:.2f} |")
     if args.name == "dog-mocap":
-        fk = fk_from_pose(skeleton, frames["observation.state"])
+        fk = pose_fk(skeleton, frames["observation.state"])[0]
         err = np.abs(fk - frames["observation.joint_positions"].reshape(len(fk), -1, 3)).max()
         traj = frames["observation.root_trajectory"]
         speed = np.hypot(traj[:, 3], traj[:, 4])

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.suites import SuiteResult
+from eval.registry import SuiteResult
 from hub.rerun_robot import log_urdf_robot
 
 __all__ = ["write_report", "markdown_table"]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hub.errors import UnknownNameError
 from hub.human_body import canonical_human
 from hub.motion import Motion
 from hub.rotations import euler_to_quat, quat_identity
@@ -123,7 +124,7 @@ def _step_cycle(phase: np.ndarray, stride: float, duty: float) -> tuple[np.ndarr
 def demo_dog(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
     """A procedural dog clip: one of ``DEMO_DOG_CLIPS``."""
     if clip not in DEMO_DOG_CLIPS:
-        raise ValueError(f"unknown demo dog clip {clip!r}; choose from {DEMO_DOG_CLIPS}")
+        raise UnknownNameError(f"unknown demo dog clip {clip!r}; choose from {DEMO_DOG_CLIPS}")
     n = int(round(seconds * fps))
     t = np.arange(n) / fps
     pose = _Pose(dog_skeleton(), n)
@@ -164,7 +165,7 @@ def demo_dog(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
 def demo_human(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motion:
     """A procedural human clip: one of ``DEMO_HUMAN_CLIPS``."""
     if clip not in DEMO_HUMAN_CLIPS:
-        raise ValueError(f"unknown demo human clip {clip!r}; choose from {DEMO_HUMAN_CLIPS}")
+        raise UnknownNameError(f"unknown demo human clip {clip!r}; choose from {DEMO_HUMAN_CLIPS}")
     n = int(round(seconds * fps))
     t = np.arange(n) / fps
     pose = _Pose(human_skeleton(), n)

@@ -1,24 +1,48 @@
-"""The whole motionhub error family. Other packages import it from here.
+"""The whole motionhub error family. Every other package raises these, never a bare builtin for a user's mistake.
 
-Every error is also the builtin a caller would catch (``ValueError``, ``FileNotFoundError``), and
-its message reads what -> where -> value seen -> remedy, for example::
+Each error is also the builtin it refines (``ValueError``, ``FileNotFoundError``, ``KeyError``, ...), so a caller
+that catches the builtin still catches it, and its message reads what -> where -> value seen -> remedy::
 
     SourceFormatError: walk_03.bvh:214: frame 87 has 66 channel values but HIERARCHY declares 69
     (23 joints). Is the file truncated?
+
+The service answers 422 for the errors of the input (``InputError`` and its subclasses), 404 for an unknown name or
+id the client asked for (``NotFoundError``), 409 for a store that lacks what a route needs (``RepoNotFoundError``,
+``CheckpointError``).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["MotionhubError", "SourceFormatError", "MotionValueError", "UnsupportedConversionError"]
+__all__ = [
+    "MotionhubError",
+    "InputError",
+    "SourceFormatError",
+    "SourceNotFoundError",
+    "MotionValueError",
+    "UnsupportedConversionError",
+    "UnsupportedMediaTypeError",
+    "ConfigError",
+    "UnknownNameError",
+    "NotFoundError",
+    "InvalidRepoIdError",
+    "RepoNotFoundError",
+    "CheckpointError",
+    "BuildError",
+    "PublishRefusedError",
+]
 
 
 class MotionhubError(Exception):
     """Base class of every error motionhub raises on purpose."""
 
 
-class SourceFormatError(MotionhubError, ValueError):
+class InputError(MotionhubError, ValueError):
+    """What the user gave (a file, a request, an option) is wrong; the message names the field and the fix."""
+
+
+class SourceFormatError(InputError):
     """A source file is malformed. Carries ``path``, ``line`` (1-based) and ``field`` where known."""
 
     def __init__(
@@ -41,9 +65,57 @@ class SourceFormatError(MotionhubError, ValueError):
         super().__init__(f"{where}{message}")
 
 
-class MotionValueError(MotionhubError, ValueError):
+class SourceNotFoundError(MotionhubError, FileNotFoundError):
+    """A file or source folder the user named does not exist."""
+
+
+class MotionValueError(InputError):
     """Arrays given to the motion core have the wrong shape, dtype or non-finite values."""
 
 
-class UnsupportedConversionError(MotionhubError, ValueError):
+class UnsupportedConversionError(InputError):
     """A conversion between formats that cannot be done without more information (e.g. retargeting)."""
+
+
+class UnsupportedMediaTypeError(InputError):
+    """A request body of a media type the route does not read (the service's 415)."""
+
+
+class ConfigError(InputError):
+    """A configuration (a model's, a preset override, the service's settings) has an unknown key or a value out of range."""
+
+
+class UnknownNameError(MotionhubError, KeyError):
+    """A name that is not registered: a dataset, method, variant, preset, suite or metric. The message lists the known ones."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class NotFoundError(MotionhubError, LookupError):
+    """Something asked for by index or id does not exist (an episode, a report)."""
+
+
+class InvalidRepoIdError(InputError):
+    """A repository id is not ``org/name``."""
+
+
+class RepoNotFoundError(MotionhubError, FileNotFoundError):
+    """A repository is not in the store. Carries ``repo_id``; the message says the command that makes it."""
+
+    def __init__(self, repo_id: str, kind: str, store: Path, remedy: str | None = None) -> None:
+        self.repo_id = repo_id
+        remedy = remedy or f"motionhub {kind}s build {repo_id.split('/')[-1]}"
+        super().__init__(f"{kind} {repo_id!r} is not in the hub store {store}; make it with: {remedy}")
+
+
+class CheckpointError(MotionhubError, RuntimeError):
+    """A checkpoint in the store cannot be loaded (broken, or written by another version); the message says how to remake it."""
+
+
+class BuildError(MotionhubError, RuntimeError):
+    """A build failed; nothing was written to the store."""
+
+
+class PublishRefusedError(MotionhubError, PermissionError):
+    """A dataset holds sources whose licence forbids publishing it."""

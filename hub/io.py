@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hub.errors import SourceFormatError
+from hub.errors import InputError, SourceFormatError
 
 __all__ = [
     "read_text",
@@ -45,7 +45,7 @@ def unit_scale(units: str | float) -> float:
     try:
         return UNITS[units]
     except KeyError:
-        raise ValueError(
+        raise InputError(
             f"unknown length unit {units!r}; use one of {sorted(UNITS)} or metres per unit as a number"
         ) from None
 

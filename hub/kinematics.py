@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from hub.errors import MotionValueError
-from hub.rotations import quat_to_matrix
+from hub.rotations import quat_to_matrix, rot6d_to_matrix
 from hub.skeleton import Skeleton
 
-__all__ = ["forward_kinematics", "forward_kinematics_matrices"]
+__all__ = ["forward_kinematics", "forward_kinematics_matrices", "pose_fk"]
 
 
 def forward_kinematics_matrices(
@@ -64,3 +64,22 @@ def forward_kinematics(
     return forward_kinematics_matrices(
         skeleton, quat_to_matrix(rotations), np.asarray(root_positions, float), local_translations
     )
+
+
+def pose_fk(skeleton: Skeleton, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """FK of pose vectors (the layout of ``hub.datasets.pose_features``: 6D local rotations of the rotating joints, then
+    the root position in metres).
+
+    Args:
+        skeleton: J joints; its non-rotating joints (end sites) keep the identity.
+        state: (N, 6 * rotating + 3) pose vectors.
+
+    Returns:
+        positions (N, J, 3) metres and world rotations (N, J, 3, 3).
+    """
+    rotating = np.nonzero(skeleton.rotating)[0]
+    state = np.asarray(state, dtype=np.float64)
+    n = state.shape[0]
+    mats = np.tile(np.eye(3), (n, skeleton.num_joints, 1, 1))
+    mats[:, rotating] = rot6d_to_matrix(state[:, : 6 * len(rotating)].reshape(n, len(rotating), 6))
+    return forward_kinematics_matrices(skeleton, mats, state[:, -3:])

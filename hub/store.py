@@ -22,12 +22,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from hub.constants import DEFAULT_HOME, ENV_HOME
-from hub.errors import MotionhubError
+from hub.errors import InvalidRepoIdError, RepoNotFoundError
 
 __all__ = [
+    "file_sha256",
     "HubStore",
     "hub_home",
-    "RepoNotFoundError",
     "validate_repo_id",
     "content_revision",
     "repo_files",
@@ -37,20 +37,10 @@ __all__ = [
 _REPO_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,95}/[A-Za-z0-9][A-Za-z0-9_.-]{0,95}$")
 
 
-class RepoNotFoundError(MotionhubError, FileNotFoundError):
-    """A repository is not in the store. Carries ``repo_id``."""
-
-    def __init__(self, repo_id: str, kind: str, store: Path) -> None:
-        self.repo_id = repo_id
-        super().__init__(
-            f"{kind} {repo_id!r} is not in the hub store {store}; build it with: motionhub {kind}s build {repo_id.split('/')[-1]}"
-        )
-
-
 def validate_repo_id(repo_id: str) -> str:
-    """``org/name`` with letters, digits, ``-``, ``_`` and ``.``, no ``..``; raise ValueError otherwise."""
+    """``org/name`` with letters, digits, ``-``, ``_`` and ``.``, no ``..``; raise ``InvalidRepoIdError`` otherwise."""
     if not isinstance(repo_id, str) or not _REPO_ID.match(repo_id) or ".." in repo_id:
-        raise ValueError(f"invalid repo id {repo_id!r}: expected 'org/name' (letters, digits, '-', '_', '.')")
+        raise InvalidRepoIdError(f"invalid repo id {repo_id!r}: expected 'org/name' (letters, digits, '-', '_', '.')")
     return repo_id
 
 

@@ -12,12 +12,13 @@ SHARED = shared_data_dir()
 
 
 def shared_path(relative: str) -> Path:
-    """A path under ../shared/data, or skip the test naming the missing folder."""
+    """A path under ../shared/data; the test is skipped (with the reason) when the shared data is absent, and fails
+    when the shared data is there but lacks the file (a renamed or lost source must not pass as skipped)."""
     if SHARED is None:
         pytest.skip("../shared/data is absent (a fresh clone without the shared data): real-data test skipped")
     path = SHARED / relative
     if not path.exists():
-        pytest.skip(f"{path} is absent: real-data test skipped")
+        pytest.fail(f"{path} is missing although {SHARED} is there: the test's source file was renamed or lost")
     return path
 
 

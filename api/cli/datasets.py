@@ -19,8 +19,8 @@ import json
 import logging
 from pathlib import Path
 
-from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
-from hub.datasets import DATASETS, dataset_spec
+from hub.constants import MOTIONHUB_META_FILE
+from hub.datasets import DATASETS, dataset_spec, repo_id_of
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
 from hub.store import HubStore
@@ -66,10 +66,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     from api.cli import datasets_publish
 
     datasets_publish.add_parsers(verbs)
-
-
-def repo_id_of(name: str) -> str:
-    return DATASET_REPO_IDS.get(name, name)
 
 
 def run_build(args: argparse.Namespace) -> int:

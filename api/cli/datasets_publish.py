@@ -39,7 +39,7 @@ def add_parsers(verbs: argparse._SubParsersAction) -> None:
 
 
 def run_push(args: argparse.Namespace) -> int:
-    from api.cli.datasets import repo_id_of
+    from hub.datasets import repo_id_of
     from hub.datasets.publish import push_dataset
 
     root = HubStore(args.home).existing_dataset_dir(repo_id_of(args.name))
@@ -60,7 +60,7 @@ def run_view(args: argparse.Namespace) -> int:
     import subprocess
     import tempfile
 
-    from api.cli.datasets import repo_id_of
+    from hub.datasets import repo_id_of
     from hub.datasets.view import record_episode
 
     root = HubStore(args.home).existing_dataset_dir(repo_id_of(args.name))

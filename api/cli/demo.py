@@ -5,7 +5,8 @@
    prints its summary and how to load it with lerobot.
 2. Fits the GMM-Mahalanobis scores if the store has none (a lighter fit than
    ``motionhub eval run datasets``, which makes the reported ones).
-3. Trains Dog Code (``motionhub/dogcode``, the CPU budget preset: a few minutes) if the store has none.
+3. Trains the main checkpoint of each registered method the store lacks (Dog Code: ``motionhub/dogcode``, the CPU
+   budget preset, a few minutes).
 4. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
    CSV under --out and reads the BVH back to check the round trip.
 5. Starts the service, downloads a dataset from it with the unchanged ``snapshot_download``
@@ -25,6 +26,7 @@ from api.cli.motion import summarize
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets import DATASETS, dataset_spec
 from hub.datasets.build import build_dataset
+from hub.datasets.frames import read_frames
 from hub.datasets.validate import validate_dataset
 from hub.demo import DEMO_DOG_CLIPS, DEMO_HUMAN_CLIPS, demo_dog, demo_human
 from hub.errors import MotionhubError
@@ -47,7 +49,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=int, default=8000, help="service port (default 8000)")
     p.add_argument("--no-serve", action="store_true", help="stop after the checks instead of serving until interrupted")
     p.add_argument(
-        "--train-steps", type=int, help="Dog Code training steps when it must be trained (default: the budget preset's)"
+        "--train-steps",
+        type=int,
+        help="training steps of each model that must be trained (default: its budget preset's)",
     )
     p.set_defaults(handler=run_demo)
 
@@ -82,8 +86,8 @@ def _datasets(store: HubStore) -> None:
 
 
 def _gmms(store: HubStore) -> None:
-    from api.scoring_service import GMM_METRICS
-    from eval.suites import DatasetsSuiteConfig, datasets_suite
+    from eval.scoring import GMM_METRICS
+    from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
 
     if all((store.model_dir(f"motionhub/{repo}") / "config.json").exists() for repo in GMM_METRICS.values()):
         log.info("GMM-Mahalanobis fits: already in %s", store.root)
@@ -96,39 +100,19 @@ def _gmms(store: HubStore) -> None:
         )
 
 
-def _dogcode(store: HubStore, steps: int | None) -> None:
-    from hub.store import content_revision
-    from model_zoo.dogcode.configuration import preset
-    from model_zoo.dogcode.training import repo_id, save_model, train
+def _models(store: HubStore, steps: int | None) -> None:
+    """Train the main checkpoint of every registered method that the store lacks, with its CPU budget preset."""
+    from model_zoo.registry import methods
 
-    final = store.model_dir(repo_id("ours"))
-    if (final / "config.json").exists():
-        log.info("motionhub/dogcode: already in %s (retrain with: motionhub models train dogcode)", store.root)
-        return
-    overrides = {} if steps is None else {"steps": steps, "rear_steps": max(2, steps // 4)}
-    cfg = preset("budget", **overrides)
-    log.info(
-        "motionhub/dogcode: training the CPU budget preset (%d steps; the paper's: motionhub models train dogcode --preset paper)",
-        cfg.steps + cfg.rear_steps,
-    )
-    dog, human = (
-        store.dataset_dir(DATASET_REPO_IDS["dog-mocap"]),
-        store.dataset_dir(DATASET_REPO_IDS["human-vr-tracks"]),
-    )
-    model, record, info = train(cfg, dog, human)
-    with store.staging(final) as tmp:
-        save_model(
-            model,
-            tmp,
-            record,
-            info,
-            preset_name="budget" if steps is None else f"budget, {steps} steps",
-            dataset_revisions={
-                DATASET_REPO_IDS["dog-mocap"]: content_revision(dog),
-                DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human),
-            },
-        )
-    log.info("motionhub/dogcode: trained in %.0f s -> %s", record.seconds, final)
+    for m in methods():
+        repo = m.repo_id(m.variants[0])
+        if (store.model_dir(repo) / "config.json").exists():
+            log.info("%s: already in %s (retrain with: %s)", repo, store.root, m.train_command())
+            continue
+        cfg = m.config(m.presets[0], m.variants[0], {} if steps is None else {"steps": steps})
+        log.info("%s: training the %s preset (the paper's: %s --preset paper)", repo, m.presets[0], m.train_command())
+        trained = m.train(store, cfg, m.presets[0] if steps is None else f"{m.presets[0]}, {steps} steps")
+        log.info("%s: trained in %.0f s -> %s", repo, trained.seconds, trained.path)
 
 
 def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
@@ -144,7 +128,6 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     from api.main import create_app
     from api.readiness import wait_until_ready
     from api.settings import Settings
-    from hub.datasets.validate import read_frames
 
     server = uvicorn.Server(
         uvicorn.Config(create_app(Settings(home=store.root)), host=host, port=port, log_level="warning")
@@ -226,7 +209,7 @@ def run_demo(args: argparse.Namespace) -> int:
     store = HubStore(args.home)
     _datasets(store)
     _gmms(store)
-    _dogcode(store, args.train_steps)
+    _models(store, args.train_steps)
     for name, motion in _clips():
         s = summarize(motion)
         log.info(

@@ -31,6 +31,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     run.add_argument("suite", help="suite name (see: motionhub eval list)")
     run.add_argument("--out", type=Path, help="output folder (default out/eval/SUITE)")
     run.add_argument("--home", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
+    run.add_argument(
+        "--write-cards", action="store_true", help="write the figures into the evaluated models' cards (model-index)"
+    )
     run.set_defaults(handler=run_suite)
     view = verbs.add_parser("view", help="open a .rrd report in the Rerun viewer (or print how to)")
     view.add_argument("file", type=Path, help="a report.rrd")
@@ -38,20 +41,28 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run_list(args: argparse.Namespace) -> int:
-    from eval.registry import SUITES
+    from eval.registry import suites
 
-    for name, fn in SUITES.items():
+    for name, fn in suites().items():
         print(f"{name:12s} {(fn.__doc__ or '').strip().splitlines()[0] if fn.__doc__ else ''}")
     return 0
 
 
 def run_suite(args: argparse.Namespace) -> int:
-    from eval.registry import SUITES
+    from eval.registry import suite
     from eval.reports import write_report
+    from hub.store import content_revision
+    from model_zoo.registry import method_of_repo
 
-    if args.suite not in SUITES:
-        raise MotionhubError(f"unknown suite {args.suite!r}; available: {', '.join(SUITES)}")
-    result = SUITES[args.suite](HubStore(args.home))
+    store = HubStore(args.home)
+    result = suite(args.suite)(store)
+    if args.write_cards:  # the cards change, the weights do not; the revisions reported are taken after
+        for repo, evaluation in result.evaluations.items():
+            owner = method_of_repo(repo)
+            if owner.write_card is not None:
+                owner.write_card(store.model_dir(repo), evaluation)
+                result.revisions[repo] = content_revision(store.model_dir(repo))
+                print(f"wrote the evaluation into the card of {repo}")
     paths = write_report(result, args.out or Path("out/eval") / args.suite)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))

@@ -8,8 +8,10 @@ body ``{"error": ...}`` and ``X-Request-Id``. Only indexed files are served (``a
 from __future__ import annotations
 
 import mimetypes
+import os
 import uuid
 from enum import StrEnum
+from pathlib import Path
 
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, JSONResponse
@@ -154,13 +156,30 @@ def read_repo_tree(
     return sorted(entries, key=lambda e: (e["type"] != "directory", e["path"]))
 
 
+class IndexedFileResponse(FileResponse):
+    """A file served from a descriptor opened on exactly the indexed content (``RepoIndex.open_indexed``): the bytes
+    match the ETag and Content-Length even if the store replaces the file meanwhile. Linux reopens the descriptor
+    through ``/proc/self/fd`` for each read (ranges included); the descriptor is closed once the response is sent."""
+
+    def __init__(self, fd: int, **kwargs) -> None:
+        self._fd = fd
+        super().__init__(f"/proc/self/fd/{fd}", stat_result=os.fstat(fd), **kwargs)
+
+    async def __call__(self, scope, receive, send) -> None:
+        try:
+            await super().__call__(scope, receive, send)
+        finally:
+            os.close(self._fd)
+
+
 def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
     repo = _repo(index, kind, org, name, revision)
     if isinstance(repo, JSONResponse):
         return repo
-    f = repo.files.get(path)
-    if f is None:
+    opened = index.open_indexed(kind, repo.repo_id, path) if repo.files.get(path) is not None else None
+    if opened is None:
         return hub_error(404, "EntryNotFound", f"Entry Not Found: {path!r} is not in {repo.repo_id} at {revision}")
+    repo, f, fd = opened
     media = mimetypes.guess_type(f.path)[0] or "application/octet-stream"
     headers = {
         "ETag": f'"{f.sha256}"',
@@ -168,7 +187,10 @@ def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
         "Accept-Ranges": "bytes",
         "Cache-Control": "no-cache",
     }
-    return FileResponse(f.absolute, media_type=media, headers=headers, stat_result=None)
+    if not Path("/proc/self/fd").is_dir():  # no way to reopen a descriptor here: serve the path
+        os.close(fd)
+        return FileResponse(f.absolute, media_type=media, headers=headers)
+    return IndexedFileResponse(fd, media_type=media, headers=headers)
 
 
 FILE_RESPONSES = {

@@ -27,17 +27,14 @@ from tqdm import tqdm
 from hub.constants import CARD_FILE, MOTIONHUB_META_FILE, SKELETON_FILE
 from hub.datasets.lerobot_io import write_episodes
 from hub.datasets.spec import DatasetSpec
-from hub.errors import MotionhubError
+from hub.datasets.validate import validate_dataset
+from hub.errors import BuildError, MotionhubError
 from hub.paths import REPO_ROOT
 from hub.store import HubStore
 
-__all__ = ["build_dataset", "card_path", "BuildError"]
+__all__ = ["build_dataset", "card_path"]
 
 log = logging.getLogger("motionhub.datasets")
-
-
-class BuildError(MotionhubError, RuntimeError):
-    """A build failed; nothing was written to the store."""
 
 
 def card_path(name: str) -> Path:
@@ -80,7 +77,6 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
 
 def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> Path:
     """Write ``spec`` into the store and return the dataset folder. Replaces an earlier build."""
-    from hub.datasets.validate import validate_dataset
 
     final = store.dataset_dir(spec.repo_id)
     start = time.perf_counter()

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
+from hub.datasets.checks import BuiltDataset, ValidationReport, check_kinematics
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import (
     ROOT_TRAJECTORY_NAMES,
@@ -31,19 +32,20 @@ from hub.datasets.pose_features import (
     position_names,
     root_trajectory,
 )
-from hub.datasets.spec import DatasetSpec, Source
+from hub.datasets.spec import DatasetKind, DatasetSpec, Source
 from hub.demo import DEMO_DOG_CLIPS, demo_dog, dog_skeleton
+from hub.dog import PAW_TIPS
 from hub.errors import SourceFormatError
 from hub.formats import read_bvh
 from hub.motion import Motion
-from hub.root_frame import to_root_centric
+from hub.root_frame import to_root_centric, yaw_matrix
+from hub.skeleton import Skeleton
 from hub.transforms import mirror
 
-__all__ = ["dog_mocap_spec", "DOG_FEET", "motion_type"]
+__all__ = ["dog_mocap_spec", "motion_type", "world_positions", "KIND"]
 
 NAME = "dog-mocap"
 FPS = 60
-DOG_FEET = ["LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end"]
 MANN = Source(
     key="mann-dog",
     name="AI4Animation MANN dog motion capture (via Roudovic/MyMANN @ 5ce2364)",
@@ -87,7 +89,7 @@ def episode_frames(motion: Motion, mirrored: bool) -> dict[str, np.ndarray]:
         "observation.state": pose_vector(motion, pose),
         "observation.root_trajectory": root_trajectory(pose, motion.fps),
         "observation.joint_positions": pose.positions.reshape(motion.num_frames, -1),
-        "observation.foot_contacts": contacts(motion, DOG_FEET, world),
+        "observation.foot_contacts": contacts(motion, list(PAW_TIPS), world),
         "episode.mirrored": np.full((motion.num_frames, 1), int(mirrored)),
     }
 
@@ -97,7 +99,7 @@ def features(skeleton) -> dict:
         "observation.state": state_feature(pose_names(skeleton)),
         "observation.root_trajectory": state_feature(ROOT_TRAJECTORY_NAMES),
         "observation.joint_positions": state_feature(position_names(skeleton)),
-        "observation.foot_contacts": state_feature([f"{f}.contact" for f in DOG_FEET]),
+        "observation.foot_contacts": state_feature([f"{f}.contact" for f in PAW_TIPS]),
         "episode.mirrored": state_feature(["mirrored"], dtype="int64"),
     }
 
@@ -149,7 +151,7 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
         sources={"demo": DEMO} if source is None else {MANN.key: MANN},
         from_demo=source is None,
         extra_meta={
-            "feet": DOG_FEET,
+            "feet": list(PAW_TIPS),
             "root_frame": "Dog Code 5.0.1; smoothing sigma 0.1 s",
             "contacts": "height < 0.05 m and planar speed < 0.4 m/s",
         },
@@ -178,3 +180,29 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
 
     spec.episodes = episodes()
     return spec
+
+
+def check_dog_mocap(report: ValidationReport, dataset: BuiltDataset) -> None:
+    """The checks of a dog-mocap build: feature names from the skeleton, FK of the poses reproduces the positions."""
+    expected = {
+        "observation.state": pose_names(dataset.skeleton),
+        "observation.joint_positions": position_names(dataset.skeleton),
+    }
+    wrong = [k for k, names in expected.items() if dataset.names(k) != names]
+    report.add("feature names follow meta/skeleton.json", not wrong, f"differ: {wrong}" if wrong else "")
+    if not wrong:
+        frames = dataset.frames
+        check_kinematics(
+            report, dataset.skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose"
+        )
+
+
+def world_positions(frames: dict[str, np.ndarray], skeleton: Skeleton) -> np.ndarray:
+    """(T, J, 3) world positions of an episode: the root-centric positions put back on its root trajectory."""
+    local = frames["observation.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
+    traj = frames["observation.root_trajectory"].astype(np.float64)
+    origin = np.stack([traj[:, 0], traj[:, 1], np.zeros(len(traj))], axis=1)
+    return np.einsum("tij,tkj->tki", yaw_matrix(traj[:, 2]), local) + origin[:, None]
+
+
+KIND = DatasetKind(NAME, "quadruped/ai4animation_mann_dog_bvh", dog_mocap_spec, check_dog_mocap, world_positions)

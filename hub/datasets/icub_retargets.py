@@ -34,11 +34,12 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.human_vr import SOURCES as HUMAN_SOURCES
-from hub.datasets.human_vr import Clip, _clips
+from hub.datasets.checks import BuiltDataset, ValidationReport
+from hub.datasets.human_sources import SOURCES as HUMAN_SOURCES
+from hub.datasets.human_sources import Clip, source_clips
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import position_names
-from hub.datasets.spec import DatasetSpec
+from hub.datasets.spec import DatasetKind, DatasetSpec
 from hub.demo import demo_human
 from hub.errors import MotionhubError, SourceFormatError
 from hub.human_body import SOURCE_MAPS, canonical_human, retarget_to_canonical
@@ -47,7 +48,7 @@ from hub.icub_retarget import TARGET_SEGMENTS, WBGR, IcubMotion, RetargetConfig
 from hub.motion import Motion
 from hub.transforms import mirror, resample
 
-__all__ = ["icub_retargets_spec", "icub_frames", "check_icub", "walking_clips", "URDF_FILE", "canonical_walk"]
+__all__ = ["icub_retargets_spec", "icub_frames", "check_icub", "walking_clips", "URDF_FILE", "canonical_walk", "KIND"]
 
 NAME = "icub-retargets"
 URDF_FILE = "meta/icub.urdf"
@@ -76,7 +77,7 @@ MIN_STRETCH_S = 1.0
 
 def walking_clips(source: Path, patterns: list[str] | None = None) -> list[Clip]:
     """The walking clips of the human folder ``source`` (optionally those matching ``patterns``), task = walking type."""
-    clips = [c for c in _clips(source) if (c.source, c.task) in WALKING]
+    clips = [c for c in source_clips(source) if (c.source, c.task) in WALKING]
     for c in clips:
         c.task = WALKING[(c.source, c.task)]
     if patterns:
@@ -219,9 +220,10 @@ def icub_retargets_spec(
     return spec
 
 
-def check_icub(report, frames: dict, features: dict, meta: dict, root: Path) -> None:
+def check_icub(report: ValidationReport, dataset: BuiltDataset) -> None:
     """Validation of the icub-retargets kind: names, limits, feet on the ground, a fixed contact point."""
-    names_ok = features.get("observation.state", {}).get("names") == list(ADHERENT_JOINTS)
+    frames, root = dataset.frames, dataset.root
+    names_ok = dataset.names("observation.state") == list(ADHERENT_JOINTS)
     report.add("joint names are ADHERENT's 32 in order", names_ok, "")
     try:
         robot = ICub(root / URDF_FILE)
@@ -286,3 +288,27 @@ def support_motion(vertices: np.ndarray, episode: np.ndarray, contacts: np.ndarr
     moved = np.linalg.norm(vertices[t, support[:-1]] - vertices[t - 1, support[:-1]], axis=-1)
     held = support[1:] == support[:-1]
     return moved[same_foot & held], moved[same_foot & ~held]
+
+
+def world_positions(frames: dict[str, np.ndarray], skeleton) -> np.ndarray:
+    """(T, J, 3) world positions of the source human (the canonical skeleton) that the iCub follows."""
+    return frames["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
+
+
+def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> None:
+    """The iCub with its meshes (``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base."""
+    from hub.icub import mesh_model
+    from hub.rerun_robot import log_urdf_robot
+
+    robot, (urdf, package_path) = ICub(root / URDF_FILE), mesh_model()
+    # the mesh model writes its limits with fewer digits, and float32 storage rounds: keep inside by 1e-5 rad
+    angles = np.clip(frames["observation.state"].astype(np.float64), robot.lower + 1e-5, robot.upper - 1e-5)
+    base = (
+        frames["observation.base_position"].astype(np.float64),
+        frames["observation.base_orientation"].astype(np.float64),
+    )
+    log_urdf_robot(rec, "world/icub", urdf, list(ADHERENT_JOINTS), angles, *base, fps, package_path=package_path)
+
+
+# the source human is drawn 1 m to the robot's left
+KIND = DatasetKind(NAME, "human", icub_retargets_spec, check_icub, world_positions, view_robot, (0.0, 1.0, 0.0))

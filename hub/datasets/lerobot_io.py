@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hub.errors import MotionValueError
+from hub.errors import MotionValueError, UnknownNameError
 
 __all__ = ["Episode", "write_episodes", "state_feature"]
 
@@ -124,7 +124,7 @@ def write_episodes(
                 with _without_image_embedding():
                     dataset.save_episode(episode_data=buffer)
             else:
-                raise ValueError(f"unknown write mode {mode!r}; use 'fast' or 'plain'")
+                raise UnknownNameError(f"unknown write mode {mode!r}; use 'fast' or 'plain'")
     finally:
         dataset.finalize()
     return count

@@ -18,16 +18,12 @@ from pathlib import Path
 import httpx
 
 from hub.constants import CODEBASE_VERSION, MOTIONHUB_META_FILE
-from hub.errors import MotionhubError
+from hub.errors import MotionhubError, PublishRefusedError
 from hub.store import HubStore, validate_repo_id
 
-__all__ = ["push_dataset", "pull_dataset", "PublishRefusedError", "unpublishable_sources"]
+__all__ = ["push_dataset", "pull_dataset", "unpublishable_sources"]
 
 log = logging.getLogger("motionhub.datasets")
-
-
-class PublishRefusedError(MotionhubError, PermissionError):
-    """The dataset contains data that may not be published."""
 
 
 def unpublishable_sources(root: Path) -> list[str]:

@@ -1,15 +1,16 @@
-"""What a dataset builder hands to the build step: features, episodes, skeleton, sources."""
+"""What a dataset builder hands to the build step (``DatasetSpec``), and what a dataset kind registers (``DatasetKind``)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from hub.datasets.lerobot_io import Episode
 from hub.skeleton import Skeleton
 
-__all__ = ["DatasetSpec", "Source"]
+__all__ = ["DatasetKind", "DatasetSpec", "Source"]
 
 
 @dataclass(frozen=True)
@@ -29,7 +30,7 @@ class DatasetSpec:
 
     Attributes:
         name: e.g. ``dog-mocap``; repo_id ``motionhub/<name>``.
-        kind: what ``validate`` checks it as (``dog-mocap``, ``human-vr-tracks``).
+        kind: the ``DatasetKind`` it is validated and viewed as (``dog-mocap``, ``human-vr-tracks``, ...).
         episodes: a generator of episodes; ``episode_info`` gets one dict per episode as it runs
             (clip, source key, file, mirrored, ...).
         from_demo: True when built from the procedural demo motions, not captured data.
@@ -49,3 +50,27 @@ class DatasetSpec:
     episode_info: list[dict] = field(default_factory=list)
     extra_meta: dict = field(default_factory=dict)
     extra_files: dict[str, Path] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class DatasetKind:
+    """What the hub needs of one kind of dataset, registered once in its module as ``KIND`` (``hub.datasets.DATASETS``).
+
+    Attributes:
+        name: the dataset name (``motionhub/<name>``) and the ``kind`` of its ``meta/motionhub.json``.
+        default_source: its source folder under ``../shared/data``.
+        spec: ``(source or None for the demo motions, *, clips=patterns or None) -> DatasetSpec``.
+        check: ``(ValidationReport, BuiltDataset) -> None``: the checks of this kind after the generic ones.
+        world_positions: ``(frames of one episode, skeleton) -> (T, J, 3)`` world positions of its skeleton, metres.
+        view: ``(rerun recording, dataset root, frames of one episode, fps) -> None`` draws what the skeleton does not
+            (a robot), or None.
+        view_offset: where ``datasets view`` draws the skeleton relative to its world positions (metres; beside a robot).
+    """
+
+    name: str
+    default_source: str
+    spec: Callable[..., DatasetSpec]
+    check: Callable[[Any, Any], None]
+    world_positions: Callable[[dict, Skeleton], Any]
+    view: Callable[[Any, Path, dict, int], None] | None = None
+    view_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)

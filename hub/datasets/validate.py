@@ -4,108 +4,26 @@ Checks: the LeRobot schema (``meta/info.json``, codebase v3.0, integer fps, feat
 matching their shapes and the skeleton), the skeleton file, every data file the episode index
 names, episode boundaries (lengths, global index ranges, frame indices), monotonic timestamps at
 1/fps, no NaN, and, through forward kinematics of the stored rotations with ``meta/skeleton.json``,
-that the stored joint positions are reproduced and bone lengths stay constant.
+that the stored joint positions are reproduced and bone lengths stay constant; then the checks of
+the dataset's own kind (the ``check`` hook of its ``DatasetKind``).
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from hub.constants import CODEBASE_VERSION, MOTIONHUB_META_FILE, SKELETON_FILE
+from hub.datasets.checks import BuiltDataset, ValidationReport
+from hub.datasets.frames import read_frames
 from hub.errors import MotionhubError
-from hub.kinematics import forward_kinematics_matrices
-from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 
-__all__ = ["ValidationReport", "validate_dataset", "read_frames", "fk_from_pose", "pose_fk", "check_kinematics"]
+__all__ = ["validate_dataset"]
 
-FK_TOLERANCE_M = 1e-4
 TIMESTAMP_TOLERANCE_S = 1e-4
-
-
-@dataclass
-class ValidationReport:
-    path: Path
-    checks: list[tuple[str, bool, str]] = field(default_factory=list)
-
-    def add(self, name: str, ok: bool, detail: str = "") -> bool:
-        self.checks.append((name, bool(ok), detail))
-        return bool(ok)
-
-    @property
-    def ok(self) -> bool:
-        return all(ok for _, ok, _ in self.checks)
-
-    def text(self) -> str:
-        lines = [f"validate {self.path}"]
-        lines += [
-            f"  {'PASS' if ok else 'FAIL'}  {name}" + (f": {detail}" if detail else "")
-            for name, ok, detail in self.checks
-        ]
-        lines.append(
-            "OK" if self.ok else f"FAILED ({sum(not ok for _, ok, _ in self.checks)} of {len(self.checks)} checks)"
-        )
-        return "\n".join(lines)
-
-
-def read_frames(root: Path, files: list[Path] | None = None) -> dict[str, np.ndarray]:
-    """All frames of a dataset as numpy columns: (N,) for scalars, (N, D) for vectors."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    files = files if files is not None else sorted((root / "data").glob("chunk-*/file-*.parquet"))
-    table = pa.concat_tables([pq.read_table(f) for f in files]) if files else None
-    out: dict[str, np.ndarray] = {}
-    if table is None:
-        return out
-    for name in table.column_names:
-        col = table.column(name).combine_chunks()
-        if pa.types.is_fixed_size_list(col.type) or pa.types.is_list(col.type):
-            values = col.flatten().to_numpy(zero_copy_only=False)
-            out[name] = values.reshape(len(col), -1)
-        else:
-            out[name] = col.to_numpy(zero_copy_only=False)
-    return out
-
-
-def pose_fk(skeleton: Skeleton, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (N, J, 3) and world rotations (N, J, 3, 3) from a pose vector (6D local rotations + root position)."""
-    rotating = np.nonzero(skeleton.rotating)[0]
-    state = np.asarray(state, dtype=np.float64)
-    n = state.shape[0]
-    mats = np.tile(np.eye(3), (n, skeleton.num_joints, 1, 1))
-    mats[:, rotating] = rot6d_to_matrix(state[:, : 6 * len(rotating)].reshape(n, len(rotating), 6))
-    return forward_kinematics_matrices(skeleton, mats, state[:, -3:])
-
-
-def fk_from_pose(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
-    """Positions (N, J, 3) from a pose vector (``pose_fk``)."""
-    return pose_fk(skeleton, state)[0]
-
-
-def check_kinematics(
-    report: ValidationReport, skeleton: Skeleton, rotations: np.ndarray, positions: np.ndarray, what: str
-) -> None:
-    """Stored positions (N, J*3) against FK of stored rotations, and constant bone lengths."""
-    stored = positions.reshape(len(positions), skeleton.num_joints, 3).astype(np.float64)
-    fk = fk_from_pose(skeleton, rotations)
-    err = float(np.abs(fk - stored).max()) if len(stored) else 0.0
-    report.add(
-        f"{what}: FK of the stored rotations reproduces the stored joint positions",
-        err < FK_TOLERANCE_M,
-        f"max error {err:.2e} m (tolerance {FK_TOLERANCE_M:g})",
-    )
-    bones = np.linalg.norm(stored[:, 1:] - stored[:, list(skeleton.parents[1:])], axis=-1)
-    drift = float(np.abs(bones - skeleton.bone_lengths()[1:]).max()) if len(stored) else 0.0
-    report.add(
-        f"{what}: bone lengths constant and equal to meta/skeleton.json",
-        drift < FK_TOLERANCE_M,
-        f"max deviation {drift:.2e} m",
-    )
 
 
 def validate_dataset(path: str | Path) -> ValidationReport:
@@ -174,7 +92,7 @@ def validate_dataset(path: str | Path) -> ValidationReport:
     frames = read_frames(root, files)
     _check_frames(report, frames, episodes, info)
     if skeleton is not None and meta.get("kind") and frames:
-        _check_kind(report, meta, skeleton, frames, features, root)
+        _check_kind(report, BuiltDataset(root, info, meta, skeleton, frames))
     return report
 
 
@@ -247,27 +165,14 @@ def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: 
     )
 
 
-def _check_kind(
-    report: ValidationReport, meta: dict, skeleton: Skeleton, frames: dict, features: dict, root: Path
-) -> None:
-    from hub.datasets.pose_features import pose_names, position_names
+def _check_kind(report: ValidationReport, dataset: BuiltDataset) -> None:
+    """The checks of the dataset's own kind (``meta/motionhub.json`` ``kind``), from its registration."""
+    from hub.datasets import DATASETS, dataset_kind
 
-    kind = meta["kind"]
-    if kind == "dog-mocap":
-        expected = {"observation.state": pose_names(skeleton), "observation.joint_positions": position_names(skeleton)}
-        wrong = [k for k, names in expected.items() if features.get(k, {}).get("names") != names]
-        report.add("feature names follow meta/skeleton.json", not wrong, f"differ: {wrong}" if wrong else "")
-        if not wrong:
-            check_kinematics(
-                report, skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose"
-            )
-    elif kind == "human-vr-tracks":
-        from hub.datasets.human_vr import check_human_vr
-
-        check_human_vr(report, skeleton, frames, features, meta)
-    elif kind == "icub-retargets":
-        from hub.datasets.icub_retargets import check_icub
-
-        check_icub(report, frames, features, meta, root)
-    else:
-        report.add("known dataset kind", False, f"kind {kind!r}")
+    name = dataset.meta["kind"]
+    if report.add(
+        "known dataset kind",
+        name in DATASETS,
+        f"kind {name!r}" + ("" if name in DATASETS else f"; known: {', '.join(DATASETS)}"),
+    ):
+        dataset_kind(name).check(report, dataset)

@@ -4,7 +4,7 @@ The skeleton (from ``meta/skeleton.json``) moves on the ``frame`` and ``time`` t
 dataset's own fps; VR trackers are drawn as points with their forward axes. Dog episodes are
 put back in the world with their root trajectory. iCub episodes show the robot with its meshes
 (``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base pose, with the
-source human 1 m to its left, and plot the feet contacts and the link-orientation errors. The
+source human 1 m to its left (each kind's ``view`` hook and ``view_offset``), and plot the feet contacts and the link-orientation errors. The
 recording holds a text document with the dataset, episode, task, licence and the rerun-sdk version.
 """
 
@@ -16,39 +16,23 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import MOTIONHUB_META_FILE, SKELETON_FILE
-from hub.datasets.validate import read_frames
-from hub.errors import MotionhubError
-from hub.root_frame import yaw_matrix
+from hub.datasets import dataset_kind
+from hub.datasets.frames import episode_frames, read_frames
+from hub.errors import NotFoundError
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 
-__all__ = ["episode_world_positions", "record_episode"]
-
-HUMAN_BESIDE_ROBOT = np.array([0.0, 1.0, 0.0])  # icub-retargets: the source human is drawn 1 m to the robot's left
+__all__ = ["record_episode"]
 
 
 def _episode(root: Path, episode: int) -> tuple[dict, dict, dict]:
     info = json.loads((root / "meta" / "info.json").read_text())
     meta = json.loads((root / MOTIONHUB_META_FILE).read_text())
     if not 0 <= episode < info["total_episodes"]:
-        raise MotionhubError(
+        raise NotFoundError(
             f"episode {episode} does not exist: the dataset has episodes 0..{info['total_episodes'] - 1}"
         )
-    frames = read_frames(root)
-    rows = np.nonzero(frames["episode_index"] == episode)[0]
-    rows = rows[np.argsort(frames["frame_index"][rows])]
-    return info, meta, {k: v[rows] for k, v in frames.items()}
-
-
-def episode_world_positions(kind: str, frames: dict, num_points: int) -> np.ndarray:
-    """(T, J, 3) world joint positions of an episode (dog: root-centric positions put back on the root trajectory)."""
-    if kind == "dog-mocap":
-        local = frames["observation.joint_positions"].reshape(-1, num_points, 3).astype(np.float64)
-        traj = frames["observation.root_trajectory"].astype(np.float64)
-        origin = np.stack([traj[:, 0], traj[:, 1], np.zeros(len(traj))], axis=1)
-        return np.einsum("tij,tkj->tki", yaw_matrix(traj[:, 2]), local) + origin[:, None]
-    positions = frames["reference.joint_positions"].reshape(-1, num_points, 3).astype(np.float64)
-    return positions + HUMAN_BESIDE_ROBOT if kind == "icub-retargets" else positions
+    return info, meta, episode_frames(read_frames(root), episode)
 
 
 def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
@@ -86,7 +70,8 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
         else np.ones(len(frames["frame_index"]), bool)
     )
     has_body = bool(body.any())
-    world = episode_world_positions(meta["kind"], frames, skeleton.num_joints) if has_body else None
+    kind = dataset_kind(meta["kind"])
+    world = kind.world_positions(frames, skeleton) + np.asarray(kind.view_offset) if has_body else None
     trackers = frames.get("observation.trackers")
     names = [t["name"] for t in meta.get("trackers", [])]
     for i in range(len(frames["frame_index"])):
@@ -113,24 +98,7 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
             )
         if "observation.root_trajectory" in frames:
             rec.log("plots/speed", rr.Scalars(float(np.hypot(*frames["observation.root_trajectory"][i, 3:5]))))
-    if meta["kind"] == "icub-retargets":
-        from hub.datasets.icub_retargets import URDF_FILE
-        from hub.icub import ADHERENT_JOINTS, ICub, mesh_model
-        from hub.rerun_robot import log_urdf_robot
-
-        robot, (urdf, package_path) = ICub(root / URDF_FILE), mesh_model()
-        # the mesh model writes its limits with fewer digits, and float32 storage rounds: keep inside by 1e-5 rad
-        angles = np.clip(frames["observation.state"].astype(np.float64), robot.lower + 1e-5, robot.upper - 1e-5)
-        log_urdf_robot(
-            rec,
-            "world/icub",
-            urdf,
-            list(ADHERENT_JOINTS),
-            angles,
-            frames["observation.base_position"].astype(np.float64),
-            frames["observation.base_orientation"].astype(np.float64),
-            fps,
-            package_path=package_path,
-        )
+    if kind.view is not None:
+        kind.view(rec, root, frames, fps)
     rec.flush()
     return out

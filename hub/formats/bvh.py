@@ -32,7 +32,7 @@ from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
 
-__all__ = ["read_bvh", "write_bvh"]
+__all__ = ["read_bvh", "read_bvh_bytes", "write_bvh"]
 
 _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 _ROT = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
@@ -378,3 +378,16 @@ def write_bvh(
     out += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {1.0 / motion.fps:.7f}"]
     out += [_fmt(row) for row in data]
     atomic_write_text(path, "\n".join(out) + "\n")
+
+
+def read_bvh_bytes(data: bytes, name: str = "uploaded BVH") -> Motion:
+    """A BVH given as bytes (a request body); its errors name ``name`` and the line, not a temporary file."""
+    import tempfile
+
+    with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
+        f.write(data)
+        f.flush()
+        try:
+            return read_bvh(f.name)
+        except SourceFormatError as exc:
+            raise SourceFormatError(str(exc).replace(f.name, name).replace(Path(f.name).name, name)) from None

@@ -32,7 +32,7 @@ tags:
 datasets:
 - motionhub/dog-mocap
 - motionhub/human-vr-tracks
----
+{_model_index(variant, evaluation)}---
 
 # motionhub/dogcode{"" if variant == "ours" else "-" + variant}
 
@@ -64,6 +64,23 @@ Losses (first -> last generator step): {", ".join(f"{k} {training['first_losses'
 {json.dumps(config, indent=1)}
 ```
 """
+
+
+def _model_index(variant: str, evaluation: dict | None) -> str:
+    """The Hugging Face ``model-index`` metadata of the card: Table 1's rows (GMM-Mahalanobis, lower is more dog-like)."""
+    if not evaluation:
+        return ""
+    name = "motionhub/dogcode" + ("" if variant == "ours" else f"-{variant}")
+    metrics = "".join(
+        f"      - type: gmm-mahalanobis-{row.replace('_', '-')}\n        name: {row.replace('_', ' ')} GMM-Mahalanobis (lower is better)\n"
+        f"        value: {v['method']:.3f}\n"
+        for row, v in evaluation["table"].items()
+    )
+    return (
+        f"model-index:\n- name: {name}\n  results:\n  - task:\n      type: motion-retargeting\n      name: human to quadruped\n"
+        f"    dataset:\n      type: motionhub/human-vr-tracks\n      name: held-out clips ({', '.join(evaluation['test_clips'])})\n"
+        f"    metrics:\n{metrics}"
+    )
 
 
 def _evaluation(evaluation: dict | None) -> str:

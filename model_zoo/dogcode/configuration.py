@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
 
+from hub.errors import ConfigError, UnknownNameError
+
 __all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
 
 VARIANTS = ("ours", "nocb", "nor", "nornocb")
@@ -65,7 +67,7 @@ class DogCodeConfig:
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
-            raise ValueError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+            raise UnknownNameError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
 
     @property
     def uses_codebook(self) -> bool:
@@ -84,7 +86,7 @@ class DogCodeConfig:
         known = {f.name for f in fields(cls)}
         unknown = set(config) - known - {"skeleton", "input_dim"}
         if unknown:
-            raise ValueError(f"unknown Dog Code config keys {sorted(unknown)}")
+            raise ConfigError(f"unknown Dog Code config keys {sorted(unknown)} (config.json of a checkpoint)")
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items() if k in known})
 
 
@@ -98,5 +100,5 @@ PRESETS = {
 
 def preset(name: str, variant: str = "ours", **overrides) -> DogCodeConfig:
     if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
     return replace(PRESETS[name], variant=variant, **overrides)

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import MOTIONHUB_META_FILE, SKELETON_FILE
+from hub.datasets.frames import read_frames
 from hub.datasets.pose_features import pose_names
-from hub.datasets.validate import read_frames
 from hub.human_body import TRACKERS, canonical_human
 from hub.rotations import matrix_to_quat, quat_to_matrix, rot6d_to_matrix
 from hub.skeleton import Skeleton

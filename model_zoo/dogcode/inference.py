@@ -34,9 +34,9 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from hub.datasets.validate import fk_from_pose, pose_fk
 from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
+from hub.kinematics import pose_fk
 from hub.motion import Motion
 from hub.root_frame import yaw_matrix
 from hub.rotations import matrix_to_quat, quat_to_matrix, rot6d_orthonormal, rot6d_to_matrix
@@ -112,7 +112,7 @@ class Mapper:
         )
         self.uses_retargeter = model is None or model.config["variant"] in ("ours", "nocb")
         self.skeleton, self.tips = skeleton, [skeleton.index(n) for n in PAW_TIPS]
-        self.rest_height = float(fk_from_pose(skeleton, self.retargeter.neutral[None])[0, self.tips, 2].min())
+        self.rest_height = float(pose_fk(skeleton, self.retargeter.neutral[None])[0][0, self.tips, 2].min())
         self.planter = PawPlanter(skeleton, self.names, self.rest_height)
 
     def _grounded(self, poses: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:

@@ -11,15 +11,24 @@ retargeted onto the canonical human and its trackers are read off it (``hub.huma
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
-from hub.errors import MotionValueError
+from hub.errors import MotionValueError, SourceFormatError, SourceNotFoundError
 from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_canonical, tracker_poses
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.rotations import quat_to_matrix
 
-__all__ = ["trackers_from_array", "trackers_from_motion"]
+__all__ = [
+    "trackers_from_array",
+    "trackers_from_motion",
+    "trackers_from_bvh",
+    "read_tracker_file",
+    "tracker_quaternions",
+]
 
 
 def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
@@ -75,3 +84,35 @@ def trackers_from_motion(motion: Motion) -> tuple[np.ndarray, np.ndarray, float]
     pos, world = forward_kinematics(canon, body.rotations, body.root_positions)
     positions, rotations = tracker_poses(canon, pos, world)
     return positions, rotations, float(body.fps)
+
+
+def trackers_from_bvh(data: bytes) -> tuple[np.ndarray, np.ndarray, float]:
+    """The six trackers of a full-body human BVH given as bytes (a request body)."""
+    from hub.formats import read_bvh_bytes
+
+    return trackers_from_motion(read_bvh_bytes(data))
+
+
+def read_tracker_file(path: Path) -> tuple[np.ndarray, np.ndarray, float]:
+    """The trackers of a tracker JSON document or of a full-body human motion file (any format the hub reads)."""
+    from hub.formats import read_motion
+
+    path = Path(path)
+    if not path.exists():
+        raise SourceNotFoundError(f"{path}: no such file")
+    if path.suffix.lower() == ".json":
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise SourceFormatError(f"invalid JSON: {exc.msg}", path=path, line=exc.lineno) from None
+        if not isinstance(data, dict) or "trackers" not in data or "fps" not in data:
+            raise SourceFormatError("a tracker JSON needs 'fps' and 'trackers'", path=path, field="trackers")
+        return trackers_from_array(data["trackers"], data["fps"])
+    motion = read_motion(path)
+    if not isinstance(motion, Motion):
+        raise SourceFormatError(
+            f"a {type(motion).__name__} is not a full-body human motion: Dog Code needs six trackers "
+            "(a 3-point VR recording lacks the pelvis and feet)",
+            path=path,
+        )
+    return trackers_from_motion(motion)

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hub.datasets.validate import pose_fk
 from hub.geometry import reachable_at_height, swing, two_bone
+from hub.kinematics import pose_fk
 from hub.root_frame import yaw_matrix
 from hub.rotations import matrix_to_rot6d
 from hub.skeleton import Skeleton

@@ -247,10 +247,6 @@ def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -
     return trainer.model, record, info
 
 
-def repo_id(variant: str) -> str:
-    return "motionhub/dogcode" if variant == "ours" else f"motionhub/dogcode-{variant}"
-
-
 def save_model(
     model: DogCode, path: Path, record: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
 ) -> Path:

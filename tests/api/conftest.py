@@ -15,7 +15,7 @@ from api.readiness import wait_until_ready
 from eval.gmm import GMMConfig, PoseGMM, pose_features
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
-from hub.datasets.validate import read_frames
+from hub.datasets.frames import read_frames
 from hub.store import HubStore
 from tests.conftest import shared_path
 
@@ -55,7 +55,8 @@ def served_store(tmp_path_factory) -> HubStore:
 def _tiny_dogcode(store: HubStore) -> None:
     """A Dog Code checkpoint trained for a few steps on the served data (the routes, not the quality, are under test)."""
     from model_zoo.dogcode.configuration import preset
-    from model_zoo.dogcode.training import repo_id, save_model, train
+    from model_zoo.dogcode.method import repo_id
+    from model_zoo.dogcode.training import save_model, train
 
     cfg = preset("budget", encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=4, rear_steps=2, test_clips=())
     model, record, info = train(

@@ -10,7 +10,7 @@ import httpx
 import numpy as np
 import pytest
 
-from hub.datasets.validate import read_frames
+from hub.datasets.frames import read_frames
 from hub.rotations import matrix_to_quat, rot6d_to_matrix
 
 
@@ -85,7 +85,7 @@ async def _stream(url: str, frames: np.ndarray, rate_hz: float) -> list[dict]:
     async with websockets.connect(url.replace("http", "ws") + "/v1/map/stream") as ws:
         for k, frame in enumerate(frames):
             await ws.send(json.dumps({"t": k / rate_hz, "trackers": frame.tolist()}))
-            replies.append(json.loads(await ws.recv()))
+            replies.append(json.loads(await asyncio.wait_for(ws.recv(), 30)))
             await asyncio.sleep(1.0 / rate_hz)
     return replies
 
@@ -118,7 +118,7 @@ def test_websocket_stream_serves_poses_and_bad_frames_get_errors(server, tracker
                 json.dumps({"t": 0.0, "trackers": trackers[1].tolist()}),
             ):
                 await ws.send(message)
-                out.append(json.loads(await ws.recv()))
+                out.append(json.loads(await asyncio.wait_for(ws.recv(), 30)))
             return out
 
     out = asyncio.run(bad())
@@ -135,20 +135,28 @@ def test_live_updates_batch_the_sessions_due_in_one_pass(served_store, trackers,
     """The service's updates: sessions whose frames complete a 20 fps frame in one pass of the event loop go in one
     batch; a frame that completes none waits for nothing; a failed batch reaches every session waiting on it."""
     import model_zoo.dogcode.inference as inference
-    from api.mapping_service import LiveUpdates, MappingService
+    from api.live import LiveUpdates
+    from api.repos import RepoIndex
+    from api.served import ServedModels
+    from model_zoo.dogcode.service import LiveMapping, update_live
 
-    mapper = MappingService(served_store).load().require()
+    served = ServedModels(RepoIndex(served_store).refresh()).require("dogcode")
     batches, real = [], inference.update_sessions
     monkeypatch.setattr(inference, "update_sessions", lambda sessions: batches.append(len(sessions)) or real(sessions))
-    live, sessions = LiveUpdates(), [inference.OnlineMapper(mapper, background=False) for _ in range(3)]
+    live, sessions = LiveUpdates(), [LiveMapping(served) for _ in range(3)]
 
     async def one_pass(t: float, frame: np.ndarray) -> int:
-        due = [live.update(s) for s in sessions if s.push(t, frame[:, :3], frame[:, 3:])]
+        message = {"t": t, "trackers": frame.tolist()}
+        due = [live.update(s, update_live) for s in sessions if s.push(message)]
         await asyncio.gather(*due)
         return len(due)
 
     assert asyncio.run(one_pass(0.0, trackers[0])) == 3 and asyncio.run(one_pass(0.02, trackers[1])) == 0
-    assert asyncio.run(one_pass(0.05, trackers[2])) == 3 and batches == [3, 3] and all(s.updates == 2 for s in sessions)
+    assert (
+        asyncio.run(one_pass(0.05, trackers[2])) == 3
+        and batches == [3, 3]
+        and all(s.online.updates == 2 for s in sessions)
+    )
 
     def broken(sessions):
         raise RuntimeError("the batch failed")
@@ -174,11 +182,13 @@ def test_a_vanished_stream_client_does_not_stall_others(server, trackers):
         return replies
 
     assert len(asyncio.run(both())) == 30
-    assert httpx.get(f"{server}/health").status_code == 200
+    assert httpx.get(f"{server}/health", timeout=30).status_code == 200
 
 
 def test_a_broken_checkpoint_leaves_the_service_up_and_answers_409(tmp_path):
-    from api.mapping_service import MappingService, NoModelError
+    from api.repos import RepoIndex
+    from api.served import ServedModels
+    from hub.errors import CheckpointError
     from hub.store import HubStore
 
     store = HubStore(tmp_path)
@@ -186,6 +196,6 @@ def test_a_broken_checkpoint_leaves_the_service_up_and_answers_409(tmp_path):
     path.mkdir(parents=True)
     (path / "config.json").write_text("{}")
     (path / "model.safetensors").write_bytes(b"not a checkpoint")
-    service = MappingService(store).load()
-    with pytest.raises(NoModelError, match="could not be loaded.*retrain"):
-        service.require()
+    service = ServedModels(RepoIndex(store).refresh()).load()
+    with pytest.raises(CheckpointError, match="could not be loaded.*retrain"):
+        service.require("dogcode")

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import gzip
+import hashlib
 import io
 import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import httpx
 import numpy as np
@@ -15,7 +17,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from hub.store import content_revision
+from hub.store import HubStore, content_revision
 from tests.api.conftest import start_server
 from tests.conftest import shared_path
 
@@ -82,51 +84,53 @@ def test_datasets_pull_from_the_service(server, tmp_path):
 
 
 def test_revision_refs_tree_and_resolve_headers(server, served_store):
-    refs = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/refs").json()
+    refs = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/refs", timeout=30).json()
     assert [t["name"] for t in refs["tags"]] == ["v3.0"]
-    info = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/revision/v3.0").json()
+    info = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/revision/v3.0", timeout=30).json()
     assert info["sha"] == refs["branches"][0]["targetCommit"] and "meta/info.json" in {
         s["rfilename"] for s in info["siblings"]
     }
     assert info["sha"] == content_revision(served_store.dataset_dir("motionhub/dog-mocap"))  # the revision eval records
-    tree = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/meta").json()
+    tree = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/meta", timeout=30).json()
     assert {"meta/info.json", "meta/episodes"} <= {e["path"] for e in tree}
-    head = httpx.head(f"{server}/datasets/motionhub/dog-mocap/resolve/main/meta/info.json")
+    head = httpx.head(f"{server}/datasets/motionhub/dog-mocap/resolve/main/meta/info.json", timeout=30)
     local = served_store.dataset_dir("motionhub/dog-mocap") / "meta/info.json"
     assert head.status_code == 200 and int(head.headers["content-length"]) == local.stat().st_size
     assert head.headers["x-repo-commit"] == info["sha"] and head.headers["etag"].startswith('"')
     part = httpx.get(
-        f"{server}/datasets/motionhub/dog-mocap/resolve/{info['sha']}/meta/info.json", headers={"Range": "bytes=10-19"}
+        f"{server}/datasets/motionhub/dog-mocap/resolve/{info['sha']}/meta/info.json",
+        headers={"Range": "bytes=10-19"},
+        timeout=30,
     )
     assert part.status_code == 206 and part.content == local.read_bytes()[10:20]
-    missing = httpx.get(f"{server}/api/datasets/motionhub/nope/revision/main")
+    missing = httpx.get(f"{server}/api/datasets/motionhub/nope/revision/main", timeout=30)
     assert (
         missing.status_code == 404
         and missing.headers["x-error-code"] == "RepoNotFound"
         and "motionhub/nope" in missing.json()["error"]
     )
-    bad_rev = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/v9.9/meta/info.json")
+    bad_rev = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/v9.9/meta/info.json", timeout=30)
     assert bad_rev.status_code == 404 and bad_rev.headers["x-error-code"] == "RevisionNotFound"
 
 
 def test_catalogue(server):
-    datasets = httpx.get(f"{server}/v1/datasets").json()
+    datasets = httpx.get(f"{server}/v1/datasets", timeout=30).json()
     assert datasets["count"] == 2 and {d["repo_id"] for d in datasets["data"]} == {
         "motionhub/dog-mocap",
         "motionhub/human-vr-tracks",
     }
-    human = httpx.get(f"{server}/v1/datasets/motionhub/human-vr-tracks").json()
+    human = httpx.get(f"{server}/v1/datasets/motionhub/human-vr-tracks", timeout=30).json()
     assert human["publishable"] is False and any("Human3.6M" in s["licence"] for s in human["sources"].values())
     assert (
         "observation.trackers" in human["features"]
         and len(human["episode_list"]) == 3
         and "# motionhub/human-vr-tracks" in human["card"]
     )
-    models = httpx.get(f"{server}/v1/models").json()
+    models = httpx.get(f"{server}/v1/models", timeout=30).json()
     assert sorted(m["repo_id"] for m in models["data"]) == ["motionhub/dog-gmm-half-pose", "motionhub/dogcode"]
-    model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose").json()
+    model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose", timeout=30).json()
     assert model["config"]["n_components"] == 10
-    unknown = httpx.get(f"{server}/v1/datasets/motionhub/nope")
+    unknown = httpx.get(f"{server}/v1/datasets/motionhub/nope", timeout=30)
     assert unknown.status_code == 404 and "motionhub/nope" in unknown.json()["detail"]
 
 
@@ -153,6 +157,7 @@ def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
     both = httpx.post(
         f"{server}/v1/eval/score?metrics=gmm_half_pose,jitter",
         json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}},
+        timeout=30,
     )
     assert (
         set(both.json()["scores"]) == {"gmm_half_pose", "jitter"} and both.json()["scores"]["jitter"]["unit"] == "m/s^3"
@@ -160,6 +165,7 @@ def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
     missing = httpx.post(
         f"{server}/v1/eval/score?metrics=gmm_full_window",
         json={"motion": {"fps": 60, "poses": dog_poses[:30].tolist()}},
+        timeout=30,
     )
     assert missing.status_code == 409 and "motionhub eval run datasets" in missing.json()["detail"]
     r = httpx.post(
@@ -202,14 +208,16 @@ MALFORMED = [
 
 @pytest.mark.parametrize("content_type, body, reason", MALFORMED)
 def test_malformed_motions_get_4xx_with_the_reason(server, content_type, body, reason):
-    r = httpx.post(f"{server}/v1/eval/score", content=body, headers={"content-type": content_type})
+    r = httpx.post(f"{server}/v1/eval/score", content=body, headers={"content-type": content_type}, timeout=30)
     assert 400 <= r.status_code < 500, r.text
     if reason:
         assert reason in r.text
 
 
 def test_unknown_metric_and_nan_are_422(server, dog_poses):
-    r = httpx.post(f"{server}/v1/eval/score?metrics=fid", json={"motion": {"poses": dog_poses[:10].tolist()}})
+    r = httpx.post(
+        f"{server}/v1/eval/score?metrics=fid", json={"motion": {"poses": dog_poses[:10].tolist()}}, timeout=30
+    )
     assert r.status_code == 422 and "unknown metrics ['fid']" in r.json()["detail"]
     poses = dog_poses[:10].tolist()
     poses[3][5] = 1e400  # infinite in JSON
@@ -217,6 +225,7 @@ def test_unknown_metric_and_nan_are_422(server, dog_poses):
         f"{server}/v1/eval/score",
         content=json.dumps({"motion": {"poses": poses}}).replace("Infinity", "1e400"),
         headers={"content-type": "application/json"},
+        timeout=30,
     )
     assert r.status_code == 422 and "pose 3" in r.json()["detail"]
 
@@ -245,15 +254,18 @@ def test_hostile_paths_never_leave_the_store(server, served_store, path):
         f"{server}/datasets/motionhub/dog-mocap/resolve/main/{path}",
         f"{server}/motionhub/dog-gmm-half-pose/resolve/main/{path}",
     ):
-        r = httpx.get(url)
+        r = httpx.get(url, timeout=30)
         assert r.status_code in (400, 404), (url, r.status_code, r.text[:200])
         assert b"root:" not in r.content
-    r = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/{path}")
+    r = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/{path}", timeout=30)
     assert r.status_code in (200, 400, 404), (
         r.status_code
     )  # 200 only where the client normalised it to a folder of the repo
     if r.status_code == 200:
-        indexed = {s["rfilename"] for s in httpx.get(f"{server}/api/datasets/motionhub/dog-mocap").json()["siblings"]}
+        indexed = {
+            s["rfilename"]
+            for s in httpx.get(f"{server}/api/datasets/motionhub/dog-mocap", timeout=30).json()["siblings"]
+        }
         assert all(e["path"] in indexed or any(f.startswith(e["path"] + "/") for f in indexed) for e in r.json())
 
 
@@ -265,9 +277,9 @@ def test_symlinks_out_of_the_store_are_not_served(served_store, tmp_path):
     try:
         proc, url = start_server(served_store)
         try:
-            r = httpx.get(f"{url}/datasets/motionhub/dog-mocap/resolve/main/escape.txt")
+            r = httpx.get(f"{url}/datasets/motionhub/dog-mocap/resolve/main/escape.txt", timeout=30)
             assert r.status_code == 404 and b"top secret" not in r.content
-            siblings = httpx.get(f"{url}/api/datasets/motionhub/dog-mocap").json()["siblings"]
+            siblings = httpx.get(f"{url}/api/datasets/motionhub/dog-mocap", timeout=30).json()["siblings"]
             assert "escape.txt" not in {s["rfilename"] for s in siblings}
         finally:
             proc.terminate()
@@ -280,21 +292,23 @@ def test_no_route_writes_to_the_store(server):
     for method in ("PUT", "POST", "DELETE", "PATCH"):
         r = httpx.request(method, f"{server}/datasets/motionhub/dog-mocap/resolve/main/meta/info.json", content=b"x")
         assert r.status_code == 405, (method, r.status_code)
-    r = httpx.post(f"{server}/api/datasets/motionhub/dog-mocap/commit/main", json={})
+    r = httpx.post(f"{server}/api/datasets/motionhub/dog-mocap/commit/main", json={}, timeout=30)
     assert r.status_code in (404, 405)
 
 
 def test_body_limit_gives_413(served_store):
     proc, url = start_server(served_store, "--max-body-mb", "0.5")
     try:
-        r = httpx.post(f"{url}/v1/eval/score", content=b"x" * (1024 * 1024), headers={"content-type": "text/plain"})
+        r = httpx.post(
+            f"{url}/v1/eval/score", content=b"x" * (1024 * 1024), headers={"content-type": "text/plain"}, timeout=30
+        )
         assert r.status_code == 413 and "over the limit" in r.json()["detail"]
 
         def chunks():  # no Content-Length: the limit is counted as the body arrives
             for _ in range(16):
                 yield b"x" * 65536
 
-        r = httpx.post(f"{url}/v1/eval/score", content=chunks(), headers={"content-type": "text/plain"})
+        r = httpx.post(f"{url}/v1/eval/score", content=chunks(), headers={"content-type": "text/plain"}, timeout=30)
         assert r.status_code == 413 and "over the limit" in r.json()["detail"]
     finally:
         proc.terminate()
@@ -302,8 +316,67 @@ def test_body_limit_gives_413(served_store):
 
 
 def test_health_ready_and_docs(server):
-    assert httpx.get(f"{server}/health").json() == {"status": "ok"}
-    ready = httpx.get(f"{server}/ready").json()
+    assert httpx.get(f"{server}/health", timeout=30).json() == {"status": "ok"}
+    ready = httpx.get(f"{server}/ready", timeout=30).json()
     assert ready["ready"] and ready["datasets"] == 2 and ready["metrics"] == ["gmm_half_pose", "jitter"]
-    assert httpx.get(f"{server}/docs").status_code == 200
-    assert "/v1/eval/score" in httpx.get(f"{server}/openapi.json").json()["paths"]
+    assert httpx.get(f"{server}/docs", timeout=30).status_code == 200
+    assert "/v1/eval/score" in httpx.get(f"{server}/openapi.json", timeout=30).json()["paths"]
+
+
+def _snapshot(url: str, repo_id: str, cache: Path) -> subprocess.CompletedProcess:
+    """The unchanged ``snapshot_download`` of a model repository from the service, in a fresh process and cache."""
+    script = f"from huggingface_hub import snapshot_download; print(snapshot_download({repo_id!r}, cache_dir={str(cache)!r}))"
+    env = {**os.environ, "HF_ENDPOINT": url, "HF_HUB_DISABLE_PROGRESS_BARS": "1"}
+    env.pop("HF_HUB_OFFLINE", None)
+    return subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120)
+
+
+def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_store, tmp_path):
+    """A store without Dog Code: the service answers 409 for mapping; ``motionhub models train`` writes the checkpoint
+    while it runs; then the catalogue lists it, snapshot_download gets it, mapping uses it, and a rewritten card is
+    served with its new sha and ETag, all without a restart."""
+    import shutil
+    import time
+
+    from model_zoo.registry import method
+
+    home = tmp_path / "hub"
+    for sub in ("datasets/motionhub/dog-mocap", "datasets/motionhub/human-vr-tracks"):
+        shutil.copytree(served_store.root / sub, home / sub)
+    proc, url = start_server(HubStore(home))
+    try:
+        from hub.datasets.frames import episode_frames, read_frames
+        from hub.rotations import matrix_to_quat, rot6d_to_matrix
+
+        real = episode_frames(read_frames(home / "datasets/motionhub/human-vr-tracks"), 0)["observation.trackers"]
+        real = real[:120].reshape(-1, 6, 9).astype(np.float64)  # 4 s of a real walk's six trackers
+        quats = matrix_to_quat(rot6d_to_matrix(real[..., 3:]))
+        trackers = {"fps": 30, "trackers": np.concatenate([real[..., :3], quats], axis=-1).tolist()}
+        assert httpx.post(f"{url}/v1/map/human-to-quadruped", json=trackers, timeout=30).status_code == 409
+        train = [str(Path(sys.executable).with_name("motionhub")), "models", "train", "dogcode", "--home", str(home)]
+        done = subprocess.run(
+            [*train, "--steps", "4", "--set", "rear_steps=2"], capture_output=True, text=True, timeout=600
+        )
+        assert done.returncode == 0, done.stderr
+        time.sleep(1.1)  # the index re-reads the store at most once a second
+        listed = httpx.get(f"{url}/v1/models", timeout=30).json()["data"]
+        assert "motionhub/dogcode" in [m["repo_id"] for m in listed]
+        fetched = _snapshot(url, "motionhub/dogcode", tmp_path / "cache")
+        assert fetched.returncode == 0, fetched.stderr
+        local = Path(fetched.stdout.strip().splitlines()[-1])
+        path = home / "models/motionhub/dogcode"
+        assert (local / "model.safetensors").read_bytes() == (path / "model.safetensors").read_bytes()
+        mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=trackers, timeout=60)
+        assert mapped.status_code == 200 and mapped.json()["revision"] == content_revision(path)
+
+        method("dogcode").write_card(path, {"table": {"full_pose": {"method": 1.0, "IK": 2.0}}, "test_clips": ["x"],
+                                            "test_seconds": 1.0, "date": "2026-12-15"})  # fmt: skip
+        time.sleep(1.1)
+        info = httpx.get(f"{url}/api/models/motionhub/dogcode", timeout=30).json()
+        head = httpx.head(f"{url}/motionhub/dogcode/resolve/main/README.md", timeout=30)
+        assert info["sha"] == content_revision(path) != mapped.json()["revision"]
+        assert head.headers["etag"].strip('"') == hashlib.sha256((path / "README.md").read_bytes()).hexdigest()
+        assert int(head.headers["content-length"]) == (path / "README.md").stat().st_size
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)

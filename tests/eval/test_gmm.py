@@ -18,6 +18,20 @@ def fitted():
     return x, PoseGMM.fit(x, config)
 
 
+def test_fit_recovers_a_known_mixture_and_its_mahalanobis_distances():
+    """Against the generating mixture, not against sklearn: three isotropic clusters far apart; the fitted means are
+    the true centres, and a sample k standard deviations from its centre along an axis is at distance k."""
+    rng = np.random.default_rng(3)
+    centres, scales = np.array([[0.0] * 4, [10.0] * 4, [-10.0, 10.0, -10.0, 10.0]]), np.array([1.0, 0.5, 2.0])
+    x = np.concatenate([rng.normal(c, s, size=(4000, 4)) for c, s in zip(centres, scales)])
+    gmm = PoseGMM.fit(x, GMMConfig(part="full", n_components=3, feature_names=list("abcd"), reg_covar=1e-6))
+    order = [int(np.argmin(np.linalg.norm(gmm.means - c, axis=1))) for c in centres]
+    assert sorted(order) == [0, 1, 2] and np.allclose(gmm.means[order], centres, atol=0.1)
+    for c, s in zip(centres, scales):
+        probes = c + np.array([[0, 0, 0, 0], [s, 0, 0, 0], [0, 0, -2 * s, 0]])
+        assert np.allclose(gmm.score(probes), [0.0, 1.0, 2.0], atol=0.08)
+
+
 def test_distances_match_sklearn_means_and_precisions(fitted):
     x, gmm = fitted
     ref = GaussianMixture(n_components=3, covariance_type="full", reg_covar=1e-6, random_state=0).fit(x)

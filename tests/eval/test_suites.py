@@ -9,7 +9,7 @@ import pytest
 
 from eval.gmm import PoseGMM
 from eval.reports import write_report
-from eval.suites import DatasetsSuiteConfig, datasets_suite
+from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
 from hub.store import HubStore, content_revision

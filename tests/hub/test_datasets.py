@@ -6,6 +6,7 @@ import gzip
 import json
 import logging
 import shutil
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,13 +18,16 @@ import pytest
 
 from hub.constants import MOTIONHUB_META_FILE
 from hub.datasets import dataset_spec
-from hub.datasets.build import BuildError, build_dataset
+from hub.datasets.build import build_dataset
+from hub.datasets.frames import read_frames
 from hub.datasets.human_vr import expected_frames
-from hub.datasets.publish import PublishRefusedError, push_dataset
-from hub.datasets.validate import fk_from_pose, read_frames, validate_dataset
+from hub.datasets.publish import push_dataset
+from hub.datasets.validate import validate_dataset
 from hub.datasets.view import record_episode
+from hub.errors import BuildError, PublishRefusedError
 from hub.formats import read_bvh
 from hub.human_body import TRACKERS, canonical_human
+from hub.kinematics import pose_fk
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.store import HubStore
@@ -86,7 +90,7 @@ def test_dog_mocap_has_every_clip_twice_at_60_fps_and_lerobot_loads_it(dog_root,
 def test_dog_mocap_rotations_reproduce_positions_through_fk(dog_root):
     skeleton = Skeleton.from_json(dog_root / "meta/skeleton.json")
     frames = read_frames(dog_root)
-    fk = fk_from_pose(skeleton, frames["observation.state"])
+    fk = pose_fk(skeleton, frames["observation.state"])[0]
     stored = frames["observation.joint_positions"].reshape(len(fk), 27, 3)
     assert np.abs(fk - stored).max() < 1e-5
 
@@ -110,10 +114,8 @@ def _task_of(root: Path, episode: int) -> str:
 # -- human-vr-tracks -----------------------------------------------------------------------------
 def test_human_vr_tracks_accounts_for_every_clip_after_resampling(human_root, monkeypatch):
     meta = json.loads((human_root / MOTIONHUB_META_FILE).read_text())
-    assert [e["clip"] for e in meta["episodes"]] == sorted(HUMAN_CLIPS, key=HUMAN_CLIPS.index) or len(
-        meta["episodes"]
-    ) == len(HUMAN_CLIPS)
-    assert {e["clip"] for e in meta["episodes"]} == set(HUMAN_CLIPS)
+    clips = [e["clip"] for e in meta["episodes"]]
+    assert len(clips) == len(HUMAN_CLIPS) and set(clips) == set(HUMAN_CLIPS)  # each clip once, none missing
     for e in meta["episodes"]:
         assert e["frames"] == expected_frames(e["source_duration_s"]), e["clip"]
     ds = _load(human_root, "motionhub/human-vr-tracks", monkeypatch)
@@ -192,6 +194,32 @@ def test_push_with_the_flag_warns_and_uses_hf_endpoint(human_root, monkeypatch, 
     ):
         push_dataset(human_root, "someone/human-vr-tracks", allow_unpublishable=True)
     assert any("forbids redistribution" in r.message and "Human3.6M" in r.message for r in caplog.records)
+
+
+def test_datasets_push_uploads_every_file_and_tags_v3_0(dog_root, tmp_path):
+    """``motionhub datasets push`` with the unchanged huggingface_hub against a Hub write API on a loopback port: every
+    file of the dataset arrives byte for byte, and the repository is tagged v3.0 as LeRobot's loader expects."""
+    import hashlib
+
+    from tests import hub_write_api
+
+    url, received, server = hub_write_api.start(tmp_path / "hub")
+    try:
+        env = {**os.environ, "HF_ENDPOINT": url, "HF_TOKEN": "hf_test", "HF_HUB_DISABLE_PROGRESS_BARS": "1"}
+        home = dog_root.parent.parent.parent
+        done = subprocess.run(
+            MOTIONHUB + ["datasets", "push", "dog-mocap", "--repo-id", "someone/dog-mocap", "--home", str(home)],
+            capture_output=True, text=True, env=env, timeout=300,
+        )  # fmt: skip
+    finally:
+        server.should_exit = True
+    assert done.returncode == 0, done.stderr
+    repo = received["repos"]["someone/dog-mocap"]
+    local = {
+        p.relative_to(dog_root).as_posix(): p for p in dog_root.rglob("*") if p.is_file() and ".cache" not in p.parts
+    }
+    assert set(repo["files"]) == set(local) and repo["tags"] == ["v3.0"] and "tagged v3.0" in done.stdout
+    assert all(repo["files"][k] == hashlib.sha256(p.read_bytes()).hexdigest() for k, p in local.items())
 
 
 # -- validate --------------------------------------------------------------------------------------
@@ -305,6 +333,16 @@ def test_view_writes_a_rerun_recording_at_the_dataset_fps(human_root, dog_root, 
         schema = RrdReader(str(out)).store().schema()
         assert "/world/skeleton/joints" in schema.entity_paths()
         assert {"frame", "time"} <= {str(c).split(":")[-1].rstrip(")") for c in schema.index_columns()}
+        # the time column read back: frame k at k / fps seconds, the dataset's own fps (60 for the dog, 30 for the human)
+        fps = json.loads((root / "meta/info.json").read_text())["fps"]
+        batches = [
+            c.to_record_batch()
+            for c in RrdReader(str(out)).store().stream()
+            if c.entity_path == "/world/skeleton/joints"
+        ]
+        frames = np.concatenate([b.column("frame").to_numpy() for b in batches])
+        seconds = np.concatenate([[t.total_seconds() for t in b.column("time").to_pylist()] for b in batches])
+        assert len(frames) > 10 and np.allclose(seconds, frames / fps, atol=1e-6), root.name
     with pytest.raises(Exception, match="episode 99 does not exist"):
         record_episode(dog_root, 99, tmp_path / "x.rrd")
 

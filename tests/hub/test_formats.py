@@ -63,14 +63,26 @@ def test_every_deeplabcut_file_parses(relative):
         assert np.all((k.likelihood >= 0) & (k.likelihood <= 1))
 
 
-def test_every_deeplabcut_file_in_video2d_is_covered():
-    folder = shared_path("video2d")
-    found = {str(p.relative_to(folder.parent)) for p in folder.rglob("*") if p.suffix in (".csv", ".h5")}
-    not_dlc = {
-        "video2d/deeplabcut_examples/conversion_table_quadruped.csv",
-        "video2d/stanford_extra/keypoint_definitions.csv",
+def test_every_deeplabcut_example_is_covered():
+    """Every file of the DeepLabCut example folders has its expected shape in DLC_FILES (the horse tracks: below)."""
+    video2d = shared_path("video2d")
+    found = {
+        str(p.relative_to(video2d.parent))
+        for folder in ("deeplabcut_examples", "autogaita_mouse_beam")
+        for p in (video2d / folder).rglob("*")
+        if p.suffix in (".csv", ".h5")
     }
-    assert found - not_dlc == set(DLC_FILES)
+    assert found - {"video2d/deeplabcut_examples/conversion_table_quadruped.csv"} == set(DLC_FILES)
+
+
+def test_every_deeplabcut_horse_track_parses():
+    """The Auburn horse gait tracks (SOURCES.md): real DeepLabCut video analysis, 16 body parts with likelihoods."""
+    tracks = sorted(shared_path("video2d/horse_dlc_gait_auburn").glob("*.h5"))
+    assert len(tracks) >= 60
+    for path in tracks:
+        k = read_dlc(path)
+        assert len(k.bodyparts) == 16 and k.num_frames >= 60 and k.xy.shape == (k.num_frames, 16, 2), path.name
+        assert np.all((k.likelihood >= 0) & (k.likelihood <= 1)), path.name
 
 
 def test_deeplabcut_index_styles_and_h5_agree():

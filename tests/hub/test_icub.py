@@ -12,8 +12,9 @@ import pytest
 
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
+from hub.datasets.frames import read_frames
 from hub.datasets.icub_retargets import URDF_FILE, canonical_walk, support_motion, world_vertices
-from hub.datasets.validate import read_frames, validate_dataset
+from hub.datasets.validate import validate_dataset
 from hub.datasets.view import record_episode
 from hub.errors import MotionValueError, SourceFormatError
 from hub.formats import read_bvh
@@ -235,7 +236,7 @@ def test_a_clip_with_missing_joints_fails_the_build_naming_the_file(tmp_path):
     import json
     import shutil
 
-    from hub.datasets.build import BuildError
+    from hub.errors import BuildError
 
     bandai = shared_path("human/bandai_namco")
     source = tmp_path / "human" / "bandai_namco"

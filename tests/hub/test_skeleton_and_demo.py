@@ -84,12 +84,17 @@ def test_demo_dog_clips_are_deterministic_and_valid(clip):
     pos = a.positions()
     toes = [a.skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
     assert np.abs(pos[:, toes, 2].min(axis=1)).max() < 1e-9  # the lowest paw touches the ground every frame
-    assert a.skeleton.names == read_names_of_mann_dog()
+    assert a.skeleton.names[:4] == ("Hips", "Spine", "Spine1", "Neck") and len(a.skeleton.names) == 27
     assert a.meta["source"] == "demo"
 
 
-def read_names_of_mann_dog() -> tuple[str, ...]:
-    return dog_skeleton().names
+def test_demo_dog_skeleton_is_the_mann_dogs():
+    """The procedural dog stands in for the MANN mocap: the topology and bone lengths read from the real BVH (its rest
+    pose is its own, standing, and its root sits at the origin where the BVH's ROOT OFFSET is ignored anyway)."""
+    real = read_bvh(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_007_KAN01_001.bvh.gz")).skeleton
+    demo = dog_skeleton()
+    assert demo.names == real.names and demo.parents == real.parents
+    assert np.allclose(demo.bone_lengths()[1:], real.bone_lengths()[1:], atol=1e-3)  # to the millimetre, as written
 
 
 @pytest.mark.parametrize("clip", DEMO_HUMAN_CLIPS)

@@ -176,6 +176,13 @@ def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
     with torch.no_grad():
         a, b = trained.model.map_front(x), loaded.map_front(x)
     assert all(torch.allclose(u, v) for u, v in zip(a, b))
+    # strict: a weight the model does not have is refused, not ignored
+    from safetensors.torch import load_file, save_file
+
+    weights = load_file(path / "model.safetensors")
+    save_file({**weights, "unknown.weight": torch.zeros(1)}, path / "model.safetensors")
+    with pytest.raises(Exception, match="unknown.weight|Unexpected"):
+        load_model(path)
 
 
 def test_last_frame_decoding_is_the_full_windows_last_frame(trained):
@@ -381,11 +388,12 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     """The suite end to end on tiny checkpoints: the structure of results.json, not the figures."""
     import json
 
-    from eval.dogcode_suite import METHODS, ROWS, dogcode_table1
     from eval.reports import write_report
-    from eval.suites import DatasetsSuiteConfig, datasets_suite
+    from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
+    from eval.suites.dogcode_table1 import METHODS, ROWS, dogcode_table1
     from model_zoo.dogcode.configuration import VARIANTS
-    from model_zoo.dogcode.training import repo_id, train
+    from model_zoo.dogcode.method import repo_id
+    from model_zoo.dogcode.training import train
 
     datasets_suite(store, DatasetsSuiteConfig(max_samples=2000, max_window_samples=500, max_iter=20))
     for variant in VARIANTS:
@@ -394,7 +402,9 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
             cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
         )
         save_model(model, store.model_dir(repo_id(variant)), record, info, preset_name="test", dataset_revisions={})
+    before = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
     result = dogcode_table1(store)
+    assert (store.model_dir("motionhub/dogcode") / "README.md").read_text() == before  # cards only when asked
     table = result.results["table"]
     assert set(table) == set(ROWS) and all(set(v) == set(METHODS) for v in table.values())
     assert all(np.isfinite(x) for v in table.values() for x in v.values())
@@ -403,12 +413,23 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     for key in ("synchrony_ours", "synchrony_ik", "synchrony_ours_networks_only"):
         assert set(result.results[key]) == {"left", "right"}
     assert result.results["synchrony_ik"]["left"]["precision"] >= 0.9  # R alone steps with the human on the real walk
+    assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
+    from model_zoo.registry import method_of_repo
+
+    for repo, evaluation in result.evaluations.items():  # what `motionhub eval run dogcode-table1 --write-cards` does
+        method_of_repo(repo).write_card(store.model_dir(repo), evaluation)
     card = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
     assert (
         "## Evaluation" in card
         and f"| full pose | {table['full_pose']['Ours']:.2f} | {table['full_pose']['IK']:.2f} |" in card
     )
-    assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
+    import yaml
+
+    index = yaml.safe_load(card.split("---")[1])["model-index"][0]
+    metrics = {m["type"]: m["value"] for m in index["results"][0]["metrics"]}
+    assert index["name"] == "motionhub/dogcode" and metrics["gmm-mahalanobis-full-pose"] == round(
+        table["full_pose"]["Ours"], 3
+    )
     paths = write_report(result, tmp_path / "table1", command="motionhub eval run dogcode-table1")
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])

@@ -1,8 +1,4 @@
-"""Evaluation suites: ``motionhub eval run SUITE``. A suite is a function of the hub store that
-returns results (a nested dict of figures), table rows and what to draw in the Rerun report;
-later model issues register theirs in ``SUITES``.
-
-``datasets`` (this module): sanity figures of the built datasets and a check that the
+"""``motionhub eval run datasets``: sanity figures of the built datasets and a check that the
 GMM-Mahalanobis score orders motions as it should.
 - Split: the dog clips sorted by name, every 5th held out (both the clip and its mirror), the
   GMMs fitted on the rest and stored in the hub store (``motionhub/dog-gmm-*``).
@@ -18,52 +14,27 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from eval.gmm import GMMConfig, PoseGMM, pose_features, windows_of
 from eval.metrics import foot_skating
+from eval.registry import SuiteResult, register_suite
+from eval.suites.aliengo import aliengo_figures
 from eval.synchrony import limb_synchrony
 from hub.constants import DATASET_REPO_IDS, MOTIONHUB_META_FILE
-from hub.datasets.validate import fk_from_pose, read_frames
-from hub.datasets.view import episode_world_positions
-from hub.errors import MotionhubError
+from hub.datasets.dog_mocap import world_positions as dog_world_positions
+from hub.datasets.frames import episode_frames, read_frames
+from hub.errors import MotionhubError, RepoNotFoundError
+from hub.kinematics import pose_fk
 from hub.rotations import axis_angle_to_matrix, matrix_to_rot6d, rot6d_to_matrix
 from hub.skeleton import Skeleton
-from hub.store import HubStore, RepoNotFoundError, content_revision
+from hub.store import HubStore, content_revision
 
-__all__ = ["SUITES", "SuiteResult", "register_suite", "DatasetsSuiteConfig"]
+__all__ = ["datasets_suite", "DatasetsSuiteConfig", "perturb"]
 
 log = logging.getLogger("motionhub.eval")
-
-
-@dataclass
-class SuiteResult:
-    """What a suite hands to the report: figures, a table, and motions and series to draw."""
-
-    name: str
-    results: dict
-    rows: list[tuple[str, float | str, str]]  # (metric, value, unit)
-    skeletons: list[dict] = field(
-        default_factory=list
-    )  # {"path", "skeleton", "positions" (T, J, 3), "fps", "trackers"?}
-    series: dict[str, np.ndarray] = field(default_factory=dict)  # plot path -> (T,) values at ``series_fps``
-    series_fps: int = 60
-    revisions: dict[str, str] = field(default_factory=dict)
-    checks: dict[str, bool] = field(default_factory=dict)
-
-
-SUITES: dict[str, Callable[..., SuiteResult]] = {}
-
-
-def register_suite(name: str):
-    def wrap(fn):
-        SUITES[name] = fn
-        return fn
-
-    return wrap
 
 
 @dataclass
@@ -74,12 +45,6 @@ class DatasetsSuiteConfig:
     max_samples: int = 50_000
     max_window_samples: int = 10_000
     max_iter: int = 100
-
-
-def _episodes_of(frames: dict, episode: int) -> dict[str, np.ndarray]:
-    rows = np.flatnonzero(frames["episode_index"] == episode)
-    rows = rows[np.argsort(frames["frame_index"][rows])]
-    return {k: v[rows] for k, v in frames.items()}
 
 
 def perturb(
@@ -105,7 +70,7 @@ def _fit_gmms(
 ) -> dict[str, PoseGMM]:
     gmms = {}
     for part in ("half", "full"):
-        per_episode = [pose_features(_episodes_of(frames, e)["observation.state"], names, part) for e in train]
+        per_episode = [pose_features(episode_frames(frames, e)["observation.state"], names, part) for e in train]
         part_names = per_episode[0][1]
         for window in (1, 5):  # windows are consecutive 60 fps mocap frames (window_fps 60, Dog Code's time scale)
             samples = np.concatenate([f if window == 1 else windows_of(f, window) for f, _ in per_episode])
@@ -155,7 +120,7 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
     checks: dict[str, bool] = {}
     states = {"real": [], "noisy": [], "stiff": []}
     for e in test:
-        state = _episodes_of(frames, e)["observation.state"]
+        state = episode_frames(frames, e)["observation.state"]
         states["real"].append(state)
         states["noisy"].append(perturb(state, names, noise_rad=cfg.noise_rad, seed=cfg.seed + e))
         states["stiff"].append(perturb(state, names, stiff=True))
@@ -173,7 +138,7 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
 
     # Foot skating and self-synchrony of the mocap.
     feet = [skeleton.index(n) for n in ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")]
-    world = [episode_world_positions("dog-mocap", _episodes_of(frames, e), skeleton.num_joints) for e in test]
+    world = [dog_world_positions(episode_frames(frames, e), skeleton) for e in test]
     skate = foot_skating(np.concatenate([w[:, feet] for w in world]), info["fps"])
     sync = limb_synchrony(world[0][:, feet[0]], info["fps"], world[0][:, feet[0]], info["fps"])
     results["dog_foot_skating"] = {"fraction": skate, "height_m": 0.05, "speed_mps": 0.5}
@@ -189,14 +154,12 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
         ("dog front-left paw synchrony with itself: median lag", sync.median_lag_s, "s"),
     ]
 
-    first = _episodes_of(frames, test[0])
+    first = episode_frames(frames, test[0])
     gmm = gmms["dog-gmm-half-pose"]
     series = {f"metrics/gmm_half_pose/{v}": gmm.score_motion(states[v][0], names) for v in states}
-    stiff_world = episode_world_positions(
-        "dog-mocap",
-        {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])},
-        skeleton.num_joints,
-    )
+    stiff = {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])}
+    stiff_world = dog_world_positions(stiff, skeleton)
+
     drawn = [
         {"path": "world/dog/real", "skeleton": skeleton, "positions": world[0], "fps": info["fps"]},
         {
@@ -207,55 +170,12 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
         },
     ]
     _human_figures(store, results, rows, drawn, revisions)
-    _robot_figures(results, rows, drawn)
+    aliengo_figures(results, rows, drawn)
     return SuiteResult("datasets", results, rows, drawn, series, info["fps"], revisions, checks)
 
 
 def _fk_positions(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
-    return fk_from_pose(skeleton, state).reshape(len(state), -1)
-
-
-ALIENGO_VIDEO_MOTION = "quadruped/hku_imitation_from_video/datasets/video_motion_limp_aliengo/walk_turn.txt"
-ALIENGO_URDF = "quadruped/unitree_ros/robots/aliengo_description/urdf/aliengo.urdf"
-
-
-def _robot_figures(results: dict, rows: list, drawn: list) -> None:
-    """The AlienGo retarget of a video-lifted dog (Zhao, Luo et al. 2025): its toe skating, and the robot in the report."""
-    from hub.formats import read_amp_json
-    from hub.paths import shared_data_dir
-    from hub.rotations import quat_to_matrix
-
-    data = shared_data_dir()
-    if data is None or not (data / ALIENGO_VIDEO_MOTION).exists():
-        log.info("the AlienGo video motion is absent: its figures are skipped")
-        return
-    motion = read_amp_json(data / ALIENGO_VIDEO_MOTION, leg_order="FL_FR_RL_RR")
-    toes = motion.root_positions[:, None] + np.einsum(
-        "tij,tkj->tki", quat_to_matrix(motion.root_rotations), motion.toe_positions.reshape(-1, 4, 3)
-    )
-    toes[..., 2] -= np.percentile(toes[..., 2], 1)  # the ground of the retarget: its toes' lowest level
-    skate = foot_skating(toes, motion.fps)
-    results["aliengo_video_foot_skating"] = {
-        "fraction": skate,
-        "height_m": 0.05,
-        "speed_mps": 0.5,
-        "motion": ALIENGO_VIDEO_MOTION,
-    }
-    rows.append(
-        ("AlienGo retarget from video (HKU walk_turn) toe skating", round(skate, 4), "fraction of contact frames")
-    )
-    drawn.append(
-        {
-            "path": "world/aliengo",
-            "urdf": data / ALIENGO_URDF,
-            "package_path": data / "quadruped/unitree_ros/robots",
-            "joints": [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")],
-            "angles": motion.joint_angles,
-            "base_positions": motion.root_positions + np.array([0.0, -1.0, 0.0]),
-            "base_rotations": motion.root_rotations,
-            "fps": motion.fps,
-        }
-    )
+    return pose_fk(skeleton, state)[0].reshape(len(state), -1)
 
 
 def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revisions: dict) -> None:
@@ -271,7 +191,7 @@ def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revi
     toes = [skeleton.index("LeftToe_end"), skeleton.index("RightToe_end")]
     skates = []
     for e in np.unique(frames["episode_index"][body]):
-        ep = _episodes_of(frames, e)
+        ep = episode_frames(frames, e)
         if len(ep["frame_index"]) > 2:
             skates.append(
                 (
@@ -284,7 +204,7 @@ def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revi
     results["human_foot_skating"] = {"fraction": frac, "height_m": 0.05, "speed_mps": 0.5}
     results["human_vr_tracker_coverage"] = mask.mean(axis=0).tolist() if len(mask) else []
     rows.append(("human toe skating (retargeted mocap)", round(frac, 4), "fraction of contact frames"))
-    ep = _episodes_of(frames, int(frames["episode_index"][body][0]))
+    ep = episode_frames(frames, int(frames["episode_index"][body][0]))
     drawn.append(
         {
             "path": "world/human",

@@ -18,8 +18,8 @@ lift for the dog's size), whatever their speed (height alone: the mapped paws ma
 skating figure reports).
 Foot skating: of Ours' four paws, beside the dog mocap's own.
 
-Each checkpoint's model card gets its rows of the table (``evaluation.json`` and the card's
-Evaluation section; the weights are not touched), and the revisions reported are taken after.
+With ``motionhub eval run dogcode-table1 --write-cards``, each checkpoint's model card gets its rows of the table
+(``evaluation.json``, the card's Evaluation section and its ``model-index`` metadata; the weights are not touched).
 """
 
 from __future__ import annotations
@@ -32,20 +32,22 @@ import numpy as np
 
 from eval.gmm import PoseGMM
 from eval.metrics import foot_skating
-from eval.suites import SuiteResult, register_suite
+from eval.registry import SuiteResult, register_suite
 from eval.synchrony import limb_synchrony
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.validate import fk_from_pose, read_frames
-from hub.datasets.view import episode_world_positions
+from hub.datasets.dog_mocap import world_positions as dog_world_positions
+from hub.datasets.frames import episode_frames, read_frames
+from hub.dog import PAW_TIPS
 from hub.errors import MotionhubError
+from hub.kinematics import pose_fk
 from hub.skeleton import Skeleton
-from hub.store import HubStore, RepoNotFoundError, content_revision
-from model_zoo.dogcode.card import refresh_card
+from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import DogCodeConfig
 from model_zoo.dogcode.data import load_human
-from model_zoo.dogcode.inference import PAW_TIPS, Mapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion
+from model_zoo.dogcode.method import repo_id
 from model_zoo.dogcode.retargeter import human_joints
-from model_zoo.dogcode.training import repo_id
+from model_zoo.registry import load_checkpoint
 
 __all__ = ["dogcode_table1"]
 
@@ -93,13 +95,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     for method, variant in METHODS.items():
         if variant is None:
             continue
-        path = store.model_dir(repo_id(variant))
-        if not (path / "config.json").exists():
-            raise RepoNotFoundError(
-                f"{repo_id(variant)} is not in {store.root}; train it with: motionhub models train dogcode --variant {variant}"
-            )
-        models[method] = load_model(path)
-        revisions[repo_id(variant)] = content_revision(path)
+        models[method], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
     ours = models["Ours"]
     cfg = DogCodeConfig.from_checkpoint(ours.config)
     mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}
@@ -151,9 +147,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         foot_skating(np.concatenate([w[:, paws] for w in worlds[m]]), cfg.fps) for m in ("Ours", "Ours, networks only")
     )
     dog_frames = read_frames(dog_root)
-    dog_world = episode_world_positions(
-        "dog-mocap", {k: v[dog_frames["episode_index"] == 0] for k, v in dog_frames.items()}, skeleton.num_joints
-    )
+    dog_world = dog_world_positions(episode_frames(dog_frames, 0), skeleton)
     skate_mocap = foot_skating(dog_world[:, paws], 60)
     results["foot_skating"] = {
         "ours": skate_ours,
@@ -188,24 +182,21 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(
         min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values()
     )
-    for method, variant in METHODS.items():  # each checkpoint's card gets its own rows; its revision is taken after
-        if variant is not None:
-            path = store.model_dir(repo_id(variant))
-            refresh_card(
-                path,
-                {
-                    "table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS},
-                    "test_clips": results["test_clips"],
-                    "test_seconds": results["test_seconds"],
-                    "date": datetime.date.today().isoformat(),
-                    "synchrony": results["synchrony_ours"] if method == "Ours" else None,
-                    "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None,
-                },
-            )
-            revisions[repo_id(variant)] = content_revision(path)
+    evaluations = {  # each checkpoint's card gets its own rows (eval run --write-cards)
+        repo_id(variant): {
+            "table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS},
+            "test_clips": results["test_clips"],
+            "test_seconds": results["test_seconds"],
+            "date": datetime.date.today().isoformat(),
+            "synchrony": results["synchrony_ours"] if method == "Ours" else None,
+            "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None,
+        }
+        for method, variant in METHODS.items()
+        if variant is not None
+    }
 
     first = clips[0]
-    human_world = fk_from_pose(_canonical(), first.body)
+    human_world = pose_fk(_canonical(), first.body)[0]
     drawn = [
         {
             "path": "world/human",
@@ -224,7 +215,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         for m in METHODS
     }
     series["metrics/sitting"] = mapped["Ours"][0].sitting
-    return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks)
+    return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, evaluations)
 
 
 def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: float, scale: float) -> dict:

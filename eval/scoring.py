@@ -1,8 +1,10 @@
-"""Scoring motions with the evaluation module, for ``POST /v1/eval/score``.
+"""Scoring an uploaded motion (``POST /v1/eval/score``): which scores apply to it is decided here, by its morphology.
 
-A motion arrives as Dog Code poses (JSON arrays), a BVH of the MANN dog skeleton, or a
-LeRobot-style parquet with ``observation.state``; it is scored with the fitted GMMs found in the
-hub store (``motionhub/dog-gmm-*``) and with jitter of its FK positions. The request is kept
+A motion arrives as pose vectors (JSON arrays), a BVH, or a LeRobot-style parquet with ``observation.state``. Each
+morphology of ``MORPHOLOGIES`` names the skeleton its pose vectors follow and the scores that apply: the dog (the
+MANN skeleton of ``motionhub/dog-mocap``) gets the GMM-Mahalanobis fits found in the hub store
+(``motionhub/dog-gmm-*``) and the jitter of its FK positions; a humanoid or robot morphology adds its own entry. The
+service only calls ``Scorer``. The request is kept
 (bounded, oldest dropped) so that ``GET /v1/reports/{id}`` can render its Rerun report on demand.
 """
 
@@ -16,20 +18,20 @@ from pathlib import Path
 
 import numpy as np
 
-from api.uploads import read_uploaded_bvh
 from eval.gmm import PoseGMM
 from eval.metrics import jitter
+from eval.registry import SuiteResult
 from eval.reports import write_report
-from eval.suites import SuiteResult
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.pose_features import pose_names, pose_vector
-from hub.datasets.validate import fk_from_pose
-from hub.errors import MotionhubError, MotionValueError
+from hub.errors import MotionhubError, MotionValueError, RepoNotFoundError
+from hub.formats import read_bvh_bytes
+from hub.kinematics import pose_fk
 from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
-from hub.store import HubStore, RepoNotFoundError
+from hub.store import HubStore
 
-__all__ = ["Scorer", "ScoredMotion", "GMM_METRICS"]
+__all__ = ["Scorer", "ScoredMotion", "GMM_METRICS", "MORPHOLOGIES"]
 
 GMM_METRICS = {
     "gmm_half_pose": "dog-gmm-half-pose",
@@ -38,6 +40,8 @@ GMM_METRICS = {
     "gmm_full_window": "dog-gmm-full-window5-60fps",
 }
 METRICS = (*GMM_METRICS, "jitter")
+# morphology -> the dataset whose skeleton its poses follow, and the metrics that apply to it
+MORPHOLOGIES = {"dog": {"dataset": "dog-mocap", "metrics": METRICS}}
 # Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
 DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
 
@@ -102,7 +106,7 @@ class Scorer:
         return array
 
     def poses_from_bvh(self, data: bytes) -> tuple[np.ndarray, float]:
-        motion = read_uploaded_bvh(data)
+        motion = read_bvh_bytes(data)
         if motion.skeleton.names != self.skeleton.names:
             raise MotionValueError(
                 f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})"
@@ -152,7 +156,7 @@ class Scorer:
             if m == "jitter":
                 if len(poses) < 4:
                     raise MotionValueError("jitter needs at least 4 poses")
-                scores[m] = {"value": jitter(fk_from_pose(self.skeleton, poses), fps), "unit": "m/s^3"}
+                scores[m] = {"value": jitter(pose_fk(self.skeleton, poses)[0], fps), "unit": "m/s^3"}
                 continue
             gmm = self.gmms[m]
             if gmm.config.window > 1 and len(poses) < gmm.config.window:
@@ -177,7 +181,7 @@ class Scorer:
             scored = self._reports.get(report_id)
         if scored is None:
             return None
-        positions = fk_from_pose(self.skeleton, scored.poses)
+        positions = pose_fk(self.skeleton, scored.poses)[0]
         series = {f"metrics/{m}": np.asarray(s["per_frame"]) for m, s in scored.scores.items() if "per_frame" in s}
         rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
         result = SuiteResult(

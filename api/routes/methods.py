@@ -1,0 +1,68 @@
+"""The routes of every method that serves something, mounted from its registration (``model_zoo.registry``).
+
+For each ``HttpRoute``: ``POST path``; the body is read here (bounded by the service's body limit), the method's
+handler runs in a worker thread, its ``hub.errors`` become 4xx (``api.main``). For each ``LiveRoute``: a WebSocket
+route run by ``api.live``. A new method needs no edit here.
+"""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Request, WebSocket
+from fastapi.concurrency import run_in_threadpool
+from pydantic import ValidationError
+
+from api.live import serve_session
+from api.schemas import errors
+from api.served import ServedModels
+from model_zoo.registry import HttpRoute, LiveRoute
+
+__all__ = ["methods_router"]
+
+
+def _http_endpoint(name: str, route: HttpRoute):
+    async def endpoint(request: Request):
+        served = request.app.state.models.require(name)
+        body = await request.body()
+        media = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+        if media not in route.media_types:
+            raise HTTPException(415, detail=f"content-type {media!r}: this route reads {', '.join(route.media_types)}")
+        try:
+            return await run_in_threadpool(route.handle, served, body, media)
+        except ValidationError as exc:
+            raise HTTPException(
+                422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
+            ) from None
+
+    endpoint.__doc__ = route.summary
+    return endpoint
+
+
+def _live_endpoint(name: str, route: LiveRoute):
+    async def endpoint(websocket: WebSocket) -> None:
+        app = websocket.app
+        await serve_session(websocket, route, lambda: app.state.models.require(name), app.state.live)
+
+    endpoint.__doc__ = route.summary
+    return endpoint
+
+
+def methods_router(models: ServedModels) -> APIRouter:
+    """A router with the HTTP and WebSocket routes of every served method."""
+    router = APIRouter()
+    for name, (m, service) in models.methods.items():
+        for route in service.http:
+            router.add_api_route(
+                route.path,
+                _http_endpoint(name, route),
+                methods=["POST"],
+                response_model=route.response_model,
+                summary=route.summary.split(". ")[0].rstrip("."),
+                description=route.summary,
+                openapi_extra={"requestBody": route.request_body},
+                responses=errors(409, 413, 415, 422),
+                tags=[m.name],
+                name=f"{m.name}:{route.path}",
+            )
+        for route in service.live:
+            router.add_api_websocket_route(route.path, _live_endpoint(name, route), name=f"{m.name}:{route.path}")
+    return router

@@ -1,0 +1,1 @@
+"""The evaluation suites, one module each, registered in ``eval.registry``."""

@@ -1,0 +1,167 @@
+"""What Dog Code serves (``MethodService``): ``POST /v1/map/human-to-quadruped`` and the live ``WS /v1/map/stream``.
+
+The service (``api/``) mounts these routes from the registration and runs them: the HTTP handler in a worker thread,
+the live sessions' updates batched in its event loop (``LiveRoute.update``: the sessions due in one pass, one network
+call). Request and response schemas are here, beside the code that reads and writes them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from hub.errors import MotionValueError, UnsupportedMediaTypeError
+from hub.skeleton import Skeleton
+from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served
+
+__all__ = ["SERVICE", "TrackerSequence", "DogMotionResponse", "LiveMapping"]
+
+BVH_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")
+
+
+class TrackerSequence(BaseModel):
+    fps: float = Field(description="frames per second of the tracker samples", gt=0, le=1000)
+    trackers: list[list[list[float]]] = Field(
+        description="frames x 6 devices (headset, left_controller, right_controller, pelvis, left_foot, right_foot) "
+        "x [x, y, z (m, world, Z up), qx, qy, qz, qw]"
+    )
+
+
+class DogMotionResponse(BaseModel):
+    fps: int = Field(description="frames per second of the dog motion (20: the model's rate)")
+    names: list[str] = Field(description="pose vector names (dog-mocap's observation.state)")
+    poses: list[list[float]] = Field(
+        description="root-centric pose per frame: local 6D rotations, then the hips position (m)"
+    )
+    joint_positions: list[list[list[float]]] = Field(
+        description="world positions of the 27 dog points per frame (m, Z up)"
+    )
+    root: list[list[float]] = Field(description="per frame: root x, y (m, world) and heading (rad)")
+    sitting: list[float] = Field(
+        description="limb-control state per frame: 0 the human's legs drive the front paws, 1 the arms (blended)"
+    )
+    planted: list[list[bool]] = Field(
+        description="per frame, left and right front paw: on the ground because its human foot is"
+    )
+    model: str
+    revision: str | None
+
+
+def load_mapper(path):
+    """The offline ``Mapper`` of the checkpoint at ``path`` (its skeleton from its config)."""
+    from model_zoo.dogcode.inference import Mapper, load_model
+
+    model = load_model(path)
+    return Mapper(model, Skeleton.from_dict(model.skeleton))
+
+
+def map_human_to_quadruped(served: Served, body: bytes, media_type: str) -> DogMotionResponse:
+    """A tracker sequence (JSON) or a full-body human BVH -> the dog motion at 20 fps."""
+    from model_zoo.dogcode.inference import dog_motion_to_motion
+    from model_zoo.dogcode.inputs import trackers_from_array, trackers_from_bvh
+
+    if media_type == "application/json":
+        req = TrackerSequence.model_validate_json(body or b"null")  # a ValidationError is the service's 422
+        positions, rotations, fps = trackers_from_array(req.trackers, req.fps)
+    elif media_type in BVH_TYPES:
+        positions, rotations, fps = trackers_from_bvh(body)
+    else:
+        raise UnsupportedMediaTypeError(
+            f"content-type {media_type!r}: send application/json (trackers) or text/plain (BVH)"
+        )
+    mapper = served.model
+    dog = mapper.map(positions, rotations, fps)
+    world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
+    return DogMotionResponse.model_construct(
+        fps=dog.fps,
+        names=dog.names,
+        poses=dog.poses.round(6).tolist(),
+        joint_positions=world.round(5).tolist(),
+        root=np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(),
+        sitting=dog.sitting.round(4).tolist(),
+        planted=dog.planted.tolist(),
+        model=served.repo_id,
+        revision=served.revision,
+    )
+
+
+class LiveMapping:
+    """One ``WS /v1/map/stream`` session: an ``OnlineMapper`` updated by the service's batched updates."""
+
+    def __init__(self, served: Served) -> None:
+        from model_zoo.dogcode.inference import OnlineMapper
+
+        self.batch_key = served.model  # sessions of one Mapper are updated in one batch
+        self.online = OnlineMapper(served.model, background=False)
+
+    def push(self, message: dict) -> bool:
+        from model_zoo.dogcode.inputs import tracker_quaternions
+
+        if not isinstance(message, dict) or "t" not in message or "trackers" not in message:
+            raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
+        positions, quats = tracker_quaternions([message["trackers"]])
+        try:
+            t = float(message["t"])
+        except (TypeError, ValueError):
+            raise MotionValueError(f"t must be a number of seconds, got {message['t']!r}") from None
+        return self.online.push(t, positions[0], quats[0])
+
+    def reply(self, message: dict) -> dict:
+        online = self.online
+        pose = online.pose()
+        return {
+            "t": message["t"],
+            "pose": None if pose is None else pose.round(5),
+            "sitting": round(online.sitting, 4),
+            "planted": list(online.planted),
+            "updates": online.updates,
+            "update_ms": round(1000 * online.update_seconds[-1], 3) if online.update_seconds else None,
+        }
+
+    def close(self) -> None:
+        self.online.close()
+
+
+def update_live(sessions: list[LiveMapping]) -> None:
+    """One batched update of the due sessions (of one Mapper): R of their new frames together, one network call."""
+    from model_zoo.dogcode.inference import update_sessions
+
+    update_sessions([s.online for s in sessions])
+
+
+BODY_DOC = {
+    "content": {
+        "application/json": {"schema": TrackerSequence.model_json_schema(ref_template="#/components/schemas/{model}")},
+        "text/plain": {
+            "schema": {"type": "string"},
+            "description": "a full-body human BVH (a skeleton motionhub maps)",
+        },
+    },
+    "required": True,
+}
+
+SERVICE = MethodService(
+    repo_id="motionhub/dogcode",
+    load=load_mapper,
+    http=(
+        HttpRoute(
+            "/v1/map/human-to-quadruped",
+            "Map a tracker sequence (JSON) or a full-body human BVH to dog motion (Dog Code).",
+            DogMotionResponse,
+            map_human_to_quadruped,
+            BODY_DOC,
+            ("application/json", *BVH_TYPES),
+        ),
+    ),
+    live=(
+        LiveRoute(
+            "/v1/map/stream",
+            "One live session per connection: send {'t': s, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]} at any rate, "
+            "receive {'t', 'pose' (129 or null before the first 20 Hz update), 'sitting', 'planted', 'updates' (network "
+            "updates so far, one per 20 fps frame of the session's clock), 'update_ms' (the last one's time)} per frame; "
+            "a frame that cannot be used gets {'error': ...} and the session goes on.",
+            LiveMapping,
+            update_live,
+        ),
+    ),
+)
