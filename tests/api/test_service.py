@@ -369,8 +369,15 @@ def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_s
         mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=trackers, timeout=60)
         assert mapped.status_code == 200 and mapped.json()["revision"] == content_revision(path)
 
-        method("dogcode").write_card(path, {"table": {"full_pose": {"method": 1.0, "IK": 2.0}}, "test_clips": ["x"],
-                                            "test_seconds": 1.0, "date": "2026-12-15"})  # fmt: skip
+        method("dogcode").write_card(
+            path,
+            {
+                "table": {"full_pose": {"method": 1.0, "IK": 2.0}},
+                "test_clips": ["x"],
+                "test_seconds": 1.0,
+                "date": "2026-12-15",
+            },
+        )
         time.sleep(1.1)
         info = httpx.get(f"{url}/api/models/motionhub/dogcode", timeout=30).json()
         head = httpx.head(f"{url}/motionhub/dogcode/resolve/main/README.md", timeout=30)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import gzip
 import json
 import logging
-import shutil
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -209,8 +209,11 @@ def test_datasets_push_uploads_every_file_and_tags_v3_0(dog_root, tmp_path):
         home = dog_root.parent.parent.parent
         done = subprocess.run(
             MOTIONHUB + ["datasets", "push", "dog-mocap", "--repo-id", "someone/dog-mocap", "--home", str(home)],
-            capture_output=True, text=True, env=env, timeout=300,
-        )  # fmt: skip
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
+        )
     finally:
         server.should_exit = True
     assert done.returncode == 0, done.stderr
