@@ -75,6 +75,7 @@ class ScoreRequest(BaseModel):
 
 class ScoreResponse(BaseModel):
     report_id: str = Field(description="GET /v1/reports/{report_id} returns the Rerun recording")
+    morphology: str = Field(description="whose poses these are (dog), which decides the scores that apply")
     frames: int
     fps: float
     scores: dict = Field(

@@ -13,6 +13,7 @@ from __future__ import annotations
 import threading
 import uuid
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,7 @@ from eval.registry import SuiteResult
 from eval.reports import write_report
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.pose_features import pose_names, pose_vector
+from hub.demo import dog_skeleton
 from hub.errors import MotionhubError, MotionValueError, RepoNotFoundError
 from hub.formats import read_bvh_bytes
 from hub.kinematics import pose_fk
@@ -31,7 +33,7 @@ from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
 
-__all__ = ["Scorer", "ScoredMotion", "GMM_METRICS", "MORPHOLOGIES"]
+__all__ = ["Scorer", "ScoredMotion", "Morphology", "MorphologySpec", "GMM_METRICS", "MORPHOLOGIES"]
 
 GMM_METRICS = {
     "gmm_half_pose": "dog-gmm-half-pose",
@@ -40,80 +42,123 @@ GMM_METRICS = {
     "gmm_full_window": "dog-gmm-full-window5-60fps",
 }
 METRICS = (*GMM_METRICS, "jitter")
-# morphology -> the dataset whose skeleton its poses follow, and the metrics that apply to it
-MORPHOLOGIES = {"dog": {"dataset": "dog-mocap", "metrics": METRICS}}
 # Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
 DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
 
 
+@dataclass(frozen=True)
+class MorphologySpec:
+    """What scores a morphology gets: its reference dataset (whose ``meta/skeleton.json`` its poses follow; the demo
+    skeleton stands in when the store lacks it), its GMM fits (metric -> model repo name) and default metrics."""
+
+    dataset: str
+    gmm_repos: dict[str, str]
+    default_metrics: tuple[str, ...]
+    fallback_skeleton: Callable[[], Skeleton]
+
+
+MORPHOLOGIES: dict[str, MorphologySpec] = {
+    "dog": MorphologySpec("dog-mocap", GMM_METRICS, DEFAULT_METRICS, dog_skeleton),
+}
+
+
+@dataclass
+class Morphology:
+    """A morphology as loaded from the store: its skeleton, pose-vector names and fitted GMMs."""
+
+    name: str
+    skeleton: Skeleton
+    names: list[str]
+    gmms: dict[str, PoseGMM]
+    default_metrics: tuple[str, ...]
+
+    @property
+    def available(self) -> list[str]:
+        return [m for m in METRICS if m in self.gmms or m == "jitter"]
+
+
+def load_morphology(store: HubStore, name: str, spec: MorphologySpec) -> Morphology:
+    try:
+        skeleton = Skeleton.from_json(store.existing_dataset_dir(DATASET_REPO_IDS[spec.dataset]) / "meta/skeleton.json")
+    except RepoNotFoundError:
+        skeleton = spec.fallback_skeleton()
+    gmms = {}
+    for metric, repo in spec.gmm_repos.items():
+        path = store.model_dir(f"motionhub/{repo}")
+        if (path / "config.json").exists():
+            gmms[metric] = PoseGMM.from_pretrained(path)
+    return Morphology(name, skeleton, pose_names(skeleton), gmms, spec.default_metrics)
+
+
 @dataclass
 class ScoredMotion:
-    poses: np.ndarray  # (T, 129)
+    morphology: str
+    poses: np.ndarray  # (T, D) pose vectors of the morphology
     fps: float
     scores: dict
 
 
 class Scorer:
-    """Loads the dog skeleton and the GMM fits from the store once; scores motions."""
+    """Loads each morphology's skeleton and GMM fits from the store once; finds the morphology of a motion; scores it."""
 
     def __init__(self, store: HubStore, *, max_frames: int, max_reports: int) -> None:
         self.store, self.max_frames, self.max_reports = store, max_frames, max_reports
-        self.gmms: dict[str, PoseGMM] = {}
-        self.skeleton: Skeleton | None = None
-        self.names: list[str] = []
+        self.morphologies: dict[str, Morphology] = {}
         self._reports: OrderedDict[str, ScoredMotion] = OrderedDict()
         self._lock = threading.Lock()
 
     def load(self) -> Scorer:
         import pyarrow.parquet  # noqa: F401  (imported here, not on the first parquet request: 0.3 s)
 
-        try:
-            root = self.store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
-            self.skeleton = Skeleton.from_json(root / "meta/skeleton.json")
-        except RepoNotFoundError:
-            from hub.demo import dog_skeleton
-
-            self.skeleton = dog_skeleton()
-        self.names = pose_names(self.skeleton)
-        for metric, repo in GMM_METRICS.items():
-            path = self.store.model_dir(f"motionhub/{repo}")
-            if (path / "config.json").exists():
-                self.gmms[metric] = PoseGMM.from_pretrained(path)
+        self.morphologies = {name: load_morphology(self.store, name, spec) for name, spec in MORPHOLOGIES.items()}
         return self
 
     @property
     def available(self) -> list[str]:
-        return [m for m in METRICS if m in self.gmms or m == "jitter"]
+        return sorted({m for morphology in self.morphologies.values() for m in morphology.available}, key=METRICS.index)
+
+    def _by_width(self, width: int, what: str) -> Morphology:
+        for morphology in self.morphologies.values():
+            if len(morphology.names) == width:
+                return morphology
+        known = ", ".join(f"{m.name} {len(m.names)}" for m in self.morphologies.values())
+        raise MotionValueError(
+            f"{what} has {width} numbers per pose; a scored morphology has: {known} numbers per pose"
+        )
 
     # -- inputs -----------------------------------------------------------------------------------
-    def poses_from_json(self, poses: list[list[float]], names: list[str] | None) -> np.ndarray:
+    def poses_from_json(self, poses: list[list[float]], names: list[str] | None) -> tuple[str, np.ndarray]:
+        """(morphology, poses) of JSON pose vectors: by their ``names`` when given (reordered to the morphology's), else
+        by their width."""
         array = np.asarray(poses, dtype=np.float64)
         if array.ndim != 2 or array.shape[0] == 0:
+            raise MotionValueError(f"motion.poses must be a non-empty list of poses (T, D), got shape {array.shape}")
+        if names is None:
+            return self._by_width(array.shape[1], "motion.poses").name, array
+        morphology = max(self.morphologies.values(), key=lambda m: len(set(m.names) & set(names)))
+        missing = [n for n in morphology.names if n not in names]
+        if missing:
             raise MotionValueError(
-                f"motion.poses must be a non-empty list of poses (T, {len(self.names)}), got shape {array.shape}"
+                f"motion.names lacks {missing[:5]}{' ...' if len(missing) > 5 else ''}; names must be the "
+                f"observation.state names of {DATASET_REPO_IDS[MORPHOLOGIES[morphology.name].dataset]}"
             )
-        if names is not None and names != self.names:
-            missing = [n for n in self.names if n not in names]
-            if missing:
-                raise MotionValueError(
-                    f"motion.names lacks {missing[:5]}{' ...' if len(missing) > 5 else ''}; names must be dog-mocap's observation.state names"
-                )
-            array = array[:, [names.index(n) for n in self.names]] if array.shape[1] == len(names) else array
-        if array.shape[1] != len(self.names):
-            raise MotionValueError(
-                f"motion.poses must have {len(self.names)} numbers per pose (dog-mocap observation.state), got {array.shape[1]}"
-            )
-        return array
+        if array.shape[1] != len(names):
+            raise MotionValueError(f"motion.poses has {array.shape[1]} numbers per pose but motion.names {len(names)}")
+        return morphology.name, array[:, [names.index(n) for n in morphology.names]]
 
-    def poses_from_bvh(self, data: bytes) -> tuple[np.ndarray, float]:
+    def poses_from_bvh(self, data: bytes) -> tuple[str, np.ndarray, float]:
+        """(morphology, poses, fps) of a BVH whose skeleton is a scored morphology's."""
         motion = read_bvh_bytes(data)
-        if motion.skeleton.names != self.skeleton.names:
-            raise MotionValueError(
-                f"the BVH skeleton is not the MANN dog's ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]})"
-            )
-        return pose_vector(motion, to_root_centric(motion)), float(motion.fps)
+        for morphology in self.morphologies.values():
+            if motion.skeleton.names == morphology.skeleton.names:
+                return morphology.name, pose_vector(motion, to_root_centric(motion)), float(motion.fps)
+        raise MotionValueError(
+            f"the BVH skeleton ({len(motion.skeleton.names)} points, first {motion.skeleton.names[:3]}) is none of the "
+            f"scored morphologies' ({', '.join(self.morphologies)}; the dog: the MANN skeleton)"
+        )
 
-    def poses_from_parquet(self, data: bytes) -> tuple[np.ndarray, float | None]:
+    def poses_from_parquet(self, data: bytes) -> tuple[str, np.ndarray, float | None]:
+        """(morphology by width, poses, fps from the timestamps or None) of a LeRobot-style parquet."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -133,15 +178,17 @@ class Scorer:
         if "timestamp" in table.column_names and len(table) > 1:
             ts = table.column("timestamp").to_numpy()
             fps = float(1.0 / np.median(np.diff(ts)))
-        return poses, fps
+        return self._by_width(poses.shape[1], "observation.state").name, poses, fps
 
     # -- scoring ----------------------------------------------------------------------------------
-    def score(self, poses: np.ndarray, fps: float, metrics: list[str] | None) -> tuple[str, dict]:
-        metrics = metrics or [m for m in DEFAULT_METRICS if m in self.gmms] or self.available
+    def score(self, morphology: str, poses: np.ndarray, fps: float, metrics: list[str] | None) -> tuple[str, dict]:
+        """Score ``poses`` of ``morphology`` with ``metrics`` (default: the morphology's); returns (report id, scores)."""
+        body = self.morphologies[morphology]
+        metrics = metrics or [m for m in body.default_metrics if m in body.gmms] or body.available
         unknown = [m for m in metrics if m not in METRICS]
         if unknown:
-            raise MotionValueError(f"unknown metrics {unknown}; available: {self.available}")
-        missing = [m for m in metrics if m in GMM_METRICS and m not in self.gmms]
+            raise MotionValueError(f"unknown metrics {unknown}; available: {body.available}")
+        missing = [m for m in metrics if m in MORPHOLOGIES[morphology].gmm_repos and m not in body.gmms]
         if missing:
             raise MotionhubError(f"metrics {missing} need fitted GMMs in the store; run: motionhub eval run datasets")
         if not np.isfinite(poses).all():
@@ -156,12 +203,12 @@ class Scorer:
             if m == "jitter":
                 if len(poses) < 4:
                     raise MotionValueError("jitter needs at least 4 poses")
-                scores[m] = {"value": jitter(pose_fk(self.skeleton, poses)[0], fps), "unit": "m/s^3"}
+                scores[m] = {"value": jitter(pose_fk(body.skeleton, poses)[0], fps), "unit": "m/s^3"}
                 continue
-            gmm = self.gmms[m]
+            gmm = body.gmms[m]
             if gmm.config.window > 1 and len(poses) < gmm.config.window:
                 raise MotionValueError(f"{m} needs at least {gmm.config.window} poses")
-            values = gmm.score_motion(poses, self.names)
+            values = gmm.score_motion(poses, body.names)
             scores[m] = {
                 "mean": float(values.mean()),
                 "per_frame": np.round(values.astype(np.float64), 4).tolist(),
@@ -171,7 +218,7 @@ class Scorer:
             }
         report_id = uuid.uuid4().hex
         with self._lock:
-            self._reports[report_id] = ScoredMotion(poses, fps, scores)
+            self._reports[report_id] = ScoredMotion(morphology, poses, fps, scores)
             while len(self._reports) > self.max_reports:
                 self._reports.popitem(last=False)
         return report_id, scores
@@ -181,14 +228,15 @@ class Scorer:
             scored = self._reports.get(report_id)
         if scored is None:
             return None
-        positions = pose_fk(self.skeleton, scored.poses)[0]
+        skeleton = self.morphologies[scored.morphology].skeleton
+        positions = pose_fk(skeleton, scored.poses)[0]
         series = {f"metrics/{m}": np.asarray(s["per_frame"]) for m, s in scored.scores.items() if "per_frame" in s}
         rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
         result = SuiteResult(
             "score",
             scored.scores,
             rows,
-            [{"path": "world/dog", "skeleton": self.skeleton, "positions": positions, "fps": scored.fps}],
+            [{"path": f"world/{scored.morphology}", "skeleton": skeleton, "positions": positions, "fps": scored.fps}],
             series,
             int(round(scored.fps)),
         )

@@ -54,12 +54,12 @@ async def create_score(
             raise HTTPException(
                 422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
             ) from None
-        poses, fps = scorer.poses_from_json(req.motion.poses, req.motion.names), req.motion.fps
+        (morphology, poses), fps = scorer.poses_from_json(req.motion.poses, req.motion.names), req.motion.fps
         wanted = wanted or req.metrics
     elif kind in ("text/plain", "application/x-bvh", "text/x-bvh"):
-        poses, fps = scorer.poses_from_bvh(body)
+        morphology, poses, fps = scorer.poses_from_bvh(body)
     elif kind in ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream"):
-        poses, fps = scorer.poses_from_parquet(body)
+        morphology, poses, fps = scorer.poses_from_parquet(body)
         fps = fps or 60.0
     else:
         raise HTTPException(
@@ -67,11 +67,13 @@ async def create_score(
             detail=f"content-type {kind!r}: send application/json, text/plain (BVH) or application/vnd.apache.parquet",
         )
     if len(poses) <= INLINE_POSES:  # a few ms: cheaper than the hand-off to a thread
-        report_id, scores = scorer.score(poses, fps, wanted)
+        report_id, scores = scorer.score(morphology, poses, fps, wanted)
     else:  # long motions in a thread (numpy releases the GIL), so that the event loop keeps serving
-        report_id, scores = await run_in_threadpool(scorer.score, poses, fps, wanted)
+        report_id, scores = await run_in_threadpool(scorer.score, morphology, poses, fps, wanted)
     # Serialized by pydantic-core in one call: FastAPI's generic path (jsonable_encoder over every per-frame number) costs milliseconds.
-    body = ScoreResponse(report_id=report_id, frames=len(poses), fps=fps, scores=scores).model_dump_json()
+    body = ScoreResponse(
+        report_id=report_id, morphology=morphology, frames=len(poses), fps=fps, scores=scores
+    ).model_dump_json()
     # The connection is closed after each score: a client's keep-alive connections stay with the worker process that
     # accepted them, and 8 of them split 5 / 3 or 6 / 2 between 2 workers doubled the p99; a new connection goes to
     # whichever worker is free to accept it (benchmarks/README.md).

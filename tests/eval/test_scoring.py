@@ -1,0 +1,33 @@
+"""Which scores an uploaded motion gets is eval's decision, by its morphology (``eval.scoring``)."""
+
+import numpy as np
+import pytest
+
+from eval.scoring import Scorer
+from hub.datasets.pose_features import pose_vector
+from hub.demo import DEMO_DOG_CLIPS, demo_dog
+from hub.errors import MotionValueError
+from hub.formats import write_bvh
+from hub.root_frame import to_root_centric
+from hub.store import HubStore
+
+
+def test_the_morphology_of_an_upload_decides_its_scores(tmp_path):
+    """A store without datasets or fits: the dog morphology stands on the demo skeleton and gets jitter only; JSON
+    poses are recognised by their names (in any order) or their width, a BVH by its skeleton."""
+    scorer = Scorer(HubStore(tmp_path), max_frames=10_000, max_reports=2).load()
+    dog = demo_dog(DEMO_DOG_CLIPS[0])
+    poses = pose_vector(dog, to_root_centric(dog))
+    names = scorer.morphologies["dog"].names
+    morphology, reordered = scorer.poses_from_json(poses[:, ::-1].tolist(), names[::-1])
+    assert morphology == "dog" and np.allclose(reordered, poses)
+    assert scorer.poses_from_json(poses.tolist(), None)[0] == "dog"
+    write_bvh(dog, tmp_path / "dog.bvh")
+    morphology, from_bvh, fps = scorer.poses_from_bvh((tmp_path / "dog.bvh").read_bytes())
+    assert morphology == "dog" and fps == dog.fps and np.allclose(from_bvh, poses, atol=1e-4)
+    _, scores = scorer.score("dog", poses, dog.fps, None)
+    assert list(scores) == ["jitter"] and scores["jitter"]["value"] > 0  # no GMM fits in this store
+    with pytest.raises(MotionValueError, match="2 numbers per pose.*dog 129"):
+        scorer.poses_from_json([[1.0, 2.0]], None)
+    with pytest.raises(MotionValueError, match="lacks"):
+        scorer.poses_from_json(poses[:, :5].tolist(), names[:5])
