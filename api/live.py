@@ -3,10 +3,9 @@
 One session per connection: a client frame (JSON text) is decoded, pushed into the method's session and answered
 with its reply; when the push completes one of the session's frames, the reply waits for its update. The updates of
 all sessions due in one pass of the worker's event loop run together right after it, one batch per method and model
-(``LiveUpdates``; Dog Code: 8 sessions cost about what 2 cost one by one). In the loop, not a thread: a thread of its
-own waited for the interpreter lock behind the loop's messages (Dog Code's update p99 63-106 ms for an 11 ms tick).
-A frame that cannot be used gets ``{"error": ...}`` and the session goes on; replies are encoded by orjson (62 -> 7 us
-a 129-float pose, benchmarks/README.md).
+(``LiveUpdates``), in the loop rather than a thread of their own, which would wait for the interpreter lock behind the
+loop's messages (benchmarks/README.md, Dog Code). A frame that cannot be used gets ``{"error": ...}`` and the session
+goes on; replies are encoded by orjson.
 """
 
 from __future__ import annotations

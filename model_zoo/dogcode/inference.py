@@ -34,6 +34,7 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
+from hub.dog import PAW_TIPS
 from hub.errors import MotionValueError
 from hub.human_body import TRACKERS
 from hub.kinematics import pose_fk
@@ -55,10 +56,7 @@ __all__ = [
     "update_sessions",
     "load_model",
     "dog_motion_to_motion",
-    "PAW_TIPS",
 ]
-
-PAW_TIPS = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
 
 
 class OnlineFrame(NamedTuple):

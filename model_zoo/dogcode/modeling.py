@@ -24,6 +24,8 @@ import torch
 from huggingface_hub import PyTorchModelHubMixin
 from torch import nn
 
+from hub.errors import ConfigError
+
 __all__ = ["FSQ", "ChainEncoder", "Decoder", "Discriminator", "DogCode", "EncoderStream", "streamed_latents"]
 
 
@@ -33,7 +35,7 @@ class FSQ(nn.Module):
     def __init__(self, levels: int) -> None:
         super().__init__()
         if levels < 2:
-            raise ValueError("FSQ needs L >= 2")
+            raise ConfigError(f"FSQ needs L >= 2 levels, got {levels}")
         self.levels = levels
         self.half = (
             levels - 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hub.dog import FRONT_LEGS as DOG_FRONT_LEGS
 from hub.geometry import reachable_at_height, swing, two_bone
 from hub.kinematics import pose_fk
 from hub.root_frame import yaw_matrix
@@ -23,10 +24,7 @@ from hub.skeleton import Skeleton
 
 __all__ = ["PawPlanter"]
 
-FRONT_LEGS = (
-    ("LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end"),
-    ("RightArm", "RightForeArm", "RightHand", "RightHand_end"),
-)
+FRONT_LEGS = tuple(leg[1:] for leg in DOG_FRONT_LEGS.values())  # left, right: arm, forearm, hand, paw tip
 
 
 class PawPlanter:

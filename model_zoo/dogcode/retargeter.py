@@ -45,6 +45,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from hub.datasets.pose_features import pose_names
+from hub.dog import FRONT_LEGS as DOG_FRONT_LEGS
 from hub.errors import MotionValueError
 from hub.geometry import reachable_at_height, swing, two_bone
 from hub.human_body import TRACKERS
@@ -72,10 +73,7 @@ __all__ = [
     "neutral_pose",
 ]
 
-FRONT_CHAINS = {
-    "left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
-    "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand"),
-}
+FRONT_CHAINS = {side: leg[:4] for side, leg in DOG_FRONT_LEGS.items()}  # shoulder, arm, forearm, hand
 TRACKER_INDEX = {t.name: k for k, t in enumerate(TRACKERS)}
 HUMAN_LEG_M = 0.83  # canonical hip-to-ankle (hub.human_body: thigh 0.42 + shank 0.41)
 HUMAN_ARM_M = 0.53  # canonical shoulder-to-wrist (0.28 + 0.25)

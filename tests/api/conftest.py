@@ -13,18 +13,10 @@ import pytest
 
 from api.readiness import wait_until_ready
 from eval.gmm import GMMConfig, PoseGMM, pose_features
-from hub.datasets import dataset_spec
-from hub.datasets.build import build_dataset
 from hub.datasets.frames import read_frames
 from hub.store import HubStore
-from tests.conftest import shared_path
+from tests.conftest import copy_store
 
-DOG_CLIPS = ["D1_010_KAN01_002", "D1_007_KAN01_001"]
-HUMAN_CLIPS = [
-    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
-    "h36m_expmap/S8/sittingdown_1",
-    "xr_motion_samples/who_is_alyx__fixed_cutout",
-]
 MOTIONHUB = str(Path(sys.executable).with_name("motionhub"))
 
 
@@ -35,12 +27,10 @@ def _free_port() -> int:
 
 
 @pytest.fixture(scope="session")
-def served_store(tmp_path_factory) -> HubStore:
-    store = HubStore(tmp_path_factory.mktemp("served"))
-    dog = build_dataset(
-        dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store
-    )
-    build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
+def served_store(real_store, tmp_path_factory) -> HubStore:
+    """The real store plus a GMM fit and a tiny Dog Code checkpoint: what the service serves in the tests."""
+    store = copy_store(real_store, tmp_path_factory.mktemp("served") / "hub")
+    dog = store.dataset_dir("motionhub/dog-mocap")
     info_names = __import__("json").loads((dog / "meta/info.json").read_text())["features"]["observation.state"][
         "names"
     ]

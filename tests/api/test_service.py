@@ -19,7 +19,7 @@ import pytest
 
 from hub.store import HubStore, content_revision
 from tests.api.conftest import start_server
-from tests.conftest import shared_path
+from tests.conftest import HUMAN_CLIPS, shared_path
 
 CLIENT_SCRIPT = r"""
 import json, logging, sys
@@ -123,7 +123,7 @@ def test_catalogue(server):
     assert human["publishable"] is False and any("Human3.6M" in s["licence"] for s in human["sources"].values())
     assert (
         "observation.trackers" in human["features"]
-        and len(human["episode_list"]) == 3
+        and len(human["episode_list"]) == len(HUMAN_CLIPS)
         and "# motionhub/human-vr-tracks" in human["card"]
     )
     models = httpx.get(f"{server}/v1/models", timeout=30).json()

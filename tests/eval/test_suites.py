@@ -10,23 +10,16 @@ import pytest
 from eval.gmm import PoseGMM
 from eval.reports import write_report
 from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
-from hub.datasets import dataset_spec
-from hub.datasets.build import build_dataset
 from hub.store import HubStore, content_revision
-from tests.conftest import shared_path
+from tests.conftest import DOG_CLIPS, copy_store
 
-DOG_CLIPS = ["D1_003_KAN01_001", "D1_007_KAN01_001", "D1_009_KAN01_002", "D1_010_KAN01_002", "D1_049_KAN01_001"]
-HUMAN_CLIPS = ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "xr_motion_samples/who_is_alyx__fixed_cutout"]
 QUICK = DatasetsSuiteConfig(max_samples=8000, max_window_samples=1500, max_iter=40)
 MOTIONHUB = [str(Path(sys.executable).with_name("motionhub"))]
 
 
 @pytest.fixture(scope="module")
-def store(tmp_path_factory) -> HubStore:
-    store = HubStore(tmp_path_factory.mktemp("hub"))
-    build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
-    build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
-    return store
+def store(real_store, tmp_path_factory) -> HubStore:
+    return copy_store(real_store, tmp_path_factory.mktemp("suites") / "hub")  # the suite stores its GMM fits
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +28,7 @@ def result(store):
 
 
 def test_gmm_orders_real_noisy_and_stiff_motion(result):
-    assert result.results["split"]["held_out_clips"] == ["D1_049_KAN01_001"]  # the 5th clip by name
+    assert result.results["split"]["held_out_clips"] == [sorted(DOG_CLIPS)[4]]  # the 5th clip by name
     for name, scores in result.results["gmm"].items():
         assert scores["real"] < scores["noisy"] and scores["real"] < scores["stiff"], (name, scores)
     assert all(result.checks.values()), result.checks

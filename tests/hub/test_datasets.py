@@ -31,36 +31,19 @@ from hub.kinematics import pose_fk
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.store import HubStore
-from tests.conftest import shared_path
+from tests.conftest import DOG_CLIPS, HUMAN_CLIPS, shared_path
 
-DOG_CLIPS = ["D1_010_KAN01_002", "D1_003_KAN01_001"]
-HUMAN_CLIPS = [
-    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
-    "bandai_namco/dataset-2-takes/dataset-2_wave-left-hand_active_002",
-    "cmu_subject131/131_03",
-    "h36m_expmap/S8/sittingdown_1",
-    "reactidle/003_genuine",
-    "deepmimic/humanoid3d_walk",
-    "xr_motion_samples/liebers_beatsaber23__fixed",
-]
 MOTIONHUB = [str(Path(sys.executable).with_name("motionhub"))]
 
 
 @pytest.fixture(scope="session")
-def store(tmp_path_factory) -> HubStore:
-    return HubStore(tmp_path_factory.mktemp("hub"))
+def dog_root(real_store) -> Path:
+    return real_store.dataset_dir("motionhub/dog-mocap")
 
 
 @pytest.fixture(scope="session")
-def dog_root(store) -> Path:
-    source = shared_path("quadruped/ai4animation_mann_dog_bvh")
-    return build_dataset(dataset_spec("dog-mocap", source, clips=DOG_CLIPS), store)
-
-
-@pytest.fixture(scope="session")
-def human_root(store) -> Path:
-    source = shared_path("human")
-    return build_dataset(dataset_spec("human-vr-tracks", source, clips=HUMAN_CLIPS), store)
+def human_root(real_store) -> Path:
+    return real_store.dataset_dir("motionhub/human-vr-tracks")
 
 
 def _load(root: Path, repo_id: str, monkeypatch):
@@ -75,12 +58,13 @@ def test_dog_mocap_has_every_clip_twice_at_60_fps_and_lerobot_loads_it(dog_root,
     source = shared_path("quadruped/ai4animation_mann_dog_bvh")
     source_frames = sum(read_bvh(source / f"{c}.bvh.gz").num_frames for c in DOG_CLIPS)
     ds = _load(dog_root, "motionhub/dog-mocap", monkeypatch)
-    assert ds.fps == 60 and ds.num_episodes == 4 and len(ds) == 2 * source_frames
+    assert ds.fps == 60 and ds.num_episodes == 2 * len(DOG_CLIPS) and len(ds) == 2 * source_frames
     item = ds[10]
     assert item["observation.state"].shape == (129,) and item["observation.joint_positions"].shape == (81,)
-    assert item["task"] in ("run", "sit")
     meta = json.loads((dog_root / MOTIONHUB_META_FILE).read_text())
-    assert [e["mirrored"] for e in meta["episodes"]] == [False, True, False, True]
+    assert item["task"] == meta["episodes"][0]["task"]
+    assert [e["mirrored"] for e in meta["episodes"]] == [False, True] * len(DOG_CLIPS)
+    assert [e["clip"] for e in meta["episodes"][::2]] == [e["clip"] for e in meta["episodes"][1::2]]
     frames = read_frames(dog_root)
     assert np.array_equal(np.unique(frames["episode.mirrored"][frames["episode_index"] % 2 == 1]), [1])
     names = ds.meta.features["observation.state"]["names"]
@@ -98,11 +82,17 @@ def test_dog_mocap_rotations_reproduce_positions_through_fk(dog_root):
 def test_dog_mocap_tasks_contacts_and_root_trajectory(dog_root):
     frames = read_frames(dog_root)
     tasks = pq.read_table(dog_root / "meta/tasks.parquet").to_pandas()
-    assert set(tasks.index) == {"run", "sit"}
-    run = frames["episode_index"] == 0 if "run" == _task_of(dog_root, 0) else frames["episode_index"] == 2
+    assert {"run", "sit"} <= set(tasks.index)
+    episodes = json.loads((dog_root / MOTIONHUB_META_FILE).read_text())["episodes"]
+    index = {e["clip"]: e["episode_index"] for e in episodes if not e["mirrored"]}
+    run = frames["episode_index"] == index["D1_010_KAN01_002"]
+    assert (
+        _task_of(dog_root, index["D1_010_KAN01_002"]) == "run"
+        and _task_of(dog_root, index["D1_003_KAN01_001"]) == "sit"
+    )
     speed = np.hypot(frames["observation.root_trajectory"][run, 3], frames["observation.root_trajectory"][run, 4])
     assert 3.0 < np.median(speed) < 5.0  # SOURCES: D1_010_KAN01_002 canters at about 4.1 m/s
-    sit = ~run & (frames["episode.mirrored"].reshape(-1) == 0)
+    sit = frames["episode_index"] == index["D1_003_KAN01_001"]
     assert frames["observation.foot_contacts"][sit][:, 2:].mean() > 0.9  # sitting: hind paws planted
     assert (dog_root / "README.md").read_text().count("CC BY-NC 4.0") >= 1
 
@@ -287,12 +277,17 @@ def test_validate_cli_exits_nonzero_with_the_problem(dog_root, tmp_path):
 
 
 # -- builds ----------------------------------------------------------------------------------------
-def test_build_is_idempotent(dog_root, store, tmp_path):
-    before = pq.read_table(dog_root / "data/chunk-000/file-000.parquet")
-    again = build_dataset(
-        dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store
+def test_build_is_idempotent(tmp_path):
+    store, spec = (
+        HubStore(tmp_path / "hub"),
+        lambda: dataset_spec(
+            "dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=["D1_009_KAN01_002"]
+        ),
     )
-    assert again == dog_root and pq.read_table(again / "data/chunk-000/file-000.parquet").equals(before)
+    first = build_dataset(spec(), store)
+    before = pq.read_table(first / "data/chunk-000/file-000.parquet")
+    again = build_dataset(spec(), store)
+    assert again == first and pq.read_table(again / "data/chunk-000/file-000.parquet").equals(before)
     assert not list((store.root / "tmp").iterdir())
 
 

@@ -9,34 +9,22 @@ import pytest
 import torch
 
 from eval.synchrony import limb_synchrony
-from hub.datasets import dataset_spec
-from hub.datasets.build import build_dataset
 from hub.errors import MotionValueError
 from hub.store import HubStore, content_revision
-from model_zoo.dogcode.configuration import preset
+from model_zoo.dogcode.configuration import DogCodeConfig, preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
-from tests.conftest import shared_path
 
-DOG_CLIPS = ["D1_007_KAN01_001", "D1_001_KAN01_001"]
-HUMAN_CLIPS = [
-    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
-    "h36m_expmap/S8/sittingdown_1",
-    "cmu_subject14/14_30",
-]
 TINY = dict(encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=40, rear_steps=10)
 
 
 @pytest.fixture(scope="module")
-def store(tmp_path_factory) -> HubStore:
-    store = HubStore(tmp_path_factory.mktemp("dogcode"))
-    build_dataset(dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=DOG_CLIPS), store)
-    build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=HUMAN_CLIPS), store)
-    return store
+def store(real_store) -> HubStore:
+    return real_store
 
 
 @pytest.fixture(scope="module")
@@ -144,9 +132,17 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
         trained.opt_ae.step()
     with torch.no_grad():
         after = {k: float(v) for k, v in trained.autoencoder_losses(mi, mq).items()}
-    for key in ("rec", "fk", "ee", "adv", "total"):
+    for key in ("rec", "fk", "ee", "total"):
         assert after[key] < before[key], (key, before[key], after[key])
     assert np.isfinite(list(after.values())).all()
+    # the adversarial term (weight 0.1) can rise while the total falls: its own gradient must lower it
+    for _step in range(10):
+        adv = trained.autoencoder_losses(mi, mq)["adv"]
+        trained.opt_ae.zero_grad()
+        adv.backward()
+        trained.opt_ae.step()
+    with torch.no_grad():
+        assert float(trained.autoencoder_losses(mi, mq)["adv"]) < after["adv"]
     with torch.no_grad():
         rear_before = float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"])
     for step in range(0, 20, 2):
@@ -384,7 +380,7 @@ def test_online_mapper_updates_in_its_own_thread(trained, data):
     assert not online._thread.is_alive()
 
 
-def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
+def test_table1_suite_writes_the_table_and_a_report(real_store, tmp_path):
     """The suite end to end on tiny checkpoints: the structure of results.json, not the figures."""
     import json
 
@@ -394,7 +390,9 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     from model_zoo.dogcode.configuration import VARIANTS
     from model_zoo.dogcode.method import repo_id
     from model_zoo.dogcode.training import train
+    from tests.conftest import HUMAN_CLIPS, copy_store
 
+    store = copy_store(real_store, tmp_path / "hub")  # the suites and the checkpoints write into it
     datasets_suite(store, DatasetsSuiteConfig(max_samples=2000, max_window_samples=500, max_iter=20))
     for variant in VARIANTS:
         cfg = preset("budget", variant=variant, **{**TINY, "steps": 4, "rear_steps": 2})
@@ -408,7 +406,7 @@ def test_table1_suite_writes_the_table_and_a_report(store, tmp_path):
     table = result.results["table"]
     assert set(table) == set(ROWS) and all(set(v) == set(METHODS) for v in table.values())
     assert all(np.isfinite(x) for v in table.values() for x in v.values())
-    assert result.results["test_clips"] == ["bandai_namco/dataset-2/dataset-2_walk_normal_001", "cmu_subject14/14_30"]
+    assert set(result.results["test_clips"]) == set(DogCodeConfig().test_clips) & set(HUMAN_CLIPS)
     assert set(result.results["checkpoints"]) >= {repo_id(v) for v in VARIANTS}
     for key in ("synchrony_ours", "synchrony_ik", "synchrony_ours_networks_only"):
         assert set(result.results[key]) == {"left", "right"}
