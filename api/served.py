@@ -71,6 +71,6 @@ class ServedModels:
                 why = f"{service.repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: {m.train_command()}"
                 self._failed[name] = (repo.sha, why)
                 raise CheckpointError(why) from exc
-            log.info("serving %s at %s", service.repo_id, repo.sha[:12])
+            log.debug("serving %s at %s", service.repo_id, repo.sha[:12])
             self._served[name] = served
             return served

@@ -24,7 +24,7 @@ from hub.datasets.human_vr import expected_frames
 from hub.datasets.publish import push_dataset
 from hub.datasets.validate import validate_dataset
 from hub.datasets.view import record_episode
-from hub.errors import BuildError, PublishRefusedError
+from hub.errors import BuildError, NotFoundError, PublishRefusedError
 from hub.formats import read_bvh
 from hub.human_body import TRACKERS, canonical_human
 from hub.kinematics import pose_fk
@@ -341,7 +341,7 @@ def test_view_writes_a_rerun_recording_at_the_dataset_fps(human_root, dog_root, 
         frames = np.concatenate([b.column("frame").to_numpy() for b in batches])
         seconds = np.concatenate([[t.total_seconds() for t in b.column("time").to_pylist()] for b in batches])
         assert len(frames) > 10 and np.allclose(seconds, frames / fps, atol=1e-6), root.name
-    with pytest.raises(Exception, match="episode 99 does not exist"):
+    with pytest.raises(NotFoundError, match="episode 99 does not exist"):
         record_episode(dog_root, 99, tmp_path / "x.rrd")
 
 

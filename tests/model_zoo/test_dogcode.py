@@ -177,7 +177,7 @@ def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
 
     weights = load_file(path / "model.safetensors")
     save_file({**weights, "unknown.weight": torch.zeros(1)}, path / "model.safetensors")
-    with pytest.raises(Exception, match="unknown.weight|Unexpected"):
+    with pytest.raises(RuntimeError, match="unknown.weight|Unexpected"):
         load_model(path)
 
 
