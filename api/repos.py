@@ -24,7 +24,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from hub.constants import CODEBASE_VERSION
-from hub.store import HubStore, file_sha256, revision_of
+from hub.store import HubStore, file_sha256, repo_paths, revision_of
 
 __all__ = ["RepoFile", "Repo", "RepoIndex"]
 
@@ -65,20 +65,8 @@ def _stat_key(st: os.stat_result) -> tuple[int, int, int]:
 
 
 def _repo_stats(root: Path) -> dict[str, tuple[Path, tuple[int, int, int]]]:
-    """The files of a repository folder by their stat: relative '/' path -> (path, stat key); as ``hub.store.repo_files``
-    selects them (no hidden entries, no symlink out of the folder)."""
-    real_root = root.resolve()
-    out = {}
-    for path in sorted(root.rglob("*")):
-        rel = path.relative_to(root)
-        if (
-            any(part.startswith(".") for part in rel.parts)
-            or not path.is_file()
-            or not path.resolve().is_relative_to(real_root)
-        ):
-            continue
-        out[rel.as_posix()] = (path, _stat_key(path.stat()))
-    return out
+    """The files of a repository folder (``hub.store.repo_paths``) by their stat: relative '/' path -> (path, stat key)."""
+    return {rel: (path, _stat_key(path.stat())) for rel, path in repo_paths(root).items()}
 
 
 def _index_repo(kind: str, repo_id: str, root: Path, previous: Repo | None = None) -> Repo:

@@ -26,6 +26,7 @@ from hub.errors import InvalidRepoIdError, RepoNotFoundError
 
 __all__ = [
     "file_sha256",
+    "repo_paths",
     "HubStore",
     "hub_home",
     "validate_repo_id",
@@ -52,13 +53,13 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def repo_files(root: Path) -> dict[str, tuple[Path, int, str]]:
-    """The files of a repository folder: relative '/' path -> (path, size, sha256).
+def repo_paths(root: Path) -> dict[str, Path]:
+    """The files of a repository folder: relative '/' path -> path, sorted.
 
     Hidden entries (``.cache``) and symlinks that leave the folder are not part of a repository.
     """
     real_root = root.resolve()
-    files = {}
+    paths = {}
     for path in sorted(root.rglob("*")):
         rel = path.relative_to(root)
         if (
@@ -67,8 +68,13 @@ def repo_files(root: Path) -> dict[str, tuple[Path, int, str]]:
             or not path.resolve().is_relative_to(real_root)
         ):
             continue
-        files[rel.as_posix()] = (path, path.stat().st_size, file_sha256(path))
-    return files
+        paths[rel.as_posix()] = path
+    return paths
+
+
+def repo_files(root: Path) -> dict[str, tuple[Path, int, str]]:
+    """The files of a repository folder (``repo_paths``): relative '/' path -> (path, size, sha256)."""
+    return {rel: (path, path.stat().st_size, file_sha256(path)) for rel, path in repo_paths(root).items()}
 
 
 def revision_of(files: dict[str, tuple[Path, int, str]]) -> str:
