@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_eval.py
 	$(VENV)/bin/python benchmarks/bench_service.py
 	$(VENV)/bin/python benchmarks/bench_dogcode.py
+	$(VENV)/bin/python benchmarks/bench_mann.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

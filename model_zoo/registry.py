@@ -37,6 +37,7 @@ __all__ = [
 # name -> the module that defines its METHOD
 METHODS: dict[str, str] = {
     "dogcode": "model_zoo.dogcode.method",
+    "mann": "model_zoo.mann.method",
 }
 
 
@@ -130,7 +131,10 @@ class Method:
         write_card: ``(checkpoint folder, evaluation dict) -> None``: the card and its ``model-index`` rewritten with
             evaluation figures (weights untouched), or None.
         map_file: ``(model, input file) -> Mapped`` for ``motionhub map FILE --model REPO``, or None.
+        export_onnx: ``(model, out path) -> path`` for ``motionhub models export NAME --onnx``, or None.
         service: ``() -> MethodService`` (imported when the service starts), or None.
+        demo: whether ``motionhub demo`` trains its main checkpoint when the store lacks it (the one its service
+            calls use).
     """
 
     name: str
@@ -144,8 +148,10 @@ class Method:
     load: Callable[[Path], Any]
     write_card: Callable[[Path, dict], None] | None = None
     map_file: Callable[[Any, Path], Mapped] | None = None
+    export_onnx: Callable[[Any, Path], Path] | None = None
     service: Callable[[], MethodService] | None = None
     datasets: tuple[str, ...] = field(default=())
+    demo: bool = False
 
     def repo_ids(self) -> list[str]:
         return [self.repo_id(v) for v in self.variants]

@@ -55,9 +55,20 @@ def human_dir() -> Path:
     return shared_path("human")
 
 
+# MANN's held-out clips (a forward walk, a turn, a start-stop) and two walks to train on
+ICUB_CLIPS = (
+    "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+    "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
+    "cmu_subject131/131_02",
+    "bandai_namco/dataset-2/dataset-2_walk_active_001",
+    "bandai_namco/dataset-2/dataset-2_walk-turn-right_normal_001",
+)
+
+
 @pytest.fixture(scope="session")
 def real_store(tmp_path_factory) -> HubStore:
-    """dog-mocap and human-vr-tracks built once, from ``DOG_CLIPS`` and ``HUMAN_CLIPS``, for every test that reads them.
+    """dog-mocap, human-vr-tracks and icub-retargets built once, from ``DOG_CLIPS``, ``HUMAN_CLIPS`` and ``ICUB_CLIPS``,
+    for every test that reads them.
     Tests read it and never write into it: one that adds to a store copies it first (``copy_store``)."""
     from hub.datasets import dataset_spec
     from hub.datasets.build import build_dataset
@@ -67,6 +78,7 @@ def real_store(tmp_path_factory) -> HubStore:
         dataset_spec("dog-mocap", shared_path("quadruped/ai4animation_mann_dog_bvh"), clips=list(DOG_CLIPS)), store
     )
     build_dataset(dataset_spec("human-vr-tracks", shared_path("human"), clips=list(HUMAN_CLIPS)), store)
+    build_dataset(dataset_spec("icub-retargets", shared_path("human"), clips=list(ICUB_CLIPS)), store)
     return store
 
 

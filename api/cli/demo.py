@@ -5,8 +5,8 @@
    prints its summary and how to load it with lerobot.
 2. Fits the GMM-Mahalanobis scores if the store has none (a lighter fit than
    ``motionhub eval run datasets``, which makes the reported ones).
-3. Trains the main checkpoint of each registered method the store lacks (Dog Code: ``motionhub/dogcode``, the CPU
-   budget preset, a few minutes).
+3. Trains the main checkpoint of each registered method the demo uses that the store lacks (Dog Code:
+   ``motionhub/dogcode``, the CPU budget preset, a few minutes).
 4. Shows the motion core: reads a clip (real or procedural), converts it to BVH and positions
    CSV under --out and reads the BVH back to check the round trip.
 5. Starts the service, downloads a dataset from it with the unchanged ``snapshot_download``
@@ -101,10 +101,10 @@ def _gmms(store: HubStore) -> None:
 
 
 def _models(store: HubStore, steps: int | None) -> None:
-    """Train the main checkpoint of every registered method that the store lacks, with its CPU budget preset."""
+    """Train the main checkpoint of every registered method the demo uses that the store lacks, with its budget preset."""
     from model_zoo.registry import methods
 
-    for m in methods():
+    for m in (m for m in methods() if m.demo):
         repo = m.repo_id(m.variants[0])
         if (store.model_dir(repo) / "config.json").exists():
             log.info("%s: already in %s (retrain with: %s)", repo, store.root, m.train_command())

@@ -5,6 +5,7 @@ Examples:
     motionhub models train dogcode --variant all         # every variant (Dog Code: Ours and the Table 1 ablations)
     motionhub models train dogcode --preset paper        # the paper's hyperparameters (GPU hours)
     motionhub models train dogcode --steps 200 --set rear_steps=100
+    motionhub models export mann --onnx --out mann.onnx  # checked against torch with ONNX Runtime
     motionhub models list
 """
 
@@ -15,7 +16,7 @@ from pathlib import Path
 
 from hub.errors import MotionhubError, UnknownNameError
 from hub.store import HubStore
-from model_zoo.registry import METHODS, method, method_of_repo, parse_overrides
+from model_zoo.registry import METHODS, load_checkpoint, method, method_of_repo, parse_overrides
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -35,6 +36,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     train.add_argument("--seed", type=int, help="random seed (overrides the preset's)")
     train.add_argument("--home", type=Path, help="hub store folder")
     train.set_defaults(handler=run_train)
+    export = verbs.add_parser("export", help="export a checkpoint of the store (ONNX), checked against torch")
+    export.add_argument("model", choices=list(METHODS), help="the method")
+    export.add_argument("--variant", help="which variant (default: the method's main one)")
+    export.add_argument("--onnx", action="store_true", required=True, help="write ONNX (opset 17)")
+    export.add_argument("--out", type=Path, help="output file (default: the repo's name .onnx, here)")
+    export.add_argument("--home", type=Path, help="hub store folder")
+    export.set_defaults(handler=run_export)
     lst = verbs.add_parser("list", help="the models in the hub store, with the method of each")
     lst.add_argument("--home", type=Path, help="hub store folder")
     lst.set_defaults(handler=run_list)
@@ -65,6 +73,29 @@ def run_train(args: argparse.Namespace) -> int:
             trained = m.train(store, cfg, preset, progress)
         print(f"trained {trained.repo_id} ({preset}) in {trained.seconds:.0f} s -> {trained.path}")
     return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    import numpy as np
+    import onnxruntime
+    import torch
+
+    m = method(args.model)
+    if m.export_onnx is None:
+        raise UnknownNameError(f"{m.name} has no ONNX export")
+    repo = m.repo_id(args.variant or m.variants[0])
+    model, revision = load_checkpoint(HubStore(args.home), repo)
+    out = m.export_onnx(model, args.out or Path(f"{repo.split('/')[-1]}.onnx"))
+    x = torch.randn(16, model.x_mean.numel()) * model.x_std + model.x_mean  # inputs of the training data's spread
+    with torch.no_grad():
+        expected = [t.numpy() for t in model.predict(x)]
+    session = onnxruntime.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    got = session.run(None, {"x": x.numpy()})
+    worst = max(float(np.abs(a - b).max()) for a, b in zip(got, expected))
+    print(
+        f"exported {repo} ({revision[:12]}) to {out}; ONNX Runtime against torch on 16 inputs: max difference {worst:.2e}"
+    )
+    return 0 if worst < 1e-3 else 1
 
 
 def run_list(args: argparse.Namespace) -> int:

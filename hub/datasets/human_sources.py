@@ -15,7 +15,7 @@ from hub.formats import read_asf_amc, read_bvh, read_deepmimic, read_h36m_expmap
 from hub.formats.vr_csv import VrTracks
 from hub.motion import Motion
 
-__all__ = ["Clip", "SOURCES", "source_clips"]
+__all__ = ["Clip", "SOURCES", "source_clips", "BANDAI_FOLDERS"]
 
 CMU_TERMS = (
     "CMU Graphics Lab Motion Capture Database terms: free to use and include in products; the data may not be resold"
@@ -116,15 +116,15 @@ def _stem(path: Path) -> str:
     return name
 
 
-def _bandai_clips(root: Path) -> list[Clip]:
+def _bandai_clips(root: Path, folders: tuple[str, ...]) -> list[Clip]:
     def labels(n: int, kind: str) -> list[str]:  # cfg/dataset-2_content_label.txt: "dataset-2_walk" per line
         return [line.split("_", 1)[1] for line in (root / "cfg" / f"dataset-{n}_{kind}_label.txt").read_text().split()]
 
     contents, styles = ({n: labels(n, kind) for n in (1, 2)} for kind in ("content", "style"))
     clips = []
-    for folder in ("dataset-1", "dataset-2", "dataset-2-takes"):
+    for folder in folders:
         for path in sorted((root / folder).glob("*.bvh*")):
-            n = 1 if folder == "dataset-1" else 2
+            n = 1 if folder.startswith("dataset-1") else 2
             label = json.loads(path.with_name(_stem(path) + ".json").read_text())
             clips.append(
                 Clip(
@@ -140,11 +140,16 @@ def _bandai_clips(root: Path) -> list[Clip]:
     return clips
 
 
-def source_clips(source: Path) -> list[Clip]:
-    """Every clip of the human folder ``source``, in a fixed order."""
+BANDAI_FOLDERS = ("dataset-1", "dataset-2", "dataset-2-takes")
+
+
+def source_clips(source: Path, bandai_folders: tuple[str, ...] = BANDAI_FOLDERS) -> list[Clip]:
+    """Every clip of the human folder ``source``, in a fixed order; Bandai Namco's from ``bandai_folders``
+    (``dataset-1-takes``, 39 backward and oblique takes, is used by icub-retargets alone: human-vr-tracks, Dog Code's
+    D^H, stays as it was trained)."""
     clips: list[Clip] = []
     if (source / "bandai_namco").is_dir():
-        clips += _bandai_clips(source / "bandai_namco")
+        clips += _bandai_clips(source / "bandai_namco", bandai_folders)
     for path in sorted((source / "cmu_subject131").glob("*.bvh")):
         clips.append(
             Clip(

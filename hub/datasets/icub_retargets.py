@@ -35,8 +35,8 @@ import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.checks import BuiltDataset, ValidationReport
+from hub.datasets.human_sources import BANDAI_FOLDERS, Clip, source_clips
 from hub.datasets.human_sources import SOURCES as HUMAN_SOURCES
-from hub.datasets.human_sources import Clip, source_clips
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import position_names
 from hub.datasets.spec import DatasetKind, DatasetSpec
@@ -72,12 +72,20 @@ MIRRORED = {
     "sideways-right": "sideways-left",
 }
 UPRIGHT = 0.9  # CMU 14: upright = hips above 90 % of the clip's standing height (95th percentile)
+# The episode's task, measured on the retargeted base (the card repeats these): the base velocity by central
+# differences smoothed over SMOOTH_S; a frame is still below STILL_MPS; a moving frame's travel direction against the
+# robot's facing (root_link -x) is forward < 22.5 deg, diagonal 22.5-67.5 or 112.5-157.5, sideways 67.5-112.5, backward
+# >= 157.5. An episode is standing when it moves for less than MOVING_S, start-stop when at least START_STOP of its
+# frames are still, a turn when its heading changes by TURN_DEG or more, else the direction most of its moving frames
+# have.
+SMOOTH_S, STILL_MPS, MOVING_S, START_STOP, TURN_DEG = 0.5, 0.15, 1.0, 0.2, 45.0
+DIRECTION_BINS = ((22.5, "forward"), (67.5, "diagonal"), (112.5, "sideways"), (157.5, "diagonal"), (180.1, "backward"))
 MIN_STRETCH_S = 1.0
 
 
 def walking_clips(source: Path, patterns: list[str] | None = None) -> list[Clip]:
     """The walking clips of the human folder ``source`` (optionally those matching ``patterns``), task = walking type."""
-    clips = [c for c in source_clips(source) if (c.source, c.task) in WALKING]
+    clips = [c for c in source_clips(source, (*BANDAI_FOLDERS, "dataset-1-takes")) if (c.source, c.task) in WALKING]
     for c in clips:
         c.task = WALKING[(c.source, c.task)]
     if patterns:
@@ -95,6 +103,38 @@ def upright_stretches(human: Motion) -> list[tuple[int, int]]:
     up = np.r_[False, z > UPRIGHT * np.percentile(z, 95), False]
     edges = np.flatnonzero(np.diff(up.astype(int)))
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= MIN_STRETCH_S * human.fps]
+
+
+def travel(base_positions: np.ndarray, base_quaternions: np.ndarray, fps: float) -> dict:
+    """Seconds of each travel direction, still seconds and the heading change (deg) of a base trajectory."""
+    from hub.rotations import quat_to_matrix
+
+    forward = -quat_to_matrix(np.asarray(base_quaternions, dtype=np.float64))[:, :2, 0]
+    velocity = np.gradient(np.asarray(base_positions, dtype=np.float64)[:, :2], 1.0 / fps, axis=0)
+    width = max(1, int(round(SMOOTH_S * fps)))
+    kernel = np.ones(width) / width
+    velocity = np.column_stack([np.convolve(velocity[:, k], kernel, mode="same") for k in (0, 1)])
+    moving = np.linalg.norm(velocity, axis=1) >= STILL_MPS
+    angle = np.degrees(np.abs(np.arctan2(np.cross(forward, velocity), (forward * velocity).sum(axis=1))))
+    labels = np.array([next(name for edge, name in DIRECTION_BINS if a < edge) for a in angle])
+    heading = np.unwrap(np.arctan2(forward[:, 1], forward[:, 0]))
+    seconds = {name: float(np.count_nonzero(moving & (labels == name)) / fps) for _, name in DIRECTION_BINS}
+    return {
+        "seconds": seconds,
+        "still_s": float(np.count_nonzero(~moving) / fps),
+        "heading_change_deg": float(np.degrees(heading[-1] - heading[0])),
+    }
+
+
+def measured_task(figures: dict, frames: int, fps: float) -> str:
+    """forward, diagonal, sideways, backward, turn, start-stop or standing from ``travel``'s figures (thresholds above)."""
+    if sum(figures["seconds"].values()) < MOVING_S:
+        return "standing"
+    if figures["still_s"] * fps / frames >= START_STOP:
+        return "start-stop"
+    if abs(figures["heading_change_deg"]) >= TURN_DEG:
+        return "turn"
+    return max(figures["seconds"], key=figures["seconds"].get)
 
 
 def icub_frames(result: IcubMotion, human: Motion) -> dict[str, np.ndarray]:
@@ -201,11 +241,17 @@ def icub_retargets_spec(
                 for mirrored in (False, True):
                     human = mirror(part) if mirrored else part
                     result = wbgr.retarget(human)
-                    task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
+                    source_task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
+                    moved = travel(result.base_position, result.base_quaternion, result.fps)
+                    task = measured_task(moved, len(result.joints), result.fps)
                     info = {
                         "clip": clip.id,
                         "source": clip.source,
                         "task": task,
+                        "source_task": source_task,
+                        "travel_s": moved["seconds"],
+                        "still_s": moved["still_s"],
+                        "heading_change_deg": moved["heading_change_deg"],
                         "mirrored": mirrored,
                         "licence": HUMAN_SOURCES[clip.source].licence,
                         "frames": len(result.joints),

@@ -97,4 +97,5 @@ METHOD = Method(
     map_file=_map_file,
     service=_service,
     datasets=DATASETS,
+    demo=True,
 )

@@ -115,9 +115,10 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store):
 
 def test_catalogue(server):
     datasets = httpx.get(f"{server}/v1/datasets", timeout=30).json()
-    assert datasets["count"] == 2 and {d["repo_id"] for d in datasets["data"]} == {
+    assert datasets["count"] == 3 and {d["repo_id"] for d in datasets["data"]} == {
         "motionhub/dog-mocap",
         "motionhub/human-vr-tracks",
+        "motionhub/icub-retargets",
     }
     human = httpx.get(f"{server}/v1/datasets/motionhub/human-vr-tracks", timeout=30).json()
     assert human["publishable"] is False and any("Human3.6M" in s["licence"] for s in human["sources"].values())
@@ -318,7 +319,7 @@ def test_body_limit_gives_413(served_store):
 def test_health_ready_and_docs(server):
     assert httpx.get(f"{server}/health", timeout=30).json() == {"status": "ok"}
     ready = httpx.get(f"{server}/ready", timeout=30).json()
-    assert ready["ready"] and ready["datasets"] == 2 and ready["metrics"] == ["gmm_half_pose", "jitter"]
+    assert ready["ready"] and ready["datasets"] == 3 and ready["metrics"] == ["gmm_half_pose", "jitter"]
     assert httpx.get(f"{server}/docs", timeout=30).status_code == 200
     assert "/v1/eval/score" in httpx.get(f"{server}/openapi.json", timeout=30).json()["paths"]
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 from dataclasses import replace
 from pathlib import Path
@@ -23,7 +24,7 @@ from hub.icub_retarget import TARGET_SEGMENTS, WBGR, RetargetConfig
 from hub.rotations import quat_to_matrix
 from hub.store import HubStore
 from hub.transforms import mirror
-from tests.conftest import shared_path
+from tests.conftest import ICUB_CLIPS, shared_path
 
 WALK = "bandai_namco/dataset-2/dataset-2_walk_normal_001"
 TURN = "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001"
@@ -170,9 +171,8 @@ def test_ik_that_does_not_converge_is_flagged_and_counted_never_dropped(robot, w
 
 # -- the dataset -----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
-def icub_root(tmp_path_factory) -> Path:
-    spec = dataset_spec("icub-retargets", shared_path("human"), clips=[WALK, TURN])
-    return build_dataset(spec, HubStore(tmp_path_factory.mktemp("hub")))
+def icub_root(real_store) -> Path:
+    return real_store.dataset_dir("motionhub/icub-retargets")
 
 
 def test_dataset_builds_loads_and_validates(icub_root):
@@ -181,9 +181,26 @@ def test_dataset_builds_loads_and_validates(icub_root):
     report = validate_dataset(icub_root)
     assert report.ok, report.text()
     dataset = LeRobotDataset("motionhub/icub-retargets", root=icub_root)
-    assert dataset.meta.total_episodes == 4 and dataset.fps == 50
+    assert dataset.meta.total_episodes == 2 * len(ICUB_CLIPS) and dataset.fps == 50
     assert dataset.meta.features["observation.state"]["names"] == list(ADHERENT_JOINTS)
-    assert set(dataset.meta.tasks.index) == {"forward", "turn-left", "turn-right"}
+    episodes = {
+        (e["clip"], e["mirrored"]): e for e in json.loads((icub_root / "meta/motionhub.json").read_text())["episodes"]
+    }
+    # tasks measured on the retargeted base: the straight walk forward, the turn a turn (its heading changes by more
+    # than 45 deg, to the left, and to the right in the mirror), the CMU start-walk-stop a start-stop
+    assert episodes[(WALK, False)]["task"] == "forward" and episodes[(WALK, False)]["source_task"] == "forward"
+    assert episodes[(TURN, False)]["task"] == episodes[(TURN, True)]["task"] == "turn"
+    assert episodes[(TURN, False)]["heading_change_deg"] > 45 > -45 > episodes[(TURN, True)]["heading_change_deg"]
+    assert episodes[("cmu_subject131/131_02", False)]["task"] == "start-stop"
+    assert set(dataset.meta.tasks.index) <= {
+        "forward",
+        "diagonal",
+        "sideways",
+        "backward",
+        "turn",
+        "start-stop",
+        "standing",
+    }
     assert ICub(icub_root / URDF_FILE).model.nq == 32
     frame = dataset[0]
     assert frame["observation.state"].shape == (32,) and frame["observation.base_orientation"].shape == (4,)

@@ -1,0 +1,91 @@
+"""The model card of a MANN checkpoint (Hugging Face README with YAML front matter)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hub.io import atomic_write_text
+
+__all__ = ["model_card", "refresh_card"]
+
+
+def _model_index(name: str, evaluation: dict | None) -> str:
+    if not evaluation:
+        return ""
+    metrics = "".join(
+        f"      - type: joint-rmse-deg-{group}\n        name: one-step joint position RMSE, {group} (deg)\n        value: {value:.3f}\n"
+        for group, value in evaluation["rmse_deg"].items()
+    )
+    return (
+        f"model-index:\n- name: {name}\n  results:\n  - task:\n      type: motion-generation\n      name: humanoid walking\n"
+        f"    dataset:\n      type: motionhub/icub-retargets\n      name: held-out episodes ({', '.join(evaluation['test_clips'])})\n"
+        f"    metrics:\n{metrics}"
+    )
+
+
+def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
+    """The card from the checkpoint's config, its ``training.json`` and, once scored, its ``evaluation.json``."""
+    name = "motionhub/mann-icub" + ("" if config["split"] == "episodes" else f"-{config['split']}")
+    split = (
+        f"whole episodes held out with their mirrors: {', '.join(training['test_clips'])}"
+        if config["split"] == "episodes"
+        else f"the paper's: the last {config['tail_fraction']:.0%} of the concatenated samples (leaks neighbouring frames)"
+    )
+    scored = (
+        "Not scored yet: `motionhub eval run mann --write-cards` writes the figures here.\n"
+        if not evaluation
+        else "One-step joint-position RMSE on the held-out samples (deg): "
+        + ", ".join(f"{g} {v:.2f}" for g, v in evaluation["rmse_deg"].items())
+        + f" (`motionhub eval run mann`, {evaluation['date']}; the paper: 3.09 deg).\n"
+    )
+    return f"""---
+license: cc-by-nc-4.0
+library_name: motionhub
+tags:
+- mann
+- adherent
+- icub
+- humanoid
+- walking
+datasets:
+- motionhub/icub-retargets
+{_model_index(name, evaluation)}---
+
+# {name}
+
+ADHERENT's Mode-Adaptive Neural Network (Viceconte et al., *ADHERENT: Learning Human-like Trajectory Generators for
+Whole-body Control of Humanoid Robots*, IEEE RA-L 7(2), 2022; the MANN of Zhang, Starke, Komura, Saito, SIGGRAPH
+2018): from the base trajectory around a frame (past 1 s, future 1.2 s) and the previous joint state of the 32-DoF
+iCub, the next joint positions and velocities, the next future trajectory and the base's motion. motionhub
+`model_zoo/mann/`; x 137, y 103 (the released code's layout; the paper's 101 lacks the base velocity terms).
+
+## Data and licence
+
+Trained on `motionhub/icub-retargets` (human walking retargeted onto iCub: Bandai Namco CC BY-NC 4.0; CMU mocap,
+free use without resale; DeepMimic MIT; the iCub model BSD-3-Clause), so the checkpoint is **CC BY-NC 4.0, for
+non-commercial use**. Dataset revisions: {", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
+Split: {split}; {training["train_samples"]} training and {training["test_samples"]} test samples at 50 Hz.
+
+## Training
+
+Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} samples/s;
+normalised MSE {training["train_loss"][0]:.3f} -> {training["train_loss"][-1]:.3f} (train), test {training["test_loss"][-1]:.3f}.
+
+## Evaluation
+
+{scored}
+## Configuration
+
+```json
+{json.dumps(config, indent=1)}
+```
+"""
+
+
+def refresh_card(path: Path, evaluation: dict) -> None:
+    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (weights untouched)."""
+    config = json.loads((path / "config.json").read_text())
+    training = json.loads((path / "training.json").read_text())
+    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
+    atomic_write_text(path / "README.md", model_card(config.get("config", config), training, evaluation))

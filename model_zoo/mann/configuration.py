@@ -1,0 +1,83 @@
+"""MANN configurations: the paper's (ADHERENT section III-C and its released code, notes section 6) and a CPU budget one.
+
+``split``: ``episodes`` (whole episodes held out with their mirrors, ``test_clips``: a forward walk, a turn and a
+start-stop) or ``tail`` (the paper's: the last ``tail_fraction`` of the concatenated samples, which leaks the
+neighbouring frames of the same take into the test set; kept for comparison). The budget preset keeps the
+architecture and the optimiser and trains 30 epochs (the first two AdamWR periods, 10 + 20) instead of 150.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+
+from hub.errors import ConfigError, UnknownNameError
+
+__all__ = ["MannConfig", "PRESETS", "VARIANTS", "preset"]
+
+VARIANTS = ("episodes", "tail")
+
+
+@dataclass(frozen=True)
+class MannConfig:
+    """Attributes:
+    split: ``episodes`` or ``tail`` (module docstring).
+    experts: K, the expert weight sets blended by the gating network.
+    gating_hidden: units of the gating network's two hidden layers.
+    hidden: units of the motion prediction network's two hidden layers.
+    dropout: on the input and hidden activations of both networks (keep probability 0.7 in the paper).
+    learning_rate: AdamW's initial rate, cosine-annealed with warm restarts.
+    weight_decay: AdamWR's normalised weight decay (scaled by sqrt(1 / (batches per epoch x T_i))).
+    restart_epochs: T_e, the first period (epochs); restart_mult: T_mult.
+    batch_size, epochs, seed: the training run.
+    test_clips: held-out clips (with their mirrors) for ``split="episodes"``.
+    tail_fraction: the test share for ``split="tail"``.
+    """
+
+    split: str = "episodes"
+    experts: int = 4
+    gating_hidden: int = 32
+    hidden: int = 512
+    dropout: float = 0.3
+    learning_rate: float = 1e-4
+    weight_decay: float = 2.5e-3
+    restart_epochs: int = 10
+    restart_mult: int = 2
+    batch_size: int = 32
+    epochs: int = 150
+    seed: int = 23456
+    test_clips: tuple[str, ...] = (
+        "bandai_namco/dataset-2/dataset-2_walk_normal_001",
+        "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
+        "cmu_subject131/131_02",
+    )
+    tail_fraction: float = 0.02
+
+    def __post_init__(self) -> None:
+        if self.split not in VARIANTS:
+            raise UnknownNameError(f"split must be one of {VARIANTS}, got {self.split!r}")
+        if self.experts < 1 or self.epochs < 1 or self.batch_size < 1 or not 0 <= self.dropout < 1:
+            raise ConfigError(f"experts, epochs and batch_size must be >= 1 and dropout in [0, 1): {self}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, config: dict) -> MannConfig:
+        """The config of a saved checkpoint (its config.json)."""
+        known = {f.name for f in fields(cls)}
+        unknown = set(config) - known
+        if unknown:
+            raise ConfigError(f"unknown MANN config keys {sorted(unknown)} (config.json of a checkpoint)")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items()})
+
+
+PRESETS = {
+    "paper": MannConfig(),
+    "budget": MannConfig(epochs=30),
+}
+
+
+def preset(name: str, variant: str = "episodes", **overrides) -> MannConfig:
+    if name not in PRESETS:
+        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+    return replace(PRESETS[name], split=variant, **overrides)

@@ -1,0 +1,94 @@
+"""The Mode-Adaptive Neural Network (Zhang, Starke, Komura, Saito 2018) as ADHERENT configures it (notes section 6).
+
+Gating network: x (137) -> 32 -> 32 -> K, ELU, softmax: the blending coefficients omega. Motion prediction network:
+x -> 512 -> 512 -> 103, ELU, whose every layer's weights and biases are the omega-weighted sum of K expert sets.
+Dropout 0.3 on the inputs and hidden activations of both. Both read the normalised x (z-scores with the training
+split's statistics, stored in the checkpoint as buffers) and the prediction is the normalised y.
+
+A blended layer is computed as the blend of the K experts' outputs: (sum_k w_k W_k) h + sum_k w_k b_k =
+sum_k w_k (W_k h + b_k), the same numbers (tested) without forming a weight matrix per sample.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from huggingface_hub import PyTorchModelHubMixin
+from torch import nn
+
+from model_zoo.mann.features import X_DIM, Y_DIM
+
+__all__ = ["MANN", "ExpertLayer"]
+
+
+class ExpertLayer(nn.Module):
+    """K affine maps in -> out, blended per sample by omega (B, K)."""
+
+    def __init__(self, experts: int, n_in: int, n_out: int) -> None:
+        super().__init__()
+        bound = math.sqrt(6.0 / (n_in + n_out))  # Glorot uniform, as the MANN code initialises its experts
+        self.weight = nn.Parameter(torch.empty(experts, n_out, n_in).uniform_(-bound, bound))
+        self.bias = nn.Parameter(torch.zeros(experts, n_out))
+
+    def forward(self, h: torch.Tensor, omega: torch.Tensor) -> torch.Tensor:
+        k, n_out, n_in = self.weight.shape
+        per_expert = (h @ self.weight.reshape(k * n_out, n_in).T).view(-1, k, n_out) + self.bias  # one GEMM for all K
+        return torch.bmm(omega.unsqueeze(1), per_expert).squeeze(1)
+
+    def blended(self, omega: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The explicit mixture: per-sample weights (B, out, in) and biases (B, out)."""
+        return torch.einsum("bk,koi->boi", omega, self.weight), omega @ self.bias
+
+
+class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["mann", "adherent", "icub"]):
+    """``MANN(config)``: ``config`` is ``MannConfig.to_dict()``; ``forward(x normalised) -> (y normalised, omega)``."""
+
+    def __init__(self, config: dict) -> None:
+        super().__init__()
+        self.config = dict(config)
+        k, g, h, p = config["experts"], config["gating_hidden"], config["hidden"], config["dropout"]
+        self.gating = nn.Sequential(
+            nn.Dropout(p),
+            nn.Linear(X_DIM, g),
+            nn.ELU(),
+            nn.Dropout(p),
+            nn.Linear(g, g),
+            nn.ELU(),
+            nn.Dropout(p),
+            nn.Linear(g, k),
+        )
+        self.layers = nn.ModuleList([ExpertLayer(k, X_DIM, h), ExpertLayer(k, h, h), ExpertLayer(k, h, Y_DIM)])
+        self.dropout = nn.Dropout(p)
+        for name, dim in (("x_mean", X_DIM), ("y_mean", Y_DIM)):
+            self.register_buffer(name, torch.zeros(dim))
+        for name, dim in (("x_std", X_DIM), ("y_std", Y_DIM)):
+            self.register_buffer(name, torch.ones(dim))
+
+    def set_normalisation(self, x_mean, x_std, y_mean, y_std) -> None:
+        """Store the training split's statistics (a std of 0 becomes 1, as the released code does)."""
+        for name, value in (("x_mean", x_mean), ("x_std", x_std), ("y_mean", y_mean), ("y_std", y_std)):
+            value = torch.as_tensor(value, dtype=torch.float32)
+            if name.endswith("std"):
+                value = torch.where(value > 0, value, torch.ones_like(value))
+            getattr(self, name).copy_(value)
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        omega = torch.softmax(self.gating(x), dim=-1)
+        h = self.dropout(x)
+        for k, layer in enumerate(self.layers):
+            h = layer(h, omega)
+            if k < len(self.layers) - 1:
+                h = self.dropout(nn.functional.elu(h))
+        return h, omega
+
+    def normalise_x(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.x_mean) / self.x_std
+
+    def denormalise_y(self, y: torch.Tensor) -> torch.Tensor:
+        return y * self.y_std + self.y_mean
+
+    def predict(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Physical y (B, 103) and omega (B, K) from physical x (B, 137), in eval mode (no dropout)."""
+        y, omega = self(self.normalise_x(x))
+        return self.denormalise_y(y), omega

@@ -1,0 +1,140 @@
+"""Training MANN on icub-retargets (notes section 6): MSE on the normalised y, AdamWR, batch 32.
+
+AdamWR (Loshchilov and Hutter 2019): AdamW whose learning rate and weight decay follow one cosine multiplier
+eta(t) that restarts after T_e epochs, then 2 T_e, 4 T_e, ... (T_mult = 2); the weight decay is normalised,
+lambda_i = lambda_norm * sqrt(1 / (batches per epoch * T_i)) for a period of T_i epochs. torch's AdamW decays by
+lr * weight_decay, so its weight_decay is set to lambda_i / lr_0 and its lr to lr_0 * eta(t). The statistics of the
+z-scores come from the training split alone and are stored in the checkpoint.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from model_zoo.mann.configuration import MannConfig
+from model_zoo.mann.data import Samples, load_episodes, split_samples
+from model_zoo.mann.modeling import MANN
+
+__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation"]
+
+
+@dataclass
+class TrainingLog:
+    epochs: list[int] = field(default_factory=list)
+    train_loss: list[float] = field(default_factory=list)
+    test_loss: list[float] = field(default_factory=list)
+    seconds: float = 0.0
+    samples_per_second: float = 0.0
+
+
+def restart_schedule(epoch: float, first: int, mult: int) -> tuple[float, int]:
+    """(cosine multiplier eta in [0, 1], the current period's length T_i in epochs) at a (fractional) epoch."""
+    start, period = 0.0, first
+    while epoch >= start + period:
+        start, period = start + period, period * mult
+    return 0.5 * (1.0 + math.cos(math.pi * (epoch - start) / period)), period
+
+
+def normalisation(samples: Samples) -> tuple[np.ndarray, ...]:
+    """(x mean, x std, y mean, y std) of the training samples; a std of 0 (the present base position) becomes 1."""
+    xs, ys = samples.x.std(axis=0), samples.y.std(axis=0)
+    return samples.x.mean(axis=0), np.where(xs > 0, xs, 1.0), samples.y.mean(axis=0), np.where(ys > 0, ys, 1.0)
+
+
+def _mse(model: MANN, x: torch.Tensor, y: torch.Tensor, batch: int = 4096) -> float:
+    model.eval()
+    with torch.no_grad():
+        total = sum(
+            float(((model(x[i : i + batch])[0] - y[i : i + batch]) ** 2).sum()) for i in range(0, len(x), batch)
+        )
+    model.train()
+    return total / max(1, y.numel())
+
+
+def fit(
+    cfg: MannConfig, train_set: Samples, test_set: Samples, progress: Callable | None = None
+) -> tuple[MANN, TrainingLog]:
+    """Train a MANN on ``train_set``; the test loss is logged per epoch (it does not steer anything)."""
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    model = MANN(cfg.to_dict())
+    model.set_normalisation(*normalisation(train_set))
+    norm = lambda s: (  # noqa: E731
+        model.normalise_x(torch.as_tensor(s.x, dtype=torch.float32)),
+        (torch.as_tensor(s.y, dtype=torch.float32) - model.y_mean) / model.y_std,
+    )
+    (x, y), (tx, ty) = norm(train_set), norm(test_set)
+    batches = max(1, len(x) // cfg.batch_size)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, fused=True)
+    log, start, seen = TrainingLog(), time.perf_counter(), 0
+    model.train()
+    for epoch in range(cfg.epochs):
+        order = torch.as_tensor(rng.permutation(len(x)))
+        losses = []
+        for b in range(batches):
+            eta, period = restart_schedule(epoch + b / batches, cfg.restart_epochs, cfg.restart_mult)
+            for group in opt.param_groups:
+                group["lr"] = cfg.learning_rate * eta
+                group["weight_decay"] = cfg.weight_decay * math.sqrt(1.0 / (batches * period)) / cfg.learning_rate
+            idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
+            loss = ((model(x[idx])[0] - y[idx]) ** 2).mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+            seen += len(idx)
+            if progress is not None:
+                progress(1, cfg.epochs * batches)
+        log.epochs.append(epoch)
+        log.train_loss.append(float(np.mean(losses)))
+        log.test_loss.append(_mse(model, tx, ty) if len(tx) else float("nan"))
+    log.seconds = time.perf_counter() - start
+    log.samples_per_second = seen / log.seconds
+    return model.eval(), log
+
+
+def train(cfg: MannConfig, root: Path, progress: Callable | None = None) -> tuple[MANN, TrainingLog, dict]:
+    """Load icub-retargets at ``root``, split, train; returns the model, its log and what it was trained on."""
+    episodes = load_episodes(root)
+    train_set, test_set = split_samples(episodes, cfg)
+    model, log = fit(cfg, train_set, test_set, progress)
+    info = {
+        "train_samples": len(train_set),
+        "test_samples": len(test_set),
+        "test_episodes": sorted({int(e) for e in test_set.episode}),
+        "test_clips": sorted({e.clip for e in episodes if e.index in set(test_set.episode.tolist())}),
+    }
+    return model, log, info
+
+
+def save_model(
+    model: MANN, path: Path, log: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
+) -> Path:
+    """Write the checkpoint (config.json + model.safetensors with the normalisation buffers), training.json and the card."""
+    from model_zoo.mann.card import model_card
+
+    path.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(path)
+    training = {
+        "preset": preset_name,
+        "seconds": round(log.seconds, 1),
+        "samples_per_second": round(log.samples_per_second),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
+        "train_loss": [round(v, 5) for v in log.train_loss],
+        "test_loss": [round(v, 5) for v in log.test_loss],
+        "dataset_revisions": dataset_revisions,
+        **info,
+    }
+    (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
+    (path / "README.md").write_text(model_card(model.config, training))
+    return path

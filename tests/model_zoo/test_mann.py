@@ -1,0 +1,173 @@
+"""ADHERENT's MANN: the feature layout on hand-built trajectories, the expert blend, the checkpoint with its
+normalisation, training on real iCub retargets, the numpy and ONNX steps, the eval suite."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from model_zoo.mann.configuration import MannConfig, preset
+from model_zoo.mann.features import WINDOW, X_SLICES, Y_SLICES, EpisodeFrames, episode_xy, valid_frames
+from model_zoo.mann.modeling import MANN, ExpertLayer
+
+TINY = {"hidden": 64, "gating_hidden": 16, "epochs": 2, "batch_size": 64}
+
+
+def _straight_walk(n: int = 200, speed: float = 0.5, heading: float = 0.0) -> EpisodeFrames:
+    """A base moving at ``speed`` m/s along ``heading``, facing it, every joint at 0.01 rad more per frame."""
+    d = np.array([np.cos(heading), np.sin(heading)])
+    t = np.arange(n) * 0.02
+    positions = np.column_stack([np.outer(t * speed, d), np.full(n, 0.6)])
+    joints = np.tile(np.arange(n)[:, None] * 0.01, (1, 32))
+    return EpisodeFrames(joints, positions, np.tile(d, (n, 1)), np.tile(d, (n, 1)))
+
+
+def test_the_feature_layout_of_a_straight_walk():
+    x, y, frames = episode_xy(_straight_walk())
+    assert x.shape == (len(frames), 137) and y.shape == (len(frames), 103)
+    assert frames[0] == 50 and frames[-1] == 200 - 63  # the window of i + 1 and its last velocity inside
+    i = 0
+    offsets = WINDOW * 0.02 * 0.5  # metres along the facing at 0.5 m/s
+    past = np.column_stack([offsets[:6], np.zeros(6)]).ravel()
+    future = np.column_stack([offsets[6:], np.zeros(6)]).ravel()
+    assert np.allclose(x[i, X_SLICES["past_positions"]], past) and np.allclose(
+        x[i, X_SLICES["future_positions"]], future
+    )
+    assert np.allclose(x[i, X_SLICES["past_facings"]], np.tile([1.0, 0.0], 6))
+    assert np.allclose(x[i, X_SLICES["future_velocities"]], np.tile([0.5, 0.0], 6))
+    assert np.isclose(x[i, 72], 1.1)  # 2.2 s at 0.5 m/s through the 12 window positions
+    assert np.allclose(x[i, X_SLICES["joints"]], 49 * 0.01) and np.allclose(x[i, X_SLICES["joint_velocities"]], 0.5)
+    assert np.allclose(y[i, Y_SLICES["future_positions"]], future)  # in the frame of i + 1: the same walk
+    assert np.allclose(y[i, Y_SLICES["joints"]], 50 * 0.01) and np.allclose(y[i, Y_SLICES["joint_velocities"]], 0.5)
+    assert np.allclose(y[i, Y_SLICES["base_velocity"]], [0.5, 0.0]) and np.isclose(y[i, 102], 0.0)
+
+
+def test_features_are_those_of_the_local_frame_whatever_the_heading():
+    """The same walk heading 70 deg to the left gives the same x and y; a constant turn gives its yaw rate."""
+    a, b = episode_xy(_straight_walk())[:2], episode_xy(_straight_walk(heading=np.radians(70)))[:2]
+    assert np.allclose(a[0], b[0], atol=1e-9) and np.allclose(a[1], b[1], atol=1e-9)
+    n, rate = 200, 0.5  # rad/s, turning in place
+    yaw = np.arange(n) * 0.02 * rate
+    d = np.column_stack([np.cos(yaw), np.sin(yaw)])
+    _, y, _ = episode_xy(EpisodeFrames(np.zeros((n, 32)), np.zeros((n, 3)), d, d))
+    assert np.allclose(y[:, 102], rate) and np.allclose(y[:, Y_SLICES["base_velocity"]], 0.0)
+    assert len(valid_frames(112)) == 0 and episode_xy(EpisodeFrames(*(np.zeros((100, k)) for k in (32, 3, 2, 2))))[
+        0
+    ].shape == (0, 137)
+
+
+def test_a_blended_layer_is_the_explicit_mixture_of_its_experts():
+    torch.manual_seed(0)
+    layer = ExpertLayer(4, 7, 5)
+    with torch.no_grad():
+        layer.bias.normal_()
+    h, omega = torch.randn(3, 7), torch.softmax(torch.randn(3, 4), dim=1)
+    weights, biases = layer.blended(omega)
+    explicit = torch.einsum("boi,bi->bo", weights, h) + biases
+    assert torch.allclose(layer(h, omega), explicit, atol=1e-6)
+    k = int(torch.argmax(omega[0]))
+    one_hot = torch.nn.functional.one_hot(torch.tensor([k]), 4).float()
+    assert torch.allclose(layer(h[:1], one_hot), h[:1] @ layer.weight[k].T + layer.bias[k], atol=1e-6)
+
+
+def test_the_checkpoint_stores_its_normalisation_and_loads_strictly(tmp_path):
+    model = MANN(preset("budget", **TINY).to_dict())
+    rng = np.random.default_rng(0)
+    stats = rng.normal(size=137), rng.uniform(0.5, 2, 137), rng.normal(size=103), rng.uniform(0.5, 2, 103)
+    stats[1][10:12] = 0.0  # the present base position has no spread: std 0 becomes 1
+    model.set_normalisation(*stats)
+    model.save_pretrained(tmp_path / "mann")
+    again = MANN.from_pretrained(str(tmp_path / "mann"), strict=True).eval()
+    assert torch.equal(again.x_std, model.x_std) and float(again.x_std[10]) == 1.0
+    assert MannConfig.from_dict(again.config) == MannConfig.from_dict(model.config) == preset("budget", **TINY)
+    x = torch.as_tensor(rng.normal(size=(4, 137)), dtype=torch.float32)
+    with torch.no_grad():
+        assert torch.allclose(model.eval().predict(x)[0], again.predict(x)[0])
+
+
+@pytest.fixture(scope="module")
+def episodes(real_store):
+    from model_zoo.mann.data import load_episodes
+
+    return load_episodes(real_store.dataset_dir("motionhub/icub-retargets"))
+
+
+def test_real_episodes_give_samples_and_the_split_holds_whole_episodes_out(episodes):
+    from model_zoo.mann.data import split_samples
+
+    cfg = preset("budget")
+    train, test = split_samples(episodes, cfg)
+    held = {e.index for e in episodes if e.clip in cfg.test_clips}
+    assert set(test.episode.tolist()) == held and not set(train.episode.tolist()) & held
+    assert {e.mirrored for e in episodes if e.clip in cfg.test_clips} == {False, True}  # each clip with its mirror
+    assert np.allclose(train.x[:, 34:36], [1.0, 0.0]) and np.allclose(
+        train.x[:, 10:12], 0.0
+    )  # the present facing, origin
+    tail_train, tail_test = split_samples(episodes, MannConfig(split="tail"))
+    total = sum(len(e.x) for e in episodes)
+    assert len(tail_train) + len(tail_test) == total - 1 and len(tail_test) == total - int(round(total * 0.98))
+
+
+def test_a_few_epochs_on_real_data_reduce_the_loss(episodes):
+    from model_zoo.mann.data import split_samples
+    from model_zoo.mann.training import fit
+
+    train, test = split_samples(episodes, preset("budget"))
+    model, log = fit(preset("budget", **{**TINY, "epochs": 3}), train, test)
+    assert log.train_loss[-1] < log.train_loss[0] < 1.5 and np.isfinite(log.test_loss).all()
+    assert torch.allclose(
+        model.y_mean, torch.as_tensor(train.y.mean(axis=0), dtype=torch.float32), atol=1e-5
+    )  # train split only
+
+
+def test_the_numpy_and_onnx_steps_match_torch(tmp_path):
+    import onnxruntime
+
+    from model_zoo.mann.inference import NumpyMANN, export_onnx
+
+    torch.manual_seed(1)
+    model = MANN(preset("budget", **TINY).to_dict()).eval()
+    model.set_normalisation(torch.randn(137), torch.rand(137) + 0.5, torch.randn(103), torch.rand(103) + 0.5)
+    x = torch.randn(5, 137)
+    with torch.no_grad():
+        y, omega = model.predict(x)
+    ours = [NumpyMANN(model).predict(row) for row in x.numpy()]
+    assert np.allclose([o[0] for o in ours], y.numpy(), atol=1e-4) and np.allclose(
+        [o[1] for o in ours], omega.numpy(), atol=1e-6
+    )
+    session = onnxruntime.InferenceSession(
+        str(export_onnx(model, tmp_path / "mann.onnx")), providers=["CPUExecutionProvider"]
+    )
+    onnx_y, onnx_omega = session.run(None, {"x": x.numpy()})
+    assert np.allclose(onnx_y, y.numpy(), atol=1e-4) and np.allclose(onnx_omega, omega.numpy(), atol=1e-6)
+
+
+def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
+    """``motionhub models train mann`` (tiny) into a copy of the store, then ``eval run mann``: its figures' structure."""
+    from eval.suites.mann import JOINT_GROUPS, mann_suite
+    from model_zoo.registry import method
+    from tests.conftest import copy_store
+
+    store = copy_store(real_store, tmp_path / "hub")
+    m = method("mann")
+    trained = m.train(store, m.config("budget", "episodes", TINY), "test")
+    assert trained.repo_id == "motionhub/mann-icub" and (trained.path / "model.safetensors").exists()
+    assert "cc-by-nc-4.0" in (trained.path / "README.md").read_text()
+    result = mann_suite(store)
+    assert set(result.results["rmse_deg"]) == {"all", *JOINT_GROUPS} and result.results["rmse_deg_tail_split"] is None
+    assert set(result.results["rollouts"]) == set(preset("budget").test_clips)
+    for figures in result.results["rollouts"].values():
+        assert figures["seconds"] > 1 and np.isfinite(figures["base_drift_m"]["final"])
+        assert len(figures["expert_weights_mean"]) == 4 and np.isclose(
+            sum(figures["expert_weights_mean"]), 1.0, atol=1e-3
+        )
+    assert {d["path"] for d in result.skeletons} == {"world/icub/generated", "world/icub/retarget"}
+    m.write_card(trained.path, result.evaluations["motionhub/mann-icub"])
+    assert "model-index" in (trained.path / "README.md").read_text()
+    assert (
+        json.loads((trained.path / "evaluation.json").read_text())["rmse_deg"]["all"]
+        == result.results["rmse_deg"]["all"]
+    )
