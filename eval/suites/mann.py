@@ -3,6 +3,9 @@
 - One-step joint-position RMSE (deg) on the checkpoint's own test samples (ground-truth x in, the joint block of y
   compared; pooled over samples and the 32 joints, as the notes read the paper's 3.09 deg), per joint group (legs,
   torso, arms, neck); and the same for the tail-split checkpoint ``motionhub/mann-icub-tail`` on its tail, if trained.
+  Beside them two predictors without a network, on the same samples: the previous frame's joints (x's joint block)
+  and the previous frame's joints moved on by their velocity for one 0.02 s step; a one-step figure is only worth
+  what it adds to these.
 - Autoregressive rollouts (``model_zoo.mann.inference.rollout_along``: the network's joints fed back, the future
   trajectory from the recording) on the first original episode of each held-out clip, for up to 10 s: joint RMSE
   against the retarget over time; the base by leg odometry (the support-vertex rule of the feasible base, on the
@@ -32,7 +35,7 @@ from hub.rotations import quat_to_matrix
 from hub.store import HubStore, content_revision
 from model_zoo.mann.configuration import MannConfig
 from model_zoo.mann.data import load_episodes, split_samples
-from model_zoo.mann.features import DT, Y_SLICES
+from model_zoo.mann.features import DT, X_SLICES, Y_SLICES
 from model_zoo.mann.inference import NumpyMANN, rollout_along
 from model_zoo.mann.method import repo_id
 from model_zoo.registry import load_checkpoint
@@ -145,6 +148,11 @@ def mann_suite(store: HubStore) -> SuiteResult:
         "test_samples": len(test),
         "test_clips": sorted(cfg.test_clips),
     }
+    previous, target = test.x[:, X_SLICES["joints"]], test.y[:, Y_SLICES["joints"]]
+    results["rmse_deg_without_network"] = {
+        "previous_frame": joint_rmse_deg(previous, target),
+        "previous_frame_plus_velocity": joint_rmse_deg(previous + DT * test.x[:, X_SLICES["joint_velocities"]], target),
+    }
     revisions = {DATASET_REPO_IDS["icub-retargets"]: content_revision(root), repo_id("episodes"): revision}
     try:
         tail_model, tail_revision = load_checkpoint(store, repo_id("tail"))
@@ -166,6 +174,10 @@ def mann_suite(store: HubStore) -> SuiteResult:
             drawn += _robots(robot, draw, episode)
     rows = [
         (f"one-step joint RMSE, {g} (held-out episodes)", round(v, 3), "deg") for g, v in results["rmse_deg"].items()
+    ]
+    rows += [
+        (f"one-step joint RMSE, all, without a network: {k.replace('_', ' ')}", round(v["all"], 3), "deg")
+        for k, v in results["rmse_deg_without_network"].items()
     ]
     if results["rmse_deg_tail_split"]:
         rows.append(

@@ -158,6 +158,10 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     assert "cc-by-nc-4.0" in (trained.path / "README.md").read_text()
     result = mann_suite(store)
     assert set(result.results["rmse_deg"]) == {"all", *JOINT_GROUPS} and result.results["rmse_deg_tail_split"] is None
+    baselines = result.results["rmse_deg_without_network"]
+    assert set(baselines) == {"previous_frame", "previous_frame_plus_velocity"} and all(
+        v["all"] > 0 for v in baselines.values()
+    )
     assert set(result.results["rollouts"]) == set(preset("budget").test_clips)
     for figures in result.results["rollouts"].values():
         assert figures["seconds"] > 1 and np.isfinite(figures["base_drift_m"]["final"])
