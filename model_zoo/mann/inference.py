@@ -78,6 +78,7 @@ def export_onnx(model: MANN, path: Path) -> Path:
         opset_version=17,
         dynamo=False,
     )
+    model.eval()  # the exporter can leave the module in training mode (dropout on)
     return path
 
 

@@ -143,6 +143,9 @@ def test_the_numpy_and_onnx_steps_match_torch(tmp_path):
     )
     onnx_y, onnx_omega = session.run(None, {"x": x.numpy()})
     assert np.allclose(onnx_y, y.numpy(), atol=1e-4) and np.allclose(onnx_omega, omega.numpy(), atol=1e-6)
+    assert not model.training  # the export leaves the model as it was, without dropout
+    with torch.no_grad():
+        assert torch.equal(model.predict(x)[0], y)
 
 
 def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
@@ -169,6 +172,24 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
             sum(figures["expert_weights_mean"]), 1.0, atol=1e-3
         )
     assert {d["path"] for d in result.skeletons} == {"world/icub/generated", "world/icub/retarget"}
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    motionhub = str(Path(sys.executable).with_name("motionhub"))
+    export = [
+        motionhub,
+        "models",
+        "export",
+        "mann",
+        "--onnx",
+        "--out",
+        str(tmp_path / "mann.onnx"),
+        "--home",
+        str(store.root),
+    ]
+    done = subprocess.run(export, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and "ONNX Runtime against torch" in done.stdout, done.stderr
     m.write_card(trained.path, result.evaluations["motionhub/mann-icub"])
     assert "model-index" in (trained.path / "README.md").read_text()
     assert (
