@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import orjson
 from fastapi import WebSocket, WebSocketDisconnect
+from fastapi.concurrency import run_in_threadpool
 
 from hub.errors import CheckpointError, InputError, RepoNotFoundError
 from model_zoo.registry import LiveRoute, LiveSession
@@ -56,7 +57,7 @@ async def serve_session(websocket: WebSocket, route: LiveRoute, require: Callabl
     """Run one connection of ``route``: ``require()`` gives the served checkpoint (or raises why there is none)."""
     await websocket.accept()
     try:
-        session = route.open(require())
+        session = route.open(await run_in_threadpool(require))  # loading a new checkpoint revision: off the event loop
     except (RepoNotFoundError, CheckpointError) as exc:
         await websocket.send_json({"error": str(exc)})
         await websocket.close(code=1011)

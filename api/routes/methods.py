@@ -21,7 +21,7 @@ __all__ = ["methods_router"]
 
 def _http_endpoint(name: str, route: HttpRoute):
     async def endpoint(request: Request):
-        served = request.app.state.models.require(name)
+        served = await run_in_threadpool(request.app.state.models.require, name)  # a new revision loads off the loop
         body = await request.body()
         media = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
         if media not in route.media_types:
