@@ -10,8 +10,9 @@ Input x_i (137): base positions, facing directions and base velocities at the 12
 future (6), (x, y) interleaved; the trajectory length; joint positions and velocities of frame i - 1.
 Output y_i (103): the 6 future base positions, facings and velocities in the local frame of i + 1; joint positions
 and velocities of frame i; the base velocity from i - 1 to i (forward, left) in the ground-base frame of i - 1 and
-its yaw rate. 103 is the released code's layout; the paper's 101 drops the two base-velocity terms (100, 101), which
-the generator needs for the base's motion between footstep switches, so we keep them.
+its yaw rate. 103 is the released code's layout; the paper's 101 would drop the two base-velocity terms (100, 101),
+from which the released generator takes the newest base velocity of its trajectory history (notes section 7), so we
+keep them.
 
 Choice (the released code is inconsistent, notes section 9): the trajectory length x[72] is the 2-D path length
 through the 12 window positions in the local frame, in training and in generation alike (the released training used
