@@ -24,7 +24,7 @@ from api.schemas import Health, Ready
 from api.served import ServedModels
 from api.settings import Settings
 from eval.scoring import Scorer
-from hub.errors import InputError, MotionhubError, NotFoundError, UnknownNameError, UnsupportedMediaTypeError
+from hub.errors import InputError, MotionhubError, NotFoundError, UnknownNameError
 from hub.store import HubStore
 
 __all__ = ["create_app", "create_app_from_env"]
@@ -97,10 +97,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 
 def _status_of(exc: MotionhubError) -> int:
-    """415 for a body the route does not read, 422 for any other mistake in the request (a value, a file, a name), 404
-    for an id that is not there, 409 for a store that lacks what the route needs (a checkpoint: train it first)."""
-    if isinstance(exc, UnsupportedMediaTypeError):
-        return 415
+    """422 for a mistake in the request (a value, a file, a name), 404 for an id that is not there, 409 for a store
+    that lacks what the route needs (a checkpoint: train it first). A body of a media type the route does not read
+    gets 415 from the route itself."""
     if isinstance(exc, InputError | UnknownNameError):
         return 422
     return 404 if isinstance(exc, NotFoundError) else 409

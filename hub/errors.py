@@ -22,7 +22,6 @@ __all__ = [
     "SourceNotFoundError",
     "MotionValueError",
     "UnsupportedConversionError",
-    "UnsupportedMediaTypeError",
     "ConfigError",
     "UnknownNameError",
     "NotFoundError",
@@ -75,10 +74,6 @@ class MotionValueError(InputError):
 
 class UnsupportedConversionError(InputError):
     """A conversion between formats that cannot be done without more information (e.g. retargeting)."""
-
-
-class UnsupportedMediaTypeError(InputError):
-    """A request body of a media type the route does not read (the service's 415)."""
 
 
 class ConfigError(InputError):

@@ -84,7 +84,8 @@ class LiveSession(Protocol):
 @dataclass(frozen=True)
 class HttpRoute:
     """A POST route of a method. ``handle(served, body bytes, media type)`` runs in a worker thread and returns the
-    response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes."""
+    response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes. The service
+    answers 415 itself for a media type not in ``media_types``, so a handler sees only those."""
 
     path: str
     summary: str

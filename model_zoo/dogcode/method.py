@@ -88,7 +88,7 @@ METHOD = Method(
     title="Dog Code: human VR trackers -> dog motion through a shared FSQ codebook (Egan et al.)",
     config_class=DogCodeConfig,
     variants=VARIANTS,
-    presets=tuple(sorted(PRESETS, key=lambda p: p != "budget")),
+    presets=("budget", "paper"),
     repo_id=repo_id,
     config=_config,
     train=_train,

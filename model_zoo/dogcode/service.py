@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, Field
 
-from hub.errors import MotionValueError, UnsupportedMediaTypeError
+from hub.errors import MotionValueError
 from hub.skeleton import Skeleton
 from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served
 
@@ -63,12 +63,8 @@ def map_human_to_quadruped(served: Served, body: bytes, media_type: str) -> DogM
     if media_type == "application/json":
         req = TrackerSequence.model_validate_json(body or b"null")  # a ValidationError is the service's 422
         positions, rotations, fps = trackers_from_array(req.trackers, req.fps)
-    elif media_type in BVH_TYPES:
+    else:  # one of BVH_TYPES: the service answers 415 for any type the route does not declare
         positions, rotations, fps = trackers_from_bvh(body)
-    else:
-        raise UnsupportedMediaTypeError(
-            f"content-type {media_type!r}: send application/json (trackers) or text/plain (BVH)"
-        )
     mapper = served.model
     dog = mapper.map(positions, rotations, fps)
     world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()

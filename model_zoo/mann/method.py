@@ -7,7 +7,7 @@ from pathlib import Path
 
 from hub.constants import DATASET_REPO_IDS
 from hub.store import HubStore, content_revision
-from model_zoo.mann.configuration import PRESETS, VARIANTS, MannConfig, preset
+from model_zoo.mann.configuration import VARIANTS, MannConfig, preset
 from model_zoo.registry import Method, Trained
 
 __all__ = ["METHOD", "repo_id"]
@@ -65,7 +65,7 @@ METHOD = Method(
     title="ADHERENT's MANN: human-like iCub walking from a base trajectory (Viceconte et al.)",
     config_class=MannConfig,
     variants=VARIANTS,
-    presets=tuple(sorted(PRESETS, key=lambda p: p != "budget")),
+    presets=("budget", "paper"),
     repo_id=repo_id,
     config=_config,
     train=_train,
