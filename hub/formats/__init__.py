@@ -16,6 +16,7 @@ from hub.formats.bvh import read_bvh, read_bvh_bytes, write_bvh
 from hub.formats.deepmimic import read_deepmimic
 from hub.formats.dlc import Keypoints2D, read_dlc, read_dlc_csv, read_dlc_h5
 from hub.formats.h36m import read_h36m_expmap
+from hub.formats.keypoints2d import read_badja, read_stanford_extra, read_tleap_csv
 from hub.formats.positions_csv import write_positions_csv
 from hub.formats.vr_csv import VrTracks, read_vr_csv
 from hub.io import read_text
@@ -35,6 +36,9 @@ __all__ = [
     "read_dlc",
     "read_dlc_csv",
     "read_dlc_h5",
+    "read_badja",
+    "read_stanford_extra",
+    "read_tleap_csv",
     "read_vr_csv",
     "write_positions_csv",
     "RobotMotion",
