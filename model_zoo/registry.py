@@ -21,6 +21,7 @@ __all__ = [
     "METHODS",
     "Method",
     "MethodService",
+    "Command",
     "HttpRoute",
     "LiveRoute",
     "LiveSession",
@@ -38,6 +39,7 @@ __all__ = [
 METHODS: dict[str, str] = {
     "dogcode": "model_zoo.dogcode.method",
     "mann": "model_zoo.mann.method",
+    "lifting": "model_zoo.lifting.method",
 }
 
 
@@ -106,6 +108,18 @@ class LiveRoute:
 
 
 @dataclass(frozen=True)
+class Command:
+    """A command line verb of a method (``motionhub NAME ...``): ``add_arguments(parser)`` declares its options
+    (argparse), ``run(args) -> exit code`` does the work; the CLI adds it beside its own nouns."""
+
+    name: str
+    help: str
+    description: str
+    add_arguments: Callable[[Any], None]
+    run: Callable[[Any], int]
+
+
+@dataclass(frozen=True)
 class MethodService:
     """What a method serves: the checkpoint (``repo_id``, made servable by ``load(path)``), routes and live sessions."""
 
@@ -134,6 +148,7 @@ class Method:
         map_file: ``(model, input file) -> Mapped`` for ``motionhub map FILE --model REPO``, or None.
         export_onnx: ``(model, out path) -> path`` for ``motionhub models export NAME --onnx``, or None.
         service: ``() -> MethodService`` (imported when the service starts), or None.
+        commands: ``() -> tuple[Command, ...]``: the method's own command line verbs (``motionhub lift``), or None.
         demo: whether ``motionhub demo`` trains its main checkpoint when the store lacks it (the one its service
             calls use).
     """
@@ -151,6 +166,7 @@ class Method:
     map_file: Callable[[Any, Path], Mapped] | None = None
     export_onnx: Callable[[Any, Path], Path] | None = None
     service: Callable[[], MethodService] | None = None
+    commands: Callable[[], tuple[Command, ...]] | None = None
     datasets: tuple[str, ...] = field(default=())
     demo: bool = False
 

@@ -15,6 +15,7 @@ import sys
 
 from api.cli import datasets, demo, eval, mapping, models, motion, serve
 from hub.errors import MotionhubError
+from model_zoo.registry import methods
 
 NOUNS = (motion, datasets, models, mapping, eval, serve, demo)
 
@@ -29,6 +30,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for noun in NOUNS:
         noun.add_parser(sub)
+    for m in methods():  # the verbs a method brings (model_zoo.registry.Command)
+        for command in m.commands() if m.commands else ():
+            cmd = sub.add_parser(
+                command.name,
+                help=command.help,
+                description=command.description,
+                formatter_class=argparse.RawDescriptionHelpFormatter,
+            )
+            command.add_arguments(cmd)
+            cmd.set_defaults(handler=command.run)
     return parser
 
 
