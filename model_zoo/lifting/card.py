@@ -1,0 +1,98 @@
+"""The model card of a lifting checkpoint (Hugging Face README with YAML front matter)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from hub.io import atomic_write_text
+
+__all__ = ["model_card", "refresh_card"]
+
+
+def _model_index(name: str, evaluation: dict | None) -> str:
+    if not evaluation:
+        return ""
+    metrics = "".join(
+        f"      - type: {key.replace('_', '-')}\n        name: {label}\n        value: {evaluation[key]:.3f}\n"
+        for key, label in (
+            ("mpjpe_mm", "MPJPE, root-relative (mm)"),
+            ("p_mpjpe_mm", "P-MPJPE (mm)"),
+            ("mpjve", "MPJVE (mm per frame at 60 fps)"),
+        )
+    )
+    return (
+        f"model-index:\n- name: {name}\n  results:\n  - task:\n      type: pose-lifting\n      name: 2D to 3D dog keypoints\n"
+        f"    dataset:\n      type: motionhub/dog-mocap\n      name: held-out clips under held-out cameras ({', '.join(evaluation['test_clips'])})\n"
+        f"    metrics:\n{metrics}"
+    )
+
+
+def model_card(config: dict, training: dict, evaluation: dict | None = None, *, parameters: int | None = None) -> str:
+    """The card from the checkpoint's config, its ``training.json`` and, once scored, its ``evaluation.json``."""
+    from model_zoo.lifting.configuration import LiftingConfig
+
+    cfg = LiftingConfig.from_dict(config)
+    name = f"motionhub/lifting-{cfg.variant}"
+    what = (
+        f"STGNet (Imitation from Videos, section II.B): {cfg.modules} STG modules of {cfg.joint_features} features per joint"
+        if cfg.model == "stgnet"
+        else f"the VideoPose3D baseline (Pavllo et al., CVPR 2019): {cfg.modules} blocks of {cfg.channels} channels"
+    )
+    scored = (
+        "Not scored yet: `motionhub eval run lifting --write-cards` writes the figures here.\n"
+        if not evaluation
+        else f"On the held-out clips under held-out cameras: MPJPE {evaluation['mpjpe_mm']:.1f} mm, P-MPJPE "
+        f"{evaluation['p_mpjpe_mm']:.1f} mm, MPJVE {evaluation['mpjve']:.2f} mm/frame at 60 fps (`motionhub eval run "
+        f"lifting`, {evaluation['date']}; the paper: STGNet 23.9 mm and 3.25, VideoPose3D 22.3 mm and 4.40).\n"
+    )
+    count = f"{parameters:,} parameters, " if parameters else ""
+    return f"""---
+license: cc-by-nc-4.0
+library_name: motionhub
+tags:
+- pose-lifting
+- stgnet
+- videopose3d
+- dog
+- quadruped
+datasets:
+- motionhub/dog-mocap
+{_model_index(name, evaluation)}---
+
+# {name}
+
+2D dog keypoints from a video (the 16-point `video-dog` set of `model_zoo/lifting/keypoints/`) to 3D joints in the
+camera frame (metres; x right, y down, z forward as OpenCV): root-relative joints and the root trajectory. {what};
+{count}receptive field {cfg.receptive_field} frames at {cfg.fps} fps. Use: `motionhub lift FILE --image-size W H`.
+
+## Data and licence
+
+Trained on `motionhub/dog-mocap` (the AI4Animation MANN dog motion capture, Zhang et al., SIGGRAPH 2018,
+**CC BY-NC 4.0**) projected through random virtual cameras, so the checkpoint is **CC BY-NC 4.0, for non-commercial
+use**. Dataset revisions: {", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
+Held out with their mirrors: {", ".join(training["test_clips"])}; and the camera azimuths 30-60 degrees either side of
+the dog's facing. {training["train_frames"]} training frames at 60 fps.
+
+## Training
+
+Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} samples/s;
+loss {training["loss"][0][1]:.5f} -> {training["loss"][-1][1]:.5f}; held-out MPJPE at the end {training.get("test_mpjpe_mm", "n/a")} mm.
+
+## Evaluation
+
+{scored}
+## Configuration
+
+```json
+{json.dumps(config, indent=1)}
+```
+"""
+
+
+def refresh_card(path: Path, evaluation: dict) -> None:
+    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (weights untouched)."""
+    config = json.loads((path / "config.json").read_text())
+    training = json.loads((path / "training.json").read_text())
+    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
+    atomic_write_text(path / "README.md", model_card(config.get("config", config), training, evaluation))

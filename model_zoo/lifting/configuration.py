@@ -1,0 +1,110 @@
+"""Lifting configurations: STGNet (Imitation from Videos, section II.B) and the VideoPose3D baseline, paper and budget.
+
+Variants (one checkpoint each): ``stgnet`` (N = 4 STG modules, receptive field 243 frames at 60 fps), the
+ablation ``stgnet-n1`` .. ``stgnet-n3`` (Table I: N modules, receptive field 3^(N+1)) and ``videopose3d`` (Pavllo et
+al. 2019: 4 residual blocks of dilated temporal convolutions, the same receptive field, keypoints, data and budget).
+
+Presets:
+- ``paper``: STGNet with 64 features per joint (16 x 64 = 1,024 channels, 15.8 M parameters at N = 4; the paper's
+  Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (16.9 M, as Table II's
+  17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay.
+- ``budget``: 16 features per joint (256 channels; about 1 M parameters each) and ``steps`` a CPU run of some
+  minutes on 2 cores (``benchmarks/README.md``); same architecture otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+
+from hub.errors import ConfigError, UnknownNameError
+
+__all__ = ["LiftingConfig", "PRESETS", "VARIANTS", "preset"]
+
+VARIANTS = ("stgnet", "videopose3d", "stgnet-n1", "stgnet-n2", "stgnet-n3")
+
+
+@dataclass(frozen=True)
+class LiftingConfig:
+    """Attributes:
+    model: ``stgnet`` or ``videopose3d``.
+    modules: N, STG modules (STGNet) or residual blocks (VideoPose3D); receptive field 3^(N+1).
+    joint_features: STGNet's features per joint (channels = 16 x joint_features).
+    channels: VideoPose3D's channels.
+    dropout: after each activation (VideoPose3D: 0.25).
+    fps: the rate the model runs at (the dog mocap's 60 fps; other inputs are resampled to it).
+    steps, batch_size, learning_rate, lr_decay (per 1,000 steps), seed: the training run.
+    weights: lambda_p, lambda_t, lambda_b of eq. 23 (pose, trajectory, bone).
+    jitter: std of the 2D noise added to training inputs, body scales (the tracker's residual error).
+    test_clips: dog-mocap clips held out with their mirrors (walk, trot / run, sit-stand, turn, step-up jump).
+    test_cameras: virtual cameras per held-out clip (from the held-out azimuth sectors, ``cameras.py``).
+    """
+
+    model: str = "stgnet"
+    modules: int = 4
+    joint_features: int = 64
+    channels: int = 1024
+    dropout: float = 0.25
+    fps: int = 60
+    steps: int = 60_000
+    batch_size: int = 1024
+    learning_rate: float = 1e-3
+    lr_decay: float = 0.95
+    seed: int = 0
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    jitter: float = 0.01
+    test_clips: tuple[str, ...] = (
+        "D1_008_KAN01_002",  # walk
+        "D1_010_KAN01_003",  # run
+        "D1_005_KAN01_001",  # sit-stand
+        "D1_047_KAN01_001",  # turn
+        "D1_ex04_KAN02_002",  # step-up jump
+    )
+    test_cameras: int = 4
+
+    def __post_init__(self) -> None:
+        if self.model not in ("stgnet", "videopose3d"):
+            raise UnknownNameError(f"model must be stgnet or videopose3d, got {self.model!r}")
+        if self.modules < 1 or self.steps < 1 or self.batch_size < 1 or not 0 <= self.dropout < 1:
+            raise ConfigError(f"modules, steps and batch_size must be >= 1 and dropout in [0, 1): {self}")
+
+    @property
+    def receptive_field(self) -> int:
+        return 3 ** (self.modules + 1)
+
+    @property
+    def variant(self) -> str:
+        if self.model == "videopose3d":
+            return "videopose3d"
+        return "stgnet" if self.modules == 4 else f"stgnet-n{self.modules}"
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, config: dict) -> LiftingConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = set(config) - known
+        if unknown:
+            raise ConfigError(f"unknown lifting config keys {sorted(unknown)} (config.json of a checkpoint)")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items()})
+
+
+PRESETS = {
+    "paper": LiftingConfig(),
+    "budget": LiftingConfig(joint_features=16, channels=256, steps=1500, batch_size=256, lr_decay=0.6),
+}
+
+
+def _variant_fields(variant: str) -> dict:
+    if variant not in VARIANTS:
+        raise UnknownNameError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    if variant == "videopose3d":
+        return {"model": "videopose3d", "modules": 4}
+    return {"model": "stgnet", "modules": 4 if variant == "stgnet" else int(variant[-1])}
+
+
+def preset(name: str, variant: str = "stgnet", **overrides) -> LiftingConfig:
+    """The ``name`` preset for ``variant``, with ``overrides`` (``--set``) applied."""
+    if name not in PRESETS:
+        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+    return replace(PRESETS[name], **{**_variant_fields(variant), **overrides})

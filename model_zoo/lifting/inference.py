@@ -1,0 +1,118 @@
+"""Lifting a clip: 2D pixels -> 3D joints in the camera frame, and into the hub's Z-up world by the ground contacts.
+
+``lift_pixels``: missing points are interpolated in time (a joint never seen takes its nearest seen neighbour in the
+skeleton graph, confidence 0); the clip is resampled to the model's rate (60 fps) by linear interpolation, padded
+at both ends by repeating its first and last frames (so a clip shorter than the receptive field is lifted, not
+refused), screen-normalised, run through the dilated model in one pass, and resampled back to the input's frames.
+
+``camera_to_world``: the camera's pitch and roll are not known for a user's video, so they are estimated from the
+paws: the ground is the plane through the paws' lowest positions (per paw, the frames in its lowest
+``CONTACT_QUANTILE`` of heights along the current up estimate, refitted twice by least squares), Z is its normal,
+X the camera's viewing direction on the ground, and the ground is at z = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from hub.errors import InputError
+from model_zoo.lifting.cameras import normalise
+from model_zoo.lifting.keypoints import video_dog
+from model_zoo.lifting.modeling import Lifter
+
+__all__ = ["fill_missing", "lift_pixels", "lift_views", "camera_to_world", "CONTACT_QUANTILE"]
+
+CONTACT_QUANTILE = 0.2
+
+
+def _resample(values: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+    flat = values.reshape(len(values), -1)
+    out = np.stack([np.interp(t_to, t_from, flat[:, k]) for k in range(flat.shape[1])], axis=1)
+    return out.reshape(len(t_to), *values.shape[1:])
+
+
+def fill_missing(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, J, 2) with NaNs -> filled copy and (J,) whether each joint was seen at all."""
+    xy = xy.copy()
+    T, J, _ = xy.shape
+    seen = np.isfinite(xy[..., 0])
+    t = np.arange(T)
+    for j in np.nonzero(seen.any(0))[0]:
+        ok = seen[:, j]
+        for a in range(2):
+            xy[:, j, a] = np.interp(t, t[ok], xy[ok, j, a])
+    present = seen.any(0)
+    if not present.any():
+        raise InputError("no keypoint is seen in any frame")
+    adjacency = video_dog().adjacency() if J == video_dog().num_joints else np.zeros((J, J))
+    filled = present.copy()
+    while not filled.all():  # breadth-first from the seen joints along the skeleton
+        grow = [j for j in np.nonzero(~filled)[0] if (adjacency[j] * filled).any()]
+        if not grow:
+            grow = list(np.nonzero(~filled)[0])
+            xy[:, grow] = np.nanmean(xy[:, filled], axis=1, keepdims=True)
+            break
+        for j in grow:
+            xy[:, j] = xy[:, np.nonzero(adjacency[j] * filled)[0][0]]
+        filled[grow] = True
+    return xy, present
+
+
+@torch.no_grad()
+def lift_pixels(model: Lifter, xy: np.ndarray, size: tuple[float, float], fps: float) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 16, 2) pixels of a clip at ``fps`` -> root-relative joints (T, 16, 3) and root (T, 3), camera frame, m."""
+    xy, _ = fill_missing(np.asarray(xy, dtype=np.float64))
+    T = len(xy)
+    rate = model.config["fps"]
+    t_in = np.arange(T) / fps
+    t_model = np.arange(int(np.floor(t_in[-1] * rate + 1e-9)) + 1) / rate
+    pixels = _resample(xy, t_in, t_model) if abs(fps - rate) > 1e-9 else xy
+    pad = model.receptive_field // 2
+    padded = np.concatenate([np.repeat(pixels[:1], pad, 0), pixels, np.repeat(pixels[-1:], pad, 0)])
+    x = normalise(padded, np.asarray(size, dtype=np.float64)[None, None, :]).astype(np.float32)
+    pose, root = model(torch.from_numpy(x)[None], dense=True)
+    pose, root = pose[0].double().numpy(), root[0].double().numpy()
+    if len(t_model) != T or abs(fps - rate) > 1e-9:
+        pose, root = _resample(pose, t_model, t_in), _resample(root, t_model, t_in)
+    return pose, root
+
+
+def lift_views(model: Lifter, views: list) -> list[np.ndarray]:
+    """Root-relative predictions (T, 16, 3) for test views (``data.View``), at the model's rate."""
+    return [lift_pixels(model, v.pixels, tuple(v.size), model.config["fps"])[0] for v in views]
+
+
+def _plane(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares plane n . p = d through (N, 3) points."""
+    centre = points.mean(0)
+    _, _, vt = np.linalg.svd(points - centre)
+    n = vt[-1]
+    return n, float(n @ centre)
+
+
+def camera_to_world(joints_camera: np.ndarray) -> tuple[np.ndarray, dict]:
+    """(T, 16, 3) camera-frame joints -> Z-up world joints, ground z = 0 (module docstring), and the fit's figures."""
+    paws = joints_camera[:, list(video_dog().paws)]  # (T, 4, 3)
+    up = np.array([0.0, -1.0, 0.0])  # the camera's y points down
+    for _ in range(3):
+        heights = paws @ up
+        contacts = np.concatenate(
+            [paws[heights[:, k] <= np.quantile(heights[:, k], CONTACT_QUANTILE), k] for k in range(paws.shape[1])]
+        )
+        n, _ = _plane(contacts)
+        up = n if n @ up > 0 else -n
+    ground = float(contacts.mean(0) @ up)
+    forward = np.array([0.0, 0.0, 1.0]) - up * up[2]
+    forward /= np.linalg.norm(forward)
+    left = np.cross(up, forward)
+    R = np.stack([forward, left, up])  # rows: world axes in camera coordinates
+    world = joints_camera @ R.T
+    world[..., 2] -= ground
+    contact_heights = (contacts @ up) - ground
+    info = {
+        "ground_normal_camera": up.round(4).tolist(),
+        "camera_pitch_down_deg": round(float(np.degrees(-np.arcsin(np.clip(up[2], -1, 1)))), 2),
+        "paw_contact_height_std_cm": round(float(contact_heights.std() * 100), 2),
+    }
+    return world, info

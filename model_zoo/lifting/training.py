@@ -1,0 +1,123 @@
+"""Training a lifter on the dog mocap through virtual cameras: the loss of eqs. 20-23, Adam, read top to bottom.
+
+``L = lambda_p L_pose + lambda_t L_trj + lambda_b L_bone``: L_pose the mean over joints of the squared error of the
+root-relative joints (eq. 20), L_trj the squared error of the root divided by k = the root's true depth (eq. 21;
+VideoPose3D weights its trajectory loss by 1 / depth the same way, so far dogs do not dominate), L_bone the mean
+squared error of the 15 bone lengths (eq. 22). Metres throughout. The learning rate decays exponentially,
+``lr_decay`` per 1,000 steps (VideoPose3D: 0.95 an epoch); batch-norm momentum 0.1.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from model_zoo.lifting.configuration import LiftingConfig
+from model_zoo.lifting.data import Batch, held_out_views, load_clips, sample_batch, split
+from model_zoo.lifting.inference import lift_views
+from model_zoo.lifting.keypoints import video_dog
+from model_zoo.lifting.modeling import Lifter
+
+__all__ = ["TrainingLog", "loss_terms", "train", "save_model"]
+
+
+@dataclass
+class TrainingLog:
+    steps: list[int] = field(default_factory=list)
+    loss: list[float] = field(default_factory=list)
+    seconds: float = 0.0
+    samples_per_second: float = 0.0
+
+
+def _bones(pose: torch.Tensor) -> torch.Tensor:
+    i, j = torch.tensor(video_dog().edges).T
+    return (pose[..., i, :] - pose[..., j, :]).norm(dim=-1)
+
+
+def loss_terms(model: Lifter, batch: Batch) -> dict[str, torch.Tensor]:
+    """The three terms of eq. 23 on one batch (strided forward: one output frame per window)."""
+    pose, root = model(torch.from_numpy(batch.inputs))
+    pose, root = pose[:, 0], root[:, 0]
+    gt_pose, gt_root = torch.from_numpy(batch.pose), torch.from_numpy(batch.root)
+    return {
+        "pose": ((pose - gt_pose) ** 2).sum(-1).mean(),
+        "trajectory": (((root - gt_root) ** 2).sum(-1) / gt_root[:, 2].clamp(min=0.5)).mean(),
+        "bone": ((_bones(pose) - _bones(gt_pose)) ** 2).mean(),
+    }
+
+
+def train(
+    cfg: LiftingConfig, root: Path, progress: Callable[[int, int], None] | None = None
+) -> tuple[Lifter, TrainingLog, dict]:
+    """Train on ``root`` (a dog-mocap build); returns the model (eval mode), its log and what the card reports."""
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    train_clips, test_clips = split(load_clips(root), cfg)
+    model = Lifter(cfg.to_dict())
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: cfg.lr_decay ** (s / 1000))
+    w_p, w_t, w_b = cfg.weights
+    log, running, t0 = TrainingLog(), [], time.perf_counter()
+    model.train()
+    for step in range(1, cfg.steps + 1):
+        terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size))
+        loss = w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        running.append(loss.item())
+        if step % 100 == 0 or step == cfg.steps:
+            log.steps.append(step)
+            log.loss.append(float(np.mean(running)))
+            running = []
+        if progress:
+            progress(step, cfg.steps)
+    log.seconds = time.perf_counter() - t0
+    log.samples_per_second = cfg.steps * cfg.batch_size / log.seconds
+    model.eval()
+    info = {
+        "train_clips": sorted({c.clip for c in train_clips}),
+        "test_clips": sorted({c.clip for c in test_clips}),
+        "train_frames": int(sum(len(c.points) for c in train_clips)),
+    }
+    if test_clips:
+        views = held_out_views(test_clips, cfg)
+        errors = [
+            np.linalg.norm(p - (v.camera_points - v.camera_points[:, [video_dog().root]]), axis=-1).mean()
+            for p, v in zip(lift_views(model, views), views)
+        ]
+        info["test_mpjpe_mm"] = round(1000 * float(np.mean(errors)), 2)
+    return model, log, info
+
+
+def save_model(
+    model: Lifter, path: Path, log: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
+) -> Path:
+    """Write the checkpoint (config.json + model.safetensors), training.json and the card."""
+    from model_zoo.lifting.card import model_card
+
+    path.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(path)
+    training = {
+        "preset": preset_name,
+        "seconds": round(log.seconds, 1),
+        "samples_per_second": round(log.samples_per_second),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
+        "loss": [[s, round(v, 6)] for s, v in zip(log.steps, log.loss)],
+        "dataset_revisions": dataset_revisions,
+        **info,
+    }
+    (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
+    (path / "README.md").write_text(
+        model_card(model.config, training, parameters=sum(p.numel() for p in model.parameters()))
+    )
+    return path
