@@ -15,7 +15,7 @@ from hub.errors import UnknownNameError
 
 __all__ = ["SuiteResult", "register_suite", "suites", "suite", "SUITE_MODULES"]
 
-SUITE_MODULES = ("eval.suites.datasets", "eval.suites.dogcode_table1", "eval.suites.mann")
+SUITE_MODULES = ("eval.suites.datasets", "eval.suites.dogcode_table1", "eval.suites.mann", "eval.suites.lifting")
 
 
 @dataclass

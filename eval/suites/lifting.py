@@ -1,0 +1,326 @@
+"""Imitation from Videos, stages 1-2: 2D tracking (section III.A) and 3D lifting (Tables I-II), as the paper measures.
+
+Tracking: 2D MPJPE (mean Euclidean pixel error of eq. 1's joints; we report the mean distance, not its square) of
+detections corrupted by ``detections.corrupt`` (seed fixed), at 30 fps (every other frame of the 60 fps mocap, a
+common video rate): raw (a missing detection holds the last one), then the Kalman filter's forward pass and the
+RTS-smoothed result, each with position-only association (lambda = 0) and with position + direction. On the held-out
+clips' held-out views and on BADJA's densely labelled ``rs_dog`` (201 frames, noise added to the human labels,
+errors only where a label exists; its frame rate is not published, 30 fps assumed). On real detector output without
+ground truth (the Auburn horses' DeepLabCut tracks at 15 fps, the T-LEAP cows at an assumed 30 fps), each in its own
+keypoint set: frames with swaps undone, points bridged, and the coefficient of variation of 2D limb lengths before
+and after (lower = steadier limbs).
+
+Lifting: root-relative MPJPE (mm), P-MPJPE (mm) and MPJVE (mm per frame at 60 fps, VideoPose3D's
+``mean_velocity_error``) of every lifting checkpoint on the held-out clips under held-out cameras (``data.py``),
+from the clean projected 2D: the STGNet ablation over N = 1..4 (Table I) and STGNet against VideoPose3D (Table II).
+End to end: ``rs_dog`` tracked and lifted (bone-length CV, paw contact heights), and a DeepLabCut CSV written from a
+corrupted held-out view lifted by ``lift_file`` against its ground truth.
+"""
+
+from __future__ import annotations
+
+import datetime
+import logging
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from eval.metrics import mpjpe, mpjve, p_mpjpe
+from eval.registry import SuiteResult, register_suite
+from hub.constants import DATASET_REPO_IDS
+from hub.errors import RepoNotFoundError
+from hub.formats import read_dlc, read_tleap_csv
+from hub.paths import shared_data_dir
+from hub.store import HubStore, content_revision
+from model_zoo.lifting.configuration import VARIANTS, LiftingConfig
+from model_zoo.lifting.data import View, held_out_views, load_clips, split
+from model_zoo.lifting.detections import corrupt
+from model_zoo.lifting.inference import lift_views
+from model_zoo.lifting.keypoints import load_map, to_video_dog, video_dog
+from model_zoo.lifting.method import repo_id
+from model_zoo.lifting.pipeline import bone_length_cv, lift_file, lift_keypoints, read_keypoints
+from model_zoo.lifting.tracking import TrackerConfig, position_only, track
+from model_zoo.registry import load_checkpoint
+
+__all__ = ["lifting_suite", "tracking_stages", "real_tracking", "write_dlc_csv"]
+
+log = logging.getLogger("motionhub")
+VIDEO_FPS = 30
+TRACKING_SEED = 7
+
+
+def _pixel_error(xy: np.ndarray, truth: np.ndarray) -> float:
+    err = np.linalg.norm(xy - truth, axis=-1)
+    return float(np.nanmean(err))
+
+
+def _hold_last(xy: np.ndarray) -> np.ndarray:
+    out = xy.copy()
+    for f in range(1, len(out)):
+        gap = np.isnan(out[f, :, 0])
+        out[f, gap] = out[f - 1, gap]
+    return out
+
+
+def tracking_stages(
+    clips: list[np.ndarray], fps: float, seed: int = TRACKING_SEED, cfg: TrackerConfig | None = None
+) -> dict:
+    """Mean 2D error (px) of each stage over clean (T, 16, 2) clips corrupted with a fixed seed (module docstring)."""
+    cfg = cfg or TrackerConfig()
+    forward = replace(cfg, smooth=False)
+    configs = {
+        "filtered_position_only": position_only(forward),
+        "filtered_position_direction": forward,
+        "smoothed_position_only": position_only(cfg),
+        "smoothed_position_direction": cfg,
+    }
+    rng = np.random.default_rng(seed)
+    stages: dict[str, list[float]] = {"raw": [], **{k: [] for k in configs}}
+    weights, swaps_injected, swaps_undone = [], 0, 0
+    for truth in clips:
+        noisy = corrupt(truth, video_dog().mirror_pairs, rng)
+        stages["raw"].append(_pixel_error(_hold_last(noisy.xy), truth))
+        for name, config in configs.items():
+            result = track(noisy.xy, noisy.confidence, fps, config)
+            stages[name].append(_pixel_error(result.xy, truth))
+        weights.append(np.isfinite(truth[..., 0]).sum())
+        swapped = noisy.swapped.any(1)
+        swaps_injected += int(swapped.sum())
+        swaps_undone += int((swapped & (result.assignment != np.arange(truth.shape[1])).any(1)).sum())
+    out = {k: round(float(np.average(v, weights=weights)), 3) for k, v in stages.items()}
+    out["frames_with_swaps_injected"] = swaps_injected
+    out["of_which_reassigned"] = swaps_undone
+    out["clips"] = len(clips)
+    return out
+
+
+def real_tracking(files: list[Path], map_name: str, fps: float, reader) -> dict:
+    """Tracking of real detector output in its own keypoint set: swaps, bridged points, 2D limb-length CV."""
+    edges_named = load_map(map_name).source_edges
+    swaps = bridged = frames = 0
+    before, after = [], []
+    for path in files:
+        points = reader(path)
+        index = {n: k for k, n in enumerate(points.bodyparts)}
+        edges = tuple((index[a], index[b]) for a, b in edges_named)
+        likelihood = points.likelihood if points.likelihood is not None else np.ones(points.xy.shape[:2])
+        result = track(points.xy, likelihood, fps)
+        usable = np.where((likelihood >= TrackerConfig().min_confidence)[..., None], points.xy, np.nan)
+        before.append(np.nanmean(bone_length_cv(usable, edges)))
+        after.append(np.nanmean(bone_length_cv(result.xy, edges)))
+        swaps, bridged, frames = swaps + result.swaps, bridged + result.bridged, frames + points.num_frames
+    return {
+        "clips": len(files),
+        "frames": frames,
+        "fps_assumed": fps,
+        "frames_with_swaps_undone": swaps,
+        "points_bridged": bridged,
+        "limb_length_cv_before": round(float(np.mean(before)), 4),
+        "limb_length_cv_after": round(float(np.mean(after)), 4),
+    }
+
+
+def write_dlc_csv(xy: np.ndarray, likelihood: np.ndarray, names: tuple[str, ...], path: Path) -> None:
+    """A DeepLabCut video-analysis CSV (scorer / bodyparts / coords header, x, y, likelihood per body part)."""
+    scorer = "motionhub_projected_mocap"
+    lines = [
+        ",".join(["scorer"] + [scorer] * 3 * len(names)),
+        ",".join(["bodyparts"] + [n for n in names for _ in range(3)]),
+        ",".join(["coords"] + ["x", "y", "likelihood"] * len(names)),
+    ]
+    for f in range(len(xy)):
+        cells = []
+        for j in range(len(names)):
+            x, y = xy[f, j]
+            cells += ["" if np.isnan(x) else f"{x:.3f}", "" if np.isnan(y) else f"{y:.3f}", f"{likelihood[f, j]:.4f}"]
+        lines.append(",".join([str(f), *cells]))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def _lifting_metrics(predictions: list[np.ndarray], views: list[View]) -> dict:
+    r = video_dog().root
+    truth = [v.camera_points - v.camera_points[:, r : r + 1] for v in views]
+    pred, gt = np.concatenate(predictions), np.concatenate(truth)
+    return {
+        "mpjpe_mm": round(1000 * mpjpe(pred, gt, root=r), 2),
+        "p_mpjpe_mm": round(1000 * p_mpjpe(pred, gt), 2),
+        "mpjve": round(1000 * float(np.mean([mpjve(p, t, 60) / 60 for p, t in zip(predictions, truth)])), 3),
+    }
+
+
+def _world_of_view(points_camera: np.ndarray, view: View) -> np.ndarray:
+    return points_camera @ view.cameras.R[0] + view.cameras.centre[0]
+
+
+def _drawn(view: View, pred: np.ndarray, noisy: np.ndarray, tracked: np.ndarray) -> tuple[list[dict], dict]:
+    """The report: 2D raw and tracked on an image plane beside the dog (1 m = 1,000 px), lifted and true 3D."""
+    skeleton, order = video_dog().tree()
+    r = video_dog().root
+    truth_world = _world_of_view(view.camera_points, view)
+    lifted_world = _world_of_view(pred + view.camera_points[:, r : r + 1], view)
+
+    def plane(xy: np.ndarray) -> np.ndarray:
+        filled = np.where(np.isfinite(xy), xy, np.nan)
+        return np.stack([filled[..., 0] / 1000, np.full(filled.shape[:2], -3.0), 2.0 - filled[..., 1] / 1000], -1)
+
+    items = [
+        {"path": "lifting/3d/truth", "skeleton": skeleton, "positions": truth_world[:, order], "fps": 60},
+        {
+            "path": "lifting/3d/stgnet",
+            "skeleton": skeleton,
+            "positions": lifted_world[:, order] + [0, 1.5, 0],
+            "fps": 60,
+        },
+        {
+            "path": "lifting/2d/raw_detections",
+            "skeleton": skeleton,
+            "positions": plane(noisy)[:, order],
+            "fps": VIDEO_FPS,
+        },
+        {
+            "path": "lifting/2d/tracked",
+            "skeleton": skeleton,
+            "positions": plane(tracked)[:, order] + [0, 0.01, 0],
+            "fps": VIDEO_FPS,
+        },
+    ]
+    err = np.linalg.norm(pred - (view.camera_points - view.camera_points[:, r : r + 1]), axis=-1) * 1000
+    series = {f"lifting/per_joint_error_mm/{n}": err[:, j] for j, n in enumerate(video_dog().names)}
+    return items, series
+
+
+@register_suite("lifting")
+def lifting_suite(store: HubStore) -> SuiteResult:
+    """Tracking stages, real-detector tracking, the STGNet ablation and baseline, end-to-end lifts, the report."""
+    root = store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    main, main_revision = load_checkpoint(store, repo_id("stgnet"))
+    cfg = LiftingConfig.from_dict(main.config)
+    _, test = split(load_clips(root), cfg)
+    views = held_out_views(test, cfg)
+    revisions = {DATASET_REPO_IDS["dog-mocap"]: content_revision(root), repo_id("stgnet"): main_revision}
+    video = (shared_data_dir() or Path("/nonexistent")) / "video2d"
+
+    tracking = {"projected_held_out": tracking_stages([v.pixels[::2] for v in views], VIDEO_FPS)}
+    rs_dog = video / "badja" / "joint_annotations" / "rs_dog.json"
+    if rs_dog.is_file():
+        labels, _ = to_video_dog(read_keypoints(rs_dog), load_map("badja"))
+        tracking["badja_rs_dog"] = tracking_stages([labels], VIDEO_FPS)
+    horses = sorted((video / "horse_dlc_gait_auburn").glob("*.h5"))
+    if horses:
+        tracking["real_horse_auburn_dlc"] = real_tracking(horses, "horse_auburn", 15.0, read_dlc)
+    cows = sorted((video / "cow_tleap_lameness" / "03_2023_keypoints").glob("*.csv"))
+    if cows:
+        tracking["real_cow_tleap"] = real_tracking(cows, "cow_tleap", 30.0, read_tleap_csv)
+
+    lifted, models = {}, {"stgnet": main}
+    for variant in VARIANTS[1:]:
+        try:
+            models[variant], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
+        except RepoNotFoundError as exc:
+            log.info("%s", exc)
+    predictions = {}
+    for variant, model in models.items():
+        predictions[variant] = lift_views(model, views)
+        lifted[variant] = _lifting_metrics(predictions[variant], views)
+    ablation = {str(int(v[-1]) if v.startswith("stgnet-n") else 4): lifted[v] for v in lifted if v.startswith("stgnet")}
+    baseline = {v: lifted[v] for v in ("stgnet", "videopose3d") if v in lifted}
+
+    rng = np.random.default_rng(TRACKING_SEED)
+    view = views[0]
+    noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, rng)
+    end_to_end = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        csv_path = Path(tmp) / "projected_held_out_view.csv"
+        write_dlc_csv(noisy.xy, noisy.confidence, video_dog().names, csv_path)
+        result = lift_file(main, csv_path, tuple(view.size), VIDEO_FPS)
+        r = video_dog().root
+        truth = view.camera_points[::2]
+        end_to_end["projected_dlc_csv"] = {
+            "clip": view.clip,
+            "frames": len(truth),
+            "mpjpe_mm": round(1000 * mpjpe(result.joints_camera, truth, root=r), 2),
+            "root_error_cm": round(100 * float(np.linalg.norm(result.root_camera - truth[:, r], axis=-1).mean()), 2),
+            "bone_length_cv_mean": result.summary["bone_length_cv_mean"],
+        }
+    if rs_dog.is_file():
+        points = read_keypoints(rs_dog)
+        xy, likelihood = to_video_dog(points, load_map("badja"))
+        rs = lift_keypoints(main, xy, likelihood, (1280, 720), VIDEO_FPS, TrackerConfig())
+        end_to_end["badja_rs_dog"] = {
+            "image_size_assumed": [1280, 720],
+            "bone_length_cv_mean": rs.summary["bone_length_cv_mean"],
+            "paw_contact_height_std_cm": rs.summary["ground"]["paw_contact_height_std_cm"],
+            "camera_pitch_down_deg": rs.summary["ground"]["camera_pitch_down_deg"],
+        }
+
+    results = {
+        "tracking": tracking,
+        "ablation": ablation,
+        "baseline": baseline,
+        "end_to_end": end_to_end,
+        "test_clips": sorted(cfg.test_clips),
+        "held_out_views": len(views),
+        "test_frames": int(sum(len(v.pixels) for v in views)),
+        "paper": {"stgnet": {"mpjpe_mm": 23.948, "mpjve": 3.247}, "videopose3d": {"mpjpe_mm": 22.275, "mpjve": 4.395}},
+        "mpjve_unit": "mm per frame at 60 fps (VideoPose3D's mean_velocity_error)",
+    }
+    rows = []
+    for name, stages in tracking.items():
+        if "raw" in stages:
+            rows += [
+                (f"tracking {name}: 2D error, {k.replace('_', ' ')}", v, "px")
+                for k, v in stages.items()
+                if k == "raw" or k.startswith(("filtered", "smoothed"))
+            ]
+        else:
+            rows += [
+                (
+                    f"tracking {name}: frames with swaps undone / points bridged",
+                    f"{stages['frames_with_swaps_undone']} / {stages['points_bridged']}",
+                    "count",
+                ),
+                (
+                    f"tracking {name}: 2D limb-length CV before / after",
+                    f"{stages['limb_length_cv_before']:.4f} / {stages['limb_length_cv_after']:.4f}",
+                    "",
+                ),
+            ]
+    for n, m in sorted(ablation.items()):
+        rows.append(
+            (
+                f"STGNet N={n}: MPJPE / P-MPJPE / MPJVE",
+                f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
+                "mm, mm, mm/frame",
+            )
+        )
+    for v, m in baseline.items():
+        rows.append(
+            (
+                f"{v}: MPJPE / P-MPJPE / MPJVE",
+                f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
+                "mm, mm, mm/frame",
+            )
+        )
+    for k, m in end_to_end.items():
+        rows += [
+            (f"end to end {k}: {key.replace('_', ' ')}", value, "")
+            for key, value in m.items()
+            if isinstance(value, float)
+        ]
+
+    held = tracking["projected_held_out"]
+    checks = {
+        "tracking: refined < raw (held-out views)": held["smoothed_position_direction"] < held["raw"],
+        "tracking: position + direction < position only (held-out views, smoothed)": held["smoothed_position_direction"]
+        < held["smoothed_position_only"],
+        "lifting: STGNet MPJPE <= 30 mm (budget goal)": lifted["stgnet"]["mpjpe_mm"] <= 30.0,
+    }
+    if "videopose3d" in lifted:
+        checks["lifting: STGNet MPJVE below VideoPose3D's"] = lifted["stgnet"]["mpjve"] < lifted["videopose3d"]["mpjve"]
+    tracked = track(noisy.xy, noisy.confidence, VIDEO_FPS).xy
+    drawn, series = _drawn(view, predictions["stgnet"][0], noisy.xy, tracked)
+    date = datetime.date.today().isoformat()
+    evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
+    return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations)

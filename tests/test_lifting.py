@@ -1,0 +1,322 @@
+"""Imitation from Videos stages 1-2: keypoint maps, the Kalman tracker, Hungarian association, the lifters, ``motionhub lift``."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from api.cli.main import main as cli
+from hub.constants import DATASET_REPO_IDS
+from hub.formats import read_badja, read_dlc, read_stanford_extra, read_tleap_csv
+from hub.formats.keypoints2d import STANFORD_EXTRA_NAMES
+from hub.skeleton import Skeleton
+from model_zoo.lifting.cameras import Cameras
+from model_zoo.lifting.configuration import preset
+from model_zoo.lifting.data import held_out_views, load_clips, sample_batch
+from model_zoo.lifting.detections import DetectorNoise, corrupt
+from model_zoo.lifting.keypoints import load_map, shipped_maps, to_video_dog, video_dog
+from model_zoo.lifting.modeling import Lifter
+from model_zoo.lifting.tracking import TrackerConfig, kalman_step, process_noise, rts, track, transition
+from model_zoo.lifting.training import loss_terms
+from model_zoo.registry import method
+from tests.conftest import copy_store, shared_path
+
+VIDEO = "video2d"
+
+
+@pytest.fixture(scope="module")
+def dog_clips(real_store):
+    return load_clips(real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"]))
+
+
+def _view(clips, seed: int = 3):
+    cfg = preset("budget", test_cameras=1)
+    return held_out_views(clips[2:3], cfg, seed=seed)[0]
+
+
+# ---- keypoint set and maps ----
+
+
+def test_video_dog_set_is_a_tree_with_mirror_pairs():
+    kp = video_dog()
+    skeleton, order = kp.tree()
+    assert kp.num_joints == 16 and len(kp.edges) == 15 and sorted(order) == list(range(16))
+    assert skeleton.names[0] == "withers" and all(p < j for j, p in enumerate(skeleton.parents) if p >= 0)
+    perm = kp.mirror_permutation()
+    assert all(
+        kp.names[perm[k]] == n.replace("left", "@").replace("right", "left").replace("@", "right")
+        for k, n in enumerate(kp.names)
+    )
+
+
+def test_shipped_maps_name_real_body_parts():
+    """Every name a shipped map reads exists in its source: the files (BADJA, StanfordExtra, horses, cows) and the dog mocap."""
+    assert set(shipped_maps()) == {"badja", "stanford_extra", "mann_dog", "horse_auburn", "cow_tleap"}
+    badja = read_badja(shared_path(f"{VIDEO}/badja/joint_annotations/rs_dog.json"))
+    stanford, sizes = read_stanford_extra(shared_path(f"{VIDEO}/stanford_extra/StanfordExtra_sample.json"))
+    horse = read_dlc(next(shared_path(f"{VIDEO}/horse_dlc_gait_auburn").glob("*.h5")))
+    cow = read_tleap_csv(shared_path(f"{VIDEO}/cow_tleap_lameness/03_2023_keypoints/001.csv"))
+    for name, parts in (
+        ("badja", badja.bodyparts),
+        ("stanford_extra", stanford.bodyparts),
+        ("horse_auburn", horse.bodyparts),
+        ("cow_tleap", cow.bodyparts),
+    ):
+        m = load_map(name)
+        assert m.source_names() <= set(parts), name
+        assert {a for e in m.source_edges for a in e} <= set(parts), name
+    # StanfordExtra's names follow keypoint_definitions.csv row by row
+    rows = list(csv.DictReader(shared_path(f"{VIDEO}/stanford_extra/keypoint_definitions.csv").open()))
+    assert len(rows) == len(STANFORD_EXTRA_NAMES) == 24
+    for row, name in zip(rows, STANFORD_EXTRA_NAMES):
+        words = row["Name"].lower().replace("middle joint", "middle").replace(":", "").replace("base of ", "")
+        assert all(w in words.replace(" leg", "") or w in ("base", "start", "end", "tip") for w in name.split("_")), (
+            row["Name"],
+            name,
+        )
+    assert sizes.shape == (25, 2) and (stanford.xy[..., 0] <= sizes[:, None, 0]).all(
+        where=np.isfinite(stanford.xy[..., 0])
+    )
+    # BADJA: (row, col) flipped to (x, y); rs_dog is dense, 201 frames; upper legs (front) lie nearer the nose than lower
+    xy, _ = to_video_dog(badja, load_map("badja"))
+    assert xy.shape == (201, 16, 2) and badja.frame_numbers.tolist() == list(range(201))
+    k = video_dog().names.index
+    front, rear = np.nanmean(xy[:, k("front_left_paw"), 0]), np.nanmean(xy[:, k("rear_left_paw"), 0])
+    nose = np.nanmean(xy[:, k("nose"), 0])
+    assert abs(front - nose) < abs(rear - nose)
+
+
+def test_mann_map_reads_the_dog_skeleton(real_store):
+    root = real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    names = set(Skeleton.from_json(root / "meta" / "skeleton.json").names)
+    assert load_map("mann_dog").source_names() <= names
+
+
+# ---- the tracker ----
+
+
+def _least_squares_quadratic(t: np.ndarray, z: np.ndarray, at: float) -> float:
+    return float(np.polyval(np.polyfit(t, z, 2), at))
+
+
+def test_kalman_without_process_noise_is_least_squares():
+    """Closed form: with Q = 0, no acceleration decay and a diffuse prior, the filtered position at frame f is the
+    least-squares quadratic through frames 0..f, and the RTS-smoothed one the least-squares quadratic through all."""
+    rng = np.random.default_rng(0)
+    dt, T = 1 / 30, 40
+    t = np.arange(T) * dt
+    z = 3.0 + 20 * t - 40 * t**2 + rng.normal(0, 0.5, T)
+    F, Q = transition(dt, tau=1e12), process_noise(dt, 0.0)
+    x, P = np.zeros((1, 2, 3)), np.diag([1e10, 1e10, 1e10])[None]
+    xf, Pf, xp, Pp = [], [], [], []
+    for f in range(T):
+        x, P = np.einsum("ab,jxb->jxa", F, x), F @ P @ F.T + Q
+        xp.append(x), Pp.append(P)
+        x, P = kalman_step(x, P, np.array([[z[f], 0.0]]), np.array([0.25]), np.array([True]))
+        xf.append(x), Pf.append(P)
+        if f >= 3:
+            assert x[0, 0, 0] == pytest.approx(_least_squares_quadratic(t[: f + 1], z[: f + 1], t[f]), abs=1e-5)
+    smoothed = rts(np.stack(xf), np.stack(Pf), np.stack(xp), np.stack(Pp), F)
+    fit = np.polyval(np.polyfit(t, z, 2), t)
+    np.testing.assert_allclose(smoothed[:, 0, 0, 0], fit, atol=1e-5)
+
+
+def test_tracker_bridges_gaps_and_smooths(dog_clips):
+    view = _view(dog_clips)
+    truth = view.pixels[::2]
+    noisy = corrupt(truth, (), np.random.default_rng(1), DetectorNoise(swap=0.0, blur=0.0))
+    out = track(noisy.xy, noisy.confidence, 30)
+    assert np.isfinite(out.xy[5:-5]).all() and out.bridged >= int(noisy.dropped[5:-5].sum()) // 2
+    raw = np.nanmean(np.linalg.norm(noisy.xy - truth, axis=-1))
+    assert np.nanmean(np.linalg.norm(out.xy - truth, axis=-1)) < raw
+
+
+def test_hungarian_association_undoes_injected_swaps(dog_clips):
+    """Left/right swaps of a projected real dog clip, with confident detections, are put back."""
+    view = _view(dog_clips)
+    truth = view.pixels[::2]
+    noisy = corrupt(
+        truth,
+        video_dog().mirror_pairs,
+        np.random.default_rng(2),
+        DetectorNoise(jitter=0.003, dropout=0.0, occlusion=0.0, blur=0.0, swap=0.02),
+    )
+    assert noisy.swapped.any(1).sum() > 20
+    swapped = noisy.swapped
+    err_raw = np.linalg.norm(noisy.xy - truth, axis=-1)[swapped].mean()
+    on = track(noisy.xy, noisy.confidence, 30, TrackerConfig(smooth=False))
+    off = track(noisy.xy, noisy.confidence, 30, TrackerConfig(smooth=False, associate=False))
+    err_on = np.linalg.norm(on.xy - truth, axis=-1)[swapped].mean()
+    err_off = np.linalg.norm(off.xy - truth, axis=-1)[swapped].mean()
+    assert on.swaps > 0 and off.swaps == 0
+    assert err_on < 0.3 * err_raw and err_on < err_off
+
+
+# ---- the lifters ----
+
+
+@pytest.mark.parametrize("variant", ["stgnet", "videopose3d", "stgnet-n1"])
+def test_presets_receptive_field_and_parameter_count(variant):
+    for name in ("budget", "paper"):
+        cfg = preset(name, variant)
+        model = Lifter(cfg.to_dict())
+        n, J = cfg.modules, 16
+        if cfg.model == "stgnet":
+            w, c = J * cfg.joint_features, cfg.joint_features
+            expected = 2 * c + n * c * c + 3 * w * w + w + n * 3 * w * w + 2 * w * (n + 1)
+        else:
+            w = cfg.channels
+            expected = 3 * 2 * J * w + n * (3 * w * w + w * w) + 2 * w * (2 * n + 1)
+        expected += w * 3 * J + 3 * J + w * 3 + 3  # the heads
+        assert sum(p.numel() for p in model.parameters()) == expected
+        assert model.receptive_field == cfg.receptive_field == 3 ** (n + 1)
+    assert 15.5e6 < sum(p.numel() for p in Lifter(preset("paper", "stgnet").to_dict()).parameters()) < 16.0e6
+
+
+def test_strided_training_form_equals_the_dilated_one_and_the_graph_folding_is_exact():
+    torch.manual_seed(0)
+    model = Lifter(preset("budget", "stgnet", joint_features=4).to_dict()).eval()
+    x = torch.randn(2, model.receptive_field + 6, 16, 2)
+    dense_pose, dense_root = model(x, dense=True)
+    for k in range(7):
+        pose, root = model(x[:, k : k + model.receptive_field])
+        torch.testing.assert_close(pose[:, 0], dense_pose[:, k], atol=1e-5, rtol=1e-4)
+        torch.testing.assert_close(root[:, 0], dense_root[:, k], atol=1e-5, rtol=1e-4)
+    # eq. 15 then eq. 16 in sequence = the folded convolution
+    h = torch.randn(2, 16 * 4, 20)
+    graph = torch.einsum("ij,bjct->bict", model.adjacency, h.view(2, 16, 4, 20))
+    graph = torch.einsum("dc,bjct->bjdt", model.gcn[0].weight, graph).reshape(2, 64, 20)
+    sequential = torch.nn.functional.conv1d(graph, model.convs[0].weight, dilation=3)
+    folded = torch.nn.functional.conv1d(h, model._graph_conv(model.convs[0], model.gcn[0]), dilation=3)
+    torch.testing.assert_close(sequential, folded, atol=1e-5, rtol=1e-4)
+
+
+@pytest.mark.parametrize("variant", ["stgnet", "videopose3d"])
+def test_lifters_reduce_their_loss_on_real_projected_data(dog_clips, variant):
+    torch.manual_seed(0)
+    cfg = preset("budget", variant, modules=2, joint_features=8, channels=128)
+    model = Lifter(cfg.to_dict()).train()
+    batch = sample_batch(dog_clips, np.random.default_rng(0), cfg, 64)
+    opt = torch.optim.Adam(model.parameters(), lr=1e-3)
+    losses = []
+    for _ in range(12):
+        terms = loss_terms(model, batch)
+        loss = terms["pose"] + terms["trajectory"] + terms["bone"]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(loss.item())
+    assert np.isfinite(losses).all() and losses[-1] < 0.7 * losses[0]
+
+
+def test_virtual_cameras_keep_the_dog_in_front_and_the_held_out_sector_out(dog_clips):
+    from model_zoo.lifting.cameras import HELD_OUT_AZIMUTH, sample_cameras
+
+    rng = np.random.default_rng(0)
+    target, facing = np.zeros((5000, 3)), np.zeros(5000)
+    for held in (False, True):
+        cams: Cameras = sample_cameras(rng, target, facing, held_out=held)
+        azimuth = np.abs(np.degrees(np.arctan2(cams.centre[:, 1], cams.centre[:, 0])))
+        inside = (azimuth >= np.degrees(HELD_OUT_AZIMUTH[0])) & (azimuth < np.degrees(HELD_OUT_AZIMUTH[1]))
+        assert inside.all() if held else not inside.any()
+    batch = sample_batch(dog_clips, rng, preset("budget"), 128)
+    assert np.isfinite(batch.inputs).all() and (batch.root[:, 2] > 1.0).all()
+
+
+# ---- motionhub lift ----
+
+
+@pytest.fixture(scope="module")
+def lifting_store(real_store, tmp_path_factory):
+    """A store with a small STGNet trained a few steps (the CLI's plumbing, not its accuracy)."""
+    store = copy_store(real_store, tmp_path_factory.mktemp("lifting") / "store")
+    m = method("lifting")
+    cfg = m.config(
+        "budget",
+        "stgnet",
+        {"steps": 3, "batch_size": 16, "joint_features": 4, "test_clips": ("D1_049_KAN01_001",), "test_cameras": 1},
+    )
+    m.train(store, cfg, "budget")
+    return store
+
+
+def _write_projected_dlc(dog_clips, path: Path) -> Path:
+    from eval.suites.lifting import write_dlc_csv
+
+    view = _view(dog_clips)
+    noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, np.random.default_rng(4))
+    write_dlc_csv(noisy.xy, noisy.confidence, video_dog().names, path)
+    truth = path.with_name("truth.json")
+    truth.write_text(json.dumps({"joints_3d_camera": view.camera_points[::2].tolist()}))
+    return truth
+
+
+def test_lift_cli_writes_tracked_2d_3d_and_confidence(lifting_store, dog_clips, tmp_path, capsys):
+    dlc = tmp_path / "projected.csv"
+    truth = _write_projected_dlc(dog_clips, dlc)
+    view = _view(dog_clips)
+    out = tmp_path / "dog.json"
+    home = ["--home", str(lifting_store.root)]
+    size = [str(int(view.size[0])), str(int(view.size[1]))]
+    assert cli(["lift", str(dlc), "--image-size", *size, "--out", str(out), "--truth", str(truth), *home]) == 0
+    printed = capsys.readouterr().out
+    assert "MPJPE" in printed and "bone-length CV" in printed
+    doc = json.loads(out.read_text())
+    T = len(view.pixels[::2])
+    assert doc["names"] == list(video_dog().names) and doc["fps"] == 30.0
+    assert np.array(doc["keypoints_2d_tracked"], dtype=float).shape == (T, 16, 2)
+    assert np.array(doc["joints_3d_camera"], dtype=float).shape == (T, 16, 3)
+    assert np.array(doc["root_camera"], dtype=float).shape == (T, 3)
+    assert np.array(doc["confidence"], dtype=float).shape == (T, 16)
+    csv_out = tmp_path / "dog.csv"
+    assert cli(["lift", str(dlc), "--image-size", *size, "--out", str(csv_out), *home]) == 0
+    assert csv_out.read_text().splitlines()[0].startswith("frame,time_s,front_left_elbow_x")
+    # BADJA's rs_dog, a real annotated clip, and a clip shorter than the receptive field (padded, not refused)
+    rs = shared_path(f"{VIDEO}/badja/joint_annotations/rs_dog.json")
+    assert cli(["lift", str(rs), "--image-size", "1280", "720", "--out", str(tmp_path / "rs.json"), *home]) == 0
+    short = tmp_path / "short.csv"
+    lines = dlc.read_text().splitlines()
+    short.write_text("\n".join(lines[: 3 + 5]) + "\n")
+    assert cli(["lift", str(short), "--image-size", *size, "--out", str(tmp_path / "short.json"), *home]) == 0
+    assert len(json.loads((tmp_path / "short.json").read_text())["joints_3d_camera"]) == 5
+
+
+def test_lift_cli_bad_input(lifting_store, dog_clips, tmp_path, capsys):
+    dlc = tmp_path / "projected.csv"
+    _write_projected_dlc(dog_clips, dlc)
+    home = ["--home", str(lifting_store.root)]
+    out = tmp_path / "x.json"
+
+    def error(*args: str) -> str:
+        assert cli(["lift", *args, "--out", str(out), *home]) == 1
+        assert not out.exists()
+        return capsys.readouterr().err
+
+    assert "--image-size" in error(str(dlc))
+    assert "--image-size must be two positive" in error(str(dlc), "--image-size", "0", "720")
+    assert "unknown keypoint map 'zebra'" in error(str(dlc), "--image-size", "640", "480", "--keypoint-map", "zebra")
+    mouse = shared_path(f"{VIDEO}/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.csv")
+    assert "none of the body parts" in error(str(mouse), "--image-size", "640", "480")
+    lines = dlc.read_text().splitlines()
+    (tmp_path / "two.csv").write_text("\n".join(lines[:5]) + "\n")
+    assert "at least 3 are needed" in error(str(tmp_path / "two.csv"), "--image-size", "640", "480")
+    empty = lines[:3] + [",".join([row.split(",")[0]] + ["", "", "0.9"] * 16) for row in lines[3:20]]
+    (tmp_path / "empty.csv").write_text("\n".join(empty) + "\n")
+    assert "empty" in error(str(tmp_path / "empty.csv"), "--image-size", "640", "480")
+    bad_map = tmp_path / "map.json"
+    bad_map.write_text(json.dumps({"map": {"front_left_hoof": "Hoof"}}))
+    assert "front_left_hoof" in error(str(dlc), "--image-size", "640", "480", "--keypoint-map", str(bad_map))
+    assert "file not found" in error(str(tmp_path / "missing.csv"), "--image-size", "640", "480")
+
+
+def test_lifting_checkpoint_loads_strict_with_card(lifting_store):
+    path = lifting_store.model_dir("motionhub/lifting-stgnet")
+    card = (path / "README.md").read_text()
+    assert "license: cc-by-nc-4.0" in card and "Zhang et al." in card and "receptive field 243" in card
+    model = method("lifting").load(path)
+    assert model.receptive_field == 243 and model.config["joint_features"] == 4
