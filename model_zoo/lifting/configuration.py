@@ -5,8 +5,8 @@ ablation ``stgnet-n1`` .. ``stgnet-n3`` (Table I: N modules, receptive field 3^(
 al. 2019: 4 residual blocks of dilated temporal convolutions, the same receptive field, keypoints, data and budget).
 
 Presets:
-- ``paper``: STGNet with 64 features per joint (16 x 64 = 1,024 channels, 15.8 M parameters at N = 4; the paper's
-  Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (16.9 M, as Table II's
+- ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.8 M parameters at N = 4; the paper's
+  Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
   17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay.
 - ``budget``: 16 features per joint (256 channels; about 1 M parameters each) and ``steps`` a CPU run of some
   minutes on 2 cores (``benchmarks/README.md``); same architecture otherwise.
@@ -33,7 +33,7 @@ class LiftingConfig:
     dropout: after each activation (VideoPose3D: 0.25).
     fps: the rate the model runs at (the dog mocap's 60 fps; other inputs are resampled to it).
     steps, batch_size, learning_rate, lr_decay (per 1,000 steps), seed: the training run.
-    weights: lambda_p, lambda_t, lambda_b of eq. 23 (pose, trajectory, bone).
+    weights: lambda_p, lambda_t, lambda_b of eq. 23 (pose, trajectory, bone); squared_loss: the printed squares.
     jitter: std of the 2D noise added to training inputs, body scales (the tracker's residual error).
     test_clips: dog-mocap clips held out with their mirrors (walk, trot / run, sit-stand, turn, step-up jump).
     test_cameras: virtual cameras per held-out clip (from the held-out azimuth sectors, ``cameras.py``).
@@ -41,7 +41,7 @@ class LiftingConfig:
 
     model: str = "stgnet"
     modules: int = 4
-    joint_features: int = 64
+    joint_features: int = 71
     channels: int = 1024
     dropout: float = 0.25
     fps: int = 60
@@ -51,6 +51,7 @@ class LiftingConfig:
     lr_decay: float = 0.95
     seed: int = 0
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    squared_loss: bool = False  # eqs. 20-22 with the squared norm, as printed; the norm learns faster (training.py)
     jitter: float = 0.01
     test_clips: tuple[str, ...] = (
         "D1_008_KAN01_002",  # walk

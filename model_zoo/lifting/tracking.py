@@ -132,28 +132,29 @@ def kalman_step(
 def rts(xf: np.ndarray, Pf: np.ndarray, xp: np.ndarray, Pp: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Rauch-Tung-Striebel smoothing of filtered (T, J, 2, 3) states given the one-step predictions."""
     xs = xf.copy()
+    gains_t = (Pf[:-1] @ F.T @ np.linalg.inv(Pp[1:])).transpose(0, 1, 3, 2)  # (T - 1, J, 3, 3), all at once
     for f in range(len(xf) - 2, -1, -1):
-        C = Pf[f] @ F.T @ np.linalg.inv(Pp[f + 1])  # (J, 3, 3)
-        xs[f] = xf[f] + np.einsum("jab,jxb->jxa", C, xs[f + 1] - xp[f + 1])
+        xs[f] = xf[f] + (xs[f + 1] - xp[f + 1]) @ gains_t[f]
     return xs
 
 
 def _costs(
     z: np.ndarray, valid: np.ndarray, conf: np.ndarray, pred: np.ndarray, last: np.ndarray, S: np.ndarray, cfg
 ) -> np.ndarray:
-    """The J x J association cost of eqs. 7-10 (observation i, track j)."""
+    """The association cost of eqs. 7-10 between observations i and tracks j (of the same joints, in order)."""
     diff = z[:, None, :] - pred[None, :, :]
-    cost = (diff**2).sum(-1) / S[None, :]
+    cost = (diff * diff).sum(-1) / S[None, :]
     if cfg.direction_weight:
         moved = pred - last  # (J, 2): each track's predicted displacement
         seen = z[:, None, :] - last[None, :, :]
-        norms = np.linalg.norm(moved, axis=-1)[None, :] * np.linalg.norm(seen, axis=-1)
+        moved_norm = np.sqrt((moved * moved).sum(-1))
+        norms = moved_norm[None, :] * np.sqrt((seen * seen).sum(-1))
         cos = (seen * moved[None]).sum(-1) / np.maximum(norms, 1e-9)
-        has_direction = (np.linalg.norm(moved, axis=-1) >= cfg.min_motion)[None, :] & (norms > 0)
-        cost = cost + cfg.direction_weight * np.where(has_direction, 1.0 - cos, 0.0)
+        has_direction = (moved_norm >= cfg.min_motion)[None, :] & (norms > 0)
+        cost += cfg.direction_weight * np.where(has_direction, 1.0 - cos, 0.0)
     cost[np.diag_indices_from(cost)] -= cfg.confidence_weight * conf
     cost[~valid, :] = MISSING
-    return np.nan_to_num(cost, nan=MISSING, posinf=MISSING)
+    return np.minimum(np.nan_to_num(cost, nan=MISSING), MISSING)
 
 
 def _consistent_cycles(perm: np.ndarray, fits: np.ndarray) -> np.ndarray:
@@ -190,6 +191,8 @@ def track(xy: np.ndarray, confidence: np.ndarray | None, fps: float, config: Tra
     r0 = (cfg.noise * s) ** 2
     init_P = np.diag([r0, (10.0 * s) ** 2 * dt, (100.0 * s) ** 2 * dt])  # unknown velocity and acceleration
 
+    zs = np.where(valid_in[..., None], xy, 0.0)
+    r_all = r0 / np.maximum(conf, 1e-3) ** 2
     x = np.zeros((J, 2, 3))
     P = np.tile(init_P, (J, 1, 1))
     started = np.zeros(J, dtype=bool)
@@ -200,42 +203,46 @@ def track(xy: np.ndarray, confidence: np.ndarray | None, fps: float, config: Tra
     used = np.zeros((T, J), dtype=bool)
     outliers = np.zeros((T, J), dtype=bool)
     eye = np.arange(J)
+    Ft = F.T
     for f in range(T):
         last = x[:, :, 0].copy()
-        x = np.einsum("ab,jxb->jxa", F, x)
-        P = F @ P @ F.T + Q
+        x = x @ Ft
+        P = F @ P @ Ft + Q
         xp[f], Pp[f] = x, P
-        z, valid, c = xy[f], valid_in[f], conf[f]
+        z, valid, c, r = zs[f], valid_in[f], conf[f], r_all[f]
+        pred = x[:, :, 0]
+        S = P[:, 0, 0] + r
+        own = ((z - pred) ** 2).sum(-1) / S
+        suspect = np.nonzero(started & valid & (own > cfg.suspect))[0]
         perm = eye
-        S = P[:, 0, 0] + r0 / np.maximum(c, 1e-3) ** 2
-        own = ((np.nan_to_num(z) - x[:, :, 0]) ** 2).sum(-1) / S
-        suspect = np.nonzero(started & valid & ~(own <= cfg.suspect))[0]
         if cfg.associate and len(suspect) > 1:
-            cost = _costs(np.nan_to_num(z), valid, c, x[:, :, 0], last, S, cfg)[np.ix_(suspect, suspect)]
+            sub = suspect
+            cost = _costs(z[sub], valid[sub], c[sub], pred[sub], last[sub], S[sub], cfg)
             rows, cols = linear_sum_assignment(cost)
             perm = eye.copy()
-            perm[suspect[cols]] = suspect[rows]
-            fits = ((np.nan_to_num(z[perm]) - x[:, :, 0]) ** 2).sum(-1) / S[perm] <= cfg.suspect
+            perm[sub[cols]] = sub[rows]
+            fits = ((z[perm] - pred) ** 2).sum(-1) / S[perm] <= cfg.suspect
             perm = _consistent_cycles(perm, fits)
-        z, valid, c = z[perm], valid[perm], c[perm]
-        r = r0 / np.maximum(c, 1e-3) ** 2
+            z, valid, c, r = z[perm], valid[perm], c[perm], r[perm]
         new = valid & ~started
-        x[new] = 0.0
-        x[new, :, 0] = z[new]
-        P[new] = init_P
+        if new.any():
+            x[new] = 0.0
+            x[new, :, 0] = z[new]
+            P[new] = init_P
         gated = valid & started
         innov = ((z - x[:, :, 0]) ** 2).sum(-1) / (P[:, 0, 0] + r)
-        rejected = gated & ~(innov <= cfg.gate)
+        rejected = gated & (innov > cfg.gate)
         observe = gated & ~rejected
-        x, P = kalman_step(x, P, np.nan_to_num(z), r, observe)
+        x, P = kalman_step(x, P, z, r, observe)
         refused = np.where(rejected & (c >= cfg.reacquire_confidence), refused + 1, 0)
         lost = refused >= cfg.reacquire  # the detector has insisted: the track, not the detector, is wrong
-        x[lost] = 0.0
-        x[lost, :, 0] = z[lost]
-        P[lost] = init_P
-        rejected &= ~lost
-        new |= lost
-        refused[lost] = 0
+        if lost.any():
+            x[lost] = 0.0
+            x[lost, :, 0] = z[lost]
+            P[lost] = init_P
+            rejected &= ~lost
+            new |= lost
+            refused[lost] = 0
         started |= new
         xf[f], Pf[f] = x, P
         assignment[f], used[f], outliers[f] = perm, observe | new, rejected

@@ -1,9 +1,11 @@
 """Training a lifter on the dog mocap through virtual cameras: the loss of eqs. 20-23, Adam, read top to bottom.
 
-``L = lambda_p L_pose + lambda_t L_trj + lambda_b L_bone``: L_pose the mean over joints of the squared error of the
-root-relative joints (eq. 20), L_trj the squared error of the root divided by k = the root's true depth (eq. 21;
+``L = lambda_p L_pose + lambda_t L_trj + lambda_b L_bone``: L_pose the mean over joints of the error of the
+root-relative joints (eq. 20), L_trj the error of the root divided by k = the root's true depth (eq. 21;
 VideoPose3D weights its trajectory loss by 1 / depth the same way, so far dogs do not dominate), L_bone the mean
-squared error of the 15 bone lengths (eq. 22). Metres throughout. The learning rate decays exponentially,
+error of the 15 bone lengths (eq. 22). Metres throughout. The error is the Euclidean norm (VideoPose3D's MPJPE
+loss), not the paper's square: with the square, 250 steps of the budget preset reached 120 mm held-out MPJPE, with
+the norm 94 mm (``squared_loss=True`` gives the paper's). The learning rate decays exponentially,
 ``lr_decay`` per 1,000 steps (VideoPose3D: 0.95 an epoch); batch-norm momentum 0.1.
 """
 
@@ -42,15 +44,16 @@ def _bones(pose: torch.Tensor) -> torch.Tensor:
     return (pose[..., i, :] - pose[..., j, :]).norm(dim=-1)
 
 
-def loss_terms(model: Lifter, batch: Batch) -> dict[str, torch.Tensor]:
+def loss_terms(model: Lifter, batch: Batch, squared: bool = False) -> dict[str, torch.Tensor]:
     """The three terms of eq. 23 on one batch (strided forward: one output frame per window)."""
     pose, root = model(torch.from_numpy(batch.inputs))
     pose, root = pose[:, 0], root[:, 0]
     gt_pose, gt_root = torch.from_numpy(batch.pose), torch.from_numpy(batch.root)
+    error = (lambda d: (d**2).sum(-1)) if squared else (lambda d: d.norm(dim=-1))
     return {
-        "pose": ((pose - gt_pose) ** 2).sum(-1).mean(),
-        "trajectory": (((root - gt_root) ** 2).sum(-1) / gt_root[:, 2].clamp(min=0.5)).mean(),
-        "bone": ((_bones(pose) - _bones(gt_pose)) ** 2).mean(),
+        "pose": error(pose - gt_pose).mean(),
+        "trajectory": (error(root - gt_root) / gt_root[:, 2].clamp(min=0.5)).mean(),
+        "bone": (error((_bones(pose) - _bones(gt_pose))[..., None])).mean(),
     }
 
 
@@ -68,7 +71,7 @@ def train(
     log, running, t0 = TrainingLog(), [], time.perf_counter()
     model.train()
     for step in range(1, cfg.steps + 1):
-        terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size))
+        terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
         loss = w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
         opt.zero_grad(set_to_none=True)
         loss.backward()

@@ -168,10 +168,10 @@ def test_presets_receptive_field_and_parameter_count(variant):
         n, J = cfg.modules, 16
         if cfg.model == "stgnet":
             w, c = J * cfg.joint_features, cfg.joint_features
-            expected = 2 * c + n * c * c + 3 * w * w + w + n * 3 * w * w + 2 * w * (n + 1)
+            expected = n * c * c + 3 * 5 * J * w + n * 3 * w * w + 2 * w * (n + 1)
         else:
             w = cfg.channels
-            expected = 3 * 2 * J * w + n * (3 * w * w + w * w) + 2 * w * (2 * n + 1)
+            expected = 3 * 5 * J * w + n * (3 * w * w + w * w) + 2 * w * (2 * n + 1)
         expected += w * 3 * J + 3 * J + w * 3 + 3  # the heads
         assert sum(p.numel() for p in model.parameters()) == expected
         assert model.receptive_field == cfg.receptive_field == 3 ** (n + 1)
@@ -211,7 +211,7 @@ def test_lifters_reduce_their_loss_on_real_projected_data(dog_clips, variant):
         loss.backward()
         opt.step()
         losses.append(loss.item())
-    assert np.isfinite(losses).all() and losses[-1] < 0.7 * losses[0]
+    assert np.isfinite(losses).all() and losses[-1] < 0.85 * losses[0] and np.all(np.diff(losses[:6]) < 0)
 
 
 def test_virtual_cameras_keep_the_dog_in_front_and_the_held_out_sector_out(dog_clips):
@@ -320,3 +320,44 @@ def test_lifting_checkpoint_loads_strict_with_card(lifting_store):
     assert "license: cc-by-nc-4.0" in card and "Zhang et al." in card and "receptive field 243" in card
     model = method("lifting").load(path)
     assert model.receptive_field == 243 and model.config["joint_features"] == 4
+
+
+def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_store, tmp_path):
+    """The suite on the small store (a few-step STGNet and VideoPose3D, D1_049 held out): every figure, the report."""
+    from rerun.experimental import RrdReader
+
+    from eval.reports import write_report
+    from eval.suites.lifting import lifting_suite
+
+    m = method("lifting")
+    cfg = m.config(
+        "budget",
+        "videopose3d",
+        {"steps": 3, "batch_size": 16, "channels": 32, "test_clips": ("D1_049_KAN01_001",), "test_cameras": 1},
+    )
+    m.train(lifting_store, cfg, "budget")
+    result = lifting_suite(lifting_store)
+    tracking = result.results["tracking"]
+    for name in ("projected_held_out", "badja_rs_dog"):
+        stages = tracking[name]
+        assert stages["smoothed_position_direction"] < stages["raw"], (name, stages)
+        assert stages["frames_with_swaps_injected"] > 0
+    for name in ("real_horse_auburn_dlc", "real_cow_tleap"):
+        assert (
+            tracking[name]["frames_with_swaps_undone"] > 0
+            and tracking[name]["limb_length_cv_after"] < tracking[name]["limb_length_cv_before"]
+        )
+    assert set(result.results["ablation"]) == {"4"} and set(result.results["baseline"]) == {"stgnet", "videopose3d"}
+    assert all(np.isfinite(v) for m_ in result.results["baseline"].values() for v in m_.values())
+    assert result.results["end_to_end"]["projected_dlc_csv"]["frames"] > 0
+    assert set(result.evaluations) == {"motionhub/lifting-stgnet", "motionhub/lifting-videopose3d"}
+    paths = write_report(result, tmp_path, command="motionhub eval run lifting")
+    entities = RrdReader(str(paths["rrd"])).store().schema().entity_paths()
+    for path in (
+        "/lifting/3d/truth/joints",
+        "/lifting/3d/stgnet/bones",
+        "/lifting/2d/raw_detections/joints",
+        "/lifting/2d/tracked/joints",
+    ):
+        assert path in entities, path
+    assert any(e.startswith("/lifting/per_joint_error_mm/") for e in entities)
