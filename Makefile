@@ -34,6 +34,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_service.py
 	$(VENV)/bin/python benchmarks/bench_dogcode.py
 	$(VENV)/bin/python benchmarks/bench_mann.py
+	$(VENV)/bin/python benchmarks/bench_lifting.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -7,7 +7,7 @@ clip from the store's dog-mocap (the 16 video-dog points plus 4 more of the skel
 model, one thread, with and without the RTS smoother; median of 5. Lifting: the dilated model over a 3,600-frame
 window (60 s at 60 fps) at batch 1 and over 8 clips at once, untrained weights of each preset's architecture (speed
 does not depend on the weights), two threads. End to end: ``lift_keypoints`` (tracking + resampling to 60 fps +
-STGNet budget + ground fit) on that 60 s clip at 30 fps.
+the store's ``motionhub/lifting-stgnet`` + ground fit) on that 60 s clip at 30 fps.
 
 Goals (issue 17): tracking > 5,000 frames/s for 20 joints on one core; budget STGNet > 20,000 frames/s in batch;
 a 60 s clip at 30 fps tracked and lifted in under 1 s.
@@ -37,6 +37,7 @@ from model_zoo.lifting.keypoints import video_dog  # noqa: E402
 from model_zoo.lifting.modeling import Lifter  # noqa: E402
 from model_zoo.lifting.pipeline import lift_keypoints  # noqa: E402
 from model_zoo.lifting.tracking import TrackerConfig, track  # noqa: E402
+from model_zoo.registry import load_checkpoint  # noqa: E402
 
 
 def median_s(fn, n: int = 5) -> float:
@@ -86,7 +87,7 @@ def main() -> None:
                     s = median_s(lambda: model(x, dense=True), n=3)
                 print(f"lifting {name:6s} {variant:11s} batch {batch}: {batch * 3600 / s:9.0f} frames/s")
 
-    model = Lifter(preset("budget", "stgnet").to_dict()).eval()
+    model, _ = load_checkpoint(store, "motionhub/lifting-stgnet")  # trained: an untrained model lifts every joint to 0
     clip = corrupt(pixels30, video_dog().mirror_pairs, rng)
     s = median_s(lambda: lift_keypoints(model, clip.xy, clip.confidence, tuple(view.size), 30, TrackerConfig()))
     print(f"end to end, 60 s at 30 fps ({len(pixels30)} frames), tracked + lifted (budget STGNet): {s:.3f} s")

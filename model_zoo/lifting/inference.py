@@ -104,6 +104,8 @@ def camera_to_world(joints_camera: np.ndarray) -> tuple[np.ndarray, dict]:
         up = n if n @ up > 0 else -n
     ground = float(contacts.mean(0) @ up)
     forward = np.array([0.0, 0.0, 1.0]) - up * up[2]
+    if np.linalg.norm(forward) < 1e-6:  # looking straight down: the image's up direction is forward
+        forward = np.array([0.0, -1.0, 0.0]) - up * -up[1]
     forward /= np.linalg.norm(forward)
     left = np.cross(up, forward)
     R = np.stack([forward, left, up])  # rows: world axes in camera coordinates
