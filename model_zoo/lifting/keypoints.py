@@ -151,7 +151,7 @@ def load_map(name_or_path: str | Path) -> KeypointMap:
     return _parse_map(json.loads((DATA / f"{name_or_path}.json").read_text()), str(name_or_path), None)
 
 
-def guess_map(bodyparts: tuple[str, ...]) -> KeypointMap:
+def guess_map(bodyparts: tuple[str, ...], path: str | Path | None = None) -> KeypointMap:
     """The identity map when the file already uses video-dog names, else the shipped map that covers most points."""
     if set(video_dog().names) <= set(bodyparts):
         return KeypointMap("video_dog", {n: (n,) for n in video_dog().names})
@@ -161,6 +161,7 @@ def guess_map(bodyparts: tuple[str, ...]) -> KeypointMap:
             f"none of the body parts ({', '.join(bodyparts[:8])}{'...' if len(bodyparts) > 8 else ''}) is a known "
             f'keypoint; give --keypoint-map (a JSON {{"map": {{"<video-dog name>": "<your name>"}}}} or one of '
             f"{', '.join(shipped_maps())})",
+            path=path,
             field="bodyparts",
         )
     return best

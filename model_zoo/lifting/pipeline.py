@@ -137,7 +137,7 @@ def read_mapped(
         raise InputError(f"--fps must be in (0, 1000], got {fps}")
     kmap = load_map(keypoint_map) if keypoint_map else None
     points = read_keypoints(path)
-    kmap = kmap or guess_map(points.bodyparts)
+    kmap = kmap or guess_map(points.bodyparts, path)
     xy, likelihood = to_video_dog(points, kmap)
     if not np.isfinite(xy).any():
         raise SourceFormatError(

@@ -301,7 +301,8 @@ def test_lift_cli_bad_input(lifting_store, dog_clips, tmp_path, capsys):
     assert "--image-size must be two positive" in error(str(dlc), "--image-size", "0", "720")
     assert "unknown keypoint map 'zebra'" in error(str(dlc), "--image-size", "640", "480", "--keypoint-map", "zebra")
     mouse = shared_path(f"{VIDEO}/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.csv")
-    assert "none of the body parts" in error(str(mouse), "--image-size", "640", "480")
+    message = error(str(mouse), "--image-size", "640", "480")
+    assert "none of the body parts" in message and mouse.name in message and "bodyparts" in message
     lines = dlc.read_text().splitlines()
     (tmp_path / "two.csv").write_text("\n".join(lines[:5]) + "\n")
     assert "at least 3 are needed" in error(str(tmp_path / "two.csv"), "--image-size", "640", "480")
