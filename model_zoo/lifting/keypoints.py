@@ -72,11 +72,6 @@ class KeypointSet:
         skeleton = Skeleton(tuple(self.names[k] for k in order), tuple(parents), np.zeros((len(order), 3)))
         return skeleton, np.array(order)
 
-    def bone_lengths(self, points: np.ndarray) -> np.ndarray:
-        """(..., E) lengths of the edges of (..., J, D) points."""
-        i, j = np.array(self.edges).T
-        return np.linalg.norm(points[..., i, :] - points[..., j, :], axis=-1)
-
 
 @cache
 def video_dog() -> KeypointSet:
