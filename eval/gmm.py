@@ -29,8 +29,9 @@ import numpy as np
 from huggingface_hub import ModelHubMixin
 
 from hub.errors import MotionValueError
+from hub.rerun_views import Plot
 
-__all__ = ["GMMConfig", "PoseGMM", "pose_features", "windows_of", "FRONT_LEG_JOINTS"]
+__all__ = ["GMMConfig", "PoseGMM", "pose_features", "windows_of", "FRONT_LEG_JOINTS", "score_plot"]
 
 FRONT_LEG_JOINTS = [f"{side}{part}" for side in ("Left", "Right") for part in ("Shoulder", "Arm", "ForeArm", "Hand")]
 
@@ -239,3 +240,8 @@ from eval.gmm import PoseGMM
 gmm = PoseGMM.from_pretrained("motionhub/{config.name}")
 ```
 """
+
+
+def score_plot(origin: str, model: str) -> Plot:
+    """The report's plot of per-frame scores of the GMM ``model`` (e.g. ``dog-gmm-half-pose``) under ``origin``."""
+    return Plot(origin, f"{model} score", "Mahalanobis", "lower is more natural")

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hub.errors import UnknownNameError
+from hub.rerun_views import Plot
 
 __all__ = ["SuiteResult", "register_suite", "suites", "suite", "SUITE_MODULES"]
 
@@ -28,7 +29,11 @@ class SuiteResult:
         rows: (metric, value, unit) of the table (``results.md``).
         skeletons: what the report draws: ``{"path", "skeleton", "positions" (T, J, 3) m, "fps", "trackers"?}`` or a
             robot ``{"path", "urdf", "joints", "angles", "base_positions", "base_rotations", "fps"}``.
-        series: plot path -> (T,) values at ``series_fps``.
+            Optional keys: ``label`` (what it is, shown in 3D and in the legend), ``color`` (RGB; else the palette's).
+            Robot paths have two parts (``world/aliengo``).
+        series: plot path -> (T,) values at ``series_fps``; the last part of the path is the series' name (a drawn
+            item's name gives it that item's colour).
+        plots: the plot panels; every series lies under exactly one ``Plot.origin``.
         revisions: repo id -> content revision of what was evaluated.
         checks: what the suite expects, each True or False (``eval run`` exits 1 on a False).
         evaluations: repo id -> the evaluation its model card gets (``eval run --write-cards``).
@@ -43,6 +48,7 @@ class SuiteResult:
     revisions: dict[str, str] = field(default_factory=dict)
     checks: dict[str, bool] = field(default_factory=dict)
     evaluations: dict[str, dict] = field(default_factory=dict)
+    plots: list[Plot] = field(default_factory=list)
 
 
 _SUITES: dict[str, Callable[..., SuiteResult]] = {}

@@ -1,10 +1,14 @@
 """Evaluation reports: ``results.json``, ``results.md`` and a Rerun recording ``report.rrd``.
 
 The recording holds, static: a text document (the command, motionhub and rerun-sdk versions,
-dataset revisions, the results table) and the Z-up view coordinates; then on the ``frame`` and
-``time`` timelines every drawn skeleton at its own fps (joints, bones, VR trackers), every URDF
-robot (its meshes, joint transforms and base pose, through rerun's URDF loader) and every metric
-series as scalar plots; a blueprint lays the 3D view and the plots side by side.
+dataset revisions, the results table and checks, a legend of what each colour in the 3D view is and
+of each plot) and the Z-up view coordinates; then on the ``frame`` and ``time`` timelines every drawn
+skeleton at its own fps (joints, bones, VR trackers, a label), every URDF robot (visual meshes in
+their declared units, collision geometry as a hidden layer, ``hub.rerun_robot``) and every series
+of the suite's plots, named and coloured like the item it belongs to. Motions shorter than the
+longest are cleared (skeletons) or hold their pose (robots) after their end, and their labels say so.
+The blueprint (``hub.rerun_views.layout``): the 3D view framed on everything drawn, the text view
+below it, one plot per ``Plot`` of the suite that has data.
 """
 
 from __future__ import annotations
@@ -18,6 +22,18 @@ import numpy as np
 
 from eval.registry import SuiteResult
 from hub.rerun_robot import log_urdf_robot
+from hub.rerun_views import (
+    COLOUR_NAMES,
+    PALETTE,
+    colour,
+    eye_on,
+    group_series,
+    layout,
+    log_label,
+    log_plots,
+    log_skeleton,
+    robot_extent,
+)
 
 __all__ = ["write_report", "markdown_table"]
 
@@ -35,38 +51,70 @@ def markdown_table(result: SuiteResult) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _log_skeleton(rec, rr, item: dict) -> None:
-    sk, pos, fps = item["skeleton"], item["positions"], item["fps"]
-    bones = [(j, p) for j, p in enumerate(sk.parents) if p >= 0]
-    trackers = item.get("trackers")
-    for i in range(len(pos)):
-        rec.set_time("frame", sequence=i)
-        rec.set_time("time", duration=i / fps)
-        rec.log(f"{item['path']}/joints", rr.Points3D(pos[i], radii=0.012))
-        rec.log(f"{item['path']}/bones", rr.LineStrips3D([[pos[i, p], pos[i, j]] for j, p in bones], radii=0.006))
-        if trackers is not None:
-            rec.log(f"{item['path']}/trackers", rr.Points3D(trackers[i], radii=0.025, colors=[0, 200, 80]))
+def _duration(item: dict) -> float:
+    return len(item["positions"] if "positions" in item else item["angles"]) / item["fps"]
 
 
-def _log_robot(rec, rr, item: dict) -> None:
-    log_urdf_robot(
-        rec,
-        item["path"],
-        item["urdf"],
-        item["joints"],
-        item["angles"],
-        item["base_positions"],
-        item["base_rotations"],
-        item["fps"],
-        package_path=item.get("package_path"),
-    )
+def _extent_points(item: dict) -> np.ndarray:
+    """Points that bound what ``item`` draws: a skeleton's joints, a robot's base with a 0.6 m box around it."""
+    if "positions" in item:
+        return np.asarray(item["positions"]).reshape(-1, 3)
+    return robot_extent(item["base_positions"])
+
+
+def _log_item(rec, item: dict, rgb: tuple[int, int, int], ends: bool) -> None:
+    label = item.get("label", item["path"].rpartition("/")[2])
+    if "urdf" in item:
+        log_urdf_robot(
+            rec,
+            item["path"],
+            item["urdf"],
+            item["joints"],
+            item["angles"],
+            item["base_positions"],
+            item["base_rotations"],
+            item["fps"],
+            package_path=item.get("package_path"),
+        )
+        anchors = np.asarray(item["base_positions"]) + [0.0, 0.0, 0.7]
+        log_label(rec, f"{item['path']}_label", anchors, item["fps"], label, rgb, _duration(item) if ends else None)
+    else:
+        sk = item["skeleton"]
+        log_skeleton(
+            rec,
+            item["path"],
+            list(sk.parents),
+            np.asarray(item["positions"], dtype=np.float64),
+            item["fps"],
+            label=label,
+            rgb=rgb,
+            trackers=item.get("trackers"),
+            ends=ends,
+        )
+
+
+def _legend(result: SuiteResult, colours: list[tuple[int, int, int]], end_s: float) -> str:
+    lines = ["## What the 3D view shows", "", "| colour | what | length |", "|---|---|---|"]
+    for item, rgb in zip(result.skeletons, colours):
+        length = _duration(item)
+        note = "" if length >= end_s - 1e-9 else " (then cleared)" if "positions" in item else " (then holds its pose)"
+        lines.append(
+            f"| {COLOUR_NAMES[PALETTE.index(rgb)] if rgb in PALETTE else rgb} | "
+            f"{item.get('label', item['path'])} | {length:.1f} s{note} |"
+        )
+    if any("urdf" in item for item in result.skeletons):
+        lines += ["", "Robots show their visual meshes; their collision geometry is a hidden layer (blueprint panel)."]
+    lines += ["", "## Plots", ""] + [
+        f"- **{p.title}** [{p.unit}]: {p.reading or 'see the table'}" for p in result.plots
+    ]
+    return "\n".join(lines) + "\n"
 
 
 def write_report(result: SuiteResult, out: Path, *, command: str | None = None) -> dict[str, Path]:
     """Write the three report files into ``out``; returns their paths."""
     import rerun as rr
-    import rerun.blueprint as rrb
 
+    grouped = group_series(result.plots, result.series)
     out.mkdir(parents=True, exist_ok=True)
     command = command or " ".join(["motionhub", *sys.argv[1:]])
     table = markdown_table(result)
@@ -83,35 +131,33 @@ def write_report(result: SuiteResult, out: Path, *, command: str | None = None) 
     paths["json"].write_text(json.dumps(payload, indent=1, default=float) + "\n")
     paths["markdown"].write_text(table)
 
-    rec = rr.RecordingStream(f"motionhub_eval_{result.name}")
-    blueprint = rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(origin="world", name="motions"),
-            rrb.TimeSeriesView(origin="metrics", name="metrics"),
-            column_shares=[3, 2],
-        )
+    colours = [tuple(item.get("color") or colour(k)) for k, item in enumerate(result.skeletons)]
+    by_name = {item["path"].rpartition("/")[2]: rgb for item, rgb in zip(result.skeletons, colours)}
+    end_s = max((_duration(item) for item in result.skeletons), default=0.0)
+    points = [_extent_points(item) for item in result.skeletons]
+    blueprint = layout(
+        text="report",
+        text_name="results",
+        space="world",
+        eye=eye_on(np.concatenate(points) if points else np.zeros((0, 3))),
+        hidden=[f"{item['path']}/collision_geometries" for item in result.skeletons if "urdf" in item],
+        plots=grouped,
     )
+    rec = rr.RecordingStream(f"motionhub_eval_{result.name}")
     rec.save(paths["rrd"], default_blueprint=blueprint)
     rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     rec.log(
         "report",
         rr.TextDocument(
-            f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n{table}",
+            f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n"
+            f"{table}\n{_legend(result, colours, end_s)}",
             media_type=rr.MediaType.MARKDOWN,
         ),
         static=True,
     )
-    for item in result.skeletons:
-        (_log_robot if "urdf" in item else _log_skeleton)(rec, rr, item)
-    for path, values in result.series.items():
-        values = np.asarray(values, dtype=np.float64)
-        rec.send_columns(
-            path,
-            indexes=[
-                rr.TimeColumn("frame", sequence=np.arange(len(values))),
-                rr.TimeColumn("time", duration=np.arange(len(values)) / result.series_fps),
-            ],
-            columns=rr.Scalars.columns(scalars=values),
-        )
+    for item, rgb in zip(result.skeletons, colours):
+        _log_item(rec, item, rgb, _duration(item) < end_s - 1e-9)
+    log_plots(rec, grouped, result.series, result.series_fps, by_name)
     rec.flush()
+    rec.disconnect()
     return paths

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from eval.gmm import PoseGMM
+from eval.gmm import PoseGMM, score_plot
 from eval.metrics import jitter
 from eval.registry import SuiteResult
 from eval.reports import write_report
@@ -230,14 +230,25 @@ class Scorer:
             return None
         skeleton = self.morphologies[scored.morphology].skeleton
         positions = pose_fk(skeleton, scored.poses)[0]
-        series = {f"metrics/{m}": np.asarray(s["per_frame"]) for m, s in scored.scores.items() if "per_frame" in s}
+        scored_frames = {m: s for m, s in scored.scores.items() if "per_frame" in s}
+        series = {f"metrics/{m}/{scored.morphology}": np.asarray(s["per_frame"]) for m, s in scored_frames.items()}
+        plots = [score_plot(f"metrics/{m}", s["model"].rpartition("/")[2]) for m, s in scored_frames.items()]
         rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
         result = SuiteResult(
             "score",
             scored.scores,
             rows,
-            [{"path": f"world/{scored.morphology}", "skeleton": skeleton, "positions": positions, "fps": scored.fps}],
+            [
+                {
+                    "path": f"world/{scored.morphology}",
+                    "label": f"the scored {scored.morphology} motion",
+                    "skeleton": skeleton,
+                    "positions": positions,
+                    "fps": scored.fps,
+                }
+            ],
             series,
             int(round(scored.fps)),
+            plots=plots,
         )
         return write_report(result, out_dir / report_id, command="POST /v1/eval/score")["rrd"]

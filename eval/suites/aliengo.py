@@ -45,6 +45,7 @@ def aliengo_figures(results: dict, rows: list, drawn: list) -> None:
     drawn.append(
         {
             "path": "world/aliengo",
+            "label": "AlienGo retargeted from video (HKU walk_turn)",
             "urdf": data / ALIENGO_URDF,
             "package_path": data / "quadruped/unitree_ros/robots",
             "joints": [f"{leg}_{part}_joint" for leg in ("FL", "FR", "RL", "RR") for part in ("hip", "thigh", "calf")],

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eval.gmm import GMMConfig, PoseGMM, pose_features, windows_of
+from eval.gmm import GMMConfig, PoseGMM, pose_features, score_plot, windows_of
 from eval.metrics import foot_skating
 from eval.registry import SuiteResult, register_suite
 from eval.suites.aliengo import aliengo_figures
@@ -155,15 +155,22 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
     ]
 
     first = episode_frames(frames, test[0])
-    gmm = gmms["dog-gmm-half-pose"]
-    series = {f"metrics/gmm_half_pose/{v}": gmm.score_motion(states[v][0], names) for v in states}
+    series = {f"metrics/{g}/{v}": gmm.score_motion(states[v][0], names) for g, gmm in gmms.items() for v in states}
+    plots = [score_plot(f"metrics/{g}", g) for g in gmms]
     stiff = {**first, "observation.joint_positions": _fk_positions(skeleton, states["stiff"][0])}
     stiff_world = dog_world_positions(stiff, skeleton)
 
     drawn = [
-        {"path": "world/dog/real", "skeleton": skeleton, "positions": world[0], "fps": info["fps"]},
+        {
+            "path": "world/dog/real",
+            "label": "dog mocap, held-out clip (real)",
+            "skeleton": skeleton,
+            "positions": world[0],
+            "fps": info["fps"],
+        },
         {
             "path": "world/dog/stiff",
+            "label": "the same clip stiffened (front legs frozen)",
             "skeleton": skeleton,
             "positions": stiff_world + np.array([0.0, 1.0, 0.0]),
             "fps": info["fps"],
@@ -171,7 +178,7 @@ def datasets_suite(store: HubStore, cfg: DatasetsSuiteConfig | None = None) -> S
     ]
     _human_figures(store, results, rows, drawn, revisions)
     aliengo_figures(results, rows, drawn)
-    return SuiteResult("datasets", results, rows, drawn, series, info["fps"], revisions, checks)
+    return SuiteResult("datasets", results, rows, drawn, series, info["fps"], revisions, checks, plots=plots)
 
 
 def _fk_positions(skeleton: Skeleton, state: np.ndarray) -> np.ndarray:
@@ -208,6 +215,7 @@ def _human_figures(store: HubStore, results: dict, rows: list, drawn: list, revi
     drawn.append(
         {
             "path": "world/human",
+            "label": "human mocap retargeted (VR trackers green)",
             "skeleton": skeleton,
             "positions": ep["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3),
             "fps": 30,

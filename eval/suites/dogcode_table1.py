@@ -30,7 +30,7 @@ import logging
 
 import numpy as np
 
-from eval.gmm import PoseGMM
+from eval.gmm import PoseGMM, score_plot
 from eval.metrics import foot_skating
 from eval.registry import SuiteResult, register_suite
 from eval.synchrony import limb_synchrony
@@ -40,6 +40,7 @@ from hub.datasets.frames import episode_frames, read_frames
 from hub.dog import PAW_TIPS
 from hub.errors import MotionhubError
 from hub.kinematics import pose_fk
+from hub.rerun_views import Plot
 from hub.skeleton import Skeleton
 from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import DogCodeConfig
@@ -59,6 +60,13 @@ ROWS = {
     "full_pose_window": "dog-gmm-full-window5-60fps",
 }
 METHODS = {"IK": None, "Ours": "ours", "NoCB": "nocb", "NoR": "nor", "NoRNoCB": "nornocb"}
+METHOD_LABELS = {
+    "IK": "IK: the retarget R alone",
+    "Ours": "Dog Code (ours)",
+    "NoCB": "Dog Code without the codebook",
+    "NoR": "Dog Code without R",
+    "NoRNoCB": "without R and the codebook",
+}
 PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
 
 
@@ -200,6 +208,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     drawn = [
         {
             "path": "world/human",
+            "label": "human input (VR trackers green)",
             "skeleton": _canonical(),
             "positions": human_world,
             "fps": cfg.fps,
@@ -208,14 +217,26 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     ]
     for k, m in enumerate(METHODS):
         world = _world(skeleton, mapped[m][0]) + np.array([0.0, -1.0 - k, 0.0])
-        drawn.append({"path": f"world/dog/{m}", "skeleton": skeleton, "positions": world, "fps": cfg.fps})
+        drawn.append(
+            {
+                "path": f"world/dog/{m}",
+                "label": METHOD_LABELS[m],
+                "skeleton": skeleton,
+                "positions": world,
+                "fps": cfg.fps,
+            }
+        )
     series = {
         f"metrics/{row}/{m}": gmms[row].score_motion(mapped[m][0].poses, names)
         for row in ("half_pose", "full_pose")
         for m in METHODS
     }
-    series["metrics/sitting"] = mapped["Ours"][0].sitting
-    return SuiteResult("dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, evaluations)
+    series["metrics/sitting/Ours"] = mapped["Ours"][0].sitting
+    plots = [score_plot(f"metrics/{row}", ROWS[row]) for row in ("half_pose", "full_pose")]
+    plots.append(Plot("metrics/sitting", "Dog Code's sitting state", "1 = sitting", "", lanes=True))
+    return SuiteResult(
+        "dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, evaluations, plots=plots
+    )
 
 
 def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: float, scale: float) -> dict:

@@ -33,6 +33,7 @@ from hub.constants import DATASET_REPO_IDS
 from hub.errors import RepoNotFoundError
 from hub.formats import read_dlc, read_tleap_csv
 from hub.paths import shared_data_dir
+from hub.rerun_views import Plot
 from hub.store import HubStore, content_revision
 from model_zoo.lifting.configuration import VARIANTS, LiftingConfig
 from model_zoo.lifting.data import View, held_out_views, load_clips, split
@@ -154,6 +155,9 @@ def _world_of_view(points_camera: np.ndarray, view: View) -> np.ndarray:
     return points_camera @ view.cameras.R[0] + view.cameras.centre[0]
 
 
+LEGS = ("front_left", "front_right", "rear_left", "rear_right")
+
+
 def _drawn(view: View, pred: np.ndarray, noisy: np.ndarray, tracked: np.ndarray) -> tuple[list[dict], dict]:
     """The report: 2D raw and tracked on an image plane beside the dog (1 m = 1,000 px), lifted and true 3D."""
     skeleton, order = video_dog().tree()
@@ -166,28 +170,40 @@ def _drawn(view: View, pred: np.ndarray, noisy: np.ndarray, tracked: np.ndarray)
         return np.stack([filled[..., 0] / 1000, np.full(filled.shape[:2], -3.0), 2.0 - filled[..., 1] / 1000], -1)
 
     items = [
-        {"path": "lifting/3d/truth", "skeleton": skeleton, "positions": truth_world[:, order], "fps": 60},
         {
-            "path": "lifting/3d/stgnet",
+            "path": "world/truth",
+            "label": "dog mocap (truth, held-out view)",
+            "skeleton": skeleton,
+            "positions": truth_world[:, order],
+            "fps": 60,
+        },
+        {
+            "path": "world/stgnet",
+            "label": "lifted by STGNet (1.5 m beside)",
             "skeleton": skeleton,
             "positions": lifted_world[:, order] + [0, 1.5, 0],
             "fps": 60,
         },
         {
-            "path": "lifting/2d/raw_detections",
+            "path": "world/raw_detections",
+            "label": "2D detections (noisy), image plane, 1 m = 1000 px",
             "skeleton": skeleton,
             "positions": plane(noisy)[:, order],
             "fps": VIDEO_FPS,
         },
         {
-            "path": "lifting/2d/tracked",
+            "path": "world/tracked",
+            "label": "2D after tracking",
             "skeleton": skeleton,
             "positions": plane(tracked)[:, order] + [0, 0.01, 0],
             "fps": VIDEO_FPS,
         },
     ]
     err = np.linalg.norm(pred - (view.camera_points - view.camera_points[:, r : r + 1]), axis=-1) * 1000
-    series = {f"lifting/per_joint_error_mm/{n}": err[:, j] for j, n in enumerate(video_dog().names)}
+    names = video_dog().names
+    parts = {leg: [j for j, n in enumerate(names) if n.startswith(leg)] for leg in LEGS}
+    parts["body"] = [j for j, n in enumerate(names) if not n.startswith(LEGS)]
+    series = {f"metrics/joint_error/{part}": err[:, js].mean(axis=1) for part, js in parts.items()}
     return items, series
 
 
@@ -323,4 +339,5 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     drawn, series = _drawn(view, predictions["stgnet"][0], noisy.xy, tracked)
     date = datetime.date.today().isoformat()
     evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
-    return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations)
+    plots = [Plot("metrics/joint_error", "STGNet mean joint error per leg, root-relative", "mm", "lower is better")]
+    return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations, plots=plots)

@@ -205,4 +205,11 @@ def world_positions(frames: dict[str, np.ndarray], skeleton: Skeleton) -> np.nda
     return np.einsum("tij,tkj->tki", yaw_matrix(traj[:, 2]), local) + origin[:, None]
 
 
-KIND = DatasetKind(NAME, "quadruped/ai4animation_mann_dog_bvh", dog_mocap_spec, check_dog_mocap, world_positions)
+KIND = DatasetKind(
+    NAME,
+    "quadruped/ai4animation_mann_dog_bvh",
+    dog_mocap_spec,
+    check_dog_mocap,
+    world_positions,
+    view_label="dog mocap",
+)

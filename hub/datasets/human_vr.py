@@ -218,4 +218,11 @@ def world_positions(frames: dict[str, np.ndarray], skeleton: Skeleton) -> np.nda
     return frames["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
 
 
-KIND = DatasetKind(NAME, "human", human_vr_spec, check_human_vr, world_positions)
+KIND = DatasetKind(
+    NAME,
+    "human",
+    human_vr_spec,
+    check_human_vr,
+    world_positions,
+    view_label="the human mocap its trackers (green) come from",
+)

@@ -341,7 +341,7 @@ def world_positions(frames: dict[str, np.ndarray], skeleton) -> np.ndarray:
     return frames["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
 
 
-def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> None:
+def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> list[tuple[str, np.ndarray]]:
     """The iCub with its meshes (``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base."""
     from hub.icub import mesh_model
     from hub.rerun_robot import log_urdf_robot
@@ -354,7 +354,17 @@ def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> None
         frames["observation.base_orientation"].astype(np.float64),
     )
     log_urdf_robot(rec, "world/icub", urdf, list(ADHERENT_JOINTS), angles, *base, fps, package_path=package_path)
+    return [("world/icub", base[0])]
 
 
 # the source human is drawn 1 m to the robot's left
-KIND = DatasetKind(NAME, "human", icub_retargets_spec, check_icub, world_positions, view_robot, (0.0, 1.0, 0.0))
+KIND = DatasetKind(
+    NAME,
+    "human",
+    icub_retargets_spec,
+    check_icub,
+    world_positions,
+    view_robot,
+    (0.0, 1.0, 0.0),
+    "the source human (1 m to the iCub's left)",
+)

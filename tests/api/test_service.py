@@ -135,7 +135,7 @@ def test_catalogue(server):
     assert unknown.status_code == 404 and "motionhub/nope" in unknown.json()["detail"]
 
 
-def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
+def test_scoring_json_bvh_parquet_and_report(server, dog_poses, tmp_path):
     r = httpx.post(
         f"{server}/v1/eval/score", json={"motion": {"fps": 60, "poses": dog_poses[:300].tolist()}}, timeout=60
     )
@@ -154,6 +154,10 @@ def test_scoring_json_bvh_parquet_and_report(server, dog_poses):
     assert len(body["scores"]["gmm_half_pose"]["per_frame"]) == 300
     report = httpx.get(f"{server}/v1/reports/{body['report_id']}", timeout=60)
     assert report.status_code == 200 and report.content[:4] == b"RRF2"
+    from hub.rerun_views import layout_problems
+
+    (tmp_path / "score.rrd").write_bytes(report.content)
+    assert layout_problems(tmp_path / "score.rrd") == []
     bvh = gzip.decompress(shared_path("quadruped/ai4animation_mann_dog_bvh/D1_010_KAN01_002.bvh.gz").read_bytes())
     both = httpx.post(
         f"{server}/v1/eval/score?metrics=gmm_half_pose,jitter",

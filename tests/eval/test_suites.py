@@ -10,6 +10,7 @@ import pytest
 from eval.gmm import PoseGMM
 from eval.reports import write_report
 from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
+from hub.rerun_views import layout_problems, read_back
 from hub.store import HubStore, content_revision
 from tests.conftest import DOG_CLIPS, copy_store
 
@@ -73,14 +74,28 @@ def test_report_files_and_recording(result, tmp_path):
         "/world/dog/real/joints",
         "/world/dog/stiff/bones",
         "/world/human/trackers",
-        "/metrics/gmm_half_pose/real",
+        "/metrics/dog-gmm-half-pose/real",
+        "/metrics/dog-gmm-full-window5-60fps/stiff",
         "/report",
         "/world/aliengo",
         "/world/aliengo/base",
     ):
         assert path in entities, path
-    frames = len(result.series["metrics/gmm_half_pose/real"])
+    frames = len(result.series["metrics/dog-gmm-half-pose/real"])
     assert frames == result.skeletons[0]["positions"].shape[0]
+    robots = {d["path"]: (d["urdf"], d["package_path"]) for d in result.skeletons if "urdf" in d}
+    assert layout_problems(paths["rrd"], robots) == []
+    views, data = read_back(paths["rrd"])
+    assert len([v for v in views if v["class"] == "TimeSeries"]) == 4  # the four GMM variants
+    # the human ends before the dogs: cleared, and its label says when
+    last = read_back(paths["rrd"], which="last")[1]
+    human_s = len(result.skeletons[2]["positions"]) / result.skeletons[2]["fps"]
+    assert result.skeletons[2]["path"] == "world/human" and human_s < len(result.skeletons[0]["positions"]) / 60
+    assert last["/world/human_label"]["Points3D:labels"] == [
+        f"{result.skeletons[2]['label']} (ended at {human_s:.1f} s)"
+    ]
+    assert "Clear:is_recursive" in data["/world/human"]
+    assert "(ended at" not in str(last["/world/dog/real_label"]["Points3D:labels"])
 
 
 def test_eval_cli(store, tmp_path):

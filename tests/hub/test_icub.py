@@ -225,19 +225,22 @@ def test_validate_catches_a_joint_beyond_its_limit(icub_root, tmp_path):
 
 
 def test_view_shows_the_robot_beside_the_human(icub_root, tmp_path):
-    from rerun.experimental import RrdReader
+    from hub.icub import mesh_model
+    from hub.rerun_views import layout_problems, read_back
 
     out = record_episode(icub_root, 1, tmp_path / "icub.rrd")
-    paths = RrdReader(str(out)).store().schema().entity_paths()
-    assert "/world/skeleton/joints" in paths and "/world/icub/base" in paths
-    assert sum(p.startswith("/world/iCub/visual_geometries/") for p in paths) > 30  # the meshes, in the world's space
-    frames = {}
-    for chunk in RrdReader(str(out)).stream().collect().stream():
-        if chunk.entity_path in ("/world/iCub", "/world/icub/base"):
-            frames.update({k: v[0] for k, v in chunk.to_record_batch().to_pydict().items() if "frame" in k})
+    views, data = read_back(out)
+    assert "/world/skeleton/joints" in data and "/world/icub/base" in data
+    assert sum(p.startswith("/world/icub/visual_geometries/") for p in data) > 30  # the meshes, in the world's space
     # the root link's frame, which the meshes hang from, is attached to the world by the stored base pose
-    assert frames["CoordinateFrame:frame"] == frames["Transform3D:child_frame"] == ["icub/root_link"]
-    assert frames["Transform3D:parent_frame"] == ["tf#/world"]
+    base = data["/world/icub/base"]
+    assert data["/world/icub"]["CoordinateFrame:frame"] == base["Transform3D:child_frame"] == ["icub/root_link"]
+    assert base["Transform3D:parent_frame"] == ["tf#/world"]
+    assert layout_problems(out, {"world/icub": mesh_model()}) == []
+    plots = {v["origin"]: v["name"] for v in views if v["class"] == "TimeSeries"}
+    assert set(plots) == {"plots/contacts", "plots/orientation_error/legs", "plots/orientation_error/upper"}
+    assert "[deg]" in plots["plots/orientation_error/legs"]
+    assert data["/plots/contacts/left"]["SeriesLines:names"] == ["left"]
 
 
 def test_demo_build_without_shared_data(tmp_path, monkeypatch, caplog):

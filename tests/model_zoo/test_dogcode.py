@@ -432,3 +432,8 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, tmp_path):
     saved = json.loads(paths["json"].read_text())["results"]
     assert saved["table"]["full_pose"]["IK"] == pytest.approx(table["full_pose"]["IK"])
     assert paths["rrd"].stat().st_size > 0
+    from hub.rerun_views import layout_problems, read_back
+
+    assert layout_problems(paths["rrd"]) == []
+    views = {v["origin"]: v["name"] for v in read_back(paths["rrd"])[0]}
+    assert views["metrics/half_pose"] == "dog-gmm-half-pose score [Mahalanobis] (lower is more natural)"

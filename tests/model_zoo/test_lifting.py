@@ -329,6 +329,7 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
 
     from eval.reports import write_report
     from eval.suites.lifting import lifting_suite
+    from hub.rerun_views import layout_problems
 
     m = method("lifting")
     cfg = m.config(
@@ -355,10 +356,12 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
     paths = write_report(result, tmp_path, command="motionhub eval run lifting")
     entities = RrdReader(str(paths["rrd"])).store().schema().entity_paths()
     for path in (
-        "/lifting/3d/truth/joints",
-        "/lifting/3d/stgnet/bones",
-        "/lifting/2d/raw_detections/joints",
-        "/lifting/2d/tracked/joints",
+        "/world/truth/joints",
+        "/world/stgnet/bones",
+        "/world/raw_detections/joints",
+        "/world/tracked/joints",
+        "/metrics/joint_error/front_left",
+        "/metrics/joint_error/body",
     ):
         assert path in entities, path
-    assert any(e.startswith("/lifting/per_joint_error_mm/") for e in entities)
+    assert layout_problems(paths["rrd"]) == []

@@ -171,7 +171,13 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
         assert len(figures["expert_weights_mean"]) == 4 and np.isclose(
             sum(figures["expert_weights_mean"]), 1.0, atol=1e-3
         )
-    assert {d["path"] for d in result.skeletons} == {"world/icub/generated", "world/icub/retarget"}
+    assert {d["path"] for d in result.skeletons} == {"world/icub_generated", "world/icub_retarget"}
+    from eval.reports import write_report
+    from hub.rerun_views import layout_problems
+
+    report = write_report(result, tmp_path / "report", command="motionhub eval run mann")
+    robots = {d["path"]: (d["urdf"], d["package_path"]) for d in result.skeletons}
+    assert layout_problems(report["rrd"], robots) == []
     import subprocess
     import sys
     from pathlib import Path
