@@ -6,6 +6,8 @@
   one-GEMM float32 scorer against a direct numpy evaluation (per component, float64), same run.
   Goal: over 300k poses/s (the direct evaluation does about 150k/s on the 2-core machine).
 - MPJPE over (T, J, 3) arrays. Goal: over 10M joint-frames/s.
+- Writing a Rerun report (``eval.reports.write_report``) of one dog motion with two score plots, the shape of
+  the report ``GET /v1/reports/{id}`` renders: seconds per report for 300 and 3,000 frames (median).
 """
 
 from __future__ import annotations
@@ -22,8 +24,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
-from eval.gmm import GMMConfig, PoseGMM  # noqa: E402
+from eval.gmm import GMMConfig, PoseGMM, score_plot  # noqa: E402
 from eval.metrics import mpjpe  # noqa: E402
+from eval.registry import SuiteResult  # noqa: E402
+from eval.reports import write_report  # noqa: E402
+from hub.demo import dog_skeleton  # noqa: E402
 
 
 def _direct(gmm: PoseGMM, x: np.ndarray) -> np.ndarray:
@@ -41,6 +46,28 @@ def _rate(fn, n: int, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t)
     return n / statistics.median(times)
+
+
+def _report_seconds(frames: int, repeats: int, folder: Path) -> float:
+    """Median seconds of ``write_report`` for one dog skeleton of ``frames`` frames and two score series."""
+    skeleton = dog_skeleton()
+    positions = np.random.default_rng(1).normal(size=(frames, skeleton.num_joints, 3)) * 0.2 + [0, 0, 0.5]
+    series = {f"metrics/{m}/dog": np.random.default_rng(2).random(frames) for m in ("gmm_half_pose", "gmm_full_pose")}
+    result = SuiteResult(
+        "score",
+        {},
+        [("gmm_half_pose", 1.0, "Mahalanobis")],
+        [{"path": "world/dog", "label": "a dog", "skeleton": skeleton, "positions": positions, "fps": 60}],
+        series,
+        60,
+        plots=[score_plot(f"metrics/{m}", m) for m in ("gmm_half_pose", "gmm_full_pose")],
+    )
+    times = []
+    for k in range(repeats):
+        t = time.perf_counter()
+        write_report(result, folder / f"{frames}-{k}", command="bench")
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
 
 
 def main() -> None:
@@ -69,6 +96,13 @@ def main() -> None:
     print(
         f"MPJPE: {_rate(lambda: mpjpe(pred, target), pred.shape[0] * pred.shape[1], args.repeats):,.0f} joint-frames/s   [goal > 10,000,000]"
     )
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        for frames in (300, 3000):
+            print(
+                f"Rerun report of one dog, {frames} frames: {_report_seconds(frames, args.repeats, Path(folder)):.3f} s"
+            )
 
 
 if __name__ == "__main__":

@@ -29,7 +29,8 @@ class SuiteResult:
         rows: (metric, value, unit) of the table (``results.md``).
         skeletons: what the report draws: ``{"path", "skeleton", "positions" (T, J, 3) m, "fps", "trackers"?}`` or a
             robot ``{"path", "urdf", "joints", "angles", "base_positions", "base_rotations", "fps"}``.
-            Optional keys: ``label`` (what it is, shown in 3D and in the legend), ``color`` (RGB; else the palette's).
+            Optional keys: ``label`` (what it is, short: shown in 3D and in the legend), ``about`` (a longer line for
+            the legend), ``color`` (RGB; else the palette's).
             Robot paths have two parts (``world/aliengo``).
         series: plot path -> (T,) values at ``series_fps``; the last part of the path is the series' name (a drawn
             item's name gives it that item's colour).

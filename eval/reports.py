@@ -100,7 +100,7 @@ def _legend(result: SuiteResult, colours: list[tuple[int, int, int]], end_s: flo
         note = "" if length >= end_s - 1e-9 else " (then cleared)" if "positions" in item else " (then holds its pose)"
         lines.append(
             f"| {COLOUR_NAMES[PALETTE.index(rgb)] if rgb in PALETTE else rgb} | "
-            f"{item.get('label', item['path'])} | {length:.1f} s{note} |"
+            f"{item.get('label', item['path'])}{': ' + item['about'] if 'about' in item else ''} | {length:.1f} s{note} |"
         )
     if any("urdf" in item for item in result.skeletons):
         lines += ["", "Robots show their visual meshes; their collision geometry is a hidden layer (blueprint panel)."]
@@ -149,8 +149,8 @@ def write_report(result: SuiteResult, out: Path, *, command: str | None = None) 
     rec.log(
         "report",
         rr.TextDocument(
-            f"# {result.name}\n\n- command: `{command}`\n- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n\n"
-            f"{table}\n{_legend(result, colours, end_s)}",
+            f"{table}\n{_legend(result, colours, end_s)}\n## How it was made\n\n- command: `{command}`\n"
+            f"- motionhub {payload['motionhub']}, rerun-sdk {rr.__version__}\n",
             media_type=rr.MediaType.MARKDOWN,
         ),
         static=True,

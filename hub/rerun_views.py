@@ -11,8 +11,8 @@
 - ``layout``: the blueprint: the 3D view, a text view with the description or results and the legend,
   the plots (only those with data), side panels collapsed, the ``time`` timeline selected.
 
-Colours: the Okabe-Ito palette (distinguishable with the common colour-vision deficiencies); an item
-and the plot series of the same name share a colour.
+Colours: the Okabe-Ito palette (distinguishable with the common colour-vision deficiencies), then four of
+Paul Tol's; an item and the plot series of the same name share a colour, other series take colours no item has.
 """
 
 from __future__ import annotations
@@ -46,8 +46,25 @@ PALETTE = (
     (0, 114, 178),  # blue
     (240, 228, 66),  # yellow
     (150, 150, 150),  # grey
+    (230, 230, 230),  # white
+    (68, 170, 153),  # teal (Paul Tol's muted scheme from here on)
+    (153, 153, 51),  # olive
+    (136, 34, 85),  # wine
 )
-COLOUR_NAMES = ("orange", "sky blue", "green", "purple", "vermillion", "blue", "yellow", "grey")
+COLOUR_NAMES = (
+    "orange",
+    "sky blue",
+    "green",
+    "purple",
+    "vermillion",
+    "blue",
+    "yellow",
+    "grey",
+    "white",
+    "teal",
+    "olive",
+    "wine",
+)
 TRACKER_COLOUR = (0, 200, 80)
 LEGEND_MAX_SERIES = 8  # above this the legend would cover the plot: names show on hover
 
@@ -113,11 +130,13 @@ def log_plots(rec, grouped: dict[Plot, list[str]], series: dict, fps: float, nam
     named = named or {}
     free = [c for c in PALETTE if c not in named.values()] or list(PALETTE)
     for plot, paths in grouped.items():
+        unnamed = [p for p in paths if p.rpartition("/")[2] not in named]
         for lane, path in enumerate(paths):
             name = path.rpartition("/")[2]
             values = np.asarray(series[path], dtype=np.float64)
             values = lane + 0.8 * values if plot.lanes else values
-            log_series(rec, path, values, fps, name, named.get(name, free[lane % len(free)]))
+            rgb = named[name] if name in named else free[unnamed.index(path) % len(free)]
+            log_series(rec, path, values, fps, name, rgb)
 
 
 def log_label(
@@ -204,7 +223,7 @@ def eye_on(points: np.ndarray, fov_deg: float = 50.0):
     """An orbit camera that has every point of ``points`` (N, 3) in view (Z up).
 
     The suites and views put creatures side by side along Y, facing X: the camera looks at them from the front,
-    25 degrees to their right and 20 degrees above, at the centre of the points' box (0.5-99.5 percentiles, down
+    15 degrees to their right and 18 degrees above, at the centre of the points' box (0.5-99.5 percentiles, down
     to the ground), back far enough that the box's bounding sphere nearly fills the vertical field of view.
     """
     import rerun.blueprint as rrb
@@ -217,7 +236,7 @@ def eye_on(points: np.ndarray, fov_deg: float = 50.0):
     low[2] = min(low[2], 0.0)  # the ground is part of the picture
     target, extent = (low + high) / 2, high - low
     radius = max(float(np.linalg.norm(extent)) / 2, 0.5)
-    azimuth, elevation = np.radians(-25.0), np.radians(20.0)  # from the front (+X), a little to the right
+    azimuth, elevation = np.radians(-15.0), np.radians(18.0)  # from the front (+X), a little to the right
     direction = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)])
     distance = 0.85 * radius / np.tan(np.radians(fov_deg) / 2)
     return rrb.EyeControls3D(

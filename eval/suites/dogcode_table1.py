@@ -60,12 +60,12 @@ ROWS = {
     "full_pose_window": "dog-gmm-full-window5-60fps",
 }
 METHODS = {"IK": None, "Ours": "ours", "NoCB": "nocb", "NoR": "nor", "NoRNoCB": "nornocb"}
-METHOD_LABELS = {
-    "IK": "IK: the retarget R alone",
-    "Ours": "Dog Code (ours)",
-    "NoCB": "Dog Code without the codebook",
-    "NoR": "Dog Code without R",
-    "NoRNoCB": "without R and the codebook",
+METHOD_ABOUT = {
+    "IK": "the retarget R alone (front legs), the neutral body, the head by IK",
+    "Ours": "Dog Code",
+    "NoCB": "Dog Code without the shared codebook",
+    "NoR": "Dog Code without the retarget R",
+    "NoRNoCB": "Dog Code without R and without the codebook",
 }
 PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
 
@@ -220,7 +220,8 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         drawn.append(
             {
                 "path": f"world/dog/{m}",
-                "label": METHOD_LABELS[m],
+                "label": m,
+                "about": METHOD_ABOUT[m],
                 "skeleton": skeleton,
                 "positions": world,
                 "fps": cfg.fps,

@@ -158,45 +158,64 @@ def _world_of_view(points_camera: np.ndarray, view: View) -> np.ndarray:
 LEGS = ("front_left", "front_right", "rear_left", "rear_right")
 
 
+SLOT = 1.4  # m between the report's drawings, along Y (its camera looks from +X: left to right is +Y)
+
+
+def _image_plane(xy: np.ndarray, y: float, px_per_m: float, centre: np.ndarray) -> np.ndarray:
+    """(T, J, 2) pixels drawn upright in the plane x = 0, around Y = ``y``, the image's bottom (``centre[1]``) on the
+    ground: image right -> +Y, image down -> -Z."""
+    filled = np.where(np.isfinite(xy), xy, np.nan)
+    return np.stack(
+        [
+            np.zeros(filled.shape[:2]),
+            y + (filled[..., 0] - centre[0]) / px_per_m,
+            (centre[1] - filled[..., 1]) / px_per_m,
+        ],
+        -1,
+    )
+
+
 def _drawn(view: View, pred: np.ndarray, noisy: np.ndarray, tracked: np.ndarray) -> tuple[list[dict], dict]:
-    """The report: 2D raw and tracked on an image plane beside the dog (1 m = 1,000 px), lifted and true 3D."""
+    """The report, left to right: 2D raw and tracked drawn as the image (scaled to the dog's size), lifted and true
+    3D, each starting in its slot (the 3D dogs shifted by the truth's first root position)."""
     skeleton, order = video_dog().tree()
     r = video_dog().root
     truth_world = _world_of_view(view.camera_points, view)
     lifted_world = _world_of_view(pred + view.camera_points[:, r : r + 1], view)
-
-    def plane(xy: np.ndarray) -> np.ndarray:
-        filled = np.where(np.isfinite(xy), xy, np.nan)
-        return np.stack([filled[..., 0] / 1000, np.full(filled.shape[:2], -3.0), 2.0 - filled[..., 1] / 1000], -1)
-
+    start = truth_world[0, r] * [1, 1, 0]
+    height = np.ptp(truth_world[..., 2]) or 0.5
+    pixels = noisy[np.isfinite(noisy).all(-1)]
+    px_per_m = max(float(np.ptp(np.percentile(pixels[:, 1], [1, 99]))), 1.0) / height
+    centre = np.array([np.median(pixels[:, 0]), np.percentile(pixels[:, 1], 99)])
+    plane = {"raw": -2 * SLOT, "tracked": -SLOT}
     items = [
         {
-            "path": "world/truth",
-            "label": "dog mocap (truth, held-out view)",
-            "skeleton": skeleton,
-            "positions": truth_world[:, order],
-            "fps": 60,
-        },
-        {
-            "path": "world/stgnet",
-            "label": "lifted by STGNet (1.5 m beside)",
-            "skeleton": skeleton,
-            "positions": lifted_world[:, order] + [0, 1.5, 0],
-            "fps": 60,
-        },
-        {
             "path": "world/raw_detections",
-            "label": "2D detections (noisy), image plane, 1 m = 1000 px",
+            "label": f"2D detections (noisy), as in the image: 1 m = {px_per_m:.0f} px",
             "skeleton": skeleton,
-            "positions": plane(noisy)[:, order],
+            "positions": _image_plane(noisy, plane["raw"], px_per_m, centre)[:, order],
             "fps": VIDEO_FPS,
         },
         {
             "path": "world/tracked",
             "label": "2D after tracking",
             "skeleton": skeleton,
-            "positions": plane(tracked)[:, order] + [0, 0.01, 0],
+            "positions": _image_plane(tracked, plane["tracked"], px_per_m, centre)[:, order],
             "fps": VIDEO_FPS,
+        },
+        {
+            "path": "world/stgnet",
+            "label": "lifted to 3D by STGNet",
+            "skeleton": skeleton,
+            "positions": lifted_world[:, order] - start,
+            "fps": 60,
+        },
+        {
+            "path": "world/truth",
+            "label": "dog mocap (truth, held-out view)",
+            "skeleton": skeleton,
+            "positions": truth_world[:, order] - start + [0, SLOT, 0],
+            "fps": 60,
         },
     ]
     err = np.linalg.norm(pred - (view.camera_points - view.camera_points[:, r : r + 1]), axis=-1) * 1000

@@ -341,7 +341,7 @@ def world_positions(frames: dict[str, np.ndarray], skeleton) -> np.ndarray:
     return frames["reference.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
 
 
-def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> list[tuple[str, np.ndarray]]:
+def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> list[tuple[str, np.ndarray, str]]:
     """The iCub with its meshes (``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base."""
     from hub.icub import mesh_model
     from hub.rerun_robot import log_urdf_robot
@@ -354,7 +354,7 @@ def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> list
         frames["observation.base_orientation"].astype(np.float64),
     )
     log_urdf_robot(rec, "world/icub", urdf, list(ADHERENT_JOINTS), angles, *base, fps, package_path=package_path)
-    return [("world/icub", base[0])]
+    return [("world/icub", base[0], "iCub, retargeted from the human")]
 
 
 # the source human is drawn 1 m to the robot's left

@@ -62,8 +62,8 @@ class DatasetKind:
         spec: ``(source or None for the demo motions, *, clips=patterns or None) -> DatasetSpec``.
         check: ``(ValidationReport, BuiltDataset) -> None``: the checks of this kind after the generic ones.
         world_positions: ``(frames of one episode, skeleton) -> (T, J, 3)`` world positions of its skeleton, metres.
-        view: ``(rerun recording, dataset root, frames of one episode, fps) -> [(entity path, base positions (T, 3))]``
-            draws what the skeleton does not (robots, through ``hub.rerun_robot``) and says where, or None.
+        view: ``(rerun recording, dataset root, frames of one episode, fps) -> [(entity path, base positions (T, 3),
+            label)]`` draws what the skeleton does not (robots, through ``hub.rerun_robot``) and says where, or None.
         view_offset: where ``datasets view`` draws the skeleton relative to its world positions (metres; beside a robot).
         view_label: what ``datasets view`` calls the skeleton (its 3D label and legend).
     """
@@ -73,6 +73,6 @@ class DatasetKind:
     spec: Callable[..., DatasetSpec]
     check: Callable[[Any, Any], None]
     world_positions: Callable[[dict, Skeleton], Any]
-    view: Callable[[Any, Path, dict, int], list[tuple[str, Any]]] | None = None
+    view: Callable[[Any, Path, dict, int], list[tuple[str, Any, str]]] | None = None
     view_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     view_label: str = "skeleton"

@@ -115,11 +115,9 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
         legend.append("| green | VR trackers (points: position, arrows: forward axis) |")
         points.append(trackers.reshape(len(trackers), -1, 9)[..., :3].reshape(-1, 3))
     robots = kind.view(rec, root, frames, fps) if kind.view is not None else []
-    for k, (path, base) in enumerate(robots, start=1):
-        log_label(
-            rec, f"{path}_label", np.asarray(base) + [0.0, 0.0, 0.7], fps, path.rpartition("/")[2], colour(k), None
-        )
-        legend.append(f"| {COLOUR_NAMES[k]} | {path.rpartition('/')[2]} (visual meshes; collision geometry hidden) |")
+    for k, (path, base, label) in enumerate(robots, start=1):
+        log_label(rec, f"{path}_label", np.asarray(base) + [0.0, 0.0, 0.7], fps, label, colour(k), None)
+        legend.append(f"| {COLOUR_NAMES[k]} (label) | {label}: visual meshes, collision geometry a hidden layer |")
         points.append(robot_extent(base))
     grouped = group_series(list(PLOTS), signals)
     log_plots(rec, grouped, signals, fps)
@@ -140,7 +138,7 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
         text_name="description",
         space="world",
         eye=eye_on(np.concatenate(points) if points else np.zeros((0, 3))),
-        hidden=[f"{path}/collision_geometries" for path, _ in robots],
+        hidden=[f"{path}/collision_geometries" for path, _, _ in robots],
         plots=grouped,
         space_name="motion",
     )

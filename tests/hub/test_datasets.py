@@ -28,6 +28,7 @@ from hub.errors import BuildError, NotFoundError, PublishRefusedError
 from hub.formats import read_bvh
 from hub.human_body import TRACKERS, canonical_human
 from hub.kinematics import pose_fk
+from hub.rerun_views import layout_problems, read_back
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
 from hub.store import HubStore
@@ -336,11 +337,18 @@ def test_view_writes_a_rerun_recording_at_the_dataset_fps(human_root, dog_root, 
         batches = [
             c.to_record_batch()
             for c in RrdReader(str(out)).store().stream()
-            if c.entity_path == "/world/skeleton/joints"
+            if c.entity_path == "/world/skeleton/joints" and not c.is_static  # the colour and radius are static
         ]
         frames = np.concatenate([b.column("frame").to_numpy() for b in batches])
         seconds = np.concatenate([[t.total_seconds() for t in b.column("time").to_pylist()] for b in batches])
         assert len(frames) > 10 and np.allclose(seconds, frames / fps, atol=1e-6), root.name
+        assert layout_problems(out) == [], root.name
+    views, data = read_back(tmp_path / f"{dog_root.name}.rrd")
+    assert data["/plots/contacts/LeftHand_end"]["SeriesLines:names"] == ["LeftHand_end"]  # the feature's name
+    assert {v["origin"] for v in views if v["class"] == "TimeSeries"} == {"plots/contacts", "plots/speed"}
+    views, data = read_back(tmp_path / f"{human_root.name}.rrd")
+    assert not [v for v in views if v["class"] == "TimeSeries"]  # nothing to plot: no empty panel
+    assert data["/world/skeleton_label"]["Points3D:labels"] == ["the human mocap its trackers (green) come from"]
     with pytest.raises(NotFoundError, match="episode 99 does not exist"):
         record_episode(dog_root, 99, tmp_path / "x.rrd")
 
