@@ -178,27 +178,34 @@ def log_skeleton(
     """
     import rerun as rr
 
-    bones = [(j, p) for j, p in enumerate(parents) if p >= 0]
+    n, times = len(positions), _times(len(positions), fps)
+    children, bone_parents = np.array([(j, p) for j, p in enumerate(parents) if p >= 0]).T
+    finite = np.isfinite(positions).all(axis=-1)  # (T, J)
     rec.log(f"{path}/joints", rr.Points3D.from_fields(colors=[rgb], radii=[0.012]), static=True)
     rec.log(f"{path}/bones", rr.LineStrips3D.from_fields(colors=[rgb], radii=[0.006]), static=True)
-    for i in range(len(positions)):
-        rec.set_time("frame", sequence=i)
-        rec.set_time("time", duration=i / fps)
-        finite = np.isfinite(positions[i]).all(axis=-1)
-        rec.log(f"{path}/joints", rr.Points3D(positions[i][finite]))
-        strips = [[positions[i, p], positions[i, j]] for j, p in bones if finite[j] and finite[p]]
-        rec.log(f"{path}/bones", rr.LineStrips3D(strips))
-        if trackers is not None:
-            ok = np.isfinite(trackers[i]).all(axis=-1)
-            names = [n for n, k in zip(tracker_names or [], ok) if k] or None
-            rec.log(
-                f"{path}/trackers",
-                rr.Points3D(trackers[i][ok], radii=0.025, colors=[TRACKER_COLOUR], labels=names),
-            )
+    rec.send_columns(
+        f"{path}/joints",
+        indexes=times,
+        columns=rr.Points3D.columns(positions=positions[finite]).partition(finite.sum(1)),
+    )
+    drawn = finite[:, children] & finite[:, bone_parents]  # (T, B)
+    strips = np.stack([positions[:, bone_parents], positions[:, children]], axis=2)[drawn]  # (N, 2, 3)
+    rec.send_columns(
+        f"{path}/bones",
+        indexes=times,
+        columns=rr.LineStrips3D.columns(strips=strips.astype(np.float32)).partition(drawn.sum(1)),
+    )
+    if trackers is not None:
+        ok = np.isfinite(trackers).all(axis=-1)
+        fields = {"positions": trackers[ok]}
+        if tracker_names:
+            fields["labels"] = np.broadcast_to(np.asarray(tracker_names), ok.shape)[ok].tolist()
+        rec.log(f"{path}/trackers", rr.Points3D.from_fields(colors=[TRACKER_COLOUR], radii=[0.025]), static=True)
+        rec.send_columns(f"{path}/trackers", indexes=times, columns=rr.Points3D.columns(**fields).partition(ok.sum(1)))
     end_s = len(positions) / fps if ends else None
     if ends:
         rec.set_time("time", duration=end_s)
-        rec.set_time("frame", sequence=len(positions))
+        rec.set_time("frame", sequence=n)
         rec.log(path, rr.Clear(recursive=True))
     log_label(rec, f"{path}_label", _head_anchor(positions), fps, label, rgb, end_s)
 

@@ -137,6 +137,8 @@ def test_report_layout_names_and_ends(tmp_path):
         first["/world/long/joints"]["Points3D:colors"],
         first["/world/short/joints"]["Points3D:colors"],
     )
+    assert first["/world/long/bones"]["LineStrips3D:strips"] == [[[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]]  # parent -> child
+    assert first["/world/long/joints"]["Points3D:positions"] == [[0.0, 0.0, 0.0], [0.0, 0.0, 0.5]]
     assert last["/world/short_label"]["Points3D:labels"] == ["the short one (ended at 0.5 s)"]
     assert "Clear:is_recursive" in first["/world/short"] and "/world/long" not in first
     text = first["/report"]["TextDocument:text"][0]
