@@ -1,4 +1,5 @@
-# motionhub: `make demo` (the main job), `make test` (the test suite) and `make lint` (ruff, as CI runs it).
+# motionhub: `make demo` (the main job), `make test` (the test suite), `make lint` (ruff, as CI runs it) and
+# `make screenshots` (the README's pictures of the Rerun reports).
 # Both create .venv from pyproject.toml when it is missing or older than pyproject.toml.
 # The first Python 3.12 that runs: on PATH, or pyenv's 3.12.x (pyenv's shim fails when 3.12 is not its global).
 PYTHON ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12.*/bin/python3.12 /usr/local/bin/python3.12 /usr/bin/python3.12; do \
@@ -6,7 +7,7 @@ PYTHON ?= $(shell for p in python3.12 $$HOME/.pyenv/versions/3.12.*/bin/python3.
 VENV := .venv
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench screenshots clean
 
 $(STAMP): pyproject.toml
 	@test -n "$(PYTHON)" || { echo "Python 3.12 not found: install it (pyenv install 3.12) or run make PYTHON=/path/to/python3.12"; exit 1; }
@@ -35,6 +36,13 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_dogcode.py
 	$(VENV)/bin/python benchmarks/bench_mann.py
 	$(VENV)/bin/python benchmarks/bench_lifting.py
+
+# The README's pictures: each dataset view and the reports under out/eval, rendered by the headless Rerun viewer
+# (Debian's xvfb and mesa-vulkan-drivers, installed here when missing). Not part of `make test`.
+screenshots: $(STAMP)
+	@command -v xvfb-run >/dev/null && test -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json || \
+		apt-get install -y --no-install-recommends xvfb mesa-vulkan-drivers
+	$(VENV)/bin/python docs/screenshots.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
