@@ -44,7 +44,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
         torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's online updates included)
         index.refresh()
-        app.state.scorer = Scorer(store, max_frames=settings.max_score_frames, max_reports=settings.max_reports).load()
+        app.state.scorer = Scorer(
+            store,
+            max_frames=settings.max_score_frames,
+            max_reports=settings.max_reports,
+            max_report_bytes=settings.max_report_bytes,
+        ).load()
         models.load()
         # What start-up loaded (torch, the models, the index: some 240k objects) is kept out of the cyclic garbage
         # collector: a full collection over it took 60-200 ms here, a pause in whatever request or 20 Hz update it hit.

@@ -4,15 +4,19 @@ A motion arrives as pose vectors (JSON arrays), a BVH, or a LeRobot-style parque
 morphology of ``MORPHOLOGIES`` names the skeleton its pose vectors follow and the scores that apply: the dog (the
 MANN skeleton of ``motionhub/dog-mocap``) gets the GMM-Mahalanobis fits found in the hub store
 (``motionhub/dog-gmm-*``) and the jitter of its FK positions; a humanoid or robot morphology adds its own entry. The
-service only calls ``Scorer``. The request is kept
-(bounded, oldest dropped) so that ``GET /v1/reports/{id}`` can render its Rerun report on demand.
+service only calls ``Scorer``. The scored motion is saved in the hub store's report area (``ScoringReports``:
+bounded, least recently used dropped) so that ``GET /v1/reports/{id}``, in any worker, renders its Rerun report
+once, on demand.
 """
 
 from __future__ import annotations
 
-import threading
+import fcntl
+import json
+import os
+import shutil
+import tempfile
 import uuid
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +37,7 @@ from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
 
-__all__ = ["Scorer", "ScoredMotion", "Morphology", "MorphologySpec", "GMM_METRICS", "MORPHOLOGIES"]
+__all__ = ["Scorer", "ScoredMotion", "ScoringReports", "Morphology", "MorphologySpec", "GMM_METRICS", "MORPHOLOGIES"]
 
 GMM_METRICS = {
     "gmm_half_pose": "dog-gmm-half-pose",
@@ -101,11 +105,10 @@ class ScoredMotion:
 class Scorer:
     """Loads each morphology's skeleton and GMM fits from the store once; finds the morphology of a motion; scores it."""
 
-    def __init__(self, store: HubStore, *, max_frames: int, max_reports: int) -> None:
+    def __init__(self, store: HubStore, *, max_frames: int, max_reports: int, max_report_bytes: int = 1 << 30) -> None:
         self.store, self.max_frames, self.max_reports = store, max_frames, max_reports
         self.morphologies: dict[str, Morphology] = {}
-        self._reports: OrderedDict[str, ScoredMotion] = OrderedDict()
-        self._lock = threading.Lock()
+        self.reports = ScoringReports(store.root / "reports", max_reports=max_reports, max_bytes=max_report_bytes)
 
     def load(self) -> Scorer:
         import pyarrow.parquet  # noqa: F401  (imported here, not on the first parquet request: 0.3 s)
@@ -217,17 +220,14 @@ class Scorer:
                 "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
             }
         report_id = uuid.uuid4().hex
-        with self._lock:
-            self._reports[report_id] = ScoredMotion(morphology, poses, fps, scores)
-            while len(self._reports) > self.max_reports:
-                self._reports.popitem(last=False)
+        self.reports.save(report_id, ScoredMotion(morphology, poses, fps, scores))
         return report_id, scores
 
-    def report(self, report_id: str, out_dir: Path) -> Path | None:
-        with self._lock:
-            scored = self._reports.get(report_id)
-        if scored is None:
-            return None
+    def report(self, report_id: str) -> Path | None:
+        """The Rerun report of a scoring call (rendered on its first request, by whichever worker gets it), or None."""
+        return self.reports.rendered(report_id, self._render)
+
+    def _render(self, scored: ScoredMotion, out: Path) -> None:
         skeleton = self.morphologies[scored.morphology].skeleton
         positions = pose_fk(skeleton, scored.poses)[0]
         scored_frames = {m: s for m, s in scored.scores.items() if "per_frame" in s}
@@ -251,4 +251,63 @@ class Scorer:
             int(round(scored.fps)),
             plots=plots,
         )
-        return write_report(result, out_dir / report_id, command="POST /v1/eval/score")["rrd"]
+        write_report(result, out, command="POST /v1/eval/score")
+
+
+class ScoringReports:
+    """The reports of scoring calls, on disk in the hub store (``<store>/reports/<id>/``), shared by every worker.
+
+    A scored motion is saved when it is scored (``motion.npz``: morphology, fps, poses; ``scores.json``), not held in
+    memory. Its Rerun report is rendered once, on its first request, under a file lock (other requests, in any worker,
+    wait for it and then read the same file), into a temporary folder whose ``report.rrd`` is renamed into place: a
+    reader sees the whole file or none, and it never changes after. At most ``max_reports`` are kept and at most
+    ``max_bytes`` on disk; the least recently requested (modification time, touched on each request) go first.
+    """
+
+    def __init__(self, root: Path, *, max_reports: int, max_bytes: int) -> None:
+        self.root, self.max_reports, self.max_bytes = Path(root), max_reports, max_bytes
+
+    def save(self, report_id: str, scored: ScoredMotion) -> None:
+        self.root.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{report_id}-", dir=self.root))
+        np.savez(staging / "motion.npz", poses=scored.poses, fps=scored.fps, morphology=scored.morphology)
+        (staging / "scores.json").write_text(json.dumps(scored.scores))
+        staging.rename(self.root / report_id)
+        self._evict()
+
+    def rendered(self, report_id: str, render: Callable[[ScoredMotion, Path], None]) -> Path | None:
+        folder = self.root / report_id
+        rrd = folder / "report.rrd"
+        if not (folder / "scores.json").exists():
+            return None
+        try:
+            if not rrd.exists():
+                with open(folder / ".lock", "w") as lock:
+                    fcntl.flock(lock, fcntl.LOCK_EX)
+                    if not rrd.exists():
+                        with tempfile.TemporaryDirectory(prefix=".render-", dir=folder) as staging:
+                            render(self._load(folder), Path(staging))
+                            os.replace(Path(staging) / "report.rrd", rrd)
+            os.utime(folder)
+        except FileNotFoundError:  # evicted meanwhile by another call
+            return None
+        return rrd
+
+    @staticmethod
+    def _load(folder: Path) -> ScoredMotion:
+        with np.load(folder / "motion.npz") as motion:
+            poses, fps, morphology = motion["poses"], float(motion["fps"]), str(motion["morphology"])
+        return ScoredMotion(morphology, poses, fps, json.loads((folder / "scores.json").read_text()))
+
+    def _evict(self) -> None:
+        """Drop the least recently used reports beyond the count and disk quotas."""
+        folders = sorted(
+            (f for f in self.root.iterdir() if f.is_dir() and not f.name.startswith(".")),
+            key=lambda f: f.stat().st_mtime,
+            reverse=True,
+        )
+        total = 0
+        for k, folder in enumerate(folders):
+            total += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+            if k >= self.max_reports or (k > 0 and total > self.max_bytes):
+                shutil.rmtree(folder, ignore_errors=True)

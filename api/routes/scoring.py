@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
 from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Query, Request
@@ -15,7 +13,6 @@ from api.deps import ScorerDep
 from api.schemas import ScoreRequest, ScoreResponse, errors
 
 router = APIRouter(prefix="/v1", tags=["scoring"])
-REPORTS = Path(tempfile.gettempdir()) / "motionhub-reports"
 INLINE_POSES = 2000
 
 BODY_DOC = {
@@ -89,7 +86,7 @@ def read_report(report_id: str, scorer: ScorerDep) -> FileResponse:
     """The Rerun recording of a scoring call (dog skeleton and per-frame scores)."""
     if not (len(report_id) == 32 and all(c in "0123456789abcdef" for c in report_id)):
         raise HTTPException(404, detail=f"report {report_id!r} not found")
-    path = scorer.report(report_id, REPORTS)
+    path = scorer.report(report_id)
     if path is None:
         raise HTTPException(
             404, detail=f"report {report_id} not found (reports are kept for the last {scorer.max_reports} calls)"

@@ -392,3 +392,24 @@ def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_s
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+def test_reports_are_found_by_every_worker(served_store, dog_poses):
+    """With ``serve --workers 2`` each scoring reply closes its connection, so the report requests land on either
+    worker: every one must find its report (they live in the store's reports/ folder, not in a worker's memory)."""
+    proc, url = start_server(served_store, "--workers", "2")
+    try:
+        ids = [
+            httpx.post(
+                f"{url}/v1/eval/score",
+                json={"motion": {"fps": 60, "poses": dog_poses[k : k + 20].tolist()}},
+                timeout=60,
+            ).json()["report_id"]
+            for k in range(6)
+        ]
+        for report_id in ids * 2:  # a new connection each, the second round served from the rendered files
+            r = httpx.get(f"{url}/v1/reports/{report_id}", timeout=60)
+            assert r.status_code == 200 and r.content[:4] == b"RRF2", (report_id, r.status_code)
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)

@@ -31,3 +31,34 @@ def test_the_morphology_of_an_upload_decides_its_scores(tmp_path):
         scorer.poses_from_json([[1.0, 2.0]], None)
     with pytest.raises(MotionValueError, match="lacks"):
         scorer.poses_from_json(poses[:, :5].tolist(), names[:5])
+
+
+def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
+    """Reports live in the store's reports/ folder: rendered on the first request only, the same file for every
+    concurrent request and for a second Scorer on the same store (another worker), the least recently used dropped."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    store = HubStore(tmp_path)
+    scorer = Scorer(store, max_frames=10_000, max_reports=2).load()
+    dog = demo_dog(DEMO_DOG_CLIPS[0])
+    poses = pose_vector(dog, to_root_centric(dog))
+    first, _ = scorer.score("dog", poses, dog.fps, None)
+    assert (tmp_path / "reports" / first / "motion.npz").exists()
+    assert not (tmp_path / "reports" / first / "report.rrd").exists()  # nothing rendered before it is asked for
+    renders = []
+    original = scorer._render
+    scorer._render = lambda scored, out: (renders.append(out), original(scored, out))
+    with ThreadPoolExecutor(8) as pool:
+        paths = list(pool.map(scorer.report, [first] * 8))
+    assert len(renders) == 1 and len(set(paths)) == 1 and paths[0].read_bytes()[:4] == b"RRF2"
+    other_worker = Scorer(store, max_frames=10_000, max_reports=2).load()
+    assert other_worker.report(first) == paths[0] and len(renders) == 1
+    assert not [p for p in (tmp_path / "reports" / first).iterdir() if p.name.startswith(".render")]
+    second, _ = scorer.score("dog", poses, dog.fps, None)
+    scorer.report(first)  # first is now the more recently used
+    third, _ = scorer.score("dog", poses, dog.fps, None)
+    assert scorer.report(second) is None and scorer.report(first) and scorer.report(third)
+    assert scorer.report("0" * 32) is None
+    tight = Scorer(HubStore(tmp_path / "tight"), max_frames=10_000, max_reports=8, max_report_bytes=1).load()
+    kept = [tight.score("dog", poses, dog.fps, None)[0] for _ in range(3)]
+    assert [tight.report(k) is not None for k in kept] == [False, False, True]  # the disk quota keeps the newest only
