@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import fcntl
 import json
+import multiprocessing
 import os
 import shutil
 import tempfile
+import threading
 import uuid
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,7 +40,16 @@ from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
 
-__all__ = ["Scorer", "ScoredMotion", "ScoringReports", "Morphology", "MorphologySpec", "GMM_METRICS", "MORPHOLOGIES"]
+__all__ = [
+    "Scorer",
+    "ScoredMotion",
+    "ScoringReports",
+    "render_score_report",
+    "Morphology",
+    "MorphologySpec",
+    "GMM_METRICS",
+    "MORPHOLOGIES",
+]
 
 GMM_METRICS = {
     "gmm_half_pose": "dog-gmm-half-pose",
@@ -46,6 +58,7 @@ GMM_METRICS = {
     "gmm_full_window": "dog-gmm-full-window5-60fps",
 }
 METRICS = (*GMM_METRICS, "jitter")
+RENDERS_PER_CHILD = 64  # reports a rendering child process writes before it is replaced (its threads freed)
 # Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
 DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
 
@@ -225,33 +238,25 @@ class Scorer:
 
     def report(self, report_id: str) -> Path | None:
         """The Rerun report of a scoring call (rendered on its first request, by whichever worker gets it), or None."""
-        return self.reports.rendered(report_id, self._render)
+        return self.reports.rendered(report_id, lambda scored: self.morphologies[scored.morphology].skeleton)
 
-    def _render(self, scored: ScoredMotion, out: Path) -> None:
-        skeleton = self.morphologies[scored.morphology].skeleton
-        positions = pose_fk(skeleton, scored.poses)[0]
-        scored_frames = {m: s for m, s in scored.scores.items() if "per_frame" in s}
-        series = {f"metrics/{m}/{scored.morphology}": np.asarray(s["per_frame"]) for m, s in scored_frames.items()}
-        plots = [score_plot(f"metrics/{m}", s["model"].rpartition("/")[2]) for m, s in scored_frames.items()]
-        rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
-        result = SuiteResult(
-            "score",
-            scored.scores,
-            rows,
-            [
-                {
-                    "path": f"world/{scored.morphology}",
-                    "label": f"the scored {scored.morphology} motion",
-                    "skeleton": skeleton,
-                    "positions": positions,
-                    "fps": scored.fps,
-                }
-            ],
-            series,
-            int(round(scored.fps)),
-            plots=plots,
-        )
-        write_report(result, out, command="POST /v1/eval/score")
+
+def render_score_report(skeleton: Skeleton, scored: ScoredMotion, out: Path) -> None:
+    """Write the report of a scoring call into ``out``: the motion's skeleton and its per-frame scores."""
+    positions = pose_fk(skeleton, scored.poses)[0]
+    scored_frames = {m: s for m, s in scored.scores.items() if "per_frame" in s}
+    series = {f"metrics/{m}/{scored.morphology}": np.asarray(s["per_frame"]) for m, s in scored_frames.items()}
+    plots = [score_plot(f"metrics/{m}", s["model"].rpartition("/")[2]) for m, s in scored_frames.items()]
+    rows = [(m, round(s.get("mean", s.get("value", 0.0)), 4), s["unit"]) for m, s in scored.scores.items()]
+    drawn = {
+        "path": f"world/{scored.morphology}",
+        "label": f"the scored {scored.morphology} motion",
+        "skeleton": skeleton,
+        "positions": positions,
+        "fps": scored.fps,
+    }
+    result = SuiteResult("score", scored.scores, rows, [drawn], series, int(round(scored.fps)), plots=plots)
+    write_report(result, out, command="POST /v1/eval/score")
 
 
 class ScoringReports:
@@ -266,6 +271,22 @@ class ScoringReports:
 
     def __init__(self, root: Path, *, max_reports: int, max_bytes: int) -> None:
         self.root, self.max_reports, self.max_bytes = Path(root), max_reports, max_bytes
+        self.renders = 0  # reports this process rendered
+        self._pool: ProcessPoolExecutor | None = None
+        self._pool_lock = threading.Lock()
+
+    def _render(self, skeleton: Skeleton, scored: ScoredMotion, out: Path) -> None:
+        """``render_score_report`` in a child process: rerun-sdk never stops a Python recording's threads (rerun issue
+        #2116; 4 threads per recording here), so they die with the child, which is replaced after ``RENDERS_PER_CHILD``
+        reports. Spawned, not forked: the parent holds torch's and uvicorn's threads."""
+        with self._pool_lock:
+            if self._pool is None:
+                self._pool = ProcessPoolExecutor(
+                    1, mp_context=multiprocessing.get_context("spawn"), max_tasks_per_child=RENDERS_PER_CHILD
+                )
+            pool = self._pool
+        pool.submit(render_score_report, skeleton, scored, out).result()
+        self.renders += 1
 
     def save(self, report_id: str, scored: ScoredMotion) -> None:
         self.root.mkdir(parents=True, exist_ok=True)
@@ -275,7 +296,8 @@ class ScoringReports:
         staging.rename(self.root / report_id)
         self._evict()
 
-    def rendered(self, report_id: str, render: Callable[[ScoredMotion, Path], None]) -> Path | None:
+    def rendered(self, report_id: str, skeleton_of: Callable[[ScoredMotion], Skeleton]) -> Path | None:
+        """The rendered report ``report_id`` (rendered now if it is the first request), or None if it is not kept."""
         folder = self.root / report_id
         rrd = folder / "report.rrd"
         if not (folder / "scores.json").exists():
@@ -286,7 +308,8 @@ class ScoringReports:
                     fcntl.flock(lock, fcntl.LOCK_EX)
                     if not rrd.exists():
                         with tempfile.TemporaryDirectory(prefix=".render-", dir=folder) as staging:
-                            render(self._load(folder), Path(staging))
+                            scored = self._load(folder)
+                            self._render(skeleton_of(scored), scored, Path(staging))
                             os.replace(Path(staging) / "report.rrd", rrd)
             os.utime(folder)
         except FileNotFoundError:  # evicted meanwhile by another call

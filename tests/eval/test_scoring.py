@@ -45,14 +45,11 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     first, _ = scorer.score("dog", poses, dog.fps, None)
     assert (tmp_path / "reports" / first / "motion.npz").exists()
     assert not (tmp_path / "reports" / first / "report.rrd").exists()  # nothing rendered before it is asked for
-    renders = []
-    original = scorer._render
-    scorer._render = lambda scored, out: (renders.append(out), original(scored, out))
     with ThreadPoolExecutor(8) as pool:
         paths = list(pool.map(scorer.report, [first] * 8))
-    assert len(renders) == 1 and len(set(paths)) == 1 and paths[0].read_bytes()[:4] == b"RRF2"
+    assert scorer.reports.renders == 1 and len(set(paths)) == 1 and paths[0].read_bytes()[:4] == b"RRF2"
     other_worker = Scorer(store, max_frames=10_000, max_reports=2).load()
-    assert other_worker.report(first) == paths[0] and len(renders) == 1
+    assert other_worker.report(first) == paths[0] and other_worker.reports.renders == 0
     assert not [p for p in (tmp_path / "reports" / first).iterdir() if p.name.startswith(".render")]
     second, _ = scorer.score("dog", poses, dog.fps, None)
     scorer.report(first)  # first is now the more recently used
@@ -62,3 +59,21 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     tight = Scorer(HubStore(tmp_path / "tight"), max_frames=10_000, max_reports=8, max_report_bytes=1).load()
     kept = [tight.score("dog", poses, dog.fps, None)[0] for _ in range(3)]
     assert [tight.report(k) is not None for k in kept] == [False, False, True]  # the disk quota keeps the newest only
+
+
+def test_rendering_reports_leaves_no_threads_behind(tmp_path):
+    """rerun-sdk keeps a recording's threads alive for good (rerun issue #2116): reports render in a child process."""
+    import re
+    from pathlib import Path
+
+    def threads() -> int:
+        return int(re.search(r"Threads:\s+(\d+)", Path("/proc/self/status").read_text()).group(1))
+
+    scorer = Scorer(HubStore(tmp_path), max_frames=10_000, max_reports=16).load()
+    dog = demo_dog(DEMO_DOG_CLIPS[0])
+    poses = pose_vector(dog, to_root_centric(dog))
+    ids = [scorer.score("dog", poses, dog.fps, None)[0] for _ in range(12)]
+    scorer.report(ids[0])
+    before = threads()
+    assert all(scorer.report(i) for i in ids[1:]) and scorer.reports.renders == 12
+    assert threads() - before < 4  # rendered in this process, it was about 4 threads more per report
