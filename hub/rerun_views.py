@@ -169,7 +169,6 @@ def log_skeleton(
     label: str,
     rgb: tuple[int, int, int],
     trackers: np.ndarray | None = None,
-    tracker_names: list[str] | None = None,
     ends: bool = False,
 ) -> None:
     """A skeleton (T, J, 3) m at ``path``: joints, bones, optional VR trackers (T, K, 3), a label above its head.
@@ -197,11 +196,10 @@ def log_skeleton(
     )
     if trackers is not None:
         ok = np.isfinite(trackers).all(axis=-1)
-        fields = {"positions": trackers[ok]}
-        if tracker_names:
-            fields["labels"] = np.broadcast_to(np.asarray(tracker_names), ok.shape)[ok].tolist()
         rec.log(f"{path}/trackers", rr.Points3D.from_fields(colors=[TRACKER_COLOUR], radii=[0.025]), static=True)
-        rec.send_columns(f"{path}/trackers", indexes=times, columns=rr.Points3D.columns(**fields).partition(ok.sum(1)))
+        rec.send_columns(
+            f"{path}/trackers", indexes=times, columns=rr.Points3D.columns(positions=trackers[ok]).partition(ok.sum(1))
+        )
     end_s = len(positions) / fps if ends else None
     if ends:
         rec.set_time("time", duration=end_s)
