@@ -8,6 +8,8 @@
 - MPJPE over (T, J, 3) arrays. Goal: over 10M joint-frames/s.
 - Writing a Rerun report (``eval.reports.write_report``) of one dog motion with two score plots, the shape of
   the report ``GET /v1/reports/{id}`` renders: seconds per report for 300 and 3,000 frames (median).
+- The service's scoring reports (``Scorer.report``: rendered once, in a child process): the first report of a
+  process (the child starts), the median of the next five, and the threads of this process before and after.
 """
 
 from __future__ import annotations
@@ -103,6 +105,34 @@ def main() -> None:
             print(
                 f"Rerun report of one dog, {frames} frames: {_report_seconds(frames, args.repeats, Path(folder)):.3f} s"
             )
+        _scoring_reports(Path(folder) / "store")
+
+
+def _scoring_reports(root: Path) -> None:
+    from eval.scoring import Scorer
+    from hub.datasets.pose_features import pose_vector
+    from hub.demo import DEMO_DOG_CLIPS, demo_dog
+    from hub.root_frame import to_root_centric
+    from hub.store import HubStore
+
+    scorer = Scorer(HubStore(root), max_frames=10_000, max_reports=64).load()
+    dog = demo_dog(DEMO_DOG_CLIPS[0])
+    poses = pose_vector(dog, to_root_centric(dog))
+    times, before = [], _threads()
+    for report_id in [scorer.score("dog", poses, dog.fps, None)[0] for _ in range(6)]:
+        t = time.perf_counter()
+        scorer.report(report_id)
+        times.append(time.perf_counter() - t)
+    print(
+        f"scoring report of {len(poses)} poses: first {times[0]:.2f} s (the rendering child starts), "
+        f"then {statistics.median(times[1:]) * 1000:.0f} ms; threads of this process {before} before, {_threads()} after"
+    )
+
+
+def _threads() -> int:
+    import re
+
+    return int(re.search(r"Threads:\s+(\d+)", Path("/proc/self/status").read_text()).group(1))
 
 
 if __name__ == "__main__":
