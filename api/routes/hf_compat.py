@@ -38,6 +38,15 @@ def hub_error(status: int, code: str, message: str) -> JSONResponse:
     )
 
 
+def _split_ref(revision: str, path: str) -> tuple[str, str]:
+    """(revision, path) of a route whose revision is a full ref: huggingface_hub sends ``refs/heads/main`` as
+    ``refs%2Fheads%2Fmain``, which the router sees decoded, as the revision ``refs`` and a path ``heads/main/...``."""
+    parts = path.split("/", 2)
+    if revision == "refs" and len(parts) >= 2 and parts[0] in ("heads", "tags"):
+        return f"refs/{parts[0]}/{parts[1]}", parts[2] if len(parts) > 2 else ""
+    return revision, path
+
+
 def _repo(index, kind: str, org: str, name: str, revision: str | None = None) -> Repo | JSONResponse:
     repo_id = f"{org}/{name}"
     try:
@@ -131,6 +140,7 @@ def read_repo_tree(
     kind: RepoKind, org: str, name: str, revision: str, index: IndexDep, path: str = "", recursive: bool = False
 ) -> list | JSONResponse:
     """Files and folders under ``path`` (all of them with ``recursive=true``)."""
+    revision, path = _split_ref(revision, path)
     repo = _repo(index, kind.value, org, name, revision)
     if isinstance(repo, JSONResponse):
         return repo
@@ -173,6 +183,7 @@ class IndexedFileResponse(FileResponse):
 
 
 def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
+    revision, path = _split_ref(revision, path)
     repo = _repo(index, kind, org, name, revision)
     if isinstance(repo, JSONResponse):
         return repo

@@ -83,7 +83,7 @@ def test_datasets_pull_from_the_service(server, tmp_path):
     assert check.returncode == 0, check.stdout
 
 
-def test_revision_refs_tree_and_resolve_headers(server, served_store):
+def test_revision_refs_tree_and_resolve_headers(server, served_store, tmp_path):
     refs = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/refs", timeout=30).json()
     assert [t["name"] for t in refs["tags"]] == ["v3.0"]
     info = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/revision/v3.0", timeout=30).json()
@@ -111,6 +111,24 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store):
     )
     bad_rev = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/v9.9/meta/info.json", timeout=30)
     assert bad_rev.status_code == 404 and bad_rev.headers["x-error-code"] == "RevisionNotFound"
+    for ref in ("refs%2Fheads%2Fmain", "refs/heads/main", "refs%2Ftags%2Fv3.0"):  # full refs, encoded as clients do
+        r = httpx.get(f"{server}/datasets/motionhub/dog-mocap/resolve/{ref}/meta/info.json", timeout=30)
+        assert r.status_code == 200 and r.content == local.read_bytes(), (ref, r.status_code)
+        listed = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/{ref}/meta", timeout=30)
+        assert listed.status_code == 200 and {e["path"] for e in listed.json()} == {e["path"] for e in tree}, ref
+    assert (
+        httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/refs%2Fheads%2Fmain", timeout=30).status_code == 200
+    )
+    script = (
+        "from huggingface_hub import hf_hub_download; print(hf_hub_download('motionhub/dog-mocap', 'meta/info.json', "
+        "repo_type='dataset', revision='refs/heads/main', cache_dir='cache'))"
+    )
+    env = {**os.environ, "HF_ENDPOINT": server, "HF_HUB_DISABLE_PROGRESS_BARS": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert Path(done.stdout.strip()).read_bytes() == local.read_bytes()
 
 
 def test_catalogue(server):
