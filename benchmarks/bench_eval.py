@@ -101,10 +101,12 @@ def main() -> None:
     import tempfile
 
     with tempfile.TemporaryDirectory() as folder:
+        before = _threads()
         for frames in (300, 3000):
             print(
                 f"Rerun report of one dog, {frames} frames: {_report_seconds(frames, args.repeats, Path(folder)):.3f} s"
             )
+        print(f"threads of this process around those {2 * args.repeats} in-process reports: {before} -> {_threads()}")
         _scoring_reports(Path(folder) / "store")
 
 
