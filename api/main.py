@@ -4,8 +4,10 @@
 
 Routes: the Hugging Face read API (``api/routes/hf_compat.py``), the catalogue, scoring, health, and the routes of
 each registered method that serves (``api/routes/methods.py``, from ``model_zoo.registry``).
-A client's mistake never gets a 5xx: motionhub's own errors become 4xx with the field and the
-reason, and bodies above ``max_body_bytes`` get 413 before they are read.
+A client's mistake never gets a 5xx: motionhub's own errors become 4xx with the field and the reason
+(``api.errors``), bodies above ``max_body_bytes`` get 413 before they are read, and CPU-heavy work runs in a bounded
+pool (``api.work``: 503 with ``Retry-After`` when it is full). ``motionhub serve`` adds the connection limits and
+timeouts (``api.server``).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from contextlib import asynccontextmanager
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
+from api.errors import install_error_handlers
 from api.live import LiveUpdates
 from api.repos import RepoIndex
 from api.routes import catalogue, hf_compat, scoring
@@ -23,8 +26,8 @@ from api.routes.methods import methods_router
 from api.schemas import Health, Ready
 from api.served import ServedModels
 from api.settings import Settings
+from api.work import WorkPool
 from eval.scoring import Scorer
-from hub.errors import InputError, MotionhubError, NotFoundError, UnknownNameError
 from hub.store import HubStore
 
 __all__ = ["create_app", "create_app_from_env"]
@@ -46,7 +49,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         index.refresh()
         app.state.scorer = Scorer(
             store,
-            max_frames=settings.max_score_frames,
+            limits=settings.limits,
             max_reports=settings.max_reports,
             max_report_bytes=settings.max_report_bytes,
         ).load()
@@ -67,12 +70,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     models = ServedModels(index)  # the methods' routes are mounted from their registrations below
     app.state.settings, app.state.ready = settings, False
     app.state.index, app.state.models, app.state.live = index, models, LiveUpdates()
+    app.state.work = WorkPool(settings.work_threads, settings.work_queue)
 
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
-
-    @app.exception_handler(MotionhubError)
-    async def motionhub_error(request: Request, exc: MotionhubError) -> JSONResponse:
-        return JSONResponse({"detail": str(exc)}, status_code=_status_of(exc))
+    install_error_handlers(app)
 
     @app.get("/health", response_model=Health, tags=["health"])
     def read_health() -> Health:
@@ -99,15 +100,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(methods_router(models))
     app.include_router(hf_compat.router)
     return app
-
-
-def _status_of(exc: MotionhubError) -> int:
-    """422 for a mistake in the request (a value, a file, a name), 404 for an id that is not there, 409 for a store
-    that lacks what the route needs (a checkpoint: train it first). A body of a media type the route does not read
-    gets 415 from the route itself."""
-    if isinstance(exc, InputError | UnknownNameError):
-        return 422
-    return 404 if isinstance(exc, NotFoundError) else 409
 
 
 class _BodyTooLarge(Exception):
@@ -157,12 +149,9 @@ class BodyLimit:
 
 
 def create_app_from_env() -> FastAPI:
-    """The app for ``uvicorn --factory`` with several workers: settings from MOTIONHUB_HOME and MOTIONHUB_MAX_BODY_BYTES."""
+    """The app for ``uvicorn --factory`` with several workers: the settings ``motionhub serve`` put in
+    ``MOTIONHUB_SETTINGS`` (JSON), else the defaults with the store of ``MOTIONHUB_HOME``."""
     import os
 
-    return create_app(
-        Settings(
-            home=os.environ.get("MOTIONHUB_HOME") or None,
-            max_body_bytes=int(os.environ.get("MOTIONHUB_MAX_BODY_BYTES", 32 * 1024 * 1024)),
-        )
-    )
+    text = os.environ.get("MOTIONHUB_SETTINGS")
+    return create_app(Settings.from_json(text) if text else Settings(home=os.environ.get("MOTIONHUB_HOME") or None))

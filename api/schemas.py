@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import BaseModel, Field
+
+from eval.scoring import METRICS
+from hub.validation import FPS_RANGE
 
 
 class DatasetPublic(BaseModel):
@@ -55,10 +60,13 @@ class ModelDetail(ModelPublic):
     config: dict
 
 
+Metric = Literal[METRICS]
+
+
 class MotionIn(BaseModel):
     """A dog motion as Dog Code poses: dog-mocap's observation.state per frame."""
 
-    fps: float = Field(60, gt=0, le=1000, description="frames per second of the poses")
+    fps: float = Field(60, ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frames per second of the poses")
     poses: list[list[float]] = Field(
         description="(T, 129) per frame: 21 joints x 6D local rotation (Hips root-centric), then Hips position in m (root-centric)"
     )
@@ -67,9 +75,10 @@ class MotionIn(BaseModel):
 
 class ScoreRequest(BaseModel):
     motion: MotionIn
-    metrics: list[str] | None = Field(
+    metrics: list[Metric] | None = Field(
         None,
-        description="gmm_half_pose, gmm_half_window, gmm_full_pose, gmm_full_window, jitter (default: gmm_half_pose and gmm_full_pose)",
+        max_length=2 * len(METRICS),
+        description="metrics to compute, each once (default: gmm_half_pose and gmm_full_pose)",
     )
 
 
@@ -105,8 +114,9 @@ def errors(*codes: int, hub: bool = False) -> dict:
         415: "unsupported content type",
         416: "range not satisfiable",
         422: "malformed input: the field and the reason",
+        503: "every worker is busy: retry after the Retry-After header's seconds",
     }
-    return {c: {"description": text[c], "model": HubError if hub and c in (400, 404) else ErrorDetail} for c in codes}
+    return {c: {"description": text[c], "model": HubError if hub else ErrorDetail} for c in codes}
 
 
 class Health(BaseModel):

@@ -1,11 +1,13 @@
-"""Service settings, validated once at start-up."""
+"""Service settings, validated once at start-up (``motionhub serve`` sets them; README "Limits" lists them)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from hub.errors import ConfigError
+from hub.validation import Limits
 
 __all__ = ["Settings"]
 
@@ -15,19 +17,49 @@ class Settings:
     """
     Attributes:
         home: the hub store served (``MOTIONHUB_HOME`` when None).
-        max_body_bytes: request bodies above this get 413 (default 32 MiB: a BVH of 10 minutes).
-        max_score_frames: longest motion the scoring endpoint accepts.
+        max_body_bytes: request bodies above this get 413 before they are read (default 32 MiB: a BVH of 10 minutes).
+        limits: frames in and out and numbers per request (``hub.validation.Limits``; 413 above them).
+        work_threads: CPU-heavy requests (scoring, mapping, report rendering) run at once, in worker threads.
+        work_queue: requests that may wait for a worker thread; more get 503 with ``Retry-After``.
         max_reports: scoring reports kept for ``GET /v1/reports/{id}``, in the store's ``reports/`` folder where every
             worker finds them (least recently requested dropped first).
         max_report_bytes: disk the kept reports may take (their motions and rendered recordings), default 1 GiB.
+        request_timeout_s: a request's headers and body must have arrived this long after its first byte (or after
+            the connection opened); the connection is closed otherwise.
+        keep_alive_s: an idle keep-alive connection is closed after this.
+        max_connections: open connections and requests at once, per worker process; more get 503.
+        live_rate_hz: frames a live session takes in per second; frames that arrive faster are coalesced (the newest
+            is kept, the reply says how many were dropped).
+        live_idle_s: a live session that sends nothing for this long is closed (code 1001).
+        live_max_frame_bytes: larger WebSocket messages close the session (code 1009).
     """
 
     home: Path | None = None
     max_body_bytes: int = 32 * 1024 * 1024
-    max_score_frames: int = 100_000
+    limits: Limits = field(default_factory=Limits)
+    work_threads: int = 2
+    work_queue: int = 64
     max_reports: int = 64
     max_report_bytes: int = 1 << 30
+    request_timeout_s: float = 30.0
+    keep_alive_s: float = 5.0
+    max_connections: int = 512
+    live_rate_hz: float = 200.0
+    live_idle_s: float = 60.0
+    live_max_frame_bytes: int = 64 * 1024
 
     def __post_init__(self) -> None:
-        if min(self.max_body_bytes, self.max_score_frames, self.max_reports, self.max_report_bytes) <= 0:
-            raise ConfigError("max_body_bytes, max_score_frames, max_reports and max_report_bytes must be positive")
+        numbers = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("home", "limits")}
+        numbers |= {f"limits.{k}": v for k, v in asdict(self.limits).items()}
+        bad = [k for k, v in numbers.items() if not v > 0]
+        if bad:
+            raise ConfigError(f"settings {', '.join(bad)} must be positive")
+
+    def to_json(self) -> str:
+        """The settings as JSON, for the worker processes of ``serve --workers N`` (``from_json``)."""
+        return json.dumps({**asdict(self), "home": None if self.home is None else str(self.home)})
+
+    @classmethod
+    def from_json(cls, text: str) -> Settings:
+        values = json.loads(text)
+        return cls(**{**values, "limits": Limits(**values["limits"])})

@@ -31,6 +31,7 @@ from eval.metrics import mpjpe  # noqa: E402
 from eval.registry import SuiteResult  # noqa: E402
 from eval.reports import write_report  # noqa: E402
 from hub.demo import dog_skeleton  # noqa: E402
+from hub.validation import Limits  # noqa: E402
 
 
 def _direct(gmm: PoseGMM, x: np.ndarray) -> np.ndarray:
@@ -117,7 +118,7 @@ def _scoring_reports(root: Path) -> None:
     from hub.root_frame import to_root_centric
     from hub.store import HubStore
 
-    scorer = Scorer(HubStore(root), max_frames=10_000, max_reports=64).load()
+    scorer = Scorer(HubStore(root), limits=Limits(max_frames=10_000), max_reports=64).load()
     dog = demo_dog(DEMO_DOG_CLIPS[0])
     poses = pose_vector(dog, to_root_centric(dog))
     times, before = [], _threads()

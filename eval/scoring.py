@@ -39,6 +39,7 @@ from hub.kinematics import pose_fk
 from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
+from hub.validation import Limits, check_bounded, check_fps, float_array
 
 __all__ = [
     "Scorer",
@@ -48,6 +49,7 @@ __all__ = [
     "Morphology",
     "MorphologySpec",
     "GMM_METRICS",
+    "METRICS",
     "MORPHOLOGIES",
 ]
 
@@ -115,11 +117,34 @@ class ScoredMotion:
     scores: dict
 
 
+def _check_parquet_types(schema) -> None:
+    """observation.state a list of numbers per row, timestamp numbers: from the schema, before anything is read."""
+    import pyarrow as pa
+
+    state = schema.field("observation.state").type
+    numeric = (pa.types.is_floating, pa.types.is_integer)
+    is_list = pa.types.is_list(state) or pa.types.is_large_list(state) or pa.types.is_fixed_size_list(state)
+    if not is_list or not any(t(state.value_type) for t in numeric):
+        raise MotionValueError(f"observation.state must be a list of numbers per row, got {state}")
+    if "timestamp" in schema.names and not any(t(schema.field("timestamp").type) for t in numeric):
+        raise MotionValueError(f"timestamp must be seconds (numbers), got {schema.field('timestamp').type}")
+
+
+def _parquet_values(parquet, columns: list[str]) -> int:
+    """The numbers the ``columns`` of a parquet hold, from its metadata (every row group's column chunks)."""
+    meta = parquet.metadata
+    paths = [meta.schema.column(i).path for i in range(meta.num_columns)]
+    keep = [i for i, path in enumerate(paths) if any(path == c or path.startswith(c + ".") for c in columns)]
+    return sum(meta.row_group(g).column(i).num_values for g in range(meta.num_row_groups) for i in keep)
+
+
 class Scorer:
     """Loads each morphology's skeleton and GMM fits from the store once; finds the morphology of a motion; scores it."""
 
-    def __init__(self, store: HubStore, *, max_frames: int, max_reports: int, max_report_bytes: int = 1 << 30) -> None:
-        self.store, self.max_frames, self.max_reports = store, max_frames, max_reports
+    def __init__(
+        self, store: HubStore, *, limits: Limits | None = None, max_reports: int, max_report_bytes: int = 1 << 30
+    ) -> None:
+        self.store, self.limits, self.max_reports = store, limits or Limits(), max_reports
         self.morphologies: dict[str, Morphology] = {}
         self.reports = ScoringReports(store.root / "reports", max_reports=max_reports, max_bytes=max_report_bytes)
 
@@ -146,7 +171,7 @@ class Scorer:
     def poses_from_json(self, poses: list[list[float]], names: list[str] | None) -> tuple[str, np.ndarray]:
         """(morphology, poses) of JSON pose vectors: by their ``names`` when given (reordered to the morphology's), else
         by their width."""
-        array = np.asarray(poses, dtype=np.float64)
+        array = float_array(poses, "motion.poses", "(frames, numbers per pose)")
         if array.ndim != 2 or array.shape[0] == 0:
             raise MotionValueError(f"motion.poses must be a non-empty list of poses (T, D), got shape {array.shape}")
         if names is None:
@@ -165,6 +190,7 @@ class Scorer:
     def poses_from_bvh(self, data: bytes) -> tuple[str, np.ndarray, float]:
         """(morphology, poses, fps) of a BVH whose skeleton is a scored morphology's."""
         motion = read_bvh_bytes(data)
+        self.limits.check_frames(motion.num_frames, "the BVH")
         for morphology in self.morphologies.values():
             if motion.skeleton.names == morphology.skeleton.names:
                 return morphology.name, pose_vector(motion, to_root_centric(motion)), float(motion.fps)
@@ -180,40 +206,49 @@ class Scorer:
 
         try:  # ParquetFile over the bytes: half the cost of read_table; the request threads already share the cores
             parquet = pq.ParquetFile(pa.BufferReader(data))
-            wanted = [c for c in ("observation.state", "timestamp") if c in parquet.schema_arrow.names]
-            table = parquet.read(columns=wanted, use_threads=False)
         except (pa.ArrowInvalid, OSError) as exc:
             raise MotionValueError(f"the body is not a readable parquet file ({exc})") from None
-        if "observation.state" not in table.column_names:
-            raise MotionValueError(
-                f"the parquet has no 'observation.state' column (columns: {parquet.schema_arrow.names[:8]})"
-            )
+        schema = parquet.schema_arrow
+        if "observation.state" not in schema.names:
+            raise MotionValueError(f"the parquet has no 'observation.state' column (columns: {schema.names[:8]})")
+        _check_parquet_types(schema)
+        wanted = [c for c in ("observation.state", "timestamp") if c in schema.names]
+        self.limits.check_frames(parquet.metadata.num_rows, "observation.state")  # from the metadata: nothing read yet
+        self.limits.check_values(_parquet_values(parquet, wanted), "the parquet")
+        try:
+            table = parquet.read(columns=wanted, use_threads=False)
+        except (pa.ArrowInvalid, OSError) as exc:
+            raise MotionValueError(f"the parquet's columns cannot be read ({exc})") from None
         col = table.column("observation.state").combine_chunks()
-        poses = col.flatten().to_numpy(zero_copy_only=False).reshape(len(col), -1).astype(np.float64)
+        if not len(col) or col.null_count:
+            raise MotionValueError(
+                f"observation.state has {len(col)} rows, {col.null_count} of them null: one pose per row"
+            )
+        values = col.flatten()
+        if len(values) % len(col) or values.null_count:
+            raise MotionValueError("observation.state rows must all hold the same count of numbers, none null")
+        poses = values.to_numpy(zero_copy_only=False).reshape(len(col), -1).astype(np.float64)
         fps = None
         if "timestamp" in table.column_names and len(table) > 1:
-            ts = table.column("timestamp").to_numpy()
-            fps = float(1.0 / np.median(np.diff(ts)))
+            ts = table.column("timestamp").to_numpy(zero_copy_only=False).astype(np.float64)
+            step = float(np.median(np.diff(ts)))
+            fps = check_fps(1.0 / step if step > 0 else float("inf"), "the fps of timestamp (1 / its median step)")
         return self._by_width(poses.shape[1], "observation.state").name, poses, fps
 
     # -- scoring ----------------------------------------------------------------------------------
     def score(self, morphology: str, poses: np.ndarray, fps: float, metrics: list[str] | None) -> tuple[str, dict]:
         """Score ``poses`` of ``morphology`` with ``metrics`` (default: the morphology's); returns (report id, scores)."""
         body = self.morphologies[morphology]
-        metrics = metrics or [m for m in body.default_metrics if m in body.gmms] or body.available
+        metrics = list(dict.fromkeys(metrics or [m for m in body.default_metrics if m in body.gmms] or body.available))
         unknown = [m for m in metrics if m not in METRICS]
         if unknown:
-            raise MotionValueError(f"unknown metrics {unknown}; available: {body.available}")
+            raise MotionValueError(f"unknown metrics {unknown[:5]}; the metrics are: {', '.join(METRICS)}")
         missing = [m for m in metrics if m in MORPHOLOGIES[morphology].gmm_repos and m not in body.gmms]
         if missing:
             raise MotionhubError(f"metrics {missing} need fitted GMMs in the store; run: motionhub eval run datasets")
-        if not np.isfinite(poses).all():
-            row = int(np.argwhere(~np.isfinite(poses))[0][0])
-            raise MotionValueError(f"motion.poses has NaN or infinite values (first at pose {row})")
-        if len(poses) > self.max_frames:
-            raise MotionValueError(f"motion has {len(poses)} poses; this service scores at most {self.max_frames}")
-        if not 0 < fps <= 1000:
-            raise MotionValueError(f"motion.fps must be in (0, 1000], got {fps}")
+        self.limits.check_frames(len(poses), "motion.poses")
+        check_bounded(poses, "motion.poses", unit="(m or 6D rotation component)")
+        fps = check_fps(fps, "motion.fps")
         scores: dict = {}
         for m in metrics:
             if m == "jitter":

@@ -21,6 +21,7 @@ __all__ = [
     "SourceFormatError",
     "SourceNotFoundError",
     "MotionValueError",
+    "LimitExceededError",
     "UnsupportedConversionError",
     "ConfigError",
     "UnknownNameError",
@@ -70,6 +71,10 @@ class SourceNotFoundError(MotionhubError, FileNotFoundError):
 
 class MotionValueError(InputError):
     """Arrays given to the motion core have the wrong shape, dtype or non-finite values."""
+
+
+class LimitExceededError(InputError):
+    """A request asks more than a limit of the service allows (frames in or out, numbers in a body): 413."""
 
 
 class UnsupportedConversionError(InputError):

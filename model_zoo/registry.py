@@ -16,6 +16,7 @@ from typing import Any, Protocol
 
 from hub.errors import CheckpointError, ConfigError, RepoNotFoundError, UnknownNameError
 from hub.store import HubStore, content_revision
+from hub.validation import Limits
 
 __all__ = [
     "METHODS",
@@ -83,16 +84,35 @@ class LiveSession(Protocol):
     def close(self) -> None: ...
 
 
+def json_body_schema(model: type) -> dict:
+    """The JSON schema of a pydantic request model with its nested models written in place: an OpenAPI
+    ``requestBody`` given by hand (``openapi_extra``) is not searched for component schemas, so a ``$ref`` to one
+    would point at nothing."""
+    schema = model.model_json_schema()
+    defs = schema.pop("$defs", {})
+
+    def inline(node):
+        if isinstance(node, dict):
+            if "$ref" in node:
+                return inline(defs[node["$ref"].rpartition("/")[2]])
+            return {k: inline(v) for k, v in node.items()}
+        return [inline(v) for v in node] if isinstance(node, list) else node
+
+    return inline(schema)
+
+
 @dataclass(frozen=True)
 class HttpRoute:
-    """A POST route of a method. ``handle(served, body bytes, media type)`` runs in a worker thread and returns the
-    response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes. The service
-    answers 415 itself for a media type not in ``media_types``, so a handler sees only those."""
+    """A POST route of a method. ``handle(served, body bytes, media type, limits)`` runs in the service's worker pool
+    and returns the response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes,
+    and checks the ``hub.validation.Limits`` of what it answers (frames out) before building it. The service answers
+    415 itself for a media type not in ``media_types``, and 413 for a body over the limits of size and numbers, so a
+    handler sees only those."""
 
     path: str
     summary: str
     response_model: type
-    handle: Callable[[Served, bytes, str], Any]
+    handle: Callable[[Served, bytes, str, Limits], Any]
     request_body: dict  # the OpenAPI requestBody (media types and schemas)
     media_types: tuple[str, ...]  # accepted; others get 415
 

@@ -127,11 +127,11 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
 
     from api.main import create_app
     from api.readiness import wait_until_ready
+    from api.server import uvicorn_options
     from api.settings import Settings
 
-    server = uvicorn.Server(
-        uvicorn.Config(create_app(Settings(home=store.root)), host=host, port=port, log_level="warning")
-    )
+    settings = Settings(home=store.root)
+    server = uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, **uvicorn_options(settings)))
     thread = threading.Thread(target=server.run, daemon=True)
     thread.start()
     url = f"http://{host}:{port}"

@@ -1,5 +1,7 @@
 """``motionhub serve``: run the service with uvicorn.
 
+The limits of a request and what each error looks like: README, "Limits"; the settings: ``api.settings.Settings``.
+
 Examples:
     motionhub serve
     motionhub serve --host 127.0.0.1 --port 8000 --home ~/.cache/motionhub
@@ -29,26 +31,31 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=1,
         help="worker processes (default 1; 2 on a 2-core machine doubles scoring throughput)",
     )
+    p.add_argument(
+        "--work-threads", type=int, default=2, help="CPU-heavy requests at once per worker (default 2; 503 when busy)"
+    )
+    p.add_argument(
+        "--max-connections", type=int, default=512, help="open connections per worker (default 512; 503 above)"
+    )
+    p.add_argument(
+        "--request-timeout",
+        type=float,
+        default=30.0,
+        help="seconds a request's headers and body may take to arrive (default 30; the connection is closed after)",
+    )
     p.set_defaults(handler=run_serve)
 
 
 def run_serve(args: argparse.Namespace) -> int:
-    import uvicorn
-
-    from api.main import create_app
+    from api.server import serve
     from api.settings import Settings
 
-    settings = Settings(home=args.home, max_body_bytes=int(args.max_body_mb * 1024 * 1024))
-    # No permessage-deflate on WS /v1/map/stream: compressing each ~1 KB pose reply cost the worker 70 us of the ~0.5 ms a
-    # frame takes it (benchmarks/README.md), for a live stream whose client is on the local network.
-    options = {"host": args.host, "port": args.port, "log_level": "warning", "ws_per_message_deflate": False}
-    if args.workers > 1:  # workers import the app themselves: hand them the settings through the environment
-        import os
-
-        if args.home:
-            os.environ["MOTIONHUB_HOME"] = str(args.home)
-        os.environ["MOTIONHUB_MAX_BODY_BYTES"] = str(settings.max_body_bytes)
-        uvicorn.run("api.main:create_app_from_env", factory=True, workers=args.workers, **options)
-    else:
-        uvicorn.run(create_app(settings), **options)
+    settings = Settings(
+        home=args.home,
+        max_body_bytes=int(args.max_body_mb * 1024 * 1024),
+        work_threads=args.work_threads,
+        max_connections=args.max_connections,
+        request_timeout_s=args.request_timeout,
+    )
+    serve(settings, args.host, args.port, args.workers)
     return 0

@@ -9,14 +9,16 @@ from __future__ import annotations
 
 import mimetypes
 import os
-import uuid
 from enum import StrEnum
 from pathlib import Path
 
 from fastapi import APIRouter, Request
 from fastapi.responses import FileResponse, JSONResponse
+from starlette.datastructures import Headers
+from starlette.responses import MalformedRangeHeader, RangeNotSatisfiable
 
 from api.deps import IndexDep
+from api.errors import hub_error
 from api.repos import Repo
 from api.schemas import errors
 from hub.store import validate_repo_id
@@ -27,15 +29,6 @@ router = APIRouter(tags=["huggingface-hub compatible"])
 class RepoKind(StrEnum):
     datasets = "datasets"
     models = "models"
-
-
-def hub_error(status: int, code: str, message: str) -> JSONResponse:
-    header = message.encode("ascii", "backslashreplace").decode("ascii")  # headers are latin-1: client input may not be
-    return JSONResponse(
-        {"error": message},
-        status_code=status,
-        headers={"X-Error-Code": code, "X-Error-Message": header, "X-Request-Id": uuid.uuid4().hex},
-    )
 
 
 def _split_ref(revision: str, path: str) -> tuple[str, str]:
@@ -166,7 +159,31 @@ def read_repo_tree(
     return sorted(entries, key=lambda e: (e["type"] != "directory", e["path"]))
 
 
-class IndexedFileResponse(FileResponse):
+class HubFileResponse(FileResponse):
+    """A FileResponse whose range errors (a malformed ``Range``: 400; a range beyond the file: 416 with
+    ``Content-Range: bytes */size``) carry the Hub's error body rather than Starlette's plain text."""
+
+    async def __call__(self, scope, receive, send) -> None:
+        headers = Headers(scope=scope)
+        http_range = headers.get("range")
+        if http_range is not None and "if-range" not in headers and self.stat_result is not None:
+            try:
+                self._parse_range_header(http_range, self.stat_result.st_size)
+            except MalformedRangeHeader as exc:
+                return await hub_error(400, "BadRequest", f"Range {http_range!r}: {exc.content}")(scope, receive, send)
+            except RangeNotSatisfiable as exc:
+                size = exc.max_size
+                response = hub_error(
+                    416,
+                    "RangeNotSatisfiable",
+                    f"Range {http_range!r} is not within the file's {size} bytes",
+                    headers={"Content-Range": f"bytes */{size}"},
+                )
+                return await response(scope, receive, send)
+        await super().__call__(scope, receive, send)
+
+
+class IndexedFileResponse(HubFileResponse):
     """A file served from a descriptor opened on exactly the indexed content (``RepoIndex.open_indexed``): the bytes
     match the ETag and Content-Length even if the store replaces the file meanwhile. Linux reopens the descriptor
     through ``/proc/self/fd`` for each read (ranges included); the descriptor is closed once the response is sent."""
@@ -200,14 +217,14 @@ def _resolve(index, kind: str, org: str, name: str, revision: str, path: str):
     }
     if not Path("/proc/self/fd").is_dir():  # no way to reopen a descriptor here: serve the path
         os.close(fd)
-        return FileResponse(f.absolute, media_type=media, headers=headers)
+        return HubFileResponse(f.absolute, stat_result=os.stat(f.absolute), media_type=media, headers=headers)
     return IndexedFileResponse(fd, media_type=media, headers=headers)
 
 
 FILE_RESPONSES = {
     200: {"content": {"application/octet-stream": {}}, "description": "The file; Range requests give 206"},
     206: {"description": "Partial content"},
-    **errors(404, 416, hub=True),
+    **errors(400, 404, 416, hub=True),
 }
 
 

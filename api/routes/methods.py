@@ -1,7 +1,7 @@
 """The routes of every method that serves something, mounted from its registration (``model_zoo.registry``).
 
 For each ``HttpRoute``: ``POST path``; the body is read here (bounded by the service's body limit), the method's
-handler runs in a worker thread, its ``hub.errors`` become 4xx (``api.main``). For each ``LiveRoute``: a WebSocket
+handler runs in the service's worker pool (``api.work``), its ``hub.errors`` become 4xx (``api.errors``). For each ``LiveRoute``: a WebSocket
 route run by ``api.live``. A new method needs no edit here.
 """
 
@@ -11,27 +11,35 @@ from fastapi import APIRouter, HTTPException, Request, WebSocket
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 
+from api.errors import unprocessable
 from api.live import serve_session
 from api.schemas import errors
 from api.served import ServedModels
+from hub.validation import Limits, count_numbers
 from model_zoo.registry import HttpRoute, LiveRoute
 
 __all__ = ["methods_router"]
 
 
+def _handle(route: HttpRoute, served, body: bytes, media: str, limits: Limits):
+    """``route.handle`` in a worker thread, after the body's numbers are counted (a text body: JSON, BVH)."""
+    if not media.endswith(("parquet", "octet-stream")):
+        limits.check_values(count_numbers(body))
+    try:
+        return route.handle(served, body, media, limits)
+    except ValidationError as exc:
+        raise unprocessable(exc) from None
+
+
 def _http_endpoint(name: str, route: HttpRoute):
     async def endpoint(request: Request):
-        served = await run_in_threadpool(request.app.state.models.require, name)  # a new revision loads off the loop
+        app = request.app
+        served = await run_in_threadpool(app.state.models.require, name)  # a new revision loads off the loop
         body = await request.body()
         media = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
         if media not in route.media_types:
             raise HTTPException(415, detail=f"content-type {media!r}: this route reads {', '.join(route.media_types)}")
-        try:
-            return await run_in_threadpool(route.handle, served, body, media)
-        except ValidationError as exc:
-            raise HTTPException(
-                422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
-            ) from None
+        return await app.state.work.run(_handle, route, served, body, media, app.state.settings.limits)
 
     endpoint.__doc__ = route.summary
     return endpoint
@@ -40,7 +48,9 @@ def _http_endpoint(name: str, route: HttpRoute):
 def _live_endpoint(name: str, route: LiveRoute):
     async def endpoint(websocket: WebSocket) -> None:
         app = websocket.app
-        await serve_session(websocket, route, lambda: app.state.models.require(name), app.state.live)
+        await serve_session(
+            websocket, route, lambda: app.state.models.require(name), app.state.live, app.state.settings
+        )
 
     endpoint.__doc__ = route.summary
     return endpoint
@@ -59,7 +69,7 @@ def methods_router(models: ServedModels) -> APIRouter:
                 summary=route.summary.split(". ")[0].rstrip("."),
                 description=route.summary,
                 openapi_extra={"requestBody": route.request_body},
-                responses=errors(409, 413, 415, 422),
+                responses=errors(409, 413, 415, 422, 503),
                 tags=[m.name],
                 name=f"{m.name}:{route.path}",
             )

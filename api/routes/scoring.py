@@ -1,24 +1,32 @@
-"""``POST /v1/eval/score`` and ``GET /v1/reports/{id}``."""
+"""``POST /v1/eval/score`` and ``GET /v1/reports/{id}``.
+
+The body is read here and everything after (counting its numbers, decoding, validating, scoring, saving the report's
+motion; rendering a report) runs in the service's worker pool (``api.work``), never on the event loop.
+"""
 
 from __future__ import annotations
 
 from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Query, Request
-from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse, Response
 from pydantic import ValidationError
 
 from api.deps import ScorerDep
+from api.errors import unprocessable
 from api.schemas import ScoreRequest, ScoreResponse, errors
+from eval.scoring import METRICS, Scorer
+from hub.validation import Limits, count_numbers
+from model_zoo.registry import json_body_schema
 
 router = APIRouter(prefix="/v1", tags=["scoring"])
-INLINE_POSES = 2000
+BVH_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")
+PARQUET_TYPES = ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream")
 
 BODY_DOC = {
     "requestBody": {
         "content": {
-            "application/json": {"schema": ScoreRequest.model_json_schema(ref_template="#/components/schemas/{model}")},
+            "application/json": {"schema": json_body_schema(ScoreRequest)},
             "text/plain": {"schema": {"type": "string"}, "description": "a BVH of the MANN dog skeleton"},
             "application/vnd.apache.parquet": {
                 "schema": {"type": "string", "format": "binary"},
@@ -30,63 +38,81 @@ BODY_DOC = {
 }
 
 
-@router.post("/eval/score", response_model=ScoreResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422))
-async def create_score(
-    request: Request,
-    scorer: ScorerDep,
-    metrics: Annotated[
-        str | None, Query(description="comma-separated metrics (default gmm_half_pose,gmm_full_pose)")
-    ] = None,
-) -> Response:
-    """Score a motion (JSON poses, a BVH upload or a parquet) with the evaluation module."""
-    body = await request.body()
-    kind = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
-    wanted = [m.strip() for m in metrics.split(",") if m.strip()] if metrics else None
-    if kind == "application/json":
-        try:
-            req = ScoreRequest.model_validate_json(body or b"null")  # parsed and validated in pydantic-core
-        except ValidationError as exc:
-            if any(e["type"] == "json_invalid" for e in exc.errors()):
-                raise HTTPException(422, detail=f"body: not valid JSON ({exc.errors()[0]['msg']})") from None
-            raise HTTPException(
-                422, detail=[{"loc": ["body", *e["loc"]], "msg": e["msg"], "type": e["type"]} for e in exc.errors()]
-            ) from None
-        (morphology, poses), fps = scorer.poses_from_json(req.motion.poses, req.motion.names), req.motion.fps
-        wanted = wanted or req.metrics
-    elif kind in ("text/plain", "application/x-bvh", "text/x-bvh"):
-        morphology, poses, fps = scorer.poses_from_bvh(body)
-    elif kind in ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream"):
-        morphology, poses, fps = scorer.poses_from_parquet(body)
-        fps = fps or 60.0
-    else:
+def score_body(scorer: Scorer, limits: Limits, body: bytes, kind: str, wanted: list[str] | None) -> str:
+    """The scores of a request body as the response's JSON (in a worker thread)."""
+    if kind not in ("application/json", *BVH_TYPES, *PARQUET_TYPES):
         raise HTTPException(
             415,
             detail=f"content-type {kind!r}: send application/json, text/plain (BVH) or application/vnd.apache.parquet",
         )
-    if len(poses) <= INLINE_POSES:  # a few ms: cheaper than the hand-off to a thread
-        report_id, scores = scorer.score(morphology, poses, fps, wanted)
-    else:  # long motions in a thread (numpy releases the GIL), so that the event loop keeps serving
-        report_id, scores = await run_in_threadpool(scorer.score, morphology, poses, fps, wanted)
+    if kind in PARQUET_TYPES:
+        morphology, poses, fps = scorer.poses_from_parquet(body)  # its size is checked from its metadata
+        fps = fps or 60.0
+    else:
+        limits.check_values(count_numbers(body))  # before anything is parsed
+        if kind == "application/json":
+            try:
+                req = ScoreRequest.model_validate_json(body or b"null")  # parsed and validated in pydantic-core
+            except ValidationError as exc:
+                raise unprocessable(exc) from None
+            (morphology, poses), fps = scorer.poses_from_json(req.motion.poses, req.motion.names), req.motion.fps
+            wanted = wanted or req.metrics
+        else:
+            morphology, poses, fps = scorer.poses_from_bvh(body)
+    report_id, scores = scorer.score(morphology, poses, fps, wanted)
     # Serialized by pydantic-core in one call: FastAPI's generic path (jsonable_encoder over every per-frame number) costs milliseconds.
-    body = ScoreResponse(
+    return ScoreResponse(
         report_id=report_id, morphology=morphology, frames=len(poses), fps=fps, scores=scores
     ).model_dump_json()
+
+
+def _metrics(text: str | None) -> list[str] | None:
+    """The ``metrics`` query: a comma-separated set of the known metrics (at most one of each kept)."""
+    if not text:
+        return None
+    names = list(dict.fromkeys(m.strip() for m in text.split(",") if m.strip()))
+    unknown = [m for m in names if m not in METRICS]
+    if unknown:
+        raise HTTPException(422, detail=f"metrics: unknown {unknown[:5]}; the metrics are {', '.join(METRICS)}")
+    return names or None
+
+
+@router.post(
+    "/eval/score", response_model=ScoreResponse, openapi_extra=BODY_DOC, responses=errors(409, 413, 415, 422, 503)
+)
+async def create_score(
+    request: Request,
+    scorer: ScorerDep,
+    metrics: Annotated[
+        str | None,
+        Query(
+            max_length=256,
+            description=f"comma-separated, of {', '.join(METRICS)} (default gmm_half_pose,gmm_full_pose)",
+        ),
+    ] = None,
+) -> Response:
+    """Score a motion (JSON poses, a BVH upload or a parquet) with the evaluation module."""
+    wanted = _metrics(metrics)
+    body = await request.body()
+    kind = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    settings = request.app.state.settings
+    answer = await request.app.state.work.run(score_body, scorer, settings.limits, body, kind, wanted)
     # The connection is closed after each score: a client's keep-alive connections stay with the worker process that
     # accepted them, and 8 of them split 5 / 3 or 6 / 2 between 2 workers doubled the p99; a new connection goes to
     # whichever worker is free to accept it (benchmarks/README.md).
-    return Response(content=body, media_type="application/json", headers={"Connection": "close"})
+    return Response(content=answer, media_type="application/json", headers={"Connection": "close"})
 
 
 @router.get(
     "/reports/{report_id}",
     response_class=FileResponse,
-    responses={200: {"content": {"application/octet-stream": {}}, "description": "a Rerun .rrd"}, **errors(404)},
+    responses={200: {"content": {"application/octet-stream": {}}, "description": "a Rerun .rrd"}, **errors(404, 503)},
 )
-def read_report(report_id: str, scorer: ScorerDep) -> FileResponse:
+async def read_report(report_id: str, scorer: ScorerDep, request: Request) -> FileResponse:
     """The Rerun recording of a scoring call (dog skeleton and per-frame scores)."""
     if not (len(report_id) == 32 and all(c in "0123456789abcdef" for c in report_id)):
         raise HTTPException(404, detail=f"report {report_id!r} not found")
-    path = scorer.report(report_id)
+    path = await request.app.state.work.run(scorer.report, report_id)  # the first request renders it
     if path is None:
         raise HTTPException(
             404, detail=f"report {report_id} not found (reports are kept for the last {scorer.max_reports} calls)"

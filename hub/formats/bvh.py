@@ -31,6 +31,7 @@ from hub.kinematics import forward_kinematics_matrices
 from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
+from hub.validation import FPS_RANGE
 
 __all__ = ["read_bvh", "read_bvh_bytes", "write_bvh"]
 
@@ -167,17 +168,23 @@ def _parse_motion(lines: list[str], start: int, n_channels: int, path: Path) -> 
         if not frames_line.startswith("Frames:"):
             raise ValueError
         n_frames = int(frames_line.split(":", 1)[1])
+        if n_frames < 1:
+            raise ValueError
     except ValueError:
-        raise SourceFormatError(f"expected 'Frames: N', found {frames_line!r}", path=path, line=fl) from None
+        raise SourceFormatError(f"expected 'Frames: N' (N >= 1), found {frames_line!r}", path=path, line=fl) from None
+    low, high = 1.0 / FPS_RANGE[1], 1.0 / FPS_RANGE[0]
     try:
         if not time_line.startswith("Frame Time:"):
             raise ValueError
         frame_time = float(time_line.split(":", 1)[1])
-        if not np.isfinite(frame_time) or frame_time <= 0:
+        if not low <= frame_time <= high:  # NaN fails too
             raise ValueError
     except ValueError:
         raise SourceFormatError(
-            f"expected 'Frame Time: seconds' (> 0), found {time_line!r}", path=path, line=tl
+            f"expected 'Frame Time: seconds' in [{low:g}, {high:g}] ({FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} fps), "
+            f"found {time_line!r}",
+            path=path,
+            line=tl,
         ) from None
     rows = lines[i:]
     while rows and not rows[-1].strip():

@@ -21,6 +21,7 @@ from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_c
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.rotations import quat_to_matrix
+from hub.validation import check_bounded, check_fps, float_array, unit_quaternions
 
 __all__ = [
     "trackers_from_array",
@@ -33,37 +34,22 @@ __all__ = [
 
 def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
     """(positions (T, 6, 3), rotations (T, 6, 3, 3), fps) from a (T, 6, 7) array-like; errors name the field."""
-    try:
-        fps = float(fps)
-    except (TypeError, ValueError):
-        raise MotionValueError(f"fps must be a number, got {fps!r}") from None
-    if not np.isfinite(fps) or not 0 < fps <= 1000:
-        raise MotionValueError(f"fps must be in (0, 1000], got {fps}")
+    fps = check_fps(fps)
     positions, quats = tracker_quaternions(trackers)
     return positions, quat_to_matrix(quats), fps
 
 
-def tracker_quaternions(trackers) -> tuple[np.ndarray, np.ndarray]:
-    """(positions (T, 6, 3), unit xyzw quaternions (T, 6, 4)) from a (T, 6, 7) array-like; errors name the field."""
-    try:
-        array = np.asarray(trackers, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise MotionValueError("trackers must be numbers: frames x 6 devices x [x, y, z, qx, qy, qz, qw]") from None
-    if array.ndim != 3 or array.shape[1:] != (len(TRACKERS), 7):
+def tracker_quaternions(trackers, field: str = "trackers") -> tuple[np.ndarray, np.ndarray]:
+    """(positions (T, 6, 3), unit xyzw quaternions (T, 6, 4)) from a (T, 6, 7) array-like; errors name the field
+    (``hub.validation``: positions within 1 km, quaternions normalisable)."""
+    shape = "(frames, 6 devices, [x, y, z, qx, qy, qz, qw])"
+    array = float_array(trackers, field, shape)
+    if array.ndim != 3 or array.shape[1:] != (len(TRACKERS), 7) or not len(array):
         raise MotionValueError(
-            f"trackers must have shape (frames, 6, 7) (devices {', '.join(t.name for t in TRACKERS)}), got {array.shape}"
+            f"{field} must have shape {shape} (devices {', '.join(t.name for t in TRACKERS)}), got {array.shape}"
         )
-    bad = ~np.isfinite(array).all(axis=-1)
-    if bad.any():
-        t, k = np.argwhere(bad)[0]
-        raise MotionValueError(
-            f"trackers[{t}][{k}] ({TRACKERS[k].name}) is missing (NaN or infinite): all six devices are needed in every frame"
-        )
-    norms = np.linalg.norm(array[..., 3:], axis=-1)
-    if (norms < 1e-6).any():
-        t, k = np.argwhere(norms < 1e-6)[0]
-        raise MotionValueError(f"trackers[{t}][{k}] has a zero quaternion")
-    return array[..., :3], array[..., 3:] / norms[..., None]
+    positions = check_bounded(array[..., :3], field)
+    return positions, unit_quaternions(array[..., 3:], field)
 
 
 def _mapping_for(motion: Motion) -> str:
@@ -83,7 +69,7 @@ def trackers_from_motion(motion: Motion) -> tuple[np.ndarray, np.ndarray, float]
     body = motion if motion.skeleton == canon else retarget_to_canonical(motion, SOURCE_MAPS[_mapping_for(motion)])
     pos, world = forward_kinematics(canon, body.rotations, body.root_positions)
     positions, rotations = tracker_poses(canon, pos, world)
-    return positions, rotations, float(body.fps)
+    return check_bounded(positions, "the tracker positions of the motion"), rotations, check_fps(body.fps)
 
 
 def trackers_from_bvh(data: bytes) -> tuple[np.ndarray, np.ndarray, float]:

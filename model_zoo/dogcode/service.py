@@ -12,7 +12,8 @@ from pydantic import BaseModel, Field
 
 from hub.errors import MotionValueError
 from hub.skeleton import Skeleton
-from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served
+from hub.validation import FPS_RANGE, Limits, check_time
+from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "TrackerSequence", "DogMotionResponse", "LiveMapping"]
 
@@ -20,7 +21,7 @@ BVH_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")
 
 
 class TrackerSequence(BaseModel):
-    fps: float = Field(description="frames per second of the tracker samples", gt=0, le=1000)
+    fps: float = Field(description="frames per second of the tracker samples", ge=FPS_RANGE[0], le=FPS_RANGE[1])
     trackers: list[list[list[float]]] = Field(
         description="frames x 6 devices (headset, left_controller, right_controller, pelvis, left_foot, right_foot) "
         "x [x, y, z (m, world, Z up), qx, qy, qz, qw]"
@@ -55,8 +56,9 @@ def load_mapper(path):
     return Mapper(model, Skeleton.from_dict(model.skeleton))
 
 
-def map_human_to_quadruped(served: Served, body: bytes, media_type: str) -> DogMotionResponse:
-    """A tracker sequence (JSON) or a full-body human BVH -> the dog motion at 20 fps."""
+def map_human_to_quadruped(served: Served, body: bytes, media_type: str, limits: Limits) -> DogMotionResponse:
+    """A tracker sequence (JSON) or a full-body human BVH -> the dog motion at 20 fps (at most ``limits`` frames in
+    and out, checked before mapping)."""
     from model_zoo.dogcode.inference import dog_motion_to_motion
     from model_zoo.dogcode.inputs import trackers_from_array, trackers_from_bvh
 
@@ -66,6 +68,8 @@ def map_human_to_quadruped(served: Served, body: bytes, media_type: str) -> DogM
     else:  # one of BVH_TYPES: the service answers 415 for any type the route does not declare
         positions, rotations, fps = trackers_from_bvh(body)
     mapper = served.model
+    limits.check_frames(len(positions), "the tracker sequence")
+    limits.check_frames_out(int(np.ceil(len(positions) * mapper.fps / fps)), f"the dog motion at {mapper.fps} fps")
     dog = mapper.map(positions, rotations, fps)
     world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
     return DogMotionResponse.model_construct(
@@ -89,18 +93,18 @@ class LiveMapping:
 
         self.batch_key = served.model  # sessions of one Mapper are updated in one batch
         self.online = OnlineMapper(served.model, background=False)
+        self._t: float | None = None  # the last frame's time
 
     def push(self, message: dict) -> bool:
         from model_zoo.dogcode.inputs import tracker_quaternions
 
         if not isinstance(message, dict) or "t" not in message or "trackers" not in message:
             raise MotionValueError("a frame is {'t': seconds, 'trackers': [[x, y, z, qx, qy, qz, qw] x 6]}")
+        t = check_time(message["t"], self._t)
         positions, quats = tracker_quaternions([message["trackers"]])
-        try:
-            t = float(message["t"])
-        except (TypeError, ValueError):
-            raise MotionValueError(f"t must be a number of seconds, got {message['t']!r}") from None
-        return self.online.push(t, positions[0], quats[0])
+        made = self.online.push(t, positions[0], quats[0])
+        self._t = t
+        return made
 
     def reply(self, message: dict) -> dict:
         online = self.online
@@ -127,7 +131,7 @@ def update_live(sessions: list[LiveMapping]) -> None:
 
 BODY_DOC = {
     "content": {
-        "application/json": {"schema": TrackerSequence.model_json_schema(ref_template="#/components/schemas/{model}")},
+        "application/json": {"schema": json_body_schema(TrackerSequence)},
         "text/plain": {
             "schema": {"type": "string"},
             "description": "a full-body human BVH (a skeleton motionhub maps)",

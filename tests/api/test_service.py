@@ -220,7 +220,7 @@ MALFORMED = [
     ("application/json", b"not json", "not valid JSON"),
     ("application/json", b'{"motion": {"poses": [[1, 2]]}}', "129 numbers per pose"),
     ("application/json", b'{"motion": {"poses": []}}', "non-empty"),
-    ("application/json", b'{"motion": {"fps": -1, "poses": [[0]]}}', "greater than 0"),
+    ("application/json", b'{"motion": {"fps": -1, "poses": [[0]]}}', "greater than or equal to 1"),
     ("application/json", b'{"motion": {"fps": 60}}', "poses"),
     ("application/json", b'{"motion": {"poses": [[0]]}, "metrics": ["fid"]}', None),
     ("text/plain", b"HIERARCHY\nROOT Hips\n{\n", "uploaded BVH"),
@@ -241,7 +241,7 @@ def test_unknown_metric_and_nan_are_422(server, dog_poses):
     r = httpx.post(
         f"{server}/v1/eval/score?metrics=fid", json={"motion": {"poses": dog_poses[:10].tolist()}}, timeout=30
     )
-    assert r.status_code == 422 and "unknown metrics ['fid']" in r.json()["detail"]
+    assert r.status_code == 422 and "unknown ['fid']" in r.json()["detail"]
     poses = dog_poses[:10].tolist()
     poses[3][5] = 1e400  # infinite in JSON
     r = httpx.post(
@@ -250,7 +250,7 @@ def test_unknown_metric_and_nan_are_422(server, dog_poses):
         headers={"content-type": "application/json"},
         timeout=30,
     )
-    assert r.status_code == 422 and "pose 3" in r.json()["detail"]
+    assert r.status_code == 422 and "motion.poses[3][5] is not finite" in r.json()["detail"]
 
 
 HOSTILE = [

@@ -10,12 +10,13 @@ from hub.errors import MotionValueError
 from hub.formats import write_bvh
 from hub.root_frame import to_root_centric
 from hub.store import HubStore
+from hub.validation import Limits
 
 
 def test_the_morphology_of_an_upload_decides_its_scores(tmp_path):
     """A store without datasets or fits: the dog morphology stands on the demo skeleton and gets jitter only; JSON
     poses are recognised by their names (in any order) or their width, a BVH by its skeleton."""
-    scorer = Scorer(HubStore(tmp_path), max_frames=10_000, max_reports=2).load()
+    scorer = Scorer(HubStore(tmp_path), limits=Limits(max_frames=10_000), max_reports=2).load()
     dog = demo_dog(DEMO_DOG_CLIPS[0])
     poses = pose_vector(dog, to_root_centric(dog))
     names = scorer.morphologies["dog"].names
@@ -39,7 +40,7 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
     store = HubStore(tmp_path)
-    scorer = Scorer(store, max_frames=10_000, max_reports=2).load()
+    scorer = Scorer(store, limits=Limits(max_frames=10_000), max_reports=2).load()
     dog = demo_dog(DEMO_DOG_CLIPS[0])
     poses = pose_vector(dog, to_root_centric(dog))
     first, _ = scorer.score("dog", poses, dog.fps, None)
@@ -48,7 +49,7 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     with ThreadPoolExecutor(8) as pool:
         paths = list(pool.map(scorer.report, [first] * 8))
     assert scorer.reports.renders == 1 and len(set(paths)) == 1 and paths[0].read_bytes()[:4] == b"RRF2"
-    other_worker = Scorer(store, max_frames=10_000, max_reports=2).load()
+    other_worker = Scorer(store, limits=Limits(max_frames=10_000), max_reports=2).load()
     assert other_worker.report(first) == paths[0] and other_worker.reports.renders == 0
     assert not [p for p in (tmp_path / "reports" / first).iterdir() if p.name.startswith(".render")]
     second, _ = scorer.score("dog", poses, dog.fps, None)
@@ -56,7 +57,9 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     third, _ = scorer.score("dog", poses, dog.fps, None)
     assert scorer.report(second) is None and scorer.report(first) and scorer.report(third)
     assert scorer.report("0" * 32) is None
-    tight = Scorer(HubStore(tmp_path / "tight"), max_frames=10_000, max_reports=8, max_report_bytes=1).load()
+    tight = Scorer(
+        HubStore(tmp_path / "tight"), limits=Limits(max_frames=10_000), max_reports=8, max_report_bytes=1
+    ).load()
     kept = [tight.score("dog", poses, dog.fps, None)[0] for _ in range(3)]
     assert [tight.report(k) is not None for k in kept] == [False, False, True]  # the disk quota keeps the newest only
 
@@ -69,7 +72,7 @@ def test_rendering_reports_leaves_no_threads_behind(tmp_path):
     def threads() -> int:
         return int(re.search(r"Threads:\s+(\d+)", Path("/proc/self/status").read_text()).group(1))
 
-    scorer = Scorer(HubStore(tmp_path), max_frames=10_000, max_reports=16).load()
+    scorer = Scorer(HubStore(tmp_path), limits=Limits(max_frames=10_000), max_reports=16).load()
     dog = demo_dog(DEMO_DOG_CLIPS[0])
     poses = pose_vector(dog, to_root_centric(dog))
     ids = [scorer.score("dog", poses, dog.fps, None)[0] for _ in range(12)]

@@ -1,0 +1,47 @@
+"""The service's worker pool: every CPU-heavy step of a request (decoding and scoring a motion, mapping, rendering a
+report, and any method's HTTP handler) runs here, off the event loop, so that ``/health`` and the live sessions
+never wait behind it.
+
+At most ``threads`` steps run at once (numpy and torch release the interpreter lock for most of their work, so two
+threads use two cores) and at most ``queue`` more wait; a request beyond that gets 503 with ``Retry-After`` at once,
+rather than a slot in an unbounded queue that would hold its body in memory and answer it after the client gave up.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import anyio.to_thread
+
+__all__ = ["WorkPool", "ServiceBusy"]
+
+
+class ServiceBusy(Exception):
+    """Every worker is busy and the queue is full: 503, come back after ``retry_after_s``."""
+
+    def __init__(self, retry_after_s: int) -> None:
+        super().__init__(
+            f"the service is busy (every worker thread and queue slot taken); retry after {retry_after_s} s"
+        )
+        self.retry_after_s = retry_after_s
+
+
+class WorkPool:
+    def __init__(self, threads: int, queue: int) -> None:
+        self.limiter = anyio.CapacityLimiter(threads)
+        self.capacity = threads + queue
+        self.admitted = 0  # running and waiting; only the event loop's thread changes it
+        self.refused = 0
+
+    async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)`` in a worker thread, or ``ServiceBusy`` at once when the pool and its queue are full."""
+        if self.admitted >= self.capacity:
+            self.refused += 1
+            raise ServiceBusy(retry_after_s=1)
+        self.admitted += 1
+        try:
+            return await anyio.to_thread.run_sync(functools.partial(fn, *args), limiter=self.limiter)
+        finally:
+            self.admitted -= 1
