@@ -59,6 +59,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         gc.freeze()
         app.state.ready = True
         yield
+        app.state.scorer.reports.close()
 
     app = FastAPI(
         title="motionhub",

@@ -68,7 +68,8 @@ class MotionIn(BaseModel):
 
     fps: float = Field(60, ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frames per second of the poses")
     poses: list[list[float]] = Field(
-        description="(T, 129) per frame: 21 joints x 6D local rotation (Hips root-centric), then Hips position in m (root-centric)"
+        min_length=1,
+        description="(T, 129) per frame: 21 joints x 6D local rotation (Hips root-centric), then Hips position in m (root-centric)",
     )
     names: list[str] | None = Field(None, description="names of the 129 numbers, if not dog-mocap's order")
 

@@ -22,6 +22,7 @@ from api.settings import Settings
 __all__ = ["BoundedHttpToolsProtocol", "serve", "uvicorn_options", "MAX_HEADER_BYTES"]
 
 MAX_HEADER_BYTES = 64 * 1024
+SHUTDOWN_GRACE_S = 5  # on a stop signal, requests and live sessions still open after this are closed
 
 
 @functools.cache
@@ -90,6 +91,7 @@ def uvicorn_options(settings: Settings) -> dict:
         "http": "api.server:BoundedHttpToolsProtocol",
         "limit_concurrency": settings.max_connections,
         "timeout_keep_alive": settings.keep_alive_s,
+        "timeout_graceful_shutdown": SHUTDOWN_GRACE_S,
         "ws_max_size": settings.live_max_frame_bytes,
         "ws_per_message_deflate": False,
         "log_level": "warning",

@@ -18,6 +18,7 @@ import os
 import shutil
 import tempfile
 import threading
+import time
 import uuid
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -294,6 +295,21 @@ def render_score_report(skeleton: Skeleton, scored: ScoredMotion, out: Path) -> 
     write_report(result, out, command="POST /v1/eval/score")
 
 
+def _die_with_parent() -> None:
+    """In a rendering child: exit once the process that started it is gone, however it ended (a thread that polls
+    the parent id each second; ``prctl(PR_SET_PDEATHSIG)`` would fire when the parent's spawning *thread* ends, a
+    worker thread that may well end first). A service killed mid-render would otherwise leave its child behind,
+    holding its memory and its output pipe."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
+
+
 class ScoringReports:
     """The reports of scoring calls, on disk in the hub store (``<store>/reports/<id>/``), shared by every worker.
 
@@ -317,11 +333,21 @@ class ScoringReports:
         with self._pool_lock:
             if self._pool is None:
                 self._pool = ProcessPoolExecutor(
-                    1, mp_context=multiprocessing.get_context("spawn"), max_tasks_per_child=RENDERS_PER_CHILD
+                    1,
+                    mp_context=multiprocessing.get_context("spawn"),
+                    max_tasks_per_child=RENDERS_PER_CHILD,
+                    initializer=_die_with_parent,
                 )
             pool = self._pool
         pool.submit(render_score_report, skeleton, scored, out).result()
         self.renders += 1
+
+    def close(self) -> None:
+        """Stop the rendering child (the service's shutdown)."""
+        with self._pool_lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def save(self, report_id: str, scored: ScoredMotion) -> None:
         self.root.mkdir(parents=True, exist_ok=True)

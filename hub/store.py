@@ -12,6 +12,7 @@ A built dataset loads with ``LeRobotDataset(repo_id, root=store.dataset_dir(repo
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import re
@@ -122,21 +123,58 @@ class HubStore:
     def staging(self, final: Path) -> Iterator[Path]:
         """A fresh folder to build in; moved onto ``final`` only if the block succeeds.
 
-        The old content of ``final`` (if any) is replaced in two renames, so readers see either the
-        old or the new repository, never a half-written one; on failure nothing is left behind.
+        The old content of ``final`` (if any) is swapped with the new in one atomic exchange (``renameat2``
+        ``RENAME_EXCHANGE``), so readers see the old or the new repository, never a half-written one and never
+        none, even if the process is killed at any point: before the exchange the old version is still served,
+        after it the new one is, and what is left in ``tmp/`` (a build of a killed process, an old version not yet
+        deleted) is removed by the next ``staging`` call. A failed block leaves nothing behind.
         """
-        tmp = self.root / "tmp" / f"{final.name}-{uuid.uuid4().hex[:8]}"
-        tmp.parent.mkdir(parents=True, exist_ok=True)
+        work = self.root / "tmp"
+        work.mkdir(parents=True, exist_ok=True)
+        _remove_orphans(work)
+        tmp = work / f"{final.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
         try:
             yield tmp
             final.parent.mkdir(parents=True, exist_ok=True)
-            old = None
             if final.exists():
-                old = tmp.with_name(tmp.name + ".old")
-                final.rename(old)
-            tmp.rename(final)
-            if old is not None:
-                shutil.rmtree(old)
+                _exchange(tmp, final)  # tmp now holds the old version
+            else:
+                tmp.rename(final)
         finally:
             if tmp.exists():
                 shutil.rmtree(tmp)
+
+
+def _exchange(a: Path, b: Path) -> None:
+    """Swap two folders atomically (Linux ``renameat2(RENAME_EXCHANGE)``); elsewhere two renames."""
+    libc = ctypes.CDLL(None, use_errno=True)
+    renameat2 = getattr(libc, "renameat2", None)
+    if renameat2 is not None:
+        at_fdcwd, rename_exchange = -100, 2
+        if renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+            return
+        errno = ctypes.get_errno()
+        if errno not in (22, 38, 95):  # EINVAL, ENOSYS, EOPNOTSUPP: the file system cannot exchange
+            raise OSError(errno, os.strerror(errno), str(b))
+    old = a.with_name(a.name + ".old")
+    b.rename(old)
+    a.rename(b)
+    old.rename(a)
+
+
+def _remove_orphans(work: Path) -> None:
+    """Remove the folders in ``tmp/`` whose building process is gone (named ``NAME-PID-HEX``)."""
+    for entry in work.iterdir():
+        parts = entry.name.rsplit("-", 2)
+        if len(parts) == 3 and parts[1].isdigit() and not _alive(int(parts[1])):
+            shutil.rmtree(entry, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

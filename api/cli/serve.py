@@ -35,6 +35,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--work-threads", type=int, default=2, help="CPU-heavy requests at once per worker (default 2; 503 when busy)"
     )
     p.add_argument(
+        "--work-queue", type=int, default=64, help="requests that may wait for a work thread (default 64; 503 above)"
+    )
+    p.add_argument(
         "--max-connections", type=int, default=512, help="open connections per worker (default 512; 503 above)"
     )
     p.add_argument(
@@ -42,6 +45,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=30.0,
         help="seconds a request's headers and body may take to arrive (default 30; the connection is closed after)",
+    )
+    p.add_argument(
+        "--live-idle", type=float, default=60.0, help="seconds a silent live session stays open (default 60)"
     )
     p.set_defaults(handler=run_serve)
 
@@ -54,6 +60,8 @@ def run_serve(args: argparse.Namespace) -> int:
         home=args.home,
         max_body_bytes=int(args.max_body_mb * 1024 * 1024),
         work_threads=args.work_threads,
+        work_queue=args.work_queue,
+        live_idle_s=args.live_idle,
         max_connections=args.max_connections,
         request_timeout_s=args.request_timeout,
     )

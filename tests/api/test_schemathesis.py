@@ -1,46 +1,41 @@
-"""A bounded schemathesis run against the live service's OpenAPI schema: no 5xx, responses match the schema.
+"""schemathesis over every operation of the live service's OpenAPI schema, with every check (``--checks all``: no
+5xx, status codes, content types, headers and bodies as documented, schema-invalid data rejected, schema-valid data
+accepted as ``schemathesis.toml`` says, unsupported methods refused, ...), 50 examples per operation.
 
-Driven through schemathesis's Python API (one Hypothesis run per operation, 15 examples each,
-derandomised) rather than its pytest plugin, which does not support the pinned pytest 9.
+The schemathesis command line, as a user would run it against ``motionhub serve`` (its pytest plugin does not support
+the pinned pytest 9); about 15 s here.
 """
 
 from __future__ import annotations
 
-import schemathesis
-from hypothesis import HealthCheck, given, settings
-from schemathesis.checks import (
-    content_type_conformance,
-    not_a_server_error,
-    response_headers_conformance,
-    response_schema_conformance,
-    status_code_conformance,
-)
+import subprocess
+import sys
+from pathlib import Path
 
-# What the issue asks: no 5xx, and responses that match the schema. (Not "every schema-valid body
-# is accepted": a string is schema-valid text/plain but is rarely a valid BVH.)
-CHECKS = [
-    not_a_server_error,
-    status_code_conformance,
-    content_type_conformance,
-    response_headers_conformance,
-    response_schema_conformance,
-]
+ROOT = Path(__file__).resolve().parents[2]
+SCHEMATHESIS = str(Path(sys.executable).with_name("schemathesis"))
 
 
-def test_openapi_no_server_errors_and_valid_responses(server):
-    schema = schemathesis.openapi.from_url(f"{server}/openapi.json")
-    operations = [result.ok() for result in schema.get_all_operations()]
-    assert len(operations) >= 12
-    checked = []
-    for operation in operations:
-
-        @given(case=operation.as_strategy())
-        @settings(
-            max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True, database=None
-        )
-        def check(case):
-            case.call_and_validate(checks=CHECKS, timeout=30)
-
-        check()
-        checked.append(operation.label)
-    assert "POST /v1/eval/score" in checked and "GET /datasets/{org}/{name}/resolve/{revision}/{path}" in checked
+def test_schemathesis_checks_all_find_nothing(server, tmp_path):
+    result = subprocess.run(
+        [
+            SCHEMATHESIS,
+            "run",
+            f"{server}/openapi.json",
+            "--checks",
+            "all",
+            "--max-examples",
+            "50",
+            "--seed",
+            "1",
+            "--no-color",
+        ],
+        cwd=ROOT,  # reads ROOT/schemathesis.toml
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env={"HOME": str(tmp_path), "PATH": str(Path(sys.executable).parent)},
+    )
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out[-6000:]
+    assert "Selected: 18/18" in out or "Tested: 18" in out, out[-2000:]

@@ -31,7 +31,7 @@ from hub.kinematics import pose_fk
 from hub.rerun_views import layout_problems, read_back
 from hub.rotations import rot6d_to_matrix
 from hub.skeleton import Skeleton
-from hub.store import HubStore
+from hub.store import HubStore, content_revision
 from tests.conftest import DOG_CLIPS, HUMAN_CLIPS, shared_path
 
 MOTIONHUB = [str(Path(sys.executable).with_name("motionhub"))]
@@ -292,25 +292,35 @@ def test_build_is_idempotent(tmp_path):
     assert not list((store.root / "tmp").iterdir())
 
 
-def test_failed_build_leaves_nothing(tmp_path):
-    source = tmp_path / "dog"
-    source.mkdir()
+def _dog_source(folder: Path, broken: bool) -> Path:
+    """Two real dog clips, the second cut short when ``broken`` (a source file broken mid-way)."""
+    folder.mkdir()
     real = shared_path("quadruped/ai4animation_mann_dog_bvh")
-    shutil.copy(real / "clips.csv", source / "clips.csv")
     for clip in ("D1_001_KAN01_001", "D1_003_KAN01_001"):
         data = gzip.decompress((real / f"{clip}.bvh.gz").read_bytes())
-        (source / f"{clip}.bvh.gz").write_bytes(gzip.compress(data if clip == "D1_001_KAN01_001" else data[:-20000]))
-    lines = (source / "clips.csv").read_text().splitlines()
-    (source / "clips.csv").write_text(
-        "\n".join(
-            [lines[0]] + [line for line in lines[1:] if line.split(",")[1] in ("D1_001_KAN01_001", "D1_003_KAN01_001")]
-        )
-        + "\n"
-    )
+        cut = broken and clip == "D1_003_KAN01_001"
+        (folder / f"{clip}.bvh.gz").write_bytes(gzip.compress(data[:-20000] if cut else data))
+    lines = (real / "clips.csv").read_text().splitlines()
+    kept = [line for line in lines[1:] if line.split(",")[1] in ("D1_001_KAN01_001", "D1_003_KAN01_001")]
+    (folder / "clips.csv").write_text("\n".join([lines[0], *kept]) + "\n")
+    return folder
+
+
+def test_failed_build_leaves_nothing(tmp_path):
     store = HubStore(tmp_path / "hub")
     with pytest.raises(BuildError, match=r"D1_003_KAN01_001.bvh.gz:\d+: .*nothing was written"):
-        build_dataset(dataset_spec("dog-mocap", source), store)
+        build_dataset(dataset_spec("dog-mocap", _dog_source(tmp_path / "dog", broken=True)), store)
     assert not store.dataset_dir("motionhub/dog-mocap").exists() and not list((store.root / "tmp").iterdir())
+
+
+def test_failed_rebuild_keeps_the_previous_version_served(tmp_path):
+    store = HubStore(tmp_path / "hub")
+    root = build_dataset(dataset_spec("dog-mocap", _dog_source(tmp_path / "good", broken=False)), store)
+    before = content_revision(root)
+    with pytest.raises(BuildError, match="nothing was written"):
+        build_dataset(dataset_spec("dog-mocap", _dog_source(tmp_path / "bad", broken=True)), store)
+    assert content_revision(root) == before and validate_dataset(root).ok
+    assert not list((store.root / "tmp").iterdir())
 
 
 def test_demo_build_without_shared_data(tmp_path, monkeypatch, caplog):
