@@ -13,6 +13,7 @@ timeouts (``api.server``).
 from __future__ import annotations
 
 import gc
+import sys
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request
@@ -32,6 +33,8 @@ from hub.store import HubStore
 
 __all__ = ["create_app", "create_app_from_env"]
 
+SWITCH_INTERVAL_S = 0.001
+
 
 def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings()
@@ -46,6 +49,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         import torch
 
         torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's online updates included)
+        # A work thread in Python code hands the interpreter lock to the event loop after 1 ms rather than 5: /health
+        # and the live sessions' updates wait less behind scoring and mapping (benchmarks/README.md, the crowd run).
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
         index.refresh()
         app.state.scorer = Scorer(
             store,

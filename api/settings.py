@@ -19,7 +19,10 @@ class Settings:
         home: the hub store served (``MOTIONHUB_HOME`` when None).
         max_body_bytes: request bodies above this get 413 before they are read (default 32 MiB: a BVH of 10 minutes).
         limits: frames in and out and numbers per request (``hub.validation.Limits``; 413 above them).
-        work_threads: CPU-heavy requests (scoring, mapping, report rendering) run at once, in worker threads.
+        work_threads: CPU-heavy steps (decoding and scoring, mapping, report rendering) run at once, in work threads
+            of this worker process; 1, because a second thread contends with the event loop for the interpreter lock
+            (the crowd run of benchmarks/README.md: live updates p99 28-34 ms with 2, 16-19 ms with 1); more CPU
+            comes from more worker processes.
         work_queue: requests that may wait for a worker thread; more get 503 with ``Retry-After``.
         max_reports: scoring reports kept for ``GET /v1/reports/{id}``, in the store's ``reports/`` folder where every
             worker finds them (least recently requested dropped first).
@@ -37,7 +40,7 @@ class Settings:
     home: Path | None = None
     max_body_bytes: int = 32 * 1024 * 1024
     limits: Limits = field(default_factory=Limits)
-    work_threads: int = 2
+    work_threads: int = 1
     work_queue: int = 64
     max_reports: int = 64
     max_report_bytes: int = 1 << 30

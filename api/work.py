@@ -10,6 +10,8 @@ rather than a slot in an unbounded queue that would hold its body in memory and 
 from __future__ import annotations
 
 import functools
+import os
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -28,6 +30,22 @@ class ServiceBusy(Exception):
         self.retry_after_s = retry_after_s
 
 
+WORK_NICENESS = 10  # the work threads' scheduling priority below the event loop's (and the live sessions')
+_niced = threading.local()
+
+
+def _niced_call(fn: Callable[[], Any]) -> Any:
+    """``fn()`` in a work thread that runs at ``WORK_NICENESS`` (set once per thread; Linux schedules threads one by
+    one, so this lowers only the work threads, not the event loop's thread)."""
+    if not getattr(_niced, "done", False):
+        try:
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WORK_NICENESS)
+        except (OSError, AttributeError):
+            pass
+        _niced.done = True
+    return fn()
+
+
 class WorkPool:
     def __init__(self, threads: int, queue: int) -> None:
         self.limiter = anyio.CapacityLimiter(threads)
@@ -42,6 +60,7 @@ class WorkPool:
             raise ServiceBusy(retry_after_s=1)
         self.admitted += 1
         try:
-            return await anyio.to_thread.run_sync(functools.partial(fn, *args), limiter=self.limiter)
+            call = functools.partial(_niced_call, functools.partial(fn, *args))
+            return await anyio.to_thread.run_sync(call, limiter=self.limiter)
         finally:
             self.admitted -= 1

@@ -61,7 +61,7 @@ GMM_METRICS = {
     "gmm_full_window": "dog-gmm-full-window5-60fps",
 }
 METRICS = (*GMM_METRICS, "jitter")
-RENDERS_PER_CHILD = 64  # reports a rendering child process writes before it is replaced (its threads freed)
+RENDERS_PER_CHILD = 16  # reports a rendering child process writes before it is replaced (its threads freed)
 # Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
 DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
 
@@ -384,14 +384,29 @@ class ScoringReports:
         return ScoredMotion(morphology, poses, fps, json.loads((folder / "scores.json").read_text()))
 
     def _evict(self) -> None:
-        """Drop the least recently used reports beyond the count and disk quotas."""
-        folders = sorted(
-            (f for f in self.root.iterdir() if f.is_dir() and not f.name.startswith(".")),
-            key=lambda f: f.stat().st_mtime,
-            reverse=True,
-        )
+        """Drop the least recently used reports beyond the count and disk quotas. Other threads and workers evict
+        at the same time: a folder gone meanwhile is skipped."""
+        folders = []
+        for folder in self.root.iterdir():
+            if not folder.name.startswith("."):
+                try:
+                    folders.append((folder.stat().st_mtime, _folder_bytes(folder), folder))
+                except FileNotFoundError:
+                    continue
+        folders.sort(key=lambda f: f[0], reverse=True)
         total = 0
-        for k, folder in enumerate(folders):
-            total += sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+        for k, (_, size, folder) in enumerate(folders):
+            total += size
             if k >= self.max_reports or (k > 0 and total > self.max_bytes):
                 shutil.rmtree(folder, ignore_errors=True)
+
+
+def _folder_bytes(folder: Path) -> int:
+    """The bytes of the files in ``folder`` (FileNotFoundError if the folder itself is gone)."""
+    total = 0
+    for entry in os.scandir(folder):
+        try:
+            total += entry.stat().st_size if entry.is_file() else 0
+        except FileNotFoundError:
+            pass
+    return total

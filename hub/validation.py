@@ -47,8 +47,8 @@ class Limits:
     Attributes:
         max_frames: frames of a motion in (poses, tracker samples, BVH frames, parquet rows).
         max_frames_out: frames of a motion out, after resampling (20 fps for Dog Code: 30 min).
-        max_values: numbers in one request body (counted in the text before it is parsed, read from a parquet's
-            metadata): 4 M, 31,000 poses of 129 numbers or 95,000 tracker frames.
+        max_values: numbers in one request body (an upper bound counted in the text before it is parsed, read from
+            a parquet's metadata): 4 M, 31,000 poses of 129 numbers or 95,000 tracker frames.
     """
 
     max_frames: int = 100_000
@@ -71,17 +71,12 @@ class Limits:
             raise LimitExceededError(f"{field} holds {n} numbers; at most {self.max_values} (max_values)")
 
 
-def count_numbers(body: bytes) -> int:
-    """An upper bound of the numbers a text body (JSON, BVH) holds: its runs of characters between separators
-    (white space, ``,``, ``:``, brackets and braces). Counted in numpy, about 1 ms a MB, before anything is parsed."""
-    if not body:
-        return 0
-    text = np.frombuffer(body, dtype=np.uint8)
-    separator = np.zeros(256, dtype=bool)
-    separator[list(b" \t\r\n,:[]{}")] = True
-    is_sep = separator[text]
-    starts = ~is_sep[1:] & is_sep[:-1]
-    return int(np.count_nonzero(starts)) + int(not is_sep[0])
+def count_numbers(body: bytes, media_type: str) -> int:
+    """An upper bound of the numbers a text body holds, counted before anything is parsed (``bytes.count``, about
+    0.6 ms a MB): for JSON its commas + 1, for other text (a BVH) its white-space characters + 1."""
+    if media_type.endswith("json"):
+        return body.count(b",") + 1
+    return body.count(b" ") + body.count(b"\t") + body.count(b"\n") + 1
 
 
 def check_fps(fps, field: str = "fps") -> float:

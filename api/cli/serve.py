@@ -32,7 +32,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="worker processes (default 1; 2 on a 2-core machine doubles scoring throughput)",
     )
     p.add_argument(
-        "--work-threads", type=int, default=2, help="CPU-heavy requests at once per worker (default 2; 503 when busy)"
+        "--work-threads",
+        type=int,
+        default=1,
+        help="CPU-heavy steps at once per worker (default 1: for more CPU, more --workers; 503 when busy)",
     )
     p.add_argument(
         "--work-queue", type=int, default=64, help="requests that may wait for a work thread (default 64; 503 above)"

@@ -24,7 +24,7 @@ __all__ = ["methods_router"]
 def _handle(route: HttpRoute, served, body: bytes, media: str, limits: Limits):
     """``route.handle`` in a worker thread, after the body's numbers are counted (a text body: JSON, BVH)."""
     if not media.endswith(("parquet", "octet-stream")):
-        limits.check_values(count_numbers(body))
+        limits.check_values(count_numbers(body, media))
     try:
         return route.handle(served, body, media, limits)
     except ValidationError as exc:

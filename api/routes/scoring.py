@@ -49,7 +49,7 @@ def score_body(scorer: Scorer, limits: Limits, body: bytes, kind: str, wanted: l
         morphology, poses, fps = scorer.poses_from_parquet(body)  # its size is checked from its metadata
         fps = fps or 60.0
     else:
-        limits.check_values(count_numbers(body))  # before anything is parsed
+        limits.check_values(count_numbers(body, kind))  # before anything is parsed
         if kind == "application/json":
             try:
                 req = ScoreRequest.model_validate_json(body or b"null")  # parsed and validated in pydantic-core

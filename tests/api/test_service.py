@@ -131,6 +131,33 @@ def test_revision_refs_tree_and_resolve_headers(server, served_store, tmp_path):
     assert Path(done.stdout.strip()).read_bytes() == local.read_bytes()
 
 
+def test_etags_and_ranges_as_the_hub_clients_rely_on(server, served_store):
+    """The ETag is the file's sha256, the same on HEAD and GET and after a restart; ranges answer 206 with
+    Content-Range, an unsatisfiable one 416 with ``bytes */size``, a malformed one 400, both in the Hub's error body."""
+    path = "meta/info.json"
+    local = (served_store.dataset_dir("motionhub/dog-mocap") / path).read_bytes()
+    size, url = len(local), f"/datasets/motionhub/dog-mocap/resolve/main/{path}"
+    head, get = httpx.head(server + url, timeout=30), httpx.get(server + url, timeout=30)
+    assert head.headers["etag"] == get.headers["etag"] == f'"{hashlib.sha256(local).hexdigest()}"'
+    proc, again = start_server(served_store)
+    try:
+        assert httpx.head(again + url, timeout=30).headers["etag"] == head.headers["etag"]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    for asked, start in (("bytes=10-", 10), ("bytes=-5", size - 5)):
+        r = httpx.get(server + url, headers={"Range": asked}, timeout=30)
+        assert r.status_code == 206 and r.content == local[start:], asked
+        assert r.headers["content-range"] == f"bytes {start}-{size - 1}/{size}", asked
+    r = httpx.get(server + url, headers={"Range": f"bytes={size}-"}, timeout=30)
+    assert r.status_code == 416 and r.headers["content-range"] == f"bytes */{size}"
+    assert r.headers["x-error-code"] == "RangeNotSatisfiable" and str(size) in r.json()["error"]
+    r = httpx.get(server + url, headers={"Range": "items=0-1"}, timeout=30)
+    assert r.status_code == 400 and r.headers["x-error-code"] == "BadRequest" and "bytes" in r.json()["error"]
+    unknown = httpx.get(f"{server}/no/such/route/at/all", timeout=30)
+    assert unknown.status_code == 404 and "error" in unknown.json() and "x-error-code" in unknown.headers
+
+
 def test_catalogue(server):
     datasets = httpx.get(f"{server}/v1/datasets", timeout=30).json()
     assert datasets["count"] == 3 and {d["repo_id"] for d in datasets["data"]} == {
@@ -219,7 +246,7 @@ def test_scoring_json_bvh_parquet_and_report(server, dog_poses, tmp_path):
 MALFORMED = [
     ("application/json", b"not json", "not valid JSON"),
     ("application/json", b'{"motion": {"poses": [[1, 2]]}}', "129 numbers per pose"),
-    ("application/json", b'{"motion": {"poses": []}}', "non-empty"),
+    ("application/json", b'{"motion": {"poses": []}}', "at least 1 item"),
     ("application/json", b'{"motion": {"fps": -1, "poses": [[0]]}}', "greater than or equal to 1"),
     ("application/json", b'{"motion": {"fps": 60}}', "poses"),
     ("application/json", b'{"motion": {"poses": [[0]]}, "metrics": ["fid"]}', None),
@@ -405,6 +432,7 @@ def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_s
         info = httpx.get(f"{url}/api/models/motionhub/dogcode", timeout=30).json()
         head = httpx.head(f"{url}/motionhub/dogcode/resolve/main/README.md", timeout=30)
         assert info["sha"] == content_revision(path) != mapped.json()["revision"]
+        assert {"model.safetensors", "README.md", "config.json"} <= {s["rfilename"] for s in info["siblings"]}
         assert head.headers["etag"].strip('"') == hashlib.sha256((path / "README.md").read_bytes()).hexdigest()
         assert int(head.headers["content-length"]) == (path / "README.md").stat().st_size
     finally:

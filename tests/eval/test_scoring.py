@@ -64,6 +64,18 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     assert [tight.report(k) is not None for k in kept] == [False, False, True]  # the disk quota keeps the newest only
 
 
+def test_reports_saved_from_many_threads_at_once_evict_each_other_safely(tmp_path):
+    """Every save evicts; four threads saving at once (or two workers) remove folders the others are sizing."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    scorer = Scorer(HubStore(tmp_path), max_reports=3).load()
+    dog = demo_dog(DEMO_DOG_CLIPS[0])
+    poses = pose_vector(dog, to_root_centric(dog))[:60]
+    with ThreadPoolExecutor(4) as pool:
+        ids = list(pool.map(lambda _: scorer.score("dog", poses, dog.fps, ["jitter"])[0], range(80)))
+    assert len(set(ids)) == 80 and len(list((tmp_path / "reports").iterdir())) <= 3 + 4
+
+
 def test_rendering_reports_leaves_no_threads_behind(tmp_path):
     """rerun-sdk keeps a recording's threads alive for good (rerun issue #2116): reports render in a child process."""
     import re
