@@ -19,6 +19,7 @@ import orjson
 from fastapi import WebSocket, WebSocketDisconnect
 from fastapi.concurrency import run_in_threadpool
 
+from api.settings import Settings
 from hub.errors import CheckpointError, InputError, RepoNotFoundError
 from model_zoo.registry import LiveRoute, LiveSession
 
@@ -102,7 +103,9 @@ def _frame(message: dict):
     return orjson.loads(text)  # nesting beyond 1024 levels is a JSONDecodeError, not a RecursionError
 
 
-async def serve_session(websocket: WebSocket, route: LiveRoute, require: Callable, live: LiveUpdates, settings) -> None:
+async def serve_session(
+    websocket: WebSocket, route: LiveRoute, require: Callable, live: LiveUpdates, settings: Settings
+) -> None:
     """Run one connection of ``route``: ``require()`` gives the served checkpoint (or raises why there is none).
 
     Every frame that cannot be used gets ``{"error": ...}`` and the session goes on; at most ``settings.live_rate_hz``
