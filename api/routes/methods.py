@@ -7,7 +7,7 @@ route run by ``api.live``. A new method needs no edit here.
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Request, WebSocket
+from fastapi import APIRouter, HTTPException, Request, Response, WebSocket
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 
@@ -21,14 +21,17 @@ from model_zoo.registry import HttpRoute, LiveRoute
 __all__ = ["methods_router"]
 
 
-def _handle(route: HttpRoute, served, body: bytes, media: str, limits: Limits):
-    """``route.handle`` in a worker thread, after the body's numbers are counted (a text body: JSON, BVH)."""
+def _handle(route: HttpRoute, served, body: bytes, media: str, limits: Limits) -> Response:
+    """``route.handle`` in a work thread, after the body's numbers are counted (a text body: JSON, BVH), its answer
+    serialized there too (pydantic-core, one call): FastAPI would encode a returned model in the event loop, 10 ms
+    and more for a mapped motion, a pause for every other client and live session of the worker."""
     if not media.endswith(("parquet", "octet-stream")):
         limits.check_values(count_numbers(body, media))
     try:
-        return route.handle(served, body, media, limits)
+        answer = route.handle(served, body, media, limits)
     except ValidationError as exc:
         raise unprocessable(exc) from None
+    return Response(answer.model_dump_json(), media_type="application/json")
 
 
 def _http_endpoint(name: str, route: HttpRoute):
