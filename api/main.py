@@ -71,7 +71,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         title="motionhub",
         version="0.1.0",
         lifespan=lifespan,
-        description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, scoring.",
+        description="Cross-morphology motion hub: Hugging Face-compatible downloads of datasets and models, catalogue, "
+        "scoring, and the routes of each method.\n\n" + settings.describe(),
     )
     index = RepoIndex(store)
     models = ServedModels(index)  # the methods' routes are mounted from their registrations below

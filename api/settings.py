@@ -58,6 +58,24 @@ class Settings:
         if bad:
             raise ConfigError(f"settings {', '.join(bad)} must be positive")
 
+    def describe(self) -> str:
+        """The limits as the OpenAPI description lists them (markdown)."""
+        lim = self.limits
+        return "\n".join(
+            [
+                "Limits of this service (413 above a size, 422 for a value out of range, 503 with Retry-After when busy):",
+                "",
+                f"- request body: {self.max_body_bytes} bytes; numbers in a body: {lim.max_values}",
+                f"- frames of a motion in: {lim.max_frames}; out, after resampling: {lim.max_frames_out}",
+                "- fps: 1 to 1000; positions within 1 km; quaternions finite and not zero",
+                f"- CPU-heavy steps at once: {self.work_threads} per worker, {self.work_queue} waiting",
+                f"- a request's headers and body must arrive within {self.request_timeout_s:g} s; "
+                f"{self.max_connections} connections per worker",
+                f"- live sessions: {self.live_rate_hz:g} frames/s taken in (newer ones coalesced), closed after "
+                f"{self.live_idle_s:g} s of silence, frames up to {self.live_max_frame_bytes} bytes",
+            ]
+        )
+
     def to_json(self) -> str:
         """The settings as JSON, for the worker processes of ``serve --workers N`` (``from_json``)."""
         return json.dumps({**asdict(self), "home": None if self.home is None else str(self.home)})

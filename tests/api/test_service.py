@@ -370,7 +370,11 @@ def test_health_ready_and_docs(server):
     ready = httpx.get(f"{server}/ready", timeout=30).json()
     assert ready["ready"] and ready["datasets"] == 3 and ready["metrics"] == ["gmm_half_pose", "jitter"]
     assert httpx.get(f"{server}/docs", timeout=30).status_code == 200
-    assert "/v1/eval/score" in httpx.get(f"{server}/openapi.json", timeout=30).json()["paths"]
+    openapi = httpx.get(f"{server}/openapi.json", timeout=30).json()
+    assert "/v1/eval/score" in openapi["paths"]
+    assert "frames of a motion in: 100000" in openapi["info"]["description"]  # the limits, from the settings
+    body = openapi["paths"]["/v1/eval/score"]["post"]["requestBody"]["content"]["application/json"]["schema"]
+    assert "$ref" not in json.dumps(body) and body["properties"]["motion"]["properties"]["fps"]["minimum"] == 1
 
 
 def _snapshot(url: str, repo_id: str, cache: Path) -> subprocess.CompletedProcess:
