@@ -40,7 +40,7 @@ from hub.kinematics import pose_fk
 from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
-from hub.validation import Limits, check_bounded, check_fps, float_array
+from hub.validation import Limits, check_bounded, check_fps, check_rot6d, float_array
 
 __all__ = [
     "Scorer",
@@ -249,6 +249,9 @@ class Scorer:
             raise MotionhubError(f"metrics {missing} need fitted GMMs in the store; run: motionhub eval run datasets")
         self.limits.check_frames(len(poses), "motion.poses")
         check_bounded(poses, "motion.poses", unit="(m or 6D rotation component)")
+        rot = [k for k, n in enumerate(body.names) if ".rot6d." in n]
+        joints = [body.names[k].partition(".")[0] for k in rot[::6]]
+        check_rot6d(poses[:, rot].reshape(len(poses), -1, 6), "motion.poses", joints)
         fps = check_fps(fps, "motion.fps")
         scores: dict = {}
         for m in metrics:

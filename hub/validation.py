@@ -30,6 +30,7 @@ __all__ = [
     "float_array",
     "check_bounded",
     "unit_quaternions",
+    "check_rot6d",
     "check_time",
     "count_numbers",
 ]
@@ -123,6 +124,22 @@ def unit_quaternions(quats: np.ndarray, field: str) -> np.ndarray:
         raise MotionValueError(f"{field}{index} is a zero quaternion")
     scaled = quats / scale
     return scaled / np.linalg.norm(scaled, axis=-1, keepdims=True)
+
+
+def check_rot6d(rot6d: np.ndarray, field: str, joints: list[str]) -> np.ndarray:
+    """(frames, joints, 6) 6D rotations that Gram-Schmidt can make a rotation of: neither column zero, the two not
+    parallel (each within 1e-6 of its length); the error names the frame and the joint."""
+    a, b = rot6d[..., :3], rot6d[..., 3:]
+    na, nb = np.linalg.norm(a, axis=-1), np.linalg.norm(b, axis=-1)
+    cross = np.linalg.norm(np.cross(a, b), axis=-1)
+    bad = ~((na > 1e-6) & (nb > 1e-6) & (cross > 1e-6 * na * nb))
+    if bad.any():
+        t, j = (int(i) for i in np.argwhere(bad)[0])
+        raise MotionValueError(
+            f"{field}[{t}]: the 6D rotation of {joints[j]} is degenerate (a zero or the two columns parallel): "
+            f"{np.round(rot6d[t, j], 6).tolist()}"
+        )
+    return rot6d
 
 
 def check_time(t, previous: float | None, field: str = "t") -> float:

@@ -84,6 +84,7 @@ ONCE_500 = {
     "scored fps 1e-300": (SCORE, JSON, json.dumps({"motion": {"fps": 1e-300, "poses": [POSE] * 3}}), "fps"),
     "finite but huge poses": (SCORE, JSON, json.dumps({"motion": {"poses": [[1e300] * 129] * 3}}), "beyond 1000"),
     "tracker fps 0.01 (a 77 MB answer)": (MAP, JSON, json.dumps({"fps": 0.01, "trackers": [QUIET] * 2}), "fps"),
+    "a zero 6D rotation": (SCORE, JSON, json.dumps({"motion": {"poses": [[0.0] * 129] * 3}}), "6D rotation of Hips"),
     "deeply nested JSON": (SCORE, JSON, "[" * 100_000 + "]" * 100_000, "not valid JSON"),
 }
 
