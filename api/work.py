@@ -30,7 +30,9 @@ class ServiceBusy(Exception):
         self.retry_after_s = retry_after_s
 
 
-WORK_NICENESS = 10  # the work threads' scheduling priority below the event loop's (and the live sessions')
+WORK_NICENESS = (
+    19  # the work threads run below the event loop and the live sessions (benchmarks/README.md, the crowd run)
+)
 _niced = threading.local()
 
 
