@@ -2,13 +2,14 @@
 frame): finite numbers of the right dtype within physical ranges, and the size limits of ``Limits``.
 
 Every check raises ``MotionValueError`` (422 in the service) naming the field and the first bad index, or
-``LimitExceededError`` (413) naming the limit, and returns the value it checked, as float64. The ranges:
+``LimitExceededError`` (413) naming the limit; the array checks return what they checked. The ranges:
 
 - frames per second in [1, 1000] (a BVH ``Frame Time`` in [1 ms, 1 s]);
 - positions within 1 km of the origin (``MAX_POSITION_M``), in metres;
 - quaternions normalisable: finite and not zero (scaled by their largest component before the norm, so that 1e300
   does not overflow to infinity);
-- pose vectors (6D rotations and a root position) within ``MAX_POSITION_M`` too;
+- pose vectors (6D rotations and a root position) within ``MAX_POSITION_M`` too, their 6D rotations not degenerate
+  (neither column zero, the two not parallel);
 - a live frame's time ``t`` finite, in [0, ``MAX_TIME_S``] (a year) and within ``MAX_TIME_STEP_S`` of the frame before
   (a clock that jumps 1e20 s would leave the session waiting for ever).
 """
