@@ -24,7 +24,7 @@ from starlette.requests import ClientDisconnect
 from api.work import ServiceBusy
 from hub.errors import InputError, LimitExceededError, MotionhubError, NotFoundError, UnknownNameError
 
-__all__ = ["install_error_handlers", "hub_error", "unprocessable", "status_of", "OWN_PREFIXES"]
+__all__ = ["install_error_handlers", "hub_error", "unprocessable"]
 
 log = logging.getLogger("motionhub.api")
 OWN_PREFIXES = ("/v1/", "/health", "/ready")

@@ -53,12 +53,10 @@ class WorkPool:
         self.limiter = anyio.CapacityLimiter(threads)
         self.capacity = threads + queue
         self.admitted = 0  # running and waiting; only the event loop's thread changes it
-        self.refused = 0
 
     async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)`` in a worker thread, or ``ServiceBusy`` at once when the pool and its queue are full."""
         if self.admitted >= self.capacity:
-            self.refused += 1
             raise ServiceBusy(retry_after_s=1)
         self.admitted += 1
         try:

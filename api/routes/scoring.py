@@ -16,11 +16,11 @@ from api.deps import ScorerDep
 from api.errors import unprocessable
 from api.schemas import ScoreRequest, ScoreResponse, errors
 from eval.scoring import METRICS, Scorer
+from hub.formats import BVH_MEDIA_TYPES
 from hub.validation import Limits, count_numbers
 from model_zoo.registry import json_body_schema
 
 router = APIRouter(prefix="/v1", tags=["scoring"])
-BVH_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")
 PARQUET_TYPES = ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream")
 
 BODY_DOC = {
@@ -40,7 +40,7 @@ BODY_DOC = {
 
 def score_body(scorer: Scorer, limits: Limits, body: bytes, kind: str, wanted: list[str] | None) -> str:
     """The scores of a request body as the response's JSON (in a worker thread)."""
-    if kind not in ("application/json", *BVH_TYPES, *PARQUET_TYPES):
+    if kind not in ("application/json", *BVH_MEDIA_TYPES, *PARQUET_TYPES):
         raise HTTPException(
             415,
             detail=f"content-type {kind!r}: send application/json, text/plain (BVH) or application/vnd.apache.parquet",

@@ -387,6 +387,9 @@ def write_bvh(
     atomic_write_text(path, "\n".join(out) + "\n")
 
 
+BVH_MEDIA_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")  # how a BVH request body is sent
+
+
 def read_bvh_bytes(data: bytes, name: str = "uploaded BVH") -> Motion:
     """A BVH given as bytes (a request body); its errors name ``name`` and the line, not a temporary file."""
     import tempfile

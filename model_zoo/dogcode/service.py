@@ -11,13 +11,12 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hub.errors import MotionValueError
+from hub.formats import BVH_MEDIA_TYPES
 from hub.skeleton import Skeleton
 from hub.validation import FPS_RANGE, Limits, check_time
 from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "TrackerSequence", "DogMotionResponse", "LiveMapping"]
-
-BVH_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")
 
 
 class TrackerSequence(BaseModel):
@@ -65,7 +64,7 @@ def map_human_to_quadruped(served: Served, body: bytes, media_type: str, limits:
     if media_type == "application/json":
         req = TrackerSequence.model_validate_json(body or b"null")  # a ValidationError is the service's 422
         positions, rotations, fps = trackers_from_array(req.trackers, req.fps)
-    else:  # one of BVH_TYPES: the service answers 415 for any type the route does not declare
+    else:  # one of BVH_MEDIA_TYPES: the service answers 415 for any type the route does not declare
         positions, rotations, fps = trackers_from_bvh(body)
     mapper = served.model
     limits.check_frames(len(positions), "the tracker sequence")
@@ -150,7 +149,7 @@ SERVICE = MethodService(
             DogMotionResponse,
             map_human_to_quadruped,
             BODY_DOC,
-            ("application/json", *BVH_TYPES),
+            ("application/json", *BVH_MEDIA_TYPES),
         ),
     ),
     live=(
