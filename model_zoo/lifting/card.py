@@ -76,7 +76,7 @@ the dog's facing. {training["train_frames"]} training frames at 60 fps.
 
 ## Training
 
-Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} samples/s;
+Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} supervised frames/s;
 loss {training["loss"][0][1]:.5f} -> {training["loss"][-1][1]:.5f}; held-out MPJPE at the end {training.get("test_mpjpe_mm", "n/a")} mm.
 
 ## Evaluation

@@ -8,8 +8,15 @@ Presets:
 - ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.8 M parameters at N = 4; the paper's
   Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
   17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay.
-- ``budget``: 16 features per joint (256 channels; about 1 M parameters each) and ``steps`` a CPU run of some
-  minutes on 2 cores (``benchmarks/README.md``); same architecture otherwise.
+- ``budget``: 16 features per joint (256 channels; about 1 M parameters each), no dropout, and windows of
+  ``receptive_field + outputs - 1`` frames of which the ``outputs`` = 128 middle ones are supervised in one dense
+  pass, 16 windows a step, 3,000 steps, and lambda_t = 0.1 (eq. 23 leaves the weights open): a CPU run of under
+  20 minutes on 2 cores. Each departure chosen on a validation split of training clips under training cameras
+  (``benchmarks/tune_lifting.py``, 240 s runs, one thread; the test clips and camera sectors touched neither):
+  MPJPE 174 mm for the previous budget (dropout 0.25, one strided output per window, 256 windows a step), 143 mm
+  without dropout, 108 mm with the dense 128-frame targets (a dense pass computes about 12 frame positions per
+  supervised frame against 121 for a strided one), 83 mm with lambda_t = 0.1 (the root trajectory on the shared
+  trunk took capacity from the pose).
 """
 
 from __future__ import annotations
@@ -32,7 +39,8 @@ class LiftingConfig:
     channels: VideoPose3D's channels.
     dropout: after each activation (VideoPose3D: 0.25).
     fps: the rate the model runs at (the dog mocap's 60 fps; other inputs are resampled to it).
-    steps, batch_size, learning_rate, lr_decay (per 1,000 steps), seed: the training run.
+    steps, batch_size (windows per step), learning_rate, lr_decay (per 1,000 steps), seed: the training run.
+    outputs: supervised frames per window (1: the strided form; more: a dense pass over a longer window).
     weights: lambda_p, lambda_t, lambda_b of eq. 23 (pose, trajectory, bone); squared_loss: the printed squares.
     jitter: std of the 2D noise added to training inputs, body scales (the tracker's residual error).
     test_clips: dog-mocap clips held out with their mirrors (walk, trot / run, sit-stand, turn, step-up jump).
@@ -47,6 +55,7 @@ class LiftingConfig:
     fps: int = 60
     steps: int = 60_000
     batch_size: int = 1024
+    outputs: int = 1
     learning_rate: float = 1e-3
     lr_decay: float = 0.95
     seed: int = 0
@@ -65,8 +74,8 @@ class LiftingConfig:
     def __post_init__(self) -> None:
         if self.model not in ("stgnet", "videopose3d"):
             raise UnknownNameError(f"model must be stgnet or videopose3d, got {self.model!r}")
-        if self.modules < 1 or self.steps < 1 or self.batch_size < 1 or not 0 <= self.dropout < 1:
-            raise ConfigError(f"modules, steps and batch_size must be >= 1 and dropout in [0, 1): {self}")
+        if min(self.modules, self.steps, self.batch_size, self.outputs) < 1 or not 0 <= self.dropout < 1:
+            raise ConfigError(f"modules, steps, batch_size and outputs must be >= 1 and dropout in [0, 1): {self}")
 
     @property
     def receptive_field(self) -> int:
@@ -92,7 +101,16 @@ class LiftingConfig:
 
 PRESETS = {
     "paper": LiftingConfig(),
-    "budget": LiftingConfig(joint_features=16, channels=256, steps=1500, batch_size=256, lr_decay=0.6),
+    "budget": LiftingConfig(
+        joint_features=16,
+        channels=256,
+        dropout=0.0,
+        steps=3000,
+        batch_size=16,
+        outputs=128,
+        lr_decay=0.77,
+        weights=(1.0, 0.1, 1.0),
+    ),
 }
 
 

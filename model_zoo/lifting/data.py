@@ -44,9 +44,9 @@ class DogClip:
 
 @dataclass(frozen=True)
 class Batch:
-    inputs: np.ndarray  # (B, RF, 16, 2) screen-normalised
-    pose: np.ndarray  # (B, 16, 3) root-relative, camera frame, m
-    root: np.ndarray  # (B, 3) camera frame, m
+    inputs: np.ndarray  # (B, RF + L - 1, 16, 2) screen-normalised
+    pose: np.ndarray  # (B, L, 16, 3) root-relative, camera frame, m
+    root: np.ndarray  # (B, L, 3) camera frame, m
 
 
 @dataclass(frozen=True)
@@ -117,31 +117,38 @@ def _jitter(pixels: np.ndarray, rng: np.random.Generator, amount: float) -> np.n
 
 
 def sample_batch(clips: list[DogClip], rng: np.random.Generator, cfg: LiftingConfig, size: int) -> Batch:
-    rf = cfg.receptive_field
+    """``size`` windows of ``receptive_field + outputs - 1`` frames, each seen by one training camera; targets for
+    their ``outputs`` middle frames (the frames a dense pass over the window gives)."""
+    rf, n_out = cfg.receptive_field, cfg.outputs
     lengths = np.array([len(c.points) for c in clips], dtype=np.float64)
     which = rng.choice(len(clips), size=size, p=lengths / lengths.sum())
-    centre = (rng.random(size) * lengths[which]).astype(int)
-    offsets = np.arange(rf) - rf // 2
+    first = (rng.random(size) * lengths[which]).astype(int) - n_out // 2  # first supervised frame
+    offsets = np.arange(rf + n_out - 1) - rf // 2
     windows = np.stack(
-        [clips[k].points[np.clip(c + offsets, 0, len(clips[k].points) - 1)] for k, c in zip(which, centre)]
+        [clips[k].points[np.clip(c + offsets, 0, len(clips[k].points) - 1)] for k, c in zip(which, first)]
     )
-    facing = np.array([clips[k].facing[c] for k, c in zip(which, centre)])
+    facing = np.array(
+        [clips[k].facing[np.clip(c + n_out // 2, 0, len(clips[k].facing) - 1)] for k, c in zip(which, first)]
+    )
     target = windows[:, :, video_dog().root].mean(1)
     target[:, 2] = 0.3
     cameras = sample_cameras(rng, target, facing, min_distance=_reach(windows, target))
     cam, pixels = _view(windows, cameras)
     pixels = _jitter(pixels, rng, cfg.jitter)
-    mid = cam[:, rf // 2]
-    root = mid[:, video_dog().root]
+    mid = cam[:, rf // 2 : rf // 2 + n_out]
+    root = mid[:, :, video_dog().root]
     return Batch(
         normalise(pixels, cameras.size[:, None, None, :]).astype(np.float32),
-        (mid - root[:, None]).astype(np.float32),
+        (mid - root[:, :, None]).astype(np.float32),
         root.astype(np.float32),
     )
 
 
-def held_out_views(clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234) -> list[View]:
-    """Held-out clips under held-out cameras (module docstring), the same for every model and run."""
+def held_out_views(
+    clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234, held_out_cameras: bool = True
+) -> list[View]:
+    """Held-out clips under held-out cameras (module docstring), the same for every model and run; with
+    ``held_out_cameras=False`` under cameras of the training sectors (a validation set of training clips)."""
     rng = np.random.default_rng(seed)
     views = []
     for c in clips:
@@ -153,7 +160,9 @@ def held_out_views(clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234) -
             target = np.repeat(seg[:, video_dog().root].mean(0, keepdims=True), n, axis=0)
             target[:, 2] = 0.3
             facing = np.full(n, c.facing[start + len(seg) // 2])
-            cameras = sample_cameras(rng, target, facing, held_out=True, min_distance=_reach(seg[None], target[:1]))
+            cameras = sample_cameras(
+                rng, target, facing, held_out=held_out_cameras, min_distance=_reach(seg[None], target[:1])
+            )
             cam, pixels = _view(np.repeat(seg[None], n, axis=0), cameras)
             for k in range(n):
                 one = Cameras(

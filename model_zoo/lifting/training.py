@@ -45,14 +45,13 @@ def _bones(pose: torch.Tensor) -> torch.Tensor:
 
 
 def loss_terms(model: Lifter, batch: Batch, squared: bool = False) -> dict[str, torch.Tensor]:
-    """The three terms of eq. 23 on one batch (strided forward: one output frame per window)."""
-    pose, root = model(torch.from_numpy(batch.inputs))
-    pose, root = pose[:, 0], root[:, 0]
+    """The three terms of eq. 23 on one batch: strided forward for one output frame per window, else dense."""
+    pose, root = model(torch.from_numpy(batch.inputs), dense=batch.pose.shape[1] > 1)
     gt_pose, gt_root = torch.from_numpy(batch.pose), torch.from_numpy(batch.root)
     error = (lambda d: (d**2).sum(-1)) if squared else (lambda d: d.norm(dim=-1))
     return {
         "pose": error(pose - gt_pose).mean(),
-        "trajectory": (error(root - gt_root) / gt_root[:, 2].clamp(min=0.5)).mean(),
+        "trajectory": (error(root - gt_root) / gt_root[..., 2].clamp(min=0.5)).mean(),
         "bone": (error((_bones(pose) - _bones(gt_pose))[..., None])).mean(),
     }
 
@@ -85,7 +84,7 @@ def train(
         if progress:
             progress(step, cfg.steps)
     log.seconds = time.perf_counter() - t0
-    log.samples_per_second = cfg.steps * cfg.batch_size / log.seconds
+    log.samples_per_second = cfg.steps * cfg.batch_size * cfg.outputs / log.seconds  # supervised frames
     model.eval()
     info = {
         "train_clips": sorted({c.clip for c in train_clips}),

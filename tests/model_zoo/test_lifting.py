@@ -225,7 +225,27 @@ def test_virtual_cameras_keep_the_dog_in_front_and_the_held_out_sector_out(dog_c
         inside = (azimuth >= np.degrees(HELD_OUT_AZIMUTH[0])) & (azimuth < np.degrees(HELD_OUT_AZIMUTH[1]))
         assert inside.all() if held else not inside.any()
     batch = sample_batch(dog_clips, rng, preset("budget"), 128)
-    assert np.isfinite(batch.inputs).all() and (batch.root[:, 2] > 1.0).all()
+    assert np.isfinite(batch.inputs).all() and (batch.root[..., 2] > 1.0).all()
+
+
+def test_dense_batches_pair_each_supervised_frame_with_its_own_pixels(dog_clips):
+    """With no jitter, a supervised frame's targets project (pinhole, square pixels) onto exactly the window frame a
+    dense pass gives it, rf // 2 + i; the neighbouring frame does not fit."""
+    cfg = preset("budget", modules=2, outputs=8, jitter=0.0)
+    batch = sample_batch(dog_clips, np.random.default_rng(3), cfg, 16)
+    r, mid = video_dog().root, cfg.receptive_field // 2
+    assert batch.inputs.shape[1] == cfg.receptive_field + 7 and batch.pose.shape[1:] == (8, 16, 3)
+    joints = (batch.pose + batch.root[:, :, None]).astype(np.float64)
+    screen = joints[..., :2] / joints[..., 2:]
+    d_target = screen - screen[:, :, [r]]
+
+    def misfit(shift: int) -> float:
+        x = batch.inputs[:, mid + shift : mid + shift + 8].astype(np.float64)
+        d_input = x - x[:, :, [r]]
+        scale = (d_input * d_target).sum((1, 2, 3)) / (d_target**2).sum((1, 2, 3))  # 2 f / w per window
+        return float(np.abs(d_input - scale[:, None, None, None] * d_target).max())
+
+    assert misfit(0) < 1e-4 and misfit(1) > 20 * misfit(0)
 
 
 # ---- motionhub lift ----
