@@ -3,7 +3,11 @@
 ``split``: ``episodes`` (whole episodes held out with their mirrors, ``test_clips``: a forward walk, a turn and a
 start-stop) or ``tail`` (the paper's: the last ``tail_fraction`` of the concatenated samples, which leaks the
 neighbouring frames of the same take into the test set; kept for comparison). The budget preset keeps the
-architecture and the optimiser and trains 30 epochs (the first two AdamWR periods, 10 + 20) instead of 150.
+architecture and the optimiser, trains 10 epochs (the first AdamWR period) instead of 150, and uses no dropout
+instead of the paper's 0.3: chosen on a validation split of training clips (``benchmarks/tune_mann.py``; the test
+clips touched neither training nor the choice), one-step joint RMSE 9.20 deg with dropout 0.3, 5.54 with 0.3 on the
+hidden layers only, 3.29 with none. With our 62 k training samples (the paper had about 427 k) the input dropout
+keeps the network from carrying the previous frame's joints through.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ class MannConfig:
     gating_hidden: units of the gating network's two hidden layers.
     hidden: units of the motion prediction network's two hidden layers.
     dropout: on the input and hidden activations of both networks (keep probability 0.7 in the paper).
+    input_dropout: on the input x alone, where it differs from ``dropout`` (None: the same).
     learning_rate: AdamW's initial rate, cosine-annealed with warm restarts.
     weight_decay: AdamWR's normalised weight decay (scaled by sqrt(1 / (batches per epoch x T_i))).
     restart_epochs: T_e, the first period (epochs); restart_mult: T_mult.
@@ -38,6 +43,7 @@ class MannConfig:
     gating_hidden: int = 32
     hidden: int = 512
     dropout: float = 0.3
+    input_dropout: float | None = None
     learning_rate: float = 1e-4
     weight_decay: float = 2.5e-3
     restart_epochs: int = 10
@@ -73,7 +79,7 @@ class MannConfig:
 
 PRESETS = {
     "paper": MannConfig(),
-    "budget": MannConfig(epochs=30),
+    "budget": MannConfig(epochs=10, dropout=0.0),
 }
 
 

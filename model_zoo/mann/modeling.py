@@ -48,8 +48,9 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
         super().__init__()
         self.config = dict(config)
         k, g, h, p = config["experts"], config["gating_hidden"], config["hidden"], config["dropout"]
+        p_in = p if config.get("input_dropout") is None else config["input_dropout"]
         self.gating = nn.Sequential(
-            nn.Dropout(p),
+            nn.Dropout(p_in),
             nn.Linear(X_DIM, g),
             nn.ELU(),
             nn.Dropout(p),
@@ -59,7 +60,7 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
             nn.Linear(g, k),
         )
         self.layers = nn.ModuleList([ExpertLayer(k, X_DIM, h), ExpertLayer(k, h, h), ExpertLayer(k, h, Y_DIM)])
-        self.dropout = nn.Dropout(p)
+        self.input_dropout, self.dropout = nn.Dropout(p_in), nn.Dropout(p)
         for name, dim in (("x_mean", X_DIM), ("y_mean", Y_DIM)):
             self.register_buffer(name, torch.zeros(dim))
         for name, dim in (("x_std", X_DIM), ("y_std", Y_DIM)):
@@ -75,7 +76,7 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         omega = torch.softmax(self.gating(x), dim=-1)
-        h = self.dropout(x)
+        h = self.input_dropout(x)
         for k, layer in enumerate(self.layers):
             h = layer(h, omega)
             if k < len(self.layers) - 1:

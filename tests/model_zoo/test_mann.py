@@ -73,6 +73,21 @@ def test_a_blended_layer_is_the_explicit_mixture_of_its_experts():
     assert torch.allclose(layer(h[:1], one_hot), h[:1] @ layer.weight[k].T + layer.bias[k], atol=1e-6)
 
 
+def test_input_dropout_reaches_only_the_input_of_both_networks():
+    """With input_dropout 0 and dropout 0.9, in training mode x passes intact into both networks' first layers while
+    the hidden activations are dropped; without input_dropout the input is dropped as well."""
+    torch.manual_seed(0)
+    x = torch.randn(64, 137)
+    for input_dropout, input_kept in ((0.0, True), (None, False)):
+        model = MANN(MannConfig(dropout=0.9, input_dropout=input_dropout).to_dict()).train()
+        seen: list[torch.Tensor] = []
+        for first in (model.gating[1], model.layers[0]):
+            first.register_forward_hook(lambda m, args, out, seen=seen: seen.append(args[0]))
+        model(x)
+        assert all(torch.equal(s, x) for s in seen) == input_kept
+    assert model.dropout.p == 0.9
+
+
 def test_the_checkpoint_stores_its_normalisation_and_loads_strictly(tmp_path):
     model = MANN(preset("budget", **TINY).to_dict())
     rng = np.random.default_rng(0)

@@ -1,0 +1,74 @@
+"""Choose MANN's dropout on a validation split, never on the test episodes.
+
+Validation: three training clips (a forward walk, a turn, a start-walk-stop) with their mirrors, taken out of
+training for these runs; the test clips (``MannConfig.test_clips``) are left out of training and validation alike.
+Each run trains the budget preset (or ``--epochs``) from its seed and prints the one-step joint RMSE (deg) on the
+validation samples, pooled and per joint group, and on its own training samples.
+
+    python benchmarks/tune_mann.py --home STORE [--epochs 10] [--dropout 0.3,0.1,0.0] [--input-dropout 0.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from eval.suites.mann import joint_rmse_deg
+from model_zoo.mann.configuration import preset
+from model_zoo.mann.data import load_episodes, split_samples
+from model_zoo.mann.features import Y_SLICES
+from model_zoo.mann.training import fit
+
+VALIDATION_CLIPS = (
+    "bandai_namco/dataset-2/dataset-2_walk_elderly_001",
+    "bandai_namco/dataset-2/dataset-2_walk-turn-right_normal_001",
+    "cmu_subject131/131_01",
+)
+
+
+def one_step(model, samples) -> dict:
+    import torch
+
+    with torch.no_grad():
+        y, _ = model.predict(torch.as_tensor(samples.x, dtype=torch.float32))
+    rmse = joint_rmse_deg(y.numpy()[:, Y_SLICES["joints"]], samples.y[:, Y_SLICES["joints"]])
+    return {k: round(v, 2) for k, v in rmse.items()}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--home", type=Path, required=True)
+    ap.add_argument("--epochs", type=int, default=None, help="default: the budget preset's")
+    ap.add_argument("--dropout", default="0.3,0.1,0.0")
+    ap.add_argument("--input-dropout", default=None, help="on x alone (default: the same as --dropout)")
+    args = ap.parse_args()
+    test_clips = preset("budget").test_clips
+    episodes = [e for e in load_episodes(args.home / "datasets/motionhub/icub-retargets") if e.clip not in test_clips]
+    for p in (float(v) for v in args.dropout.split(",")):
+        overrides = {"dropout": p, "test_clips": VALIDATION_CLIPS}
+        if args.input_dropout is not None:
+            overrides["input_dropout"] = float(args.input_dropout)
+        if args.epochs:
+            overrides["epochs"] = args.epochs
+        cfg = preset("budget", **overrides)
+        train_set, validation = split_samples(episodes, cfg)
+        model, log = fit(cfg, train_set, validation)
+        print(
+            json.dumps(
+                {
+                    "dropout": p,
+                    "input_dropout": cfg.input_dropout,
+                    "epochs": cfg.epochs,
+                    "validation_rmse_deg": one_step(model, validation),
+                    "train_rmse_deg": one_step(model, train_set)["all"],
+                    "validation_loss_by_epoch": [round(v, 3) for v in log.test_loss],
+                    "seconds": round(log.seconds),
+                }
+            ),
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()
