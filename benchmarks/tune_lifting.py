@@ -1,7 +1,7 @@
 """Choose the budget lifter's training settings on a validation split, never on the test set.
 
-Validation: four training clips (a walk, a run, a sit-stand, a step-up jump) with their mirrors, taken out of training for these
-runs, seen by cameras of the training sectors; the test clips (``LiftingConfig.test_clips``) and the held-out camera
+Validation: four training clips (a walk, a run, a sit-stand, a step-up jump) with their mirrors, taken out of
+training for these runs, seen by cameras of the training sectors; the test clips (``LiftingConfig.test_clips``) and the held-out camera
 sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from one seed on what is
 left and prints the validation MPJPE (root-relative, mm).
 
@@ -20,10 +20,8 @@ import torch
 
 from model_zoo.lifting.configuration import preset
 from model_zoo.lifting.data import held_out_views, load_clips, sample_batch, split
-from model_zoo.lifting.inference import lift_views
-from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
-from model_zoo.lifting.training import loss_terms
+from model_zoo.lifting.training import loss_terms, views_mpjpe_mm, weighted_loss
 
 VALIDATION_CLIPS = ("D1_007_KAN01_001", "D1_010_KAN01_001", "D1_006_KAN01_001", "D1_ex04_KAN02_001")
 BEFORE = {"dropout": 0.25, "outputs": 1, "batch_size": 256, "weights": (1.0, 1.0, 1.0)}  # the budget of 2026-12-16
@@ -41,24 +39,17 @@ def run(overrides: dict, train_clips, views, seconds: float) -> dict:
     rng = np.random.default_rng(0)
     model = Lifter(cfg.to_dict()).train()
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
-    w_p, w_t, w_b = cfg.weights
     start, steps = time.perf_counter(), 0
     while (elapsed := time.perf_counter() - start) < seconds:
         for group in opt.param_groups:  # the same total decay over the run as the preset over its steps
             group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * elapsed / seconds)
         terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
-        loss = w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
+        loss = weighted_loss(cfg, terms)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
         steps += 1
-    model.eval()
-    r = video_dog().root
-    errors = [
-        np.linalg.norm(p - (v.camera_points - v.camera_points[:, [r]]), axis=-1).mean()
-        for p, v in zip(lift_views(model, views), views)
-    ]
-    return {"steps": steps, "validation_mpjpe_mm": round(1000 * float(np.mean(errors)), 1)}
+    return {"steps": steps, "validation_mpjpe_mm": round(views_mpjpe_mm(model.eval(), views), 1)}
 
 
 def main() -> None:

@@ -14,10 +14,9 @@ import argparse
 import json
 from pathlib import Path
 
-from eval.suites.mann import joint_rmse_deg
+from eval.suites.mann import one_step_rmse
 from model_zoo.mann.configuration import preset
 from model_zoo.mann.data import load_episodes, split_samples
-from model_zoo.mann.features import Y_SLICES
 from model_zoo.mann.training import fit
 
 VALIDATION_CLIPS = (
@@ -28,12 +27,7 @@ VALIDATION_CLIPS = (
 
 
 def one_step(model, samples) -> dict:
-    import torch
-
-    with torch.no_grad():
-        y, _ = model.predict(torch.as_tensor(samples.x, dtype=torch.float32))
-    rmse = joint_rmse_deg(y.numpy()[:, Y_SLICES["joints"]], samples.y[:, Y_SLICES["joints"]])
-    return {k: round(v, 2) for k, v in rmse.items()}
+    return {k: round(v, 2) for k, v in one_step_rmse(model, samples).items()}
 
 
 def main() -> None:

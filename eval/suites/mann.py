@@ -41,7 +41,7 @@ from model_zoo.mann.inference import NumpyMANN, rollout_along
 from model_zoo.mann.method import repo_id
 from model_zoo.registry import load_checkpoint
 
-__all__ = ["mann_suite", "JOINT_GROUPS", "joint_rmse_deg"]
+__all__ = ["mann_suite", "JOINT_GROUPS", "joint_rmse_deg", "one_step_rmse"]
 
 log = logging.getLogger("motionhub.eval")
 JOINT_GROUPS = {
@@ -63,7 +63,7 @@ def joint_rmse_deg(predicted: np.ndarray, target: np.ndarray) -> dict[str, float
     return out
 
 
-def _one_step(model, samples) -> dict[str, float]:
+def one_step_rmse(model, samples) -> dict[str, float]:
     import torch
 
     with torch.no_grad():
@@ -145,7 +145,7 @@ def mann_suite(store: HubStore) -> SuiteResult:
     episodes = load_episodes(root)
     _, test = split_samples(episodes, cfg)
     results: dict = {
-        "rmse_deg": _one_step(model, test),
+        "rmse_deg": one_step_rmse(model, test),
         "test_samples": len(test),
         "test_clips": sorted(cfg.test_clips),
     }
@@ -158,7 +158,7 @@ def mann_suite(store: HubStore) -> SuiteResult:
     try:
         tail_model, tail_revision = load_checkpoint(store, repo_id("tail"))
         _, tail = split_samples(episodes, MannConfig.from_dict(tail_model.config))
-        results["rmse_deg_tail_split"] = {**_one_step(tail_model, tail), "test_samples": len(tail)}
+        results["rmse_deg_tail_split"] = {**one_step_rmse(tail_model, tail), "test_samples": len(tail)}
         revisions[repo_id("tail")] = tail_revision
     except RepoNotFoundError as exc:
         log.info("%s", exc)

@@ -28,7 +28,7 @@ from model_zoo.lifting.inference import lift_views
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
 
-__all__ = ["TrainingLog", "loss_terms", "train", "save_model"]
+__all__ = ["TrainingLog", "loss_terms", "weighted_loss", "views_mpjpe_mm", "train", "save_model"]
 
 
 @dataclass
@@ -56,6 +56,22 @@ def loss_terms(model: Lifter, batch: Batch, squared: bool = False) -> dict[str, 
     }
 
 
+def weighted_loss(cfg: LiftingConfig, terms: dict[str, torch.Tensor]) -> torch.Tensor:
+    """Eq. 23: lambda_p L_pose + lambda_t L_trj + lambda_b L_bone."""
+    w_p, w_t, w_b = cfg.weights
+    return w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
+
+
+def views_mpjpe_mm(model: Lifter, views: list) -> float:
+    """Root-relative MPJPE (mm) of ``model`` over test or validation views (``data.View``), the mean of the views'."""
+    r = video_dog().root
+    errors = [
+        np.linalg.norm(p - (v.camera_points - v.camera_points[:, [r]]), axis=-1).mean()
+        for p, v in zip(lift_views(model, views), views)
+    ]
+    return 1000 * float(np.mean(errors))
+
+
 def train(
     cfg: LiftingConfig, root: Path, progress: Callable[[int, int], None] | None = None
 ) -> tuple[Lifter, TrainingLog, dict]:
@@ -66,12 +82,11 @@ def train(
     model = Lifter(cfg.to_dict())
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: cfg.lr_decay ** (s / 1000))
-    w_p, w_t, w_b = cfg.weights
     log, running, t0 = TrainingLog(), [], time.perf_counter()
     model.train()
     for step in range(1, cfg.steps + 1):
         terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
-        loss = w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
+        loss = weighted_loss(cfg, terms)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -92,12 +107,7 @@ def train(
         "train_frames": int(sum(len(c.points) for c in train_clips)),
     }
     if test_clips:
-        views = held_out_views(test_clips, cfg)
-        errors = [
-            np.linalg.norm(p - (v.camera_points - v.camera_points[:, [video_dog().root]]), axis=-1).mean()
-            for p, v in zip(lift_views(model, views), views)
-        ]
-        info["test_mpjpe_mm"] = round(1000 * float(np.mean(errors)), 2)
+        info["test_mpjpe_mm"] = round(views_mpjpe_mm(model, held_out_views(test_clips, cfg)), 2)
     return model, log, info
 
 
