@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from threadpoolctl import threadpool_limits  # noqa: E402
 
 from hub.datasets.icub_retargets import canonical_walk, walking_clips  # noqa: E402
-from hub.icub import ICub, adherent_urdf  # noqa: E402
-from hub.icub_retarget import WBGR  # noqa: E402
 from hub.paths import shared_data_dir  # noqa: E402
+from hub.robots.icub import ICub, adherent_urdf  # noqa: E402
+from hub.robots.icub_retarget import WBGR  # noqa: E402
 
 CLIPS = [
     "bandai_namco/dataset-2/dataset-2_walk_normal_001",

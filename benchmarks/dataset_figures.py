@@ -97,7 +97,7 @@ def main() -> None:
 
 
 def icub_figures(root: Path, meta: dict, frames: dict, report, per_clip: bool) -> None:
-    from hub.icub import ADHERENT_JOINTS, ICub
+    from hub.robots.icub import ADHERENT_JOINTS, ICub
 
     for name, ok, detail in report.checks[-4:]:
         print(f"{'PASS' if ok else 'FAIL'} {name}: {detail}")

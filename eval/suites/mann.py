@@ -29,9 +29,9 @@ from eval.registry import SuiteResult, register_suite
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.icub_retargets import URDF_FILE, world_vertices
 from hub.errors import RepoNotFoundError
-from hub.icub import ADHERENT_JOINTS, ICub, mesh_model
-from hub.icub_retarget import feasible_base
 from hub.rerun_views import Plot
+from hub.robots.icub import ADHERENT_JOINTS, ICub, mesh_model
+from hub.robots.icub_retarget import feasible_base
 from hub.rotations import quat_to_matrix
 from hub.store import HubStore, content_revision
 from model_zoo.mann.configuration import MannConfig

@@ -3,7 +3,7 @@
 Every walking clip of ``../shared/data/human`` (Bandai Namco walks in all styles with their extra
 takes, turns left and right, backward and sideways walks; CMU 131 start-walk-stop; the upright
 walking stretches of CMU 14 between its sitting phases; the DeepMimic walk), each also mirrored
-(left and right swapped, the base orientation mirrored), retargeted by ``hub.icub_retarget``
+(left and right swapped, the base orientation mirrored), retargeted by ``hub.robots.icub_retarget``
 (WBGR + kinematically feasible base) onto ``iCubGazeboSimpleCollisionsV2_5_xsens.urdf``.
 Runs, jogs, hops and dashes are left out: their flight phases break the one-contact assumption
 of the feasible-base step (paper section VI). The DeepMimic AMASS-derived idle-to-walk clips are
@@ -11,7 +11,7 @@ left out too, so that the dataset stays publishable.
 
 | key | shape | what |
 |---|---|---|
-| observation.state | 32 | joint positions, rad, ADHERENT order (``hub.icub.ADHERENT_JOINTS``) |
+| observation.state | 32 | joint positions, rad, ADHERENT order (``hub.robots.icub.ADHERENT_JOINTS``) |
 | observation.joint_velocities | 32 | rad/s, (s[i] - s[i-1]) * fps as in ADHERENT's features (frame 0 copies frame 1) |
 | observation.base_position | 3 | ``root_link`` origin, m, world (Z up, ground z = 0) |
 | observation.base_orientation | 4 | ``root_link`` orientation, quaternion x y z w (its +x points backwards) |
@@ -43,9 +43,9 @@ from hub.datasets.spec import DatasetKind, DatasetSpec
 from hub.demo import demo_human
 from hub.errors import MotionhubError, SourceFormatError
 from hub.human_body import SOURCE_MAPS, canonical_human, retarget_to_canonical
-from hub.icub import ADHERENT_JOINTS, FOOT_BOX, ICub, adherent_urdf
-from hub.icub_retarget import TARGET_SEGMENTS, WBGR, IcubMotion, RetargetConfig
 from hub.motion import Motion
+from hub.robots.icub import ADHERENT_JOINTS, FOOT_BOX, ICub, adherent_urdf
+from hub.robots.icub_retarget import TARGET_SEGMENTS, WBGR, IcubMotion, RetargetConfig
 from hub.transforms import mirror, resample
 
 __all__ = ["icub_retargets_spec", "icub_frames", "check_icub", "walking_clips", "URDF_FILE", "canonical_walk", "KIND"]
@@ -343,8 +343,8 @@ def world_positions(frames: dict[str, np.ndarray], skeleton) -> np.ndarray:
 
 def view_robot(rec, root: Path, frames: dict[str, np.ndarray], fps: int) -> list[tuple[str, np.ndarray, str]]:
     """The iCub with its meshes (``icub-models``' iCubGazeboV2_5, joints by name) moved by the stored joints and base."""
-    from hub.icub import mesh_model
     from hub.rerun_robot import log_urdf_robot
+    from hub.robots.icub import mesh_model
 
     robot, (urdf, package_path) = ICub(root / URDF_FILE), mesh_model()
     # the mesh model writes its limits with fewer digits, and float32 storage rounds: keep inside by 1e-5 rad

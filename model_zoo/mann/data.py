@@ -16,7 +16,7 @@ import numpy as np
 from hub.constants import MOTIONHUB_META_FILE
 from hub.datasets.frames import episode_frames, read_frames
 from hub.errors import MotionhubError
-from hub.icub import ICub
+from hub.robots.icub import ICub
 from hub.rotations import quat_to_matrix
 from model_zoo.mann.configuration import MannConfig
 from model_zoo.mann.features import EpisodeFrames, episode_xy, ground_direction

@@ -19,8 +19,8 @@ from hub.datasets.validate import validate_dataset
 from hub.datasets.view import record_episode
 from hub.errors import MotionValueError, SourceFormatError
 from hub.formats import read_bvh
-from hub.icub import ADHERENT_JOINTS, ICub, mesh_model, with_data_frames
-from hub.icub_retarget import TARGET_SEGMENTS, WBGR, RetargetConfig
+from hub.robots.icub import ADHERENT_JOINTS, ICub, mesh_model, with_data_frames
+from hub.robots.icub_retarget import TARGET_SEGMENTS, WBGR, RetargetConfig
 from hub.rotations import quat_to_matrix
 from hub.store import HubStore
 from hub.transforms import mirror
@@ -225,8 +225,8 @@ def test_validate_catches_a_joint_beyond_its_limit(icub_root, tmp_path):
 
 
 def test_view_shows_the_robot_beside_the_human(icub_root, tmp_path):
-    from hub.icub import mesh_model
     from hub.rerun_views import layout_problems, read_back
+    from hub.robots.icub import mesh_model
 
     out = record_episode(icub_root, 1, tmp_path / "icub.rrd")
     views, data = read_back(out)

@@ -20,7 +20,7 @@ its ankle limit) does not jump to another branch of solutions. A frame whose ste
 as not converged and flagged; it keeps the last (within-limits) iterate, so there is never a gap.
 
 **Feasible base.** The base orientation comes from the mocap. The feet are rectangles
-(``hub.icub.FOOT_BOX``); the lowest of their 8 vertices is the contact point, held fixed in the
+(``hub.robots.icub.FOOT_BOX``); the lowest of their 8 vertices is the contact point, held fixed in the
 world while it stays the lowest; when another vertex becomes the lowest, its ground projection
 (x, y, 0) becomes the new anchor. The base position follows from forward kinematics so that the
 anchor stays put, so the feet neither slide nor sink while supporting.
@@ -37,9 +37,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hub.errors import MotionValueError
-from hub.icub import XSENS_FRAMES, ICub
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
+from hub.robots.icub import XSENS_FRAMES, ICub
 from hub.rotations import matrix_to_quat
 
 __all__ = ["SEGMENT_JOINTS", "TARGET_SEGMENTS", "RetargetConfig", "IcubMotion", "WBGR", "feasible_base"]

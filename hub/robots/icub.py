@@ -1,7 +1,7 @@
 """The iCub humanoid as ADHERENT uses it: URDF kinematics on pinocchio, joint order, Xsens frames, feet.
 
 ``ICub(urdf)`` loads a fixed-base pinocchio model of the URDF (the floating base is handled
-outside, by ``hub.icub_retarget``). Everything is by name, never by URDF declaration order:
+outside, by ``hub.robots.icub_retarget``). Everything is by name, never by URDF declaration order:
 
 - ``ADHERENT_JOINTS``: the 32 joints in the order of every 32-vector of ADHERENT's data files
   (``../shared/data/icub/SOURCES.md`` section 2.1: left leg, right leg, torso, left arm, neck,
@@ -26,7 +26,7 @@ from hub.errors import SourceFormatError
 from hub.io import atomic_path
 from hub.paths import shared_data_dir
 
-log = logging.getLogger("motionhub.icub")
+log = logging.getLogger("motionhub.robots.icub")
 
 __all__ = ["ADHERENT_JOINTS", "XSENS_FRAMES", "FOOT_FRAMES", "ICub", "adherent_urdf", "mesh_model"]
 
