@@ -40,6 +40,7 @@ from hub.errors import MotionValueError
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.robots.icub import XSENS_FRAMES, ICub
+from hub.robots.ik import bounded_step
 from hub.rotations import matrix_to_quat
 
 __all__ = ["SEGMENT_JOINTS", "TARGET_SEGMENTS", "RetargetConfig", "IcubMotion", "WBGR", "feasible_base"]
@@ -160,26 +161,12 @@ class WBGR:
                 e = pin.log3(e_rot)
                 err[3 * k : 3 * k + 3] = e
                 jac[3 * k : 3 * k + 3] = pin.Jlog3(e_rot) @ pin.getFrameJacobian(m, d, fid, pin.LOCAL)[3:, r.q_index]
-            moved = np.clip(q + self._bounded_step(jac, err, q), r.lower, r.upper)
-            step, q = np.linalg.norm(moved - q), moved
-            if step < cfg.tolerance:
+            step = bounded_step(jac, err, q, r.lower, r.upper, damping=cfg.damping, max_step=cfg.max_step)
+            moved = np.clip(q + step, r.lower, r.upper)
+            moved_by, q = np.linalg.norm(moved - q), moved
+            if moved_by < cfg.tolerance:
                 return q, True, it
         return q, False, max_iterations
-
-    def _bounded_step(self, jac: np.ndarray, err: np.ndarray, q: np.ndarray) -> np.ndarray:
-        r, lam = self.robot, self.config.damping
-        free = np.ones(32, bool)
-        step = np.zeros(32)
-        while free.any():  # drop joints that the step pushes against their bound, solve again
-            j = jac[:, free]
-            step[:] = 0.0
-            step[free] = -np.linalg.solve(j.T @ j + lam * np.eye(int(free.sum())), j.T @ err)
-            blocked = free & (((q <= r.lower + 1e-9) & (step < 0)) | ((q >= r.upper - 1e-9) & (step > 0)))
-            if not blocked.any():
-                break
-            free &= ~blocked
-        largest = np.abs(step).max()
-        return step if largest <= self.config.max_step else step * (self.config.max_step / largest)
 
     # -- a whole clip -------------------------------------------------------------------------------
     def retarget(self, human: Motion) -> IcubMotion:
