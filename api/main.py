@@ -22,7 +22,7 @@ from fastapi.responses import JSONResponse
 from api.errors import install_error_handlers
 from api.live import LiveUpdates
 from api.repos import RepoIndex
-from api.routes import catalogue, hf_compat, scoring
+from api.routes import catalogue, hf_compat, robots, scoring
 from api.routes.methods import methods_router
 from api.schemas import Health, Ready
 from api.served import ServedModels
@@ -105,6 +105,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.include_router(catalogue.router)
     app.include_router(scoring.router)
+    app.include_router(robots.router)
     app.include_router(methods_router(models))
     app.include_router(hf_compat.router)
     return app

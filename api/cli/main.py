@@ -13,11 +13,11 @@ import argparse
 import logging
 import sys
 
-from api.cli import datasets, demo, eval, mapping, models, motion, serve
+from api.cli import datasets, demo, eval, mapping, models, motion, retarget, serve
 from hub.errors import MotionhubError
 from model_zoo.registry import methods
 
-NOUNS = (motion, datasets, models, mapping, eval, serve, demo)
+NOUNS = (motion, datasets, models, mapping, retarget, eval, serve, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:

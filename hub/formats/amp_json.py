@@ -30,7 +30,15 @@ from hub.io import atomic_write_text, read_text
 from hub.motion import normalize_fps
 from hub.rotations import quat_inverse, quat_multiply, quat_to_axis_angle, quat_to_matrix
 
-__all__ = ["RobotMotion", "read_amp_json", "write_amp_json", "LegOrder", "CANONICAL_LEG_ORDER"]
+__all__ = [
+    "RobotMotion",
+    "read_amp_json",
+    "write_amp_json",
+    "LegOrder",
+    "CANONICAL_LEG_ORDER",
+    "forward_difference",
+    "amp_json_text",
+]
 
 LegOrder = Literal["FR_FL_RR_RL", "FL_FR_RL_RR"]
 CANONICAL_LEG_ORDER: LegOrder = "FL_FR_RL_RR"
@@ -120,7 +128,7 @@ def read_amp_json(path: str | Path, *, leg_order: LegOrder) -> RobotMotion:
     )
 
 
-def _forward_difference(x: np.ndarray, dt: float) -> np.ndarray:
+def forward_difference(x: np.ndarray, dt: float) -> np.ndarray:
     d = np.zeros_like(x)
     d[:-1] = (x[1:] - x[:-1]) / dt
     d[-1] = d[-2] if len(x) > 1 else 0.0
@@ -131,13 +139,13 @@ def amp_velocities(motion: RobotMotion) -> np.ndarray:
     """(T, 30) AMP velocity columns 31:61, forward differences, canonical leg order."""
     dt = 1.0 / motion.fps
     inv = quat_to_matrix(quat_inverse(motion.root_rotations))
-    lin = np.einsum("tij,tj->ti", inv, _forward_difference(motion.root_positions, dt))
+    lin = np.einsum("tij,tj->ti", inv, forward_difference(motion.root_positions, dt))
     rel = quat_multiply(quat_inverse(motion.root_rotations[:-1]), motion.root_rotations[1:])
     ang = np.zeros_like(lin)
     ang[:-1] = quat_to_axis_angle(rel) / dt
     ang[-1] = ang[-2] if len(ang) > 1 else 0.0
     return np.concatenate(
-        [lin, ang, _forward_difference(motion.joint_angles, dt), _forward_difference(motion.toe_positions, dt)], axis=1
+        [lin, ang, forward_difference(motion.joint_angles, dt), forward_difference(motion.toe_positions, dt)], axis=1
     )
 
 
@@ -148,8 +156,15 @@ def write_amp_json(
     leg_order: LegOrder,
     layout: Literal["amp", "motion_imitation"] = "amp",
 ) -> None:
-    """Write ``motion`` with the legs in ``leg_order`` as AMP (61 columns; toe positions needed)
-    or motion_imitation (19 columns), atomically.
+    """Write ``amp_json_text`` of ``motion`` to ``path``, atomically."""
+    atomic_write_text(path, amp_json_text(motion, leg_order=leg_order, layout=layout))
+
+
+def amp_json_text(
+    motion: RobotMotion, *, leg_order: LegOrder, layout: Literal["amp", "motion_imitation"] = "amp"
+) -> str:
+    """``motion`` with the legs in ``leg_order`` as AMP (61 columns; toe positions needed) or motion_imitation
+    (19 columns) JSON text, one frame a line as the sources write it.
 
     Choice: the velocity columns are recomputed as forward differences, the last frame repeating
     the previous one (the sources' convention for the last frame is not documented); angular
@@ -186,4 +201,4 @@ def write_amp_json(
         for k, row in enumerate(frames)
     ]
     lines += ["]", "}"]
-    atomic_write_text(path, "\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"

@@ -15,19 +15,35 @@ toe at the centre of the ``<leg>_foot`` sphere (the point the AMP files' toe col
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from hub.errors import InputError, SourceFormatError
+from hub.formats.amp_json import LegOrder, RobotMotion, write_amp_json
+from hub.formats.isaaclab_npz import write_isaaclab_npz
 from hub.io import read_text
 from hub.paths import shared_data_dir
+from hub.rotations import matrix_to_quat
 
-__all__ = ["LEGS", "JOINT_NAMES", "RobotSpec", "ROBOTS", "Quadruped", "load_quadruped"]
+__all__ = [
+    "LEGS",
+    "JOINT_NAMES",
+    "BODY_LINKS",
+    "RobotSpec",
+    "ROBOTS",
+    "Quadruped",
+    "load_quadruped",
+    "write_motion",
+    "amp_ready",
+    "continuous_quaternions",
+]
 
 LEGS: tuple[str, ...] = ("FL", "FR", "RL", "RR")
-JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{part}_joint" for leg in LEGS for part in ("hip", "thigh", "calf"))
+PARTS: tuple[str, ...] = ("hip", "thigh", "calf")
+JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{part}_joint" for leg in LEGS for part in PARTS)
+BODY_LINKS: tuple[str, ...] = ("trunk", *(f"{leg}_{link}" for leg in LEGS for link in (*PARTS, "foot")))
 
 
 @dataclass(frozen=True)
@@ -141,10 +157,65 @@ class Quadruped:
         pin.framesForwardKinematics(self.model, self.data, self.to_q(base_position, base_quaternion, joints))
         return np.array([self.data.oMf[f].translation for f in (*self.hip_ids, *self.toe_ids)])
 
+    def link_poses(self, motion: RobotMotion) -> tuple[list[str], np.ndarray, np.ndarray]:
+        """``BODY_LINKS``, their world positions (T, B, 3) and x y z w rotations (T, B, 4) along a motion."""
+        import pinocchio as pin
+
+        ids = [self.model.getFrameId(n) for n in BODY_LINKS]
+        positions = np.empty((motion.num_frames, len(ids), 3))
+        rotations = np.empty((motion.num_frames, len(ids), 3, 3))
+        for t in range(motion.num_frames):
+            q = self.to_q(motion.root_positions[t], motion.root_rotations[t], motion.joint_angles[t])
+            pin.framesForwardKinematics(self.model, self.data, q)
+            for k, f in enumerate(ids):
+                positions[t, k] = self.data.oMf[f].translation
+                rotations[t, k] = self.data.oMf[f].rotation
+        return list(BODY_LINKS), positions, continuous_quaternions(matrix_to_quat(rotations))
+
     def toes_in_base(self, joints: np.ndarray) -> np.ndarray:
         """(T, 4, 3) toe positions in the base frame for joint trajectories (T, 12)."""
         identity = np.array([0.0, 0.0, 0.0, 1.0])
         return np.stack([self.frame_positions(np.zeros(3), identity, q)[4:] for q in np.atleast_2d(joints)])
+
+
+def continuous_quaternions(quats: np.ndarray) -> np.ndarray:
+    """The same rotations (T, ..., 4) with w >= 0 at the first frame and no sign flip between neighbouring frames."""
+    flips = np.sign(np.sum(quats[1:] * quats[:-1], axis=-1))
+    first = np.where(quats[:1, ..., 3] >= 0, 1.0, -1.0)
+    signs = np.cumprod(np.concatenate([first, np.where(flips == 0, 1.0, flips)]), axis=0)
+    return quats * signs[..., None]
+
+
+def write_motion(
+    robot: Quadruped, motion: RobotMotion, path: str | Path, *, leg_order: LegOrder, loop_mode: str = "Clamp"
+) -> None:
+    """Write a robot motion for imitation learning: ``.npz`` as IsaacLab's AMP motion (``BODY_LINKS``, joints in
+    ``leg_order``), anything else as the AMP_for_hardware / motion_imitation JSON (61 values a frame). As in the AMP
+    sources, the base starts over the world origin (its x, y at frame 0 are subtracted)."""
+    path = Path(path)
+    motion = amp_ready(motion, loop_mode)
+    if path.suffix.lower() == ".npz":
+        names, positions, rotations = robot.link_poses(motion)
+        order = [JOINT_NAMES.index(f"{leg}_{part}_joint") for leg in leg_order.split("_") for part in PARTS]
+        write_isaaclab_npz(
+            path,
+            fps=motion.fps,
+            dof_names=[JOINT_NAMES[k] for k in order],
+            dof_positions=motion.joint_angles[:, order],
+            body_names=names,
+            body_positions=positions,
+            body_rotations=rotations,
+        )
+        return
+    write_amp_json(motion, path, leg_order=leg_order)
+
+
+def amp_ready(motion: RobotMotion, loop_mode: str = "Clamp") -> RobotMotion:
+    """The motion as the AMP sources keep one: its base over the world origin at frame 0, its ``LoopMode`` set."""
+    if loop_mode not in ("Wrap", "Clamp"):
+        raise InputError(f"loop mode must be Wrap or Clamp, got {loop_mode!r}")
+    start = np.array([*motion.root_positions[0, :2], 0.0])
+    return replace(motion, root_positions=motion.root_positions - start, meta={**motion.meta, "LoopMode": loop_mode})
 
 
 def load_quadruped(name: str, data_dir: Path | None = None) -> Quadruped:

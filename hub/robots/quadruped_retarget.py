@@ -33,17 +33,32 @@ below ``tolerance`` after ``max_iterations`` is flagged as not converged and kee
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from hub.errors import MotionValueError
+from hub.errors import MotionValueError, SourceFormatError
 from hub.formats.amp_json import RobotMotion
+from hub.motion import normalize_fps
 from hub.robots.ik import bounded_step
-from hub.robots.quadruped import JOINT_NAMES, Quadruped
+from hub.robots.quadruped import JOINT_NAMES, LEGS, Quadruped, continuous_quaternions, load_quadruped
 from hub.rotations import matrix_to_quat
 
-__all__ = ["DogKeypoints", "QuadrupedRetargetConfig", "QuadrupedRetarget", "QuadrupedRetargeter", "KEYPOINT_SETS"]
+__all__ = [
+    "DogKeypoints",
+    "QuadrupedRetargetConfig",
+    "QuadrupedRetarget",
+    "QuadrupedRetargeter",
+    "KEYPOINT_SETS",
+    "read_dog_file",
+    "retargeter",
+    "KEYPOINT_NAMES",
+]
+
+KEYPOINT_NAMES: tuple[str, ...] = (*(f"{leg}_hip" for leg in LEGS), *(f"{leg}_toe" for leg in LEGS))
+_LOCAL = threading.local()
 
 # per leg (FL, FR, RL, RR): hip, the chain to the toe, and the points whose left-right difference is the body's left
 KEYPOINT_SETS: dict[str, dict] = {
@@ -166,6 +181,29 @@ class QuadrupedRetarget:
         vel = np.abs(self.joint_velocities())
         return [(int(t), JOINT_NAMES[j], float(vel[t, j])) for t, j in np.argwhere(vel > self.velocity_limit)]
 
+    def summary(self) -> dict:
+        """What a user checks before training on the motion: convergence, limits, ground, tracking (mm)."""
+        err = self.keypoint_error * 1000.0
+        exceed = self.velocity_exceedances()
+        return {
+            "robot": self.robot,
+            "frames": int(len(self.converged)),
+            "fps": self.motion.fps,
+            "scale": round(self.scale, 4),
+            "frames_not_converged": np.nonzero(~self.converged)[0].tolist()[:100],
+            "converged_fraction": round(float(self.converged.mean()), 4),
+            "velocity_limit_exceeded": {
+                "count": len(exceed),
+                "frames": sorted({t for t, _, _ in exceed})[:100],
+                "joints": sorted({j for _, j, _ in exceed}),
+            },
+            "lowest_toe_mm": round(float(self.toes_world[..., 2].min() * 1000.0), 2),
+            "keypoint_error_mm": {
+                "mean": dict(zip(KEYPOINT_NAMES, np.round(err.mean(axis=0), 2).tolist())),
+                "max": round(float(err.max()), 2),
+            },
+        }
+
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-9)
@@ -184,13 +222,6 @@ def _yaw_matrices(rotations: np.ndarray) -> np.ndarray:
     out = np.zeros((len(heading), 3, 3))
     out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1], out[:, 2, 2] = c, -s, s, c, 1.0
     return out
-
-
-def continuous_quaternions(quats: np.ndarray) -> np.ndarray:
-    """The same rotations with w >= 0 at the first frame and no sign flip between neighbouring frames."""
-    flips = np.sign(np.sum(quats[1:] * quats[:-1], axis=-1))
-    signs = np.concatenate([[1.0 if quats[0, 3] >= 0 else -1.0], flips])
-    return quats * np.cumprod(np.where(signs == 0, 1.0, signs))[:, None]
 
 
 class QuadrupedRetargeter:
@@ -305,3 +336,48 @@ class QuadrupedRetargeter:
             iterations=iterations,
             velocity_limit=r.velocity_limit,
         )
+
+
+def read_dog_file(path: str | Path) -> DogKeypoints:
+    """A dog motion from a file: a BVH of the MANN dog skeleton (or any skeleton format ``hub.formats`` reads), the
+    JSON that ``motionhub lift`` writes (``names``, ``fps``, ``joints_3d_world``) or its positions CSV."""
+    import json
+
+    from hub.formats import read_motion
+    from hub.formats.positions_csv import read_positions_csv
+    from hub.io import read_text
+    from hub.motion import Motion
+
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        names, times, positions = read_positions_csv(path)
+        if len(times) < 2 or not np.all(np.diff(times) > 0):
+            raise SourceFormatError("the time_s column must hold at least two increasing times", path=path)
+        return DogKeypoints.from_positions(names, positions, normalize_fps(1.0 / np.median(np.diff(times))))
+    head = read_text(path)[:4096].lstrip()
+    if head.startswith("{") and '"joints_3d_world"' in read_text(path):
+        try:
+            doc = json.loads(read_text(path))
+        except json.JSONDecodeError as exc:
+            raise SourceFormatError(f"invalid JSON: {exc.msg}", path=path, line=exc.lineno) from None
+        for key in ("names", "fps", "joints_3d_world"):
+            if key not in doc:
+                raise SourceFormatError(f"missing key {key!r}", path=path, field=key)
+        points = np.array(doc["joints_3d_world"], dtype=np.float64)  # null -> nan, refused below
+        return DogKeypoints.from_positions(doc["names"], points, float(doc["fps"]))
+    motion = read_motion(path)
+    if not isinstance(motion, Motion):
+        raise SourceFormatError(
+            f"a {type(motion).__name__} is not a dog motion; give a BVH of the dog skeleton or a lifted JSON", path=path
+        )
+    return DogKeypoints.from_positions(motion.skeleton.names, motion.positions(), motion.fps)
+
+
+def retargeter(robot: str, config: QuadrupedRetargetConfig = QuadrupedRetargetConfig()) -> QuadrupedRetargeter:
+    """A retargeter onto the named robot (``hub.robots.quadruped.ROBOTS``), one per thread and config: pinocchio's
+    model data is a scratch buffer that two threads must not share."""
+    cache = _LOCAL.__dict__.setdefault("retargeters", {})
+    key = (robot.lower(), config)
+    if key not in cache:
+        cache[key] = QuadrupedRetargeter(load_quadruped(robot), config)
+    return cache[key]

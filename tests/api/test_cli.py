@@ -32,6 +32,7 @@ def run(*args: str) -> subprocess.CompletedProcess:
         ["models"],
         ["models", "train"],
         ["map"],
+        ["retarget"],
     ],
 )
 def test_every_command_has_help(command):

@@ -1,0 +1,131 @@
+"""``POST /v1/map/quadruped-to-robot``: a dog motion retargeted onto a quadruped robot (``hub.robots``).
+
+The robot, the leg order and whether to add the AMP JSON are query parameters; the body is the motion: JSON
+positions of named points (the MANN dog skeleton's 27 or the 16 video-dog points) or a BVH of the dog skeleton.
+The work (decoding, retargeting, the answer's JSON) runs in the service's worker pool.
+"""
+
+from __future__ import annotations
+
+import json
+from enum import Enum
+from typing import Annotated, Literal
+
+from fastapi import APIRouter, HTTPException, Query, Request
+from fastapi.responses import Response
+from pydantic import BaseModel, Field, ValidationError
+
+from api.errors import unprocessable
+from api.schemas import errors
+from hub.formats import BVH_MEDIA_TYPES, read_bvh_bytes
+from hub.formats.amp_json import amp_json_text
+from hub.robots.quadruped import JOINT_NAMES, PARTS, ROBOTS, amp_ready
+from hub.robots.quadruped_retarget import DogKeypoints, QuadrupedRetarget, retargeter
+from hub.validation import FPS_RANGE, Limits, count_numbers, float_array
+from model_zoo.registry import json_body_schema
+
+__all__ = ["router", "DogPositions", "RobotMotionResponse", "robot_motion_response"]
+
+router = APIRouter(prefix="/v1", tags=["robots"])
+LegOrderName = Literal["FL_FR_RL_RR", "FR_FL_RR_RL"]
+RobotName = Enum("RobotName", {name: name for name in sorted(ROBOTS)}, type=str)
+
+
+Point = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class DogPositions(BaseModel):
+    fps: float = Field(ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frames per second")
+    names: list[str] = Field(
+        min_length=1, max_length=64, description="point names: the MANN dog skeleton's or the 16 video-dog points"
+    )
+    positions: list[list[Point]] = Field(
+        min_length=2, description="frames x points x [x, y, z] (m, world, Z up, ground z = 0)"
+    )
+
+
+class RobotMotionResponse(BaseModel):
+    robot: str
+    fps: float
+    leg_order: str
+    joint_names: list[str] = Field(description="the 12 joints in the leg order")
+    joints: list[list[float]] = Field(description="frames x 12 joint angles (rad)")
+    base_position: list[list[float]] = Field(description="frames x [x, y, z] of the URDF root link (m, world)")
+    base_quaternion: list[list[float]] = Field(description="frames x [qx, qy, qz, qw] of the base in the world")
+    toes_base: list[list[list[float]]] = Field(description="frames x 4 toes (leg order) x [x, y, z] in the base frame")
+    summary: dict = Field(description="convergence, velocity limits, lowest toe (mm), keypoint tracking error (mm)")
+    amp: dict | None = Field(None, description="the AMP_for_hardware JSON (61 values a frame), when amp=true")
+
+
+def robot_motion_response(result: QuadrupedRetarget, leg_order: str, amp: bool) -> RobotMotionResponse:
+    """The answer for a retargeted motion, the legs in ``leg_order``."""
+    motion = result.motion
+    order = [JOINT_NAMES.index(f"{leg}_{part}_joint") for leg in leg_order.split("_") for part in PARTS]
+    legs = [order[3 * k] // 3 for k in range(4)]
+    return RobotMotionResponse.model_construct(
+        robot=result.robot,
+        fps=motion.fps,
+        leg_order=leg_order,
+        joint_names=[JOINT_NAMES[k] for k in order],
+        joints=motion.joint_angles[:, order].round(6).tolist(),
+        base_position=motion.root_positions.round(6).tolist(),
+        base_quaternion=motion.root_rotations.round(6).tolist(),
+        toes_base=motion.toe_positions.reshape(-1, 4, 3)[:, legs].round(6).tolist(),
+        summary=result.summary(),
+        amp=json.loads(amp_json_text(amp_ready(motion), leg_order=leg_order)) if amp else None,
+    )
+
+
+def _dog(body: bytes, media: str, limits: Limits) -> DogKeypoints:
+    limits.check_values(count_numbers(body, media))
+    if media == "application/json":
+        try:
+            req = DogPositions.model_validate_json(body or b"null")
+        except ValidationError as exc:
+            raise unprocessable(exc) from None
+        limits.check_frames(len(req.positions), "positions")
+        points = float_array(req.positions, "positions", f"(frames, {len(req.names)}, 3)")
+        return DogKeypoints.from_positions(req.names, points, req.fps)
+    motion = read_bvh_bytes(body, "the uploaded BVH")
+    limits.check_frames(motion.num_frames, "the BVH")
+    return DogKeypoints.from_positions(motion.skeleton.names, motion.positions(), motion.fps)
+
+
+def map_to_robot(body: bytes, media: str, limits: Limits, robot: str, leg_order: str, amp: bool) -> str:
+    """The answer's JSON (in a worker thread)."""
+    dog = _dog(body, media, limits)
+    return robot_motion_response(retargeter(robot).retarget(dog), leg_order, amp).model_dump_json()
+
+
+BODY_DOC = {
+    "requestBody": {
+        "content": {
+            "application/json": {"schema": json_body_schema(DogPositions)},
+            "text/plain": {"schema": {"type": "string"}, "description": "a BVH of the MANN dog skeleton"},
+        },
+        "required": True,
+    }
+}
+
+
+@router.post(
+    "/map/quadruped-to-robot",
+    response_model=RobotMotionResponse,
+    openapi_extra=BODY_DOC,
+    responses=errors(413, 415, 422, 503),
+)
+async def map_quadruped_to_robot(
+    request: Request,
+    robot: Annotated[RobotName, Query(description="the robot")],
+    leg_order: Annotated[LegOrderName, Query(description="leg order of the joints and toes")] = "FL_FR_RL_RR",
+    amp: Annotated[bool, Query(description="add the AMP_for_hardware JSON")] = False,
+) -> Response:
+    """Retarget a dog motion (JSON positions or a dog BVH) onto AlienGo, A1 or Go1 (Imitation from Videos eqs. 24-25)."""
+    media = request.headers.get("content-type", "application/json").split(";")[0].strip().lower()
+    if media not in ("application/json", *BVH_MEDIA_TYPES):
+        raise HTTPException(415, detail=f"content-type {media!r}: send application/json or text/plain (a dog BVH)")
+    body = await request.body()
+    app = request.app
+    limits = app.state.settings.limits
+    answer = await app.state.work.run(map_to_robot, body, media, limits, robot.value, leg_order, amp)
+    return Response(content=answer, media_type="application/json")
