@@ -16,7 +16,13 @@ from hub.rerun_views import Plot
 
 __all__ = ["SuiteResult", "register_suite", "suites", "suite", "SUITE_MODULES"]
 
-SUITE_MODULES = ("eval.suites.datasets", "eval.suites.dogcode_table1", "eval.suites.mann", "eval.suites.lifting")
+SUITE_MODULES = (
+    "eval.suites.datasets",
+    "eval.suites.dogcode_table1",
+    "eval.suites.mann",
+    "eval.suites.lifting",
+    "eval.suites.robot_retarget",
+)
 
 
 @dataclass

@@ -6,7 +6,9 @@
 **Corresponding keypoints** (the paper: "hip and foot as corresponding joints; knee solved via inverse
 kinematics and constraints"): per leg the hip (the robot's abduction axis, the dog's shoulder or hip joint; on the
 video-dog set, which has neither, the withers for the front legs and the tail base for the rear ones) and the toe
-(the robot's foot-sphere centre, the dog's paw tip). ``DogKeypoints.from_positions`` reads them by name from the MANN
+(the robot's foot-sphere centre, the dog's paw tip; a planted paw tip of the MANN dog is not on the ground: the
+median heights of its toe End Sites in contact over the dog mocap are 2.3 cm front and 1.2 cm rear (height < 5 cm,
+speed < 0.4 m/s), taken off before scaling; the lifted video-dog paws are on their fitted ground already). ``DogKeypoints.from_positions`` reads them by name from the MANN
 dog skeleton (the dog mocap, its BVH) or from the 16 video-dog points that ``model_zoo.lifting`` lifts.
 
 **Scaling** (eq. 25): the dog's world positions are scaled by lambda about the world origin, so the ground stays
@@ -21,11 +23,14 @@ orthogonalised): at the exact fit of the hip term the base is that frame. A toe'
 horizontally, in the dog's heading frame, by how far the robot's leg root (hip plus the thigh's lateral offset)
 lies from the scaled dog's hip: the robot puts its paws where the dog puts them relative to its legs, not under
 its own midline where a dog's narrow track would cross the robot's legs. The shift uses the heading only, so
-pitching and rolling do not move a planted paw; toe targets stay at least one foot radius above the ground.
+pitching and rolling do not move a planted paw; toe targets stay at least one foot radius above the ground, and the
+height of a toe whose target is on the ground weighs ``ground_weight`` times more than the rest (a toe that cannot
+reach its target misses it sideways rather than into the ground).
 
 **Solve.** Damped Gauss-Newton over the 18 velocity coordinates of the floating-base configuration (base twist
 and 12 joints; pinocchio frame Jacobians, ``LOCAL_WORLD_ALIGNED``), the URDF limits as bounds (the projected
-step of ``hub.robots.ik``), W diagonal over the joints with the nominal posture q_bar. The joints are
+step of ``hub.robots.ik``), a step that raises the cost halved until it does not (so the iteration cannot cycle),
+W diagonal over the joints with the nominal posture q_bar. The joints are
 warm-started from the previous frame; the base starts each frame from the hip fit, so no frame depends on where the
 clip started (knees are unique: the calf limits allow one bending direction). A frame whose step has not fallen
 below ``tolerance`` after ``max_iterations`` is flagged as not converged and keeps the last (within-limits) iterate.
@@ -34,7 +39,7 @@ below ``tolerance`` after ``max_iterations`` is flagged as not converged and kee
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +64,7 @@ __all__ = [
 
 KEYPOINT_NAMES: tuple[str, ...] = (*(f"{leg}_hip" for leg in LEGS), *(f"{leg}_toe" for leg in LEGS))
 _LOCAL = threading.local()
+GROUND_BAND = 0.005  # m: a toe target this close to the ground is a planted one
 
 # per leg (FL, FR, RL, RR): hip, the chain to the toe, and the points whose left-right difference is the body's left
 KEYPOINT_SETS: dict[str, dict] = {
@@ -71,6 +77,7 @@ KEYPOINT_SETS: dict[str, dict] = {
         ),
         "left": ("LeftArm", "LeftUpLeg"),
         "right": ("RightArm", "RightUpLeg"),
+        "paw_height": (0.023, 0.023, 0.012, 0.012),
     },
     "video-dog": {
         "legs": (
@@ -81,6 +88,7 @@ KEYPOINT_SETS: dict[str, dict] = {
         ),
         "left": ("front_left_elbow", "rear_left_knee"),
         "right": ("front_right_elbow", "rear_right_knee"),
+        "paw_height": (0.0, 0.0, 0.0, 0.0),
     },
 }
 
@@ -96,6 +104,7 @@ class DogKeypoints:
     left: np.ndarray  # (T, 3), not normalised
     leg_length: float  # L_b, m
     keypoint_set: str
+    paw_height: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # each toe point's height when planted, m
 
     @property
     def num_frames(self) -> int:
@@ -129,14 +138,13 @@ class DogKeypoints:
             left=side[0] - side[1],
             leg_length=float(np.median(length)),
             keypoint_set=set_name,
+            paw_height=spec["paw_height"],
         )
 
     def slice(self, start: int, stop: int | None = None) -> DogKeypoints:
         """Frames [start, stop); the leg length stays the clip's."""
         cut = slice(start, stop)
-        return DogKeypoints(
-            self.fps, self.hips[cut], self.toes[cut], self.left[cut], self.leg_length, self.keypoint_set
-        )
+        return replace(self, hips=self.hips[cut], toes=self.toes[cut], left=self.left[cut])
 
 
 @dataclass(frozen=True)
@@ -146,6 +154,7 @@ class QuadrupedRetargetConfig:
     nominal: tuple[float, float, float] = (0.0, 0.9, -1.8)  # q_bar per leg (hip, thigh, calf), rad
     posture_weight: tuple[float, float, float] = (3e-4, 1e-4, 1e-4)  # W diagonal per leg, m^2 / rad^2
     hip_weight: float = 1.0  # weight of the hip keypoints against the toes'
+    ground_weight: float = 10.0  # weight of a toe's height when its target is on the ground: planted toes stay up
     max_iterations: int = 50
     tolerance: float = 1e-5  # norm of the last step (rad, m)
     damping: float = 1e-4  # m^2: also keeps the near-singular directions of an unreachable toe from oscillating
@@ -244,7 +253,10 @@ class QuadrupedRetargeter:
     def targets(self, dog: DogKeypoints, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(T, 8, 3) hip and toe targets, (T, 3) base positions and (T, 3, 3) base rotations of the hip fit."""
         r = self.robot
-        hips, toes = scale * dog.hips, scale * dog.toes
+        hips, toes = (
+            scale * dog.hips,
+            scale * (dog.toes - np.array([0.0, 0.0, 1.0]) * np.array(dog.paw_height)[:, None]),
+        )
         rot = body_frames(hips, dog.left)
         centre = hips.mean(axis=1)
         base = centre - rot @ r.hips.mean(axis=0)
@@ -271,6 +283,10 @@ class QuadrupedRetargeter:
         err = np.empty(3 * n_points + 12)
         position = np.zeros(m.nv)
         target = targets.reshape(-1)
+        weights = self.weights.copy()
+        on_ground = targets[4:, 2] <= r.foot_radius + GROUND_BAND
+        weights[3 * 4 + 3 * np.nonzero(on_ground)[0] + 2] = cfg.ground_weight
+        last_q, last_cost, step = q, np.inf, np.zeros(m.nv)
         for it in range(1, cfg.max_iterations + 1):
             pin.computeJointJacobians(m, d, q)
             pin.updateFramePlacements(m, d)
@@ -278,18 +294,30 @@ class QuadrupedRetargeter:
                 jac[3 * k : 3 * k + 3] = pin.getFrameJacobian(m, d, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
                 err[3 * k : 3 * k + 3] = d.oMf[fid].translation
             err[: 3 * n_points] -= target
-            jac[: 3 * n_points] *= self.weights[:, None]
-            err[: 3 * n_points] *= self.weights
+            jac[: 3 * n_points] *= weights[:, None]
+            err[: 3 * n_points] *= weights
             err[3 * n_points :] = self.sqrt_w * (q[r.q_index] - self.nominal)
-            position[r.v_index] = q[r.q_index]
-            step = bounded_step(
-                jac, err, position, self.lower_v, self.upper_v, damping=cfg.damping, max_step=cfg.max_step
-            )
-            q = pin.integrate(m, q, step)
-            q[r.q_index] = np.clip(q[r.q_index], r.lower, r.upper)
+            cost = float(err @ err)
+            if cost > last_cost:  # the step overshot: go half as far from where it started
+                step = 0.5 * step
+                q = self._moved(last_q, step)
+            else:
+                position[r.v_index] = q[r.q_index]
+                step = bounded_step(
+                    jac, err, position, self.lower_v, self.upper_v, damping=cfg.damping, max_step=cfg.max_step
+                )
+                last_q, last_cost = q, cost
+                q = self._moved(q, step)
             if np.linalg.norm(step) < cfg.tolerance:
                 return q, self._achieved(q), True, it
         return q, self._achieved(q), False, cfg.max_iterations
+
+    def _moved(self, q: np.ndarray, step: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        moved = pin.integrate(self.robot.model, q, step)
+        moved[self.robot.q_index] = np.clip(moved[self.robot.q_index], self.robot.lower, self.robot.upper)
+        return moved
 
     def _achieved(self, q: np.ndarray) -> np.ndarray:
         import pinocchio as pin
