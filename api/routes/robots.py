@@ -7,7 +7,6 @@ The work (decoding, retargeting, the answer's JSON) runs in the service's worker
 
 from __future__ import annotations
 
-import json
 from enum import Enum
 from typing import Annotated, Literal
 
@@ -18,13 +17,12 @@ from pydantic import BaseModel, Field, ValidationError
 from api.errors import unprocessable
 from api.schemas import errors
 from hub.formats import BVH_MEDIA_TYPES, read_bvh_bytes
-from hub.formats.amp_json import amp_json_text
-from hub.robots.quadruped import JOINT_NAMES, PARTS, ROBOTS, amp_ready
-from hub.robots.quadruped_retarget import DogKeypoints, QuadrupedRetarget, retargeter
+from hub.robots.quadruped import ROBOTS
+from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
 from hub.validation import FPS_RANGE, Limits, count_numbers, float_array
 from model_zoo.registry import json_body_schema
 
-__all__ = ["router", "DogPositions", "RobotMotionResponse", "robot_motion_response"]
+__all__ = ["router", "DogPositions", "RobotMotionResponse"]
 
 router = APIRouter(prefix="/v1", tags=["robots"])
 LegOrderName = Literal["FL_FR_RL_RR", "FR_FL_RR_RL"]
@@ -57,25 +55,6 @@ class RobotMotionResponse(BaseModel):
     amp: dict | None = Field(None, description="the AMP_for_hardware JSON (61 values a frame), when amp=true")
 
 
-def robot_motion_response(result: QuadrupedRetarget, leg_order: str, amp: bool) -> RobotMotionResponse:
-    """The answer for a retargeted motion, the legs in ``leg_order``."""
-    motion = result.motion
-    order = [JOINT_NAMES.index(f"{leg}_{part}_joint") for leg in leg_order.split("_") for part in PARTS]
-    legs = [order[3 * k] // 3 for k in range(4)]
-    return RobotMotionResponse.model_construct(
-        robot=result.robot,
-        fps=motion.fps,
-        leg_order=leg_order,
-        joint_names=[JOINT_NAMES[k] for k in order],
-        joints=motion.joint_angles[:, order].round(6).tolist(),
-        base_position=motion.root_positions.round(6).tolist(),
-        base_quaternion=motion.root_rotations.round(6).tolist(),
-        toes_base=motion.toe_positions.reshape(-1, 4, 3)[:, legs].round(6).tolist(),
-        summary=result.summary(),
-        amp=json.loads(amp_json_text(amp_ready(motion), leg_order=leg_order)) if amp else None,
-    )
-
-
 def _dog(body: bytes, media: str, limits: Limits) -> DogKeypoints:
     limits.check_values(count_numbers(body, media))
     if media == "application/json":
@@ -94,7 +73,8 @@ def _dog(body: bytes, media: str, limits: Limits) -> DogKeypoints:
 def map_to_robot(body: bytes, media: str, limits: Limits, robot: str, leg_order: str, amp: bool) -> str:
     """The answer's JSON (in a worker thread)."""
     dog = _dog(body, media, limits)
-    return robot_motion_response(retargeter(robot).retarget(dog), leg_order, amp).model_dump_json()
+    document = robot_motion_document(retargeter(robot).retarget(dog), leg_order, amp)
+    return RobotMotionResponse.model_construct(**document).model_dump_json()
 
 
 BODY_DOC = {

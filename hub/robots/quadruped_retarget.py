@@ -59,6 +59,7 @@ __all__ = [
     "KEYPOINT_SETS",
     "read_dog_file",
     "retargeter",
+    "robot_motion_document",
     "KEYPOINT_NAMES",
 ]
 
@@ -409,3 +410,28 @@ def retargeter(robot: str, config: QuadrupedRetargetConfig = QuadrupedRetargetCo
     if key not in cache:
         cache[key] = QuadrupedRetargeter(load_quadruped(robot), config)
     return cache[key]
+
+
+def robot_motion_document(result: QuadrupedRetarget, leg_order: str, amp: bool = False) -> dict:
+    """The retargeted motion as the service answers it: joints, base, toes (legs in ``leg_order``), the summary and,
+    if ``amp``, the AMP_for_hardware JSON document."""
+    import json
+
+    from hub.formats.amp_json import amp_json_text
+    from hub.robots.quadruped import PARTS, amp_ready
+
+    motion = result.motion
+    order = [JOINT_NAMES.index(f"{leg}_{part}_joint") for leg in leg_order.split("_") for part in PARTS]
+    legs = [k // 3 for k in order[::3]]
+    return {
+        "robot": result.robot,
+        "fps": motion.fps,
+        "leg_order": leg_order,
+        "joint_names": [JOINT_NAMES[k] for k in order],
+        "joints": motion.joint_angles[:, order].round(6).tolist(),
+        "base_position": motion.root_positions.round(6).tolist(),
+        "base_quaternion": motion.root_rotations.round(6).tolist(),
+        "toes_base": motion.toe_positions.reshape(-1, 4, 3)[:, legs].round(6).tolist(),
+        "summary": result.summary(),
+        "amp": json.loads(amp_json_text(amp_ready(motion), leg_order=leg_order)) if amp else None,
+    }

@@ -1,5 +1,5 @@
 """The lifting method's registration in the hub (``model_zoo.registry``): STGNet, its ablation and the VideoPose3D
-baseline as variants, the presets, training into the store, loading, the card and ``motionhub lift``."""
+baseline as variants, the presets, training into the store, loading, the card, ``motionhub lift`` and ``POST /v1/lift``."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hub.store import HubStore, content_revision
 from model_zoo.lifting.configuration import VARIANTS, LiftingConfig, preset
 from model_zoo.registry import Method, Trained
 
-__all__ = ["METHOD", "repo_id"]
+__all__ = ["METHOD", "repo_id", "load_model"]
 
 DATASET = "dog-mocap"
 
@@ -42,7 +42,7 @@ def _train(store: HubStore, cfg: LiftingConfig, preset_name: str, progress=None)
     return Trained(repo_id(cfg.variant), final, log.seconds)
 
 
-def _load(path: Path):
+def load_model(path: Path):
     from model_zoo.lifting.modeling import Lifter
 
     return Lifter.from_pretrained(str(path), strict=True).eval()
@@ -52,6 +52,12 @@ def _write_card(path: Path, evaluation: dict) -> None:
     from model_zoo.lifting.card import refresh_card
 
     refresh_card(path, evaluation)
+
+
+def _service():
+    from model_zoo.lifting.service import SERVICE
+
+    return SERVICE
 
 
 def _commands():
@@ -69,8 +75,9 @@ METHOD = Method(
     repo_id=repo_id,
     config=_config,
     train=_train,
-    load=_load,
+    load=load_model,
     write_card=_write_card,
     commands=_commands,
+    service=_service,
     datasets=(DATASET,),
 )

@@ -39,6 +39,7 @@ def served_store(real_store, tmp_path_factory) -> HubStore:
     gmm = PoseGMM.fit(features, GMMConfig(part="half", feature_names=names, max_iter=50))
     gmm.save_pretrained(store.model_dir(f"motionhub/{gmm.config.name}"))
     _tiny_dogcode(store)
+    _tiny_lifting(store)
     return store
 
 
@@ -53,6 +54,15 @@ def _tiny_dogcode(store: HubStore) -> None:
         cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
     )
     save_model(model, store.model_dir(repo_id("ours")), record, info, preset_name="test", dataset_revisions={})
+
+
+def _tiny_lifting(store: HubStore) -> None:
+    """An STGNet trained a few steps on the served data (``POST /v1/lift``'s plumbing, not its accuracy)."""
+    from model_zoo.registry import method
+
+    lifting = method("lifting")
+    overrides = {"steps": 3, "batch_size": 16, "joint_features": 4, "test_clips": ("D1_049_KAN01_001",)}
+    lifting.train(store, lifting.config("budget", "stgnet", overrides), "budget")
 
 
 def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:

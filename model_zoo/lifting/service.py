@@ -1,0 +1,146 @@
+"""What the lifting method serves: ``POST /v1/lift``, a video's 2D dog keypoints to 3D and onto a robot.
+
+The body is JSON: the keypoint file's text (a DeepLabCut CSV, a BADJA JSON, a T-LEAP CSV; its name's extension says
+which) or base64 bytes (a DeepLabCut H5), or the keypoints themselves (video-dog names, frames x points x [x, y,
+likelihood], NaN-free: a missing point is null), with the image size and the frame rate, which keypoint files do
+not store. The answer: the raw and tracked 2D on video-dog, the lifted 3D (camera and ground frames), the tracking
+and ground summary, and the robot's joint trajectory (``hub.robots``; AlienGo unless asked otherwise, none for
+``robot: null``), with its AMP JSON on request.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+import tempfile
+from pathlib import Path
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from hub.errors import InputError
+from hub.robots.quadruped import ROBOTS
+from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
+from hub.validation import FPS_RANGE, Limits
+from model_zoo.lifting.method import load_model
+from model_zoo.registry import HttpRoute, MethodService, Served, json_body_schema
+
+__all__ = ["SERVICE", "LiftRequest", "LiftResponse", "lift"]
+
+KEYPOINT_FILES = (".csv", ".json", ".h5", ".hdf5")
+
+
+class LiftRequest(BaseModel):
+    image_size: Annotated[list[Annotated[float, Field(gt=0, le=100_000)]], Field(min_length=2, max_length=2)] = Field(
+        description="[width, height] of the video in pixels"
+    )
+    fps: float = Field(ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frame rate of the video")
+    file_name: str | None = Field(
+        None, max_length=255, description="the keypoint file's name: its extension says the format (.csv, .json, .h5)"
+    )
+    file_text: str | None = Field(None, description="the text of a DeepLabCut / T-LEAP CSV or a BADJA JSON")
+    file_base64: str | None = Field(None, description="the bytes of a DeepLabCut H5, base64")
+    keypoint_map: dict[str, str] | None = Field(
+        None, description="video-dog name -> your body part name (default: the shipped map that covers the file)"
+    )
+    names: list[str] | None = Field(None, max_length=64, description="with keypoints: their video-dog names")
+    keypoints: list[list[list[float | None]]] | None = Field(
+        None, description="frames x points x [x, y, likelihood] in pixels (instead of a file); null for missing"
+    )
+    robot: Literal[tuple(sorted(ROBOTS))] | None = Field("aliengo", description="retarget onto this robot, or null")  # type: ignore[valid-type]
+    leg_order: Literal["FL_FR_RL_RR", "FR_FL_RR_RL"] = "FL_FR_RL_RR"
+    amp: bool = Field(False, description="add the robot motion's AMP_for_hardware JSON")
+
+
+class LiftResponse(BaseModel):
+    names: list[str]
+    fps: float
+    frames: int
+    keypoints_2d_raw: list = Field(description="frames x 16 x [x, y] px on video-dog, null where missing")
+    keypoints_2d_tracked: list = Field(description="frames x 16 x [x, y] px after the Kalman / Hungarian tracking")
+    joints_3d_camera: list = Field(description="frames x 16 x [x, y, z] m, camera frame (OpenCV)")
+    root_camera: list
+    joints_3d_world: list = Field(description="frames x 16 x [x, y, z] m, Z up, ground z = 0")
+    confidence: list
+    summary: dict
+    robot: dict | None = Field(None, description="the robot motion (as POST /v1/map/quadruped-to-robot answers it)")
+
+
+def _points(req: LiftRequest, tmp: Path) -> tuple[np.ndarray, np.ndarray, dict]:
+    """(T, 16, 2) pixels and (T, 16) likelihoods on video-dog from the request's file or keypoints."""
+    from model_zoo.lifting.keypoints import video_dog
+    from model_zoo.lifting.pipeline import MIN_FRAMES, read_mapped
+
+    given = [k for k in ("file_text", "file_base64", "keypoints") if getattr(req, k) is not None]
+    if len(given) != 1:
+        raise InputError(f"give exactly one of file_text, file_base64 and keypoints (got {given or 'none'})")
+    if req.keypoints is not None:
+        names = video_dog().names
+        if req.names is None or sorted(req.names) != sorted(names) or len(set(req.names)) != len(names):
+            raise InputError(f"names: the keypoints need the 16 video-dog names, each once: {', '.join(names)}")
+        try:
+            values = np.array(req.keypoints, dtype=np.float64)
+        except ValueError:
+            raise InputError("keypoints: must be frames x 16 x [x, y, likelihood]") from None
+        if values.ndim != 3 or values.shape[1:] != (16, 3) or len(values) < MIN_FRAMES:
+            raise InputError(
+                f"keypoints: must be (frames >= {MIN_FRAMES}) x 16 x [x, y, likelihood], got {values.shape}"
+            )
+        order = [req.names.index(n) for n in names]
+        xy, likelihood = values[:, order, :2], np.nan_to_num(values[:, order, 2])
+        return xy, likelihood, {"file": None, "keypoint_map": "video_dog", "image_size": req.image_size}
+    name = Path(req.file_name or "").name
+    if Path(name).suffix.lower() not in KEYPOINT_FILES:
+        raise InputError(f"file_name: needs one of the extensions {', '.join(KEYPOINT_FILES)}, got {req.file_name!r}")
+    path = tmp / name
+    if req.file_text is not None:
+        path.write_text(req.file_text)
+    else:
+        try:
+            path.write_bytes(base64.b64decode(req.file_base64, validate=True))
+        except (binascii.Error, ValueError):
+            raise InputError("file_base64: not valid base64") from None
+    kmap = None
+    if req.keypoint_map is not None:
+        kmap = tmp / "keypoint_map.json"
+        kmap.write_text(json.dumps({"map": req.keypoint_map}))
+    return read_mapped(path, tuple(req.image_size), req.fps, kmap)
+
+
+def lift(served: Served, body: bytes, media_type: str, limits: Limits) -> LiftResponse:
+    """A keypoint file or keypoints (JSON) -> tracked 2D, lifted 3D and the robot motion (module docstring)."""
+    from model_zoo.lifting.pipeline import lift_keypoints
+    from model_zoo.lifting.tracking import TrackerConfig
+
+    req = LiftRequest.model_validate_json(body or b"null")  # a ValidationError is the service's 422
+    with tempfile.TemporaryDirectory() as tmp:
+        xy, likelihood, source = _points(req, Path(tmp))
+    limits.check_frames(len(xy), "the keypoints")
+    lifted = lift_keypoints(served.model, xy, likelihood, tuple(req.image_size), req.fps, TrackerConfig())
+    lifted.summary["source"] = source
+    document = lifted.document()
+    if req.robot is not None:
+        dog = DogKeypoints.from_positions(lifted.names, lifted.joints_world, lifted.fps)
+        document["robot"] = robot_motion_document(retargeter(req.robot).retarget(dog), req.leg_order, req.amp)
+    known = set(LiftResponse.model_fields)
+    summary = {k: v for k, v in document.items() if k not in known}  # tracking, bone lengths, ground, source, notes
+    return LiftResponse.model_construct(**{k: v for k, v in document.items() if k in known}, summary=summary)
+
+
+SERVICE = MethodService(
+    repo_id="motionhub/lifting-stgnet",
+    load=load_model,
+    http=(
+        HttpRoute(
+            "/v1/lift",
+            "Track and lift a video's 2D dog keypoints (DeepLabCut CSV / H5, BADJA JSON, T-LEAP CSV, or JSON keypoints) "
+            "to 3D with STGNet, and retarget them onto a robot (AlienGo by default).",
+            LiftResponse,
+            lift,
+            {"content": {"application/json": {"schema": json_body_schema(LiftRequest)}}, "required": True},
+            ("application/json",),
+        ),
+    ),
+)
