@@ -20,10 +20,11 @@ import logging
 from pathlib import Path
 
 from hub.constants import MOTIONHUB_META_FILE
-from hub.datasets import DATASETS, dataset_spec, repo_id_of
+from hub.datasets import dataset_kind, dataset_names, dataset_spec, repo_id_of
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
 from hub.store import HubStore
+from model_zoo.registry import methods
 
 log = logging.getLogger("motionhub.datasets")
 
@@ -38,10 +39,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
 
     build = verbs.add_parser("build", help="build a dataset into the hub store")
-    build.add_argument("name", choices=sorted(DATASETS), help="dataset to build")
+    methods()  # the methods register the dataset kinds that need their models
+    build.add_argument("name", choices=dataset_names(), help="dataset to build")
     build.add_argument("--source", type=Path, help="source folder (default: ../shared/data/..., else the demo motions)")
     build.add_argument("--out", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
     build.add_argument("--clips", help="comma-separated clip names: build a subset (for quick checks)")
+    build.add_argument(
+        "--with-unpublishable",
+        action="store_true",
+        help="also take sources whose licence forbids sharing converted copies (the dataset is then refused by push)",
+    )
     build.add_argument(
         "--writer",
         choices=("fast", "plain"),
@@ -69,8 +76,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run_build(args: argparse.Namespace) -> int:
-    spec = dataset_spec(args.name, args.source, clips=args.clips.split(",") if args.clips else None)
-    path = build_dataset(spec, HubStore(args.out), mode=args.writer)
+    store = HubStore(args.out)
+    options = {"store": store} if "store" in dataset_kind(args.name).options else {}
+    clips = args.clips.split(",") if args.clips else None
+    spec = dataset_spec(args.name, args.source, clips=clips, with_unpublishable=args.with_unpublishable, **options)
+    path = build_dataset(spec, store, mode=args.writer)
     print(
         f"built {spec.repo_id} ({len(spec.episode_info)} episodes, {sum(e['frames'] for e in spec.episode_info)} frames) at {path}"
     )

@@ -3,7 +3,10 @@
 ``DATASETS`` names each dataset kind's module; the module registers its ``DatasetKind`` (builder, default source
 under ``../shared/data``, validation checks, world positions, view) as ``KIND``, loaded when first asked for by
 ``dataset_kind(name)``. ``dataset_spec(name, source)`` falls back to the procedural demo motions when no source is
-given and the shared data is absent (and says so). A new kind is its module plus one line here.
+given and the shared data is absent (and says so). A new kind is its module plus one line here; a kind that needs a
+trained model (``video-lifted-animal`` lifts with the lifting method's checkpoint) lives with its method in
+``model_zoo`` and is registered from there with ``register_dataset_kind`` (the import direction stays hub <-
+model_zoo); such kinds have no demo motions.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from hub.datasets.spec import DatasetKind, DatasetSpec
 from hub.errors import MotionhubError, SourceNotFoundError, UnknownNameError
 from hub.paths import shared_data_dir
 
-__all__ = ["DATASETS", "dataset_kind", "dataset_spec", "repo_id_of"]
+__all__ = ["DATASETS", "dataset_kind", "dataset_names", "dataset_spec", "register_dataset_kind", "repo_id_of"]
 
 log = logging.getLogger("motionhub.datasets")
 
@@ -28,13 +31,27 @@ DATASETS: dict[str, str] = {
 }
 
 
+_REGISTERED: dict[str, str] = {}  # kinds registered by the methods of model_zoo: name -> module
+
+
+def register_dataset_kind(name: str, module: str) -> None:
+    """Register the kind ``name`` whose ``KIND`` is in ``module`` (a method's dataset, registered by the method)."""
+    _REGISTERED[name] = module
+
+
+def dataset_names() -> list[str]:
+    """The hub's own kinds, then those the methods registered."""
+    return [*DATASETS, *(n for n in _REGISTERED if n not in DATASETS)]
+
+
 def dataset_kind(name: str) -> DatasetKind:
     """The registration of dataset ``name``."""
-    if name not in DATASETS:
-        raise UnknownNameError(f"unknown dataset {name!r}; available: {', '.join(DATASETS)}")
-    kind = importlib.import_module(DATASETS[name]).KIND
+    modules = {**_REGISTERED, **DATASETS}
+    if name not in modules:
+        raise UnknownNameError(f"unknown dataset {name!r}; available: {', '.join(dataset_names())}")
+    kind = importlib.import_module(modules[name]).KIND
     if kind.name != name:
-        raise MotionhubError(f"{DATASETS[name]} registers {kind.name!r}, not {name!r}")
+        raise MotionhubError(f"{modules[name]} registers {kind.name!r}, not {name!r}")
     return kind
 
 
@@ -43,9 +60,15 @@ def repo_id_of(name: str) -> str:
     return DATASET_REPO_IDS.get(name, name)
 
 
-def dataset_spec(name: str, source: str | Path | None = None, *, clips: list[str] | None = None) -> DatasetSpec:
-    """The spec of dataset ``name`` from ``source``, the shared data, or the demo motions."""
+def dataset_spec(
+    name: str, source: str | Path | None = None, *, clips: list[str] | None = None, **options
+) -> DatasetSpec:
+    """The spec of dataset ``name`` from ``source``, the shared data, or the demo motions. ``options`` (the hub
+    store, ``with_unpublishable``) go to the kinds that take them (``DatasetKind.options``)."""
     kind = dataset_kind(name)
+    unknown = sorted(k for k, v in options.items() if v and k not in kind.options)
+    if unknown:
+        raise UnknownNameError(f"{name} takes no {', '.join(unknown)}; it takes: {', '.join(kind.options) or 'none'}")
     if source is None:
         shared = shared_data_dir()
         if shared is not None and (shared / kind.default_source).is_dir():
@@ -60,4 +83,5 @@ def dataset_spec(name: str, source: str | Path | None = None, *, clips: list[str
         raise SourceNotFoundError(
             f"source folder {source} does not exist; pass --source DIR (default: ../shared/data/{kind.default_source})"
         )
-    return kind.spec(None if source is None else Path(source), clips=clips)
+    taken = {k: v for k, v in options.items() if k in kind.options}
+    return kind.spec(None if source is None else Path(source), clips=clips, **taken)

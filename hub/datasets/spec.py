@@ -66,6 +66,8 @@ class DatasetKind:
             label)]`` draws what the skeleton does not (robots, through ``hub.rerun_robot``) and says where, or None.
         view_offset: where ``datasets view`` draws the skeleton relative to its world positions (metres; beside a robot).
         view_label: what ``datasets view`` calls the skeleton (its 3D label and legend).
+        options: the keyword options ``spec`` takes beyond ``clips`` (``store``: the hub store, for a kind that
+            needs a trained model; ``with_unpublishable``: sources whose licence forbids sharing converted copies).
     """
 
     name: str
@@ -76,3 +78,4 @@ class DatasetKind:
     view: Callable[[Any, Path, dict, int], list[tuple[str, Any, str]]] | None = None
     view_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     view_label: str = "skeleton"
+    options: tuple[str, ...] = ()

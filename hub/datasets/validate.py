@@ -167,12 +167,12 @@ def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: 
 
 def _check_kind(report: ValidationReport, dataset: BuiltDataset) -> None:
     """The checks of the dataset's own kind (``meta/motionhub.json`` ``kind``), from its registration."""
-    from hub.datasets import DATASETS, dataset_kind
+    from hub.datasets import dataset_kind, dataset_names
 
-    name = dataset.meta["kind"]
+    name, known = dataset.meta["kind"], dataset_names()
     if report.add(
         "known dataset kind",
-        name in DATASETS,
-        f"kind {name!r}" + ("" if name in DATASETS else f"; known: {', '.join(DATASETS)}"),
+        name in known,
+        f"kind {name!r}" + ("" if name in known else f"; known: {', '.join(known)}"),
     ):
         dataset_kind(name).check(report, dataset)

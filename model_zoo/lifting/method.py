@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hub.constants import DATASET_REPO_IDS
+from hub.datasets import register_dataset_kind
 from hub.store import HubStore, content_revision
 from model_zoo.lifting.configuration import VARIANTS, LiftingConfig, preset
 from model_zoo.registry import Method, Trained
@@ -13,6 +14,7 @@ from model_zoo.registry import Method, Trained
 __all__ = ["METHOD", "repo_id", "load_model"]
 
 DATASET = "dog-mocap"
+register_dataset_kind("video-lifted-animal", "model_zoo.lifting.dataset")  # it lifts with this method's checkpoint
 
 
 def repo_id(variant: str) -> str:

@@ -173,7 +173,11 @@ def test_catalogue(server):
         and "# motionhub/human-vr-tracks" in human["card"]
     )
     models = httpx.get(f"{server}/v1/models", timeout=30).json()
-    assert sorted(m["repo_id"] for m in models["data"]) == ["motionhub/dog-gmm-half-pose", "motionhub/dogcode"]
+    assert sorted(m["repo_id"] for m in models["data"]) == [
+        "motionhub/dog-gmm-half-pose",
+        "motionhub/dogcode",
+        "motionhub/lifting-stgnet",
+    ]
     model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose", timeout=30).json()
     assert model["config"]["n_components"] == 10
     unknown = httpx.get(f"{server}/v1/datasets/motionhub/nope", timeout=30)
