@@ -6,10 +6,11 @@
 **Corresponding keypoints** (the paper: "hip and foot as corresponding joints; knee solved via inverse
 kinematics and constraints"): per leg the hip (the robot's abduction axis, the dog's shoulder or hip joint; on the
 video-dog set, which has neither, the withers for the front legs and the tail base for the rear ones) and the toe
-(the robot's foot-sphere centre, the dog's paw tip; a planted paw tip of the MANN dog is not on the ground: the
-median heights of its toe End Sites in contact over the dog mocap are 2.3 cm front and 1.2 cm rear (height < 5 cm,
-speed < 0.4 m/s), taken off before scaling; the lifted video-dog paws are on their fitted ground already). ``DogKeypoints.from_positions`` reads them by name from the MANN
-dog skeleton (the dog mocap, its BVH) or from the 16 video-dog points that ``model_zoo.lifting`` lifts.
+(the robot's foot-sphere centre, the dog's paw tip). ``DogKeypoints.from_positions`` reads them by name from the
+MANN dog skeleton (the dog mocap, its BVH) or from the 16 video-dog points that ``model_zoo.lifting`` lifts. A
+planted paw tip of the MANN dog is not on the ground: its toe End Sites in contact (height < 5 cm, speed < 0.4 m/s)
+have median heights of 2.3 cm (front) and 1.2 cm (rear), measured over every third clip of the dog mocap; these
+``paw_height``s are taken off before scaling. The lifted video-dog paws stand on their fitted ground already.
 
 **Scaling** (eq. 25): the dog's world positions are scaled by lambda about the world origin, so the ground stays
 z = 0 and a planted paw stays planted. L_r is the robot's mean thigh + calf length (URDF), L_b the dog's mean
