@@ -11,7 +11,7 @@ from hub.store import HubStore, content_revision
 from model_zoo.lifting.configuration import VARIANTS, LiftingConfig, preset
 from model_zoo.registry import Method, Trained
 
-__all__ = ["METHOD", "repo_id", "load_model"]
+__all__ = ["METHOD", "repo_id"]
 
 DATASET = "dog-mocap"
 register_dataset_kind("video-lifted-animal", "model_zoo.lifting.dataset")  # it lifts with this method's checkpoint
@@ -44,10 +44,10 @@ def _train(store: HubStore, cfg: LiftingConfig, preset_name: str, progress=None)
     return Trained(repo_id(cfg.variant), final, log.seconds)
 
 
-def load_model(path: Path):
-    from model_zoo.lifting.modeling import Lifter
+def _load(path: Path):
+    from model_zoo.lifting.modeling import load_model
 
-    return Lifter.from_pretrained(str(path), strict=True).eval()
+    return load_model(path)
 
 
 def _write_card(path: Path, evaluation: dict) -> None:
@@ -77,7 +77,7 @@ METHOD = Method(
     repo_id=repo_id,
     config=_config,
     train=_train,
-    load=load_model,
+    load=_load,
     write_card=_write_card,
     commands=_commands,
     service=_service,

@@ -37,7 +37,7 @@ from torch import nn
 
 from model_zoo.lifting.keypoints import video_dog
 
-__all__ = ["Lifter", "normalised_adjacency", "INPUT_FEATURES"]
+__all__ = ["Lifter", "normalised_adjacency", "INPUT_FEATURES", "load_model"]
 
 INPUT_FEATURES = 5  # per joint: root-relative x, y in body sizes; the root's screen x, y; the body size
 
@@ -134,3 +134,8 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
         pose = pose - pose[:, :, self.root : self.root + 1]
         root = self.root_head(h).permute(0, 2, 1)
         return pose, root
+
+
+def load_model(path) -> Lifter:
+    """The checkpoint at ``path`` (config.json + model.safetensors), strictly, in eval mode."""
+    return Lifter.from_pretrained(str(path), strict=True).eval()

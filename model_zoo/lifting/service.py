@@ -24,7 +24,7 @@ from hub.errors import InputError
 from hub.robots.quadruped import ROBOTS
 from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
 from hub.validation import FPS_RANGE, Limits
-from model_zoo.lifting.method import load_model
+from model_zoo.lifting.modeling import load_model
 from model_zoo.registry import HttpRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "LiftRequest", "LiftResponse", "lift"]
