@@ -18,6 +18,7 @@ from model_zoo.dogcode.modeling import FSQ, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
+from tests.conftest import shared_path
 
 TINY = dict(encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=40, rear_steps=10)
 
@@ -98,10 +99,49 @@ def test_retargeter_walk_moves_the_paws_in_step_and_mirrors(data):
         assert np.percentile(paws[:, k], 20) - paws[:, k].min() < 0.005
     m_pos, m_rot = mirror_tracks(walk.positions, walk.rotations)
     mirrored = retargeter.retarget(m_pos, m_rot, walk.fps)
-    left, right = (front_columns(retargeter.names)[k * 24 : (k + 1) * 24] for k in (0, 1))
     assert np.abs(mirrored.root_xy[:, 1] + r.root_xy[:, 1]).max() < 1e-6
-    # the mirrored walk's left paw does what the original's right paw did (6D of a mirrored rotation: signs flip per component)
-    assert np.corrcoef(np.abs(mirrored.poses[:, left]).ravel(), np.abs(r.poses[:, right]).ravel())[0, 1] > 0.95
+
+
+def test_tracker_poses_of_a_mirrored_body_are_the_mirrored_tracker_poses():
+    """``tracker_poses(mirror(body)) == mirror_tracks(tracker_poses(body))`` on a real walk, mirroring twice is the
+    identity, and the comparison would see a side left unswapped."""
+    from hub.datasets.icub_retargets import canonical_walk, walking_clips
+    from hub.human_body import tracker_poses
+    from hub.kinematics import forward_kinematics
+    from hub.transforms import mirror
+
+    clip = walking_clips(shared_path("human"), ["bandai_namco/dataset-2/dataset-2_walk_normal_001"])[0]
+    body = canonical_walk(clip.load(), clip.mapping).slice(0, 150)
+
+    def trackers(motion):
+        positions, world = forward_kinematics(motion.skeleton, motion.rotations, motion.root_positions)
+        return tracker_poses(motion.skeleton, positions, world)
+
+    positions, rotations = trackers(body)
+    got_p, got_r = trackers(mirror(body))
+    want_p, want_r = mirror_tracks(positions, rotations)
+    assert np.abs(got_p - want_p).max() < 0.003 and np.abs(got_r - want_r).max() < 0.01  # the rest's 1-2 mm asymmetry
+    twice_p, twice_r = mirror_tracks(want_p, want_r)
+    assert np.array_equal(twice_p, positions) and np.array_equal(twice_r, rotations)
+    unswapped = positions @ np.diag([1.0, -1.0, 1.0])  # reflected, left and right devices not swapped
+    assert np.abs(got_p - unswapped).max() > 0.2
+
+
+def test_a_mirrored_walk_maps_to_the_mirrored_dog_frame_by_frame(data):
+    """R (and planting) on a walk's mirror image give the mirror image of the walk's dog, joint by joint."""
+    from hub.transforms import mirror
+
+    _, dog, _, clips, test = data
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    mapper = Mapper(None, dog.skeleton, dog.neutral)
+    original = dog_motion_to_motion(mapper.map(walk.positions, walk.rotations, walk.fps), dog.skeleton)
+    m_pos, m_rot = mirror_tracks(walk.positions, walk.rotations)
+    mirrored = dog_motion_to_motion(mapper.map(m_pos, m_rot, walk.fps), dog.skeleton)
+    error = np.linalg.norm(mirrored.positions() - mirror(original).positions(), axis=-1)
+    paws = [dog.skeleton.index(n) for n in PAW_TIPS]
+    assert error.max() < 0.01, f"largest joint difference {error.max():.4f} m, paws {error[:, paws].max(0)}"
+    swapped = np.linalg.norm(mirrored.positions() - original.positions() * [1.0, -1.0, 1.0], axis=-1)
+    assert swapped[:, paws].max() > 0.05  # a left/right swap left out would show
 
 
 def test_retargeter_needs_all_six_trackers(data):
@@ -282,9 +322,10 @@ def test_online_mapper_updates_and_inertializes(trained, data):
     online.update()
     target = online._target
     shown = online.pose()
-    assert (
-        np.abs(shown - first).max() < np.abs(target - first).max() + 1e-6
-    )  # the new target is reached smoothly, not in a jump
+    jump = np.abs(target - first).max()
+    assert jump > 1e-3  # ten new frames move the target
+    assert np.abs(shown - first).max() < jump + 1e-6  # the new target is reached smoothly, not in a jump
+    assert np.abs(shown - target).max() > 0.5 * jump  # just after the update the pose is still near the old one
     time.sleep(0.6)  # 6 half-lives
     assert np.abs(online.pose() - target).max() < 0.05 * max(np.abs(target - first).max(), 1e-3) + 1e-3
     with pytest.raises(MotionValueError, match="not after"):
@@ -380,7 +421,33 @@ def test_online_mapper_updates_in_its_own_thread(trained, data):
     assert not online._thread.is_alive()
 
 
-def test_table1_suite_writes_the_table_and_a_report(real_store, tmp_path):
+def _check_the_ablations_differ(store, data) -> None:
+    """NoCB has no FSQ, NoR reads the human's chains (and needs them), OnlineMapper refuses NoR."""
+    from model_zoo.dogcode.method import repo_id
+
+    _, dog, _, clips, test = data
+    models = {v: load_model(store.model_dir(repo_id(v))) for v in ("ours", "nocb", "nor", "nornocb")}
+    assert all(models[v].intermediate.fsq is not None and models[v].dog.fsq is not None for v in ("ours", "nor"))
+    assert all(models[v].intermediate.fsq is None and models[v].dog.fsq is None for v in ("nocb", "nornocb"))
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    nor = Mapper(models["nor"].eval(), dog.skeleton)
+    with pytest.raises(MotionValueError, match="pass body"):
+        nor.map(walk.positions, walk.rotations, walk.fps)
+    with pytest.raises(MotionValueError, match="reads the human body"):
+        OnlineMapper(nor, background=False)
+    still = np.repeat(walk.body[:1], len(walk.body), axis=0)  # the same trackers, a body that does not move
+    # (NoRNoCB: a few-step model's FSQ codes are all the same code, whatever its input, so NoR's output cannot show it)
+    nornocb = Mapper(models["nornocb"].eval(), dog.skeleton)
+    moving = nornocb.map(walk.positions, walk.rotations, walk.fps, body=walk.body).poses
+    assert np.abs(moving - nornocb.map(walk.positions, walk.rotations, walk.fps, body=still).poses).max() > 1e-3
+    ours = Mapper(models["ours"].eval(), dog.skeleton)
+    assert np.array_equal(
+        ours.map(walk.positions, walk.rotations, walk.fps).poses,
+        ours.map(walk.positions, walk.rotations, walk.fps, body=still).poses,
+    )  # Ours reads R's output, never the body
+
+
+def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
     """The suite end to end on tiny checkpoints: the structure of results.json, not the figures."""
     import json
 
@@ -400,6 +467,7 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, tmp_path):
             cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
         )
         save_model(model, store.model_dir(repo_id(variant)), record, info, preset_name="test", dataset_revisions={})
+    _check_the_ablations_differ(store, data)
     before = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
     result = dogcode_table1(store)
     assert (store.model_dir("motionhub/dogcode") / "README.md").read_text() == before  # cards only when asked
