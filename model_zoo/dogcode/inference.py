@@ -1,7 +1,8 @@
 """Mapping human motion to dog motion with a trained Dog Code model (paper eq. 2, section 5.0.4).
 
 Offline (``Mapper.map``): trackers -> 20 fps -> R -> windows of 60 frames (10 overlap; the last
-window ends at the last frame) -> E^I -> D^Q (front legs) and D^Qrear (hips, spine, rear legs,
+window ends at the last frame; a sequence shorter than a window is padded before its first frame with that frame,
+as the live path pads) -> E^I -> D^Q (front legs) and D^Qrear (hips, spine, rear legs,
 tail); overlapping frames are cross-faded linearly; the head comes from R's IK. The dog's root
 follows the human's root scaled by R's size ratio. Choices after the networks: the hips height is
 the one that stands the pose on its lowest paw tip (D^Qrear's own wandered, and the front paws with
@@ -56,7 +57,10 @@ __all__ = [
     "update_sessions",
     "load_model",
     "dog_motion_to_motion",
+    "MIN_FRAMES",
 ]
+
+MIN_FRAMES = 2  # at 20 fps; a sequence shorter than one window is padded (Mapper._padded)
 
 
 class OnlineFrame(NamedTuple):
@@ -153,10 +157,9 @@ class Mapper:
             raise MotionValueError(f"fps must be a positive number, got {fps}")
         if fps != self.fps:
             positions, rotations = resample_tracks(positions, rotations, fps, self.fps)
-        if len(positions) < self.window:
+        if len(positions) < MIN_FRAMES:
             raise MotionValueError(
-                f"the sequence is {len(positions)} frames at {self.fps} fps; Dog Code needs at least one window of {self.window} frames "
-                f"({self.window / self.fps:.0f} s)"
+                f"the sequence is {len(positions)} frames at {self.fps} fps; Dog Code needs at least {MIN_FRAMES}"
             )
         r = self.retargeter.retarget(positions, rotations, self.fps)
         poses = r.poses.copy()
@@ -167,14 +170,22 @@ class Mapper:
                 if body is None:
                     raise MotionValueError("the NoR variants read the full-body human pose: pass body")
                 intermediate = human_chains(body[: len(r.poses)], r.sitting)
-            front, rear = self._network(intermediate)
-            poses[:, self.front], poses[:, self.rear] = front, rear
+            front, rear = self._network(self._padded(intermediate))
+            poses[:, self.front], poses[:, self.rear] = front[-len(poses) :], rear[-len(poses) :]
             poses, fk = self._grounded(_orthonormal(poses))
             if self.plant:
                 poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading, fk)
         return DogMotion(
             self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted
         )  # R, grounding and planting keep 6D orthonormal
+
+    def _padded(self, intermediate: np.ndarray) -> np.ndarray:
+        """The networks' input padded to a whole window before its first frame with that frame, as the live path pads
+        it (``OnlineMapper._window``: the first frame stands for the frames before it)."""
+        short = self.window - len(intermediate)
+        return (
+            intermediate if short <= 0 else np.concatenate([np.repeat(intermediate[:1], short, axis=0), intermediate])
+        )
 
     def map_last(
         self,

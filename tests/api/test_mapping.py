@@ -52,7 +52,7 @@ def test_map_human_to_quadruped_bvh(server):
 @pytest.mark.parametrize(
     "body, reason",
     [
-        ({"fps": 30, "trackers": [[[0.0, 0, 1, 0, 0, 0, 1]] * 6] * 10}, "at least one window"),
+        ({"fps": 30, "trackers": [[[0.0, 0, 1, 0, 0, 0, 1]] * 6] * 1}, "at least 2"),
         ({"fps": 30, "trackers": [[[0.0] * 7] * 6] * 100}, "zero quaternion"),
         ({"fps": 30, "trackers": [[[0.0] * 7] * 5] * 100}, "shape"),
         ({"fps": -1, "trackers": [[[0.0, 0, 0, 0, 0, 0, 1]] * 6] * 100}, "fps"),

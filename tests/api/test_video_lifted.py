@@ -13,12 +13,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hub.datasets import dataset_spec
+from hub.datasets.build import build_dataset
 from hub.datasets.publish import push_dataset, unpublishable_sources
+from hub.datasets.validate import validate_dataset
 from hub.errors import PublishRefusedError
+from model_zoo.registry import methods
 from tests.api.conftest import start_server
 from tests.conftest import copy_store, shared_path
 
 MOTIONHUB = str(Path(sys.executable).with_name("motionhub"))
+methods()  # the lifting method registers the dataset kind
 CLIPS = "badja/rs_dog,badja/cat_jump,tleap/001,benchmark/*"  # the few-step STGNet holds out D1_049_KAN01_001
 REPO = "motionhub/video-lifted-animal"
 
@@ -32,15 +37,15 @@ def _motionhub(*args: str, home: Path) -> subprocess.CompletedProcess:
 def video_store(served_store, tmp_path_factory):
     shared_path("video2d/badja/joint_annotations/rs_dog.json")
     store = copy_store(served_store, tmp_path_factory.mktemp("video") / "hub")  # has a few-step STGNet
-    built = _motionhub("datasets", "build", "video-lifted-animal", "--clips", CLIPS, home=store.root)
-    assert built.returncode == 0, built.stderr[-3000:]
+    spec = dataset_spec("video-lifted-animal", shared_path("video2d"), clips=CLIPS.split(","), store=store)
+    build_dataset(spec, store)  # in-process (the command line is run below, with --with-unpublishable)
     return store
 
 
 def test_it_validates_and_says_what_each_episode_is(video_store):
     root = video_store.dataset_dir(REPO)
-    checked = _motionhub("datasets", "validate", str(root), home=video_store.root)
-    assert checked.returncode == 0, checked.stdout[-3000:]
+    report = validate_dataset(root)
+    assert report.ok, report.text()
     meta = json.loads((root / "meta/motionhub.json").read_text())
     episodes = {e["clip"]: e for e in meta["episodes"]}
     assert {"badja/rs_dog", "badja/cat_jump", "tleap/001"} <= set(episodes)

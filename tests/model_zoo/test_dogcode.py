@@ -253,7 +253,7 @@ def test_streamed_encoder_is_the_windowed_one_as_windows_move_on(trained):
 
 
 # -- mapping ---------------------------------------------------------------------------------------
-def test_mapper_gives_20fps_dog_motion_and_refuses_short_input(trained, data):
+def test_mapper_gives_20fps_dog_motion_and_pads_short_input_as_online(trained, data):
     cfg, dog, _, _, test = data
     mapper = Mapper(trained.model.eval(), dog.skeleton)
     clip = test[0]
@@ -261,8 +261,15 @@ def test_mapper_gives_20fps_dog_motion_and_refuses_short_input(trained, data):
     assert out.fps == 20 and out.poses.shape == (len(clip.positions), 129) and np.isfinite(out.poses).all()
     motion = dog_motion_to_motion(out, dog.skeleton)
     assert motion.num_frames == len(out.poses)
-    with pytest.raises(MotionValueError, match="at least one window of 60 frames"):
-        mapper.map(clip.positions[:30], clip.rotations[:30], 20.0)
+    short = mapper.map(clip.positions[:30], clip.rotations[:30], 20.0)  # half a window
+    assert short.poses.shape == (30, 129) and np.isfinite(short.poses).all()
+    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), background=False)
+    for k in range(30):
+        online.push(k / 20.0, clip.positions[k], clip.rotations[k])
+    online.update()  # its window: the first frame standing for the 30 frames before it, as offline pads
+    assert np.abs(online._target - short.poses[-1]).max() < 1e-3
+    with pytest.raises(MotionValueError, match="at least 2"):
+        mapper.map(clip.positions[:1], clip.rotations[:1], 20.0)
 
 
 def test_mapped_dog_stands_on_its_lowest_paw(trained, data):
