@@ -74,11 +74,11 @@ ONCE_500 = {
         json.dumps({"fps": 30, "trackers": [[[1e308, 0, 1, 0, 0, 0, 1]] * 6] * 90}),
         "1000 m",
     ),
-    "tracker quaternions 1e300": (
+    "tracker quaternions 1e300 in one frame": (
         MAP,
         JSON,
-        json.dumps({"fps": 30, "trackers": [[[0, 0, 1, 1e300, 0, 0, 1]] * 6] * 10}),
-        "window",  # normalised fine: then too short a clip, like any other 10 frames
+        json.dumps({"fps": 30, "trackers": [[[0, 0, 1, 1e300, 0, 0, 1]] * 6] * 1}),
+        "at least 2",  # normalised fine: then too short a clip, like any other single frame
     ),
     "tracker fps 1e-300": (MAP, JSON, json.dumps({"fps": 1e-300, "trackers": [QUIET] * 90}), "fps"),
     "scored fps 1e-300": (SCORE, JSON, json.dumps({"motion": {"fps": 1e-300, "poses": [POSE] * 3}}), "fps"),
@@ -96,6 +96,13 @@ def _assert_client_error(r: httpx.Response, reason: str | None = None) -> None:
     assert "detail" in body or "error" in body
     if reason:
         assert reason in r.text, r.text[:300]
+
+
+def test_huge_tracker_quaternions_are_normalised_and_mapped(server):
+    body = {"fps": 30, "trackers": [[[0, 0, 1, 1e300, 0, 0, 1]] * 6] * 10}  # once a 500; a short clip is padded now
+    r = httpx.post(f"{server}{MAP}", json=body, timeout=60)
+    assert r.status_code == 200, r.text[:300]
+    assert len(r.json()["poses"]) == 7 and np.isfinite(np.array(r.json()["poses"])).all()  # 10 frames at 30 -> 20 fps
 
 
 @pytest.mark.parametrize("case", list(ONCE_500), ids=list(ONCE_500))
