@@ -186,10 +186,8 @@ def _stance(robot: Quadruped, motion: RobotMotion, times: np.ndarray) -> np.ndar
     """(len(times), 4) bool: the reference toe is planted (``hub.contacts.foot_contacts`` on its lowest point) in the
     frame nearest each time."""
     from hub.contacts import foot_contacts
-    from hub.rotations import quat_to_matrix
 
-    toes = motion.toe_positions.reshape(-1, 4, 3)
-    world = motion.root_positions[:, None] + np.einsum("tij,tkj->tki", quat_to_matrix(motion.root_rotations), toes)
+    world = motion.toes_world()
     world[..., 2] -= robot.foot_radius
     planted = foot_contacts(world, motion.fps, [0, 1, 2, 3])
     return planted[np.clip(np.rint(times * motion.fps).astype(int), 0, motion.num_frames - 1)]

@@ -21,16 +21,13 @@ def aliengo_figures(results: dict, rows: list, drawn: list) -> None:
     """The AlienGo retarget of a video-lifted dog (Zhao, Luo et al. 2025): its toe skating, and the robot in the report."""
     from hub.formats import read_amp_json
     from hub.paths import shared_data_dir
-    from hub.rotations import quat_to_matrix
 
     data = shared_data_dir()
     if data is None or not (data / ALIENGO_VIDEO_MOTION).exists():
         log.info("the AlienGo video motion is absent: its figures are skipped")
         return
     motion = read_amp_json(data / ALIENGO_VIDEO_MOTION, leg_order="FL_FR_RL_RR")
-    toes = motion.root_positions[:, None] + np.einsum(
-        "tij,tkj->tki", quat_to_matrix(motion.root_rotations), motion.toe_positions.reshape(-1, 4, 3)
-    )
+    toes = motion.toes_world()
     toes[..., 2] -= np.percentile(toes[..., 2], 1)  # the ground of the retarget: its toes' lowest level
     skate = foot_skating(toes, motion.fps)
     results["aliengo_video_foot_skating"] = {

@@ -49,13 +49,6 @@ AMP_CLIPS = (*SEGMENTS, "D1_010_KAN01_003")  # written as AMP files beside the H
 MAX_CLIP_FRAMES = 1200  # 20 s at 60 fps: the clips' first 20 s (the start-offset test retargets each 11 times)
 
 
-def source_toes(dog: DogKeypoints) -> np.ndarray:
-    """The source's paw tips with their planted heights taken off (the ground the retarget puts the toes on)."""
-    toes = dog.toes.copy()
-    toes[..., 2] -= np.array(dog.paw_height)
-    return toes
-
-
 def start_offset_deg(dog: DogKeypoints, full: QuadrupedRetarget, seed: int = 0) -> float:
     """The largest joint difference (deg) between ``full`` and the clip retargeted from ``OFFSETS`` random starts."""
     tool = retargeter(ROBOT)
@@ -75,7 +68,7 @@ def retarget_figures(dog: DogKeypoints, with_offsets: bool = True) -> tuple[dict
     robot = tool.robot
     joints = result.motion.joint_angles
     outside = (joints < robot.lower - 1e-9) | (joints > robot.upper + 1e-9)
-    source_skate = foot_skating(source_toes(dog), dog.fps)
+    source_skate = foot_skating(dog.planted_toes(), dog.fps)
     robot_skate = foot_skating(result.toes_world, dog.fps)
     summary = result.summary()
     figures = {
@@ -267,7 +260,7 @@ def _draw(drawn: list, series: dict, motion, dog: DogKeypoints, result: Quadrupe
             "fps": result.motion.fps,
         }
     )
-    planted = source_toes(dog)
+    planted = dog.planted_toes()
     for k, name in enumerate(KEYPOINT_NAMES[4:]):
         series[f"plots/toe_height/aliengo {name}"] = result.toes_world[:, k, 2]
         series[f"plots/toe_height/dog {name}"] = planted[:, k, 2]

@@ -83,6 +83,11 @@ class RobotMotion:
     def num_frames(self) -> int:
         return self.root_positions.shape[0]
 
+    def toes_world(self) -> np.ndarray:
+        """(T, 4, 3) the toe positions in the world (from the base pose and the base-frame toes)."""
+        rotations = quat_to_matrix(self.root_rotations)
+        return self.root_positions[:, None] + np.einsum("tij,tkj->tki", rotations, self.toe_positions.reshape(-1, 4, 3))
+
 
 def read_amp_json(path: str | Path, *, leg_order: LegOrder) -> RobotMotion:
     """Read a motion_imitation (19 values/frame) or AMP (61 values/frame) JSON file.

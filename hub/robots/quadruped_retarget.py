@@ -143,6 +143,12 @@ class DogKeypoints:
             paw_height=spec["paw_height"],
         )
 
+    def planted_toes(self) -> np.ndarray:
+        """(T, 4, 3) the paw tips with their planted heights taken off: on the ground where the paw is planted."""
+        toes = self.toes.copy()
+        toes[..., 2] -= np.array(self.paw_height)
+        return toes
+
     def slice(self, start: int, stop: int | None = None) -> DogKeypoints:
         """Frames [start, stop); the leg length stays the clip's."""
         cut = slice(start, stop)
