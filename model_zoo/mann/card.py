@@ -26,7 +26,9 @@ def _model_index(name: str, evaluation: dict | None) -> str:
 
 def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
     """The card from the checkpoint's config, its ``training.json`` and, once scored, its ``evaluation.json``."""
-    name = "motionhub/mann-icub" + ("" if config["split"] == "episodes" else f"-{config['split']}")
+    from model_zoo.mann.configuration import MannConfig, repo_id, variant_of
+
+    name = repo_id(variant_of(MannConfig.from_dict(config)))
     split = (
         f"whole episodes held out with their mirrors: {', '.join(training['test_clips'])}"
         if config["split"] == "episodes"
@@ -59,6 +61,10 @@ Whole-body Control of Humanoid Robots*, IEEE RA-L 7(2), 2022; the MANN of Zhang,
 2018): from the base trajectory around a frame (past 1 s, future 1.2 s) and the previous joint state of the 32-DoF
 iCub, the next joint positions and velocities, the next future trajectory and the base's motion. motionhub
 `model_zoo/mann/`; x 137, y 103 (the released code's layout; the paper's 101 lacks the base velocity terms).
+{"" if config.get("residual", "none") == "none" else f"Departure from the paper: the {config['residual']} of y are predicted as the change from the previous frame's that x holds (config `residual`; chosen on a validation split, `model_zoo/mann/README.md`). "}The checkpoint also holds the generator's standing start (`start_joints`, `start_joint_velocities`: a standing training sample's).
+
+Use: `motionhub generate walk --commands script.json --seconds S --out walk.json`, `POST /v1/generate/humanoid-walk`,
+`WS /v1/generate/stream` (joypad-driven walking, footsteps, postural and CoM at 100 Hz, a ZMP check).
 
 ## Data and licence
 

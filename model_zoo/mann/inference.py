@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from model_zoo.mann.features import X_SLICES, Y_SLICES
-from model_zoo.mann.modeling import MANN
+from model_zoo.mann.modeling import MANN, residual_blocks
 
 __all__ = ["NumpyMANN", "export_onnx", "rollout_along", "Rollout"]
 
@@ -35,6 +35,8 @@ class NumpyMANN:
         self.layers = [(state[f"layers.{i}.weight"], state[f"layers.{i}.bias"]) for i in range(3)]
         self.stacked = [w.reshape(-1, w.shape[2]) for w, _ in self.layers]
         self.x_mean, self.x_std, self.y_mean, self.y_std = (state[k] for k in ("x_mean", "x_std", "y_mean", "y_std"))
+        self.residual = residual_blocks(model.config.get("residual", "none"))
+        self.start_joints, self.start_joint_velocities = state["start_joints"], state["start_joint_velocities"]
 
     def predict(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         xn = ((np.asarray(x, dtype=np.float32) - self.x_mean) / self.x_std).astype(np.float32)
@@ -50,7 +52,31 @@ class NumpyMANN:
             h = omega @ (stacked @ h).reshape(w.shape[0], w.shape[1]) + omega @ b
             if k < 2:
                 h = _elu(h)
-        return h * self.y_std + self.y_mean, omega
+        y = h * self.y_std + self.y_mean
+        for ys, xs in self.residual:
+            y[ys] += x[xs] - self.y_mean[ys]  # the layers give the change in y's z-scores
+        return y, omega
+
+    def predict_batch(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``predict`` of B inputs at once: (B, 137) -> (B, 103), (B, K); one product per layer for all of them."""
+        x = np.asarray(x, dtype=np.float32)
+        g = ((x - self.x_mean) / self.x_std).astype(np.float32)
+        h = g
+        for k, (w, b) in enumerate(self.gating):
+            g = (w @ g.T).T + b
+            if k < 2:
+                g = _elu(g)
+        omega = np.exp(g - g.max(axis=1, keepdims=True))
+        omega /= omega.sum(axis=1, keepdims=True)
+        for k, ((w, b), stacked) in enumerate(zip(self.layers, self.stacked)):
+            per_expert = (stacked @ h.T).T.reshape(len(h), w.shape[0], w.shape[1])  # OpenBLAS: 2.6x h @ stacked.T
+            h = np.matmul(omega[:, None, :], per_expert)[:, 0] + omega @ b
+            if k < 2:
+                h = _elu(h)
+        y = h * self.y_std + self.y_mean
+        for ys, xs in self.residual:
+            y[:, ys] += x[:, xs] - self.y_mean[ys]
+        return y, omega
 
 
 class _Physical(torch.nn.Module):

@@ -1,4 +1,5 @@
-"""MANN's registration in the hub (``model_zoo.registry``): the episode split and the paper's tail split as variants,
+"""MANN's registration in the hub (``model_zoo.registry``): the episode split, the paper's tail split and the residual
+network as variants,
 the presets, training into the store, loading and the card."""
 
 from __future__ import annotations
@@ -7,17 +8,12 @@ from pathlib import Path
 
 from hub.constants import DATASET_REPO_IDS
 from hub.store import HubStore, content_revision
-from model_zoo.mann.configuration import VARIANTS, MannConfig, preset
+from model_zoo.mann.configuration import VARIANTS, MannConfig, preset, repo_id, variant_of
 from model_zoo.registry import Method, Trained
 
 __all__ = ["METHOD", "repo_id"]
 
 DATASET = "icub-retargets"
-
-
-def repo_id(variant: str) -> str:
-    """``motionhub/mann-icub`` (episodes held out), ``motionhub/mann-icub-tail`` (the paper's tail split)."""
-    return "motionhub/mann-icub" if variant == "episodes" else f"motionhub/mann-icub-{variant}"
 
 
 def _config(preset_name: str, variant: str, overrides: dict) -> MannConfig:
@@ -29,7 +25,7 @@ def _train(store: HubStore, cfg: MannConfig, preset_name: str, progress=None) ->
 
     root = store.existing_dataset_dir(DATASET_REPO_IDS[DATASET])
     model, log, info = train(cfg, root, progress)
-    final = store.model_dir(repo_id(cfg.split))
+    final = store.model_dir(repo_id(variant_of(cfg)))
     with store.staging(final) as tmp:
         save_model(
             model,
@@ -39,7 +35,7 @@ def _train(store: HubStore, cfg: MannConfig, preset_name: str, progress=None) ->
             preset_name=preset_name,
             dataset_revisions={DATASET_REPO_IDS[DATASET]: content_revision(root)},
         )
-    return Trained(repo_id(cfg.split), final, log.seconds)
+    return Trained(repo_id(variant_of(cfg)), final, log.seconds)
 
 
 def _load(path: Path):
@@ -60,6 +56,18 @@ def _write_card(path: Path, evaluation: dict) -> None:
     refresh_card(path, evaluation)
 
 
+def _service():
+    from model_zoo.mann.service import SERVICE
+
+    return SERVICE
+
+
+def _commands():
+    from model_zoo.mann.cli import COMMANDS
+
+    return COMMANDS
+
+
 METHOD = Method(
     name="mann",
     title="ADHERENT's MANN: human-like iCub walking from a base trajectory (Viceconte et al.)",
@@ -72,5 +80,7 @@ METHOD = Method(
     load=_load,
     write_card=_write_card,
     export_onnx=_export_onnx,
+    service=_service,
+    commands=_commands,
     datasets=(DATASET,),
 )

@@ -5,6 +5,11 @@ x -> 512 -> 512 -> 103, ELU, whose every layer's weights and biases are the omeg
 Dropout 0.3 on the inputs and hidden activations of both. Both read the normalised x (z-scores with the training
 split's statistics, stored in the checkpoint as buffers) and the prediction is the normalised y.
 
+``residual`` (a departure from the paper, chosen on a validation split; see ``configuration``): with
+``"positions"`` the joint positions of y are the network's output plus the previous frame's joints that x holds, so
+the network predicts the change of a frame in units of y's std; ``"positions+velocities"`` the same for the joint
+velocities. ``"none"`` is the paper's network.
+
 A blended layer is computed as the blend of the K experts' outputs: (sum_k w_k W_k) h + sum_k w_k b_k =
 sum_k w_k (W_k h + b_k), the same numbers (tested) without forming a weight matrix per sample.
 """
@@ -17,9 +22,17 @@ import torch
 from huggingface_hub import PyTorchModelHubMixin
 from torch import nn
 
-from model_zoo.mann.features import X_DIM, Y_DIM
+from model_zoo.mann.configuration import RESIDUALS
+from model_zoo.mann.features import X_DIM, X_SLICES, Y_DIM, Y_SLICES
 
-__all__ = ["MANN", "ExpertLayer"]
+__all__ = ["MANN", "ExpertLayer", "residual_blocks", "MIN_STD"]
+
+MIN_STD = 1e-6  # a feature whose spread is below this is a constant: its std becomes 1
+
+
+def residual_blocks(residual: str) -> tuple[tuple[slice, slice], ...]:
+    """(y slice, x slice) pairs of the blocks of y predicted as a change from the same block of x."""
+    return tuple((Y_SLICES[y], X_SLICES[x]) for y, x in RESIDUALS[residual])
 
 
 class ExpertLayer(nn.Module):
@@ -65,14 +78,22 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
             self.register_buffer(name, torch.zeros(dim))
         for name, dim in (("x_std", X_DIM), ("y_std", Y_DIM)):
             self.register_buffer(name, torch.ones(dim))
+        for name in ("start_joints", "start_joint_velocities"):  # the generator's standing start (training.start_state)
+            self.register_buffer(name, torch.zeros(Y_SLICES["joints"].stop - Y_SLICES["joints"].start))
 
     def set_normalisation(self, x_mean, x_std, y_mean, y_std) -> None:
-        """Store the training split's statistics (a std of 0 becomes 1, as the released code does)."""
+        """Store the training split's statistics (a std of 0, or of float rounding, becomes 1, as the released code
+        turns 0 into 1: the present facing is (1, 0) in every sample)."""
         for name, value in (("x_mean", x_mean), ("x_std", x_std), ("y_mean", y_mean), ("y_std", y_std)):
             value = torch.as_tensor(value, dtype=torch.float32)
             if name.endswith("std"):
-                value = torch.where(value > 0, value, torch.ones_like(value))
+                value = torch.where(value > MIN_STD, value, torch.ones_like(value))
             getattr(self, name).copy_(value)
+
+    def set_start(self, joints, joint_velocities) -> None:
+        """Store the generator's standing start (joints and joint velocities of a standing training sample)."""
+        self.start_joints.copy_(torch.as_tensor(joints, dtype=torch.float32))
+        self.start_joint_velocities.copy_(torch.as_tensor(joint_velocities, dtype=torch.float32))
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         omega = torch.softmax(self.gating(x), dim=-1)
@@ -81,7 +102,15 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
             h = layer(h, omega)
             if k < len(self.layers) - 1:
                 h = self.dropout(nn.functional.elu(h))
-        return h, omega
+        return h + self._carried(x), omega
+
+    def _carried(self, x: torch.Tensor) -> torch.Tensor:
+        """The normalised y that the residual blocks start from: x's previous-frame blocks in y's z-scores."""
+        carried = torch.zeros(x.shape[0], Y_DIM, dtype=x.dtype)
+        for ys, xs in residual_blocks(self.config.get("residual", "none")):
+            physical = x[:, xs] * self.x_std[xs] + self.x_mean[xs]
+            carried[:, ys] = (physical - self.y_mean[ys]) / self.y_std[ys]
+        return carried
 
     def normalise_x(self, x: torch.Tensor) -> torch.Tensor:
         return (x - self.x_mean) / self.x_std

@@ -23,9 +23,10 @@ import torch
 
 from model_zoo.mann.configuration import MannConfig
 from model_zoo.mann.data import Samples, load_episodes, split_samples
-from model_zoo.mann.modeling import MANN
+from model_zoo.mann.features import X_SLICES
+from model_zoo.mann.modeling import MANN, MIN_STD
 
-__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation"]
+__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation", "start_state"]
 
 
 @dataclass
@@ -46,9 +47,35 @@ def restart_schedule(epoch: float, first: int, mult: int) -> tuple[float, int]:
 
 
 def normalisation(samples: Samples) -> tuple[np.ndarray, ...]:
-    """(x mean, x std, y mean, y std) of the training samples; a std of 0 (the present base position) becomes 1."""
+    """(x mean, x std, y mean, y std) of the training samples; a std of 0 (the present base position and facing)
+    becomes 1."""
     xs, ys = samples.x.std(axis=0), samples.y.std(axis=0)
-    return samples.x.mean(axis=0), np.where(xs > 0, xs, 1.0), samples.y.mean(axis=0), np.where(ys > 0, ys, 1.0)
+    return (
+        samples.x.mean(axis=0),
+        np.where(xs > MIN_STD, xs, 1.0),
+        samples.y.mean(axis=0),
+        np.where(ys > MIN_STD, ys, 1.0),
+    )
+
+
+STILL_M = 0.05  # a standing sample's base stays within this of the present over the whole window
+
+
+def start_state(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
+    """The generator's standing start: the joints and joint velocities of the training sample, among those whose base
+    stays within STILL_M over the whole window (1 s before, 1.2 s after; the samples with a still past when there
+    are none), whose joints are nearest the median of theirs. A still history with the mean posture and zero joint
+    velocities is no state the data holds (standing people sway): from it the network does not start to walk."""
+    x = samples.x
+    positions = np.concatenate([x[:, X_SLICES["past_positions"]], x[:, X_SLICES["future_positions"]]], axis=1)
+    still = np.abs(positions).max(axis=1) < STILL_M
+    if not still.any():
+        still = np.abs(x[:, X_SLICES["past_positions"]]).max(axis=1) < STILL_M
+    if not still.any():
+        return x[:, X_SLICES["joints"]].mean(axis=0), np.zeros(x[:, X_SLICES["joints"]].shape[1])
+    joints = x[still][:, X_SLICES["joints"]]
+    k = int(np.argmin(np.linalg.norm(joints - np.median(joints, axis=0), axis=1)))
+    return joints[k], x[still][k, X_SLICES["joint_velocities"]]
 
 
 def _mse(model: MANN, x: torch.Tensor, y: torch.Tensor, batch: int = 4096) -> float:
@@ -69,11 +96,14 @@ def fit(
     rng = np.random.default_rng(cfg.seed)
     model = MANN(cfg.to_dict())
     model.set_normalisation(*normalisation(train_set))
+    model.set_start(*start_state(train_set))
     norm = lambda s: (  # noqa: E731
         model.normalise_x(torch.as_tensor(s.x, dtype=torch.float32)),
         (torch.as_tensor(s.y, dtype=torch.float32) - model.y_mean) / model.y_std,
     )
     (x, y), (tx, ty) = norm(train_set), norm(test_set)
+    joints = X_SLICES["joints"]
+    noise = math.radians(cfg.joint_noise_deg) / model.x_std[joints]  # the noise's std in x's z-scores
     batches = max(1, len(x) // cfg.batch_size)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, fused=True)
     log, start, seen = TrainingLog(), time.perf_counter(), 0
@@ -87,7 +117,11 @@ def fit(
                 group["lr"] = cfg.learning_rate * eta
                 group["weight_decay"] = cfg.weight_decay * math.sqrt(1.0 / (batches * period)) / cfg.learning_rate
             idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-            loss = ((model(x[idx])[0] - y[idx]) ** 2).mean()
+            xb = x[idx]
+            if cfg.joint_noise_deg:
+                xb = xb.clone()
+                xb[:, joints] += torch.randn(len(idx), noise.numel()) * noise
+            loss = ((model(xb)[0] - y[idx]) ** 2).mean()
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()

@@ -73,6 +73,35 @@ def test_a_blended_layer_is_the_explicit_mixture_of_its_experts():
     assert torch.allclose(layer(h[:1], one_hot), h[:1] @ layer.weight[k].T + layer.bias[k], atol=1e-6)
 
 
+def test_a_residual_block_is_the_previous_frame_plus_the_network_output():
+    """With ``residual``, y's joint block is x's previous joints plus what the layers give, in physical units: a model
+    whose last layer outputs zero predicts exactly the previous frame (and the mean elsewhere)."""
+    torch.manual_seed(2)
+    for residual, carried in (("positions", ("joints",)), ("positions+velocities", ("joints", "joint_velocities"))):
+        model = MANN(preset("budget", **TINY, residual=residual).to_dict()).eval()
+        model.set_normalisation(torch.randn(137), torch.rand(137) + 0.5, torch.randn(103), torch.rand(103) + 0.5)
+        with torch.no_grad():
+            model.layers[-1].weight.zero_()
+            model.layers[-1].bias.zero_()
+            x = torch.randn(3, 137)
+            y = model.predict(x)[0]
+        for block in ("joints", "joint_velocities"):
+            expected = x[:, X_SLICES[block]] if block in carried else model.y_mean[Y_SLICES[block]].expand(3, -1)
+            assert torch.allclose(y[:, Y_SLICES[block]], expected, atol=1e-5)
+    with pytest.raises(Exception, match="residual"):
+        MannConfig(residual="velocities")
+    from model_zoo.mann.configuration import variant_of
+    from model_zoo.mann.method import repo_id
+
+    cfg = preset("budget", "residual")
+    assert (
+        cfg.residual == "positions"
+        and cfg.split == "episodes"
+        and repo_id(variant_of(cfg)) == "motionhub/mann-icub-residual"
+    )
+    assert variant_of(preset("budget", "tail")) == "tail" and preset("budget").residual == "none"
+
+
 def test_input_dropout_reaches_only_the_input_of_both_networks():
     """With input_dropout 0 and dropout 0.9, in training mode x passes intact into both networks' first layers while
     the hidden activations are dropped; without input_dropout the input is dropped as well."""
@@ -101,6 +130,20 @@ def test_the_checkpoint_stores_its_normalisation_and_loads_strictly(tmp_path):
     x = torch.as_tensor(rng.normal(size=(4, 137)), dtype=torch.float32)
     with torch.no_grad():
         assert torch.allclose(model.eval().predict(x)[0], again.predict(x)[0])
+
+
+def test_the_start_state_is_a_standing_sample_nearest_the_median_posture():
+    from model_zoo.mann.data import Samples
+    from model_zoo.mann.training import start_state
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(6, 137))
+    x[:3, :24] = 0.01  # three samples stand still over the whole window; the others move
+    x[:3, X_SLICES["joints"]] = [[0.0] * 32, [0.1] * 32, [0.3] * 32]
+    x[1, X_SLICES["joint_velocities"]] = 0.5
+    samples = Samples(x, np.zeros((6, 103)), np.zeros(6, int), np.arange(6))
+    joints, velocities = start_state(samples)
+    assert np.allclose(joints, 0.1) and np.allclose(velocities, 0.5)
 
 
 @pytest.fixture(scope="module")
@@ -138,13 +181,14 @@ def test_a_few_epochs_on_real_data_reduce_the_loss(episodes):
     )  # train split only
 
 
-def test_the_numpy_and_onnx_steps_match_torch(tmp_path):
+@pytest.mark.parametrize("residual", ["none", "positions", "positions+velocities"])
+def test_the_numpy_and_onnx_steps_match_torch(tmp_path, residual):
     import onnxruntime
 
     from model_zoo.mann.inference import NumpyMANN, export_onnx
 
     torch.manual_seed(1)
-    model = MANN(preset("budget", **TINY).to_dict()).eval()
+    model = MANN(preset("budget", **TINY, residual=residual).to_dict()).eval()
     model.set_normalisation(torch.randn(137), torch.rand(137) + 0.5, torch.randn(103), torch.rand(103) + 0.5)
     x = torch.randn(5, 137)
     with torch.no_grad():
@@ -153,6 +197,8 @@ def test_the_numpy_and_onnx_steps_match_torch(tmp_path):
     assert np.allclose([o[0] for o in ours], y.numpy(), atol=1e-4) and np.allclose(
         [o[1] for o in ours], omega.numpy(), atol=1e-6
     )
+    batch = NumpyMANN(model).predict_batch(x.numpy())
+    assert np.allclose(batch[0], y.numpy(), atol=1e-4) and np.allclose(batch[1], omega.numpy(), atol=1e-6)
     session = onnxruntime.InferenceSession(
         str(export_onnx(model, tmp_path / "mann.onnx")), providers=["CPUExecutionProvider"]
     )
@@ -176,6 +222,7 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     assert "cc-by-nc-4.0" in (trained.path / "README.md").read_text()
     result = mann_suite(store)
     assert set(result.results["rmse_deg"]) == {"all", *JOINT_GROUPS} and result.results["rmse_deg_tail_split"] is None
+    assert result.results["rmse_deg_residual"] is None
     baselines = result.results["rmse_deg_without_network"]
     assert set(baselines) == {"previous_frame", "previous_frame_plus_velocity"} and all(
         v["all"] > 0 for v in baselines.values()
