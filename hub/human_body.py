@@ -35,6 +35,8 @@ from hub.skeleton import Skeleton
 
 __all__ = [
     "canonical_human",
+    "source_map_for",
+    "to_canonical",
     "TRACKERS",
     "Tracker",
     "tracker_poses",
@@ -372,3 +374,23 @@ def retarget_to_canonical(motion: Motion, mapping: dict[str, PointSpec]) -> Moti
     floor = float(np.percentile(out.positions()[:, toes, 2].min(axis=1), 1))
     out.root_positions[:, 2] -= floor
     return out
+
+
+def source_map_for(motion: Motion) -> str:
+    """The name of the ``SOURCE_MAPS`` entry whose source joints the motion's skeleton has."""
+    names = set(motion.skeleton.names)
+    for key, mapping in SOURCE_MAPS.items():
+        needed = {s if isinstance(s, str) else s[1] for s in mapping.values()}
+        if needed <= names:
+            return key
+    raise MotionValueError(
+        f"the skeleton ({len(names)} joints, first {sorted(names)[:4]}) is none of the human skeletons motionhub "
+        f"maps: {', '.join(SOURCE_MAPS)}"
+    )
+
+
+def to_canonical(motion: Motion) -> Motion:
+    """A full-body human motion (any skeleton of ``SOURCE_MAPS``, or the canonical one) on the canonical human."""
+    if motion.skeleton == canonical_human():
+        return motion
+    return retarget_to_canonical(motion, SOURCE_MAPS[source_map_for(motion)])

@@ -1,4 +1,5 @@
-"""``POST /v1/map/quadruped-to-robot``: a dog motion retargeted onto a quadruped robot (``hub.robots``).
+"""``POST /v1/map/quadruped-to-robot``: a dog motion retargeted onto a quadruped robot (``hub.robots``), and
+``POST /v1/map/human-to-humanoid``: a human motion (a BVH) onto iCub by WBGR and the feasible base.
 
 The robot, the leg order and whether to add the AMP JSON are query parameters; the body is the motion: JSON
 positions of named points (the MANN dog skeleton's 27 or the 16 video-dog points) or a BVH of the dog skeleton.
@@ -17,12 +18,13 @@ from pydantic import BaseModel, Field, ValidationError
 from api.errors import unprocessable
 from api.schemas import errors
 from hub.formats import BVH_MEDIA_TYPES, read_bvh_bytes
+from hub.robots.icub_retarget import icub_csv_text, icub_motion_document, retarget_human
 from hub.robots.quadruped import ROBOTS
 from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
 from hub.validation import FPS_RANGE, Limits, count_numbers, float_array
 from model_zoo.registry import json_body_schema
 
-__all__ = ["router", "DogPositions", "RobotMotionResponse"]
+__all__ = ["router", "DogPositions", "RobotMotionResponse", "HumanoidMotionResponse"]
 
 router = APIRouter(prefix="/v1", tags=["robots"])
 LegOrderName = Literal["FL_FR_RL_RR", "FR_FL_RR_RL"]
@@ -108,4 +110,54 @@ async def map_quadruped_to_robot(
     app = request.app
     limits = app.state.settings.limits
     answer = await app.state.work.run(map_to_robot, body, media, limits, robot.value, leg_order, amp)
+    return Response(content=answer, media_type="application/json")
+
+
+class HumanoidMotionResponse(BaseModel):
+    robot: str
+    fps: float
+    joint_names: list[str] = Field(description="the 32 joints, ADHERENT's order")
+    joints: list[list[float]] = Field(description="frames x 32 joint angles (rad)")
+    base_position: list[list[float]] = Field(description="frames x root_link position (m, world, Z up, ground z = 0)")
+    base_quaternion: list[list[float]] = Field(description="frames x root_link [qx, qy, qz, qw] (its -x is forward)")
+    contacts: list[list[int]] = Field(description="frames x [left, right] foot on the ground")
+    summary: dict = Field(description="frames, convergence, orientation errors (deg), lowest foot vertex (m)")
+    csv: str | None = Field(None, description="the CSV of motionhub retarget --robot icub, when csv=true")
+
+
+def map_to_humanoid(body: bytes, limits: Limits, csv: bool) -> str:
+    """The answer's JSON (in a worker thread)."""
+    limits.check_values(count_numbers(body, "text/plain"))
+    human = read_bvh_bytes(body, "the uploaded BVH")
+    limits.check_frames(human.num_frames, "the BVH")
+    limits.check_frames_out(int(round(human.num_frames * 50 / human.fps)) + 1, "the iCub motion at 50 Hz")
+    result = retarget_human(human)
+    document = icub_motion_document(result)
+    return HumanoidMotionResponse.model_construct(
+        **document, csv=icub_csv_text(result) if csv else None
+    ).model_dump_json()
+
+
+@router.post(
+    "/map/human-to-humanoid",
+    response_model=HumanoidMotionResponse,
+    openapi_extra={
+        "requestBody": {
+            "content": {"text/plain": {"schema": {"type": "string"}, "description": "a full-body human BVH"}},
+            "required": True,
+        }
+    },
+    responses=errors(413, 415, 422, 503),
+)
+async def map_human_to_humanoid(
+    request: Request, csv: Annotated[bool, Query(description="add the CSV (one row per frame)")] = False
+) -> Response:
+    """Retarget a full-body human motion (a BVH on a skeleton motionhub maps) onto iCub at 50 Hz (ADHERENT's WBGR and
+    kinematically feasible base), as motionhub/icub-retargets is built."""
+    media = request.headers.get("content-type", "text/plain").split(";")[0].strip().lower()
+    if media not in BVH_MEDIA_TYPES:
+        raise HTTPException(415, detail=f"content-type {media!r}: send a BVH as text/plain")
+    body = await request.body()
+    app = request.app
+    answer = await app.state.work.run(map_to_humanoid, body, app.state.settings.limits, csv)
     return Response(content=answer, media_type="application/json")

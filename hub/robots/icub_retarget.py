@@ -32,6 +32,7 @@ is within 5 mm of the ground (the authors' foot-lift threshold).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,19 @@ from hub.robots.icub import XSENS_FRAMES, ICub
 from hub.robots.ik import bounded_step
 from hub.rotations import matrix_to_quat
 
-__all__ = ["SEGMENT_JOINTS", "TARGET_SEGMENTS", "RetargetConfig", "IcubMotion", "WBGR", "feasible_base"]
+__all__ = [
+    "SEGMENT_JOINTS",
+    "TARGET_SEGMENTS",
+    "RetargetConfig",
+    "IcubMotion",
+    "WBGR",
+    "feasible_base",
+    "LegOdometry",
+    "wbgr",
+    "retarget_human",
+    "icub_motion_document",
+    "icub_csv_text",
+]
 
 SEGMENT_JOINTS: dict[str, str] = {
     "Pelvis": "Hips",
@@ -226,23 +239,101 @@ def _log_angle(m: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(m) - 1.0) / 2.0, -1.0, 1.0)))
 
 
-def feasible_base(offsets: np.ndarray, start_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Base positions (T, 3) that keep the lowest foot vertex fixed, and that vertex per frame (T,).
+class LegOdometry:
+    """The support-vertex rule one frame at a time: ``step(offsets)`` -> (base position (3,), support vertex).
 
-    ``offsets`` (T, V, 3) are the vertices relative to the base origin in world axes. At frame 0 the
-    base is put over ``start_xy`` with its lowest vertex on the ground; afterwards the anchor (the
-    contact point) stays where it is while its vertex stays the lowest, and moves to the ground
-    projection of the new lowest vertex when that changes.
-    """
-    n = len(offsets)
-    support = np.argmin(offsets[..., 2], axis=1)
-    base = np.empty((n, 3))
-    base[0] = (start_xy[0], start_xy[1], -offsets[0, support[0], 2])
-    anchor = base[0] + offsets[0, support[0]]
-    for t in range(1, n):
-        k, prev = support[t], support[t - 1]
-        if k != prev:
-            point = anchor - offsets[t, prev] + offsets[t, k]  # where the new lowest vertex is, old anchor held
-            anchor = np.array([point[0], point[1], 0.0])
-        base[t] = anchor - offsets[t, k]
-    return base, support
+    ``offsets`` (V, 3) are the vertices relative to the base origin in world axes. At the first frame the base is
+    put over ``start_xy`` with its lowest vertex on the ground; afterwards the anchor (the contact point) stays where
+    it is while its vertex stays the lowest, and moves to the ground projection of the new lowest vertex when that
+    changes."""
+
+    def __init__(self, start_xy) -> None:
+        self.start_xy = np.asarray(start_xy, dtype=np.float64)
+        self.anchor: np.ndarray | None = None
+        self.support = -1
+
+    def step(self, offsets: np.ndarray) -> tuple[np.ndarray, int]:
+        k = int(np.argmin(offsets[:, 2]))
+        if self.anchor is None:
+            self.anchor = np.array([*(self.start_xy + offsets[k, :2]), 0.0])
+        elif k != self.support:
+            point = self.anchor - offsets[self.support] + offsets[k]  # the new lowest vertex, the old anchor held
+            self.anchor = np.array([point[0], point[1], 0.0])
+        self.support = k
+        return self.anchor - offsets[k], k
+
+
+def feasible_base(offsets: np.ndarray, start_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Base positions (T, 3) that keep the lowest foot vertex fixed (``LegOdometry``), and that vertex per frame (T,)."""
+    odometry = LegOdometry(start_xy)
+    steps = [odometry.step(o) for o in offsets]
+    return np.array([b for b, _ in steps]).reshape(len(offsets), 3), np.array([k for _, k in steps], dtype=int)
+
+
+_LOCAL = threading.local()
+CSV_BASE_COLUMNS = ("base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw")
+
+
+def wbgr(config: RetargetConfig = RetargetConfig()) -> WBGR:
+    """WBGR onto ADHERENT's iCub (``hub.robots.icub.adherent_urdf``), one per thread and config (pinocchio's data
+    is a scratch buffer that two threads must not share)."""
+    from hub.robots.icub import adherent_urdf
+
+    cache = _LOCAL.__dict__.setdefault("wbgr", {})
+    if config not in cache:
+        cache[config] = WBGR(ICub(adherent_urdf()), config)
+    return cache[config]
+
+
+def retarget_human(human: Motion, config: RetargetConfig = RetargetConfig()) -> IcubMotion:
+    """A full-body human motion (any skeleton ``hub.human_body`` maps, any rate) onto iCub: put on the canonical
+    human, resampled to the config rate, WBGR and the feasible base, as ``motionhub/icub-retargets`` is built."""
+    from hub.human_body import to_canonical
+    from hub.transforms import resample
+
+    body = to_canonical(human)
+    if round(body.fps) != config.fps:
+        body = resample(body, config.fps)
+    if body.num_frames < 2:
+        raise MotionValueError(f"the human motion has {body.num_frames} frame at {config.fps} fps; give at least 2")
+    return wbgr(config).retarget(body)
+
+
+def icub_summary(result: IcubMotion) -> dict:
+    return {
+        "frames": len(result.joints),
+        "fps": result.fps,
+        "converged_fraction": float(result.converged.mean()),
+        "orientation_error_deg_median": float(np.median(result.orientation_error_deg)),
+        "orientation_error_deg_p95": float(np.percentile(result.orientation_error_deg, 95)),
+        "lowest_vertex_m": float(result.vertices[..., 2].min()),
+    }
+
+
+def icub_motion_document(result: IcubMotion) -> dict:
+    """The retargeted motion as the service answers it (joints in ``ADHERENT_JOINTS`` order)."""
+    from hub.robots.icub import ADHERENT_JOINTS
+
+    return {
+        "robot": "icub",
+        "fps": result.fps,
+        "joint_names": list(ADHERENT_JOINTS),
+        "joints": result.joints.round(6).tolist(),
+        "base_position": result.base_position.round(6).tolist(),
+        "base_quaternion": result.base_quaternion.round(6).tolist(),
+        "contacts": result.contacts.astype(int).tolist(),
+        "summary": icub_summary(result),
+    }
+
+
+def icub_csv_text(result: IcubMotion) -> str:
+    """One row per frame: time, root_link position (m) and quaternion (x y z w), then the 32 joint angles (rad) in
+    ``ADHERENT_JOINTS`` order, as humanoid imitation-learning pipelines read a reference motion."""
+    from hub.robots.icub import ADHERENT_JOINTS
+
+    header = ",".join(("frame", "time_s", *CSV_BASE_COLUMNS, *ADHERENT_JOINTS))
+    rows = np.column_stack(
+        [np.arange(len(result.joints)) / result.fps, result.base_position, result.base_quaternion, result.joints]
+    )
+    lines = [f"{k}," + ",".join(f"{v:.6f}" for v in row) for k, row in enumerate(rows)]
+    return "\n".join([header, *lines]) + "\n"

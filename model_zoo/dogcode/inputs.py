@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hub.errors import MotionValueError, SourceFormatError, SourceNotFoundError
-from hub.human_body import SOURCE_MAPS, TRACKERS, canonical_human, retarget_to_canonical, tracker_poses
+from hub.human_body import TRACKERS, canonical_human, to_canonical, tracker_poses
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.rotations import quat_to_matrix
@@ -52,21 +52,10 @@ def tracker_quaternions(trackers, field: str = "trackers") -> tuple[np.ndarray, 
     return positions, unit_quaternions(array[..., 3:], field)
 
 
-def _mapping_for(motion: Motion) -> str:
-    names = set(motion.skeleton.names)
-    for key, mapping in SOURCE_MAPS.items():
-        needed = {s if isinstance(s, str) else s[1] for s in mapping.values()}
-        if needed <= names:
-            return key
-    raise MotionValueError(
-        f"the skeleton ({len(names)} joints, first {sorted(names)[:4]}) is none of the human skeletons motionhub maps: {', '.join(SOURCE_MAPS)}"
-    )
-
-
 def trackers_from_motion(motion: Motion) -> tuple[np.ndarray, np.ndarray, float]:
     """The six trackers of a full-body human motion (any skeleton of ``SOURCE_MAPS``, or the canonical one)."""
     canon = canonical_human()
-    body = motion if motion.skeleton == canon else retarget_to_canonical(motion, SOURCE_MAPS[_mapping_for(motion)])
+    body = to_canonical(motion)
     pos, world = forward_kinematics(canon, body.rotations, body.root_positions)
     positions, rotations = tracker_poses(canon, pos, world)
     return check_bounded(positions, "the tracker positions of the motion"), rotations, check_fps(body.fps)

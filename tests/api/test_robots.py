@@ -103,3 +103,45 @@ def test_retarget_command_writes_amp_json_and_isaaclab_npz(tmp_path):
         timeout=60,
     )
     assert bad.returncode == 1 and "error:" in bad.stderr and "Traceback" not in bad.stderr
+
+
+HUMAN_WALK = "human/bandai_namco/dataset-2/dataset-2_walk_normal_001.bvh"
+
+
+def test_a_human_bvh_maps_onto_icub_with_its_csv(server):
+    body = shared_path(HUMAN_WALK).read_text()
+    r = httpx.post(
+        f"{server}/v1/map/human-to-humanoid?csv=true", content=body, headers={"content-type": "text/plain"}, timeout=180
+    )
+    assert r.status_code == 200, r.text
+    doc = r.json()
+    assert doc["robot"] == "icub" and doc["fps"] == 50 and np.shape(doc["joints"]) == (454, 32)
+    assert doc["summary"]["converged_fraction"] > 0.99 and doc["summary"]["lowest_vertex_m"] > -0.01
+    assert doc["csv"].splitlines()[0].startswith("frame,time_s,base_x") and len(doc["csv"].splitlines()) == 455
+    bad = httpx.post(
+        f"{server}/v1/map/human-to-humanoid",
+        content="HIERARCHY\nROOT",
+        headers={"content-type": "text/plain"},
+        timeout=60,
+    )
+    assert bad.status_code == 422 and "BVH" in bad.text
+    dog = httpx.post(
+        f"{server}/v1/map/human-to-humanoid",
+        content=shared_path(WALK).read_bytes(),
+        headers={"content-type": "text/plain"},
+        timeout=60,
+    )
+    assert dog.status_code in (415, 422)  # a gzip BVH body is no text; a dog skeleton is no human
+    assert httpx.post(f"{server}/v1/map/human-to-humanoid", json={}, timeout=60).status_code == 415
+
+
+def test_retarget_command_onto_icub_writes_the_csv(tmp_path):
+    out = tmp_path / "walk.csv"
+    result = subprocess.run(
+        [MOTIONHUB, "retarget", str(shared_path(HUMAN_WALK)), "--robot", "icub", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["frames"] == 454 and len(out.read_text().splitlines()) == 455

@@ -146,6 +146,31 @@ def test_walking_moves_forward_at_a_walking_speed(walk):
 
 
 # -- bad input -------------------------------------------------------------------------------------
+def test_the_retarget_does_not_depend_on_where_the_clip_starts(wbgr):
+    """10 random start offsets of a turn agree with the whole clip on their overlapping frames within 1 deg."""
+    human = _human(TURN).slice(0, 160)
+    whole = wbgr.retarget(human)
+    for offset in np.random.default_rng(0).integers(1, 100, 10):
+        late = wbgr.retarget(human.slice(int(offset), 160))
+        assert np.degrees(np.abs(late.joints - whole.joints[offset:])).max() < 1.0
+
+
+def test_the_imitation_learning_csv_of_a_retarget(walk):
+    from hub.robots.icub import ADHERENT_JOINTS
+    from hub.robots.icub_retarget import icub_csv_text
+
+    _, result = walk
+    lines = icub_csv_text(result).splitlines()
+    header = lines[0].split(",")
+    assert header[:9] == ["frame", "time_s", "base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"]
+    assert header[9:] == list(ADHERENT_JOINTS) and len(lines) == len(result.joints) + 1
+    row = np.array(lines[11].split(","), dtype=float)
+    assert row[0] == 10 and np.isclose(row[1], 0.2) and np.allclose(row[2:5], result.base_position[10], atol=1e-6)
+    assert np.allclose(row[5:9], result.base_quaternion[10], atol=1e-6) and np.allclose(
+        row[9:], result.joints[10], atol=1e-6
+    )
+
+
 def test_bad_input_errors(robot, wbgr, walk, tmp_path):
     human, _ = walk
     bvh = read_bvh(shared_path(f"human/{WALK}.bvh"))
