@@ -20,6 +20,7 @@ SUITE_MODULES = (
     "eval.suites.datasets",
     "eval.suites.dogcode_table1",
     "eval.suites.mann",
+    "eval.suites.generate",
     "eval.suites.lifting",
     "eval.suites.robot_retarget",
 )
@@ -38,6 +39,7 @@ class SuiteResult:
             Optional keys: ``label`` (what it is, short: shown in 3D and in the legend), ``about`` (a longer line for
             the legend), ``color`` (RGB; else the palette's).
             Robot paths have two parts (``world/aliengo``).
+        overlays: lines and points drawn beside them (``hub.rerun_views.log_overlay``: footsteps, planned paths).
         series: plot path -> (T,) values at ``series_fps``; the last part of the path is the series' name (a drawn
             item's name gives it that item's colour).
         plots: the plot panels; every series lies under exactly one ``Plot.origin``.
@@ -56,6 +58,7 @@ class SuiteResult:
     checks: dict[str, bool] = field(default_factory=dict)
     evaluations: dict[str, dict] = field(default_factory=dict)
     plots: list[Plot] = field(default_factory=list)
+    overlays: list[dict] = field(default_factory=list)
 
 
 _SUITES: dict[str, Callable[..., SuiteResult]] = {}

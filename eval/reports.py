@@ -30,6 +30,7 @@ from hub.rerun_views import (
     group_series,
     layout,
     log_label,
+    log_overlay,
     log_plots,
     log_skeleton,
     robot_extent,
@@ -157,6 +158,8 @@ def write_report(result: SuiteResult, out: Path, *, command: str | None = None) 
     )
     for item, rgb in zip(result.skeletons, colours):
         _log_item(rec, item, rgb, _duration(item) < end_s - 1e-9)
+    for overlay in result.overlays:
+        log_overlay(rec, overlay)
     log_plots(rec, grouped, result.series, result.series_fps, by_name)
     rec.flush()
     rec.disconnect()

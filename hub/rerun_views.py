@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "log_overlay",
     "PALETTE",
     "COLOUR_NAMES",
     "TRACKER_COLOUR",
@@ -157,6 +158,32 @@ def log_label(
         rec.set_time("time", duration=end_s)
         rec.set_time("frame", sequence=n)
         rec.log(path, rr.Points3D(anchors[-1:], labels=[f"{text} (ended at {end_s:.1f} s)"]))
+
+
+def log_overlay(rec, item: dict) -> None:
+    """Lines and points drawn beside the motions (footsteps, planned paths, a ZMP): ``item`` has ``path``, ``color``
+    (RGB), ``radius`` (m), ``fps``, and any of ``static_strips`` (polylines (N_k, 3) drawn throughout),
+    ``strips`` (per frame, a list of polylines: what changes over time) and ``points`` (per frame, (M, 3))."""
+    import rerun as rr
+
+    rgb, radius = tuple(item["color"]), item.get("radius", 0.005)
+    if item.get("static_strips"):
+        strips = [np.asarray(s, dtype=np.float32) for s in item["static_strips"]]
+        rec.log(item["path"], rr.LineStrips3D(strips, colors=[rgb], radii=[radius]), static=True)
+    for key, archetype in (("strips", rr.LineStrips3D), ("points", rr.Points3D)):
+        frames = item.get(key)
+        if frames is None:
+            continue
+        path = f"{item['path']}/{key}"
+        rec.log(path, archetype.from_fields(colors=[rgb], radii=[radius]), static=True)
+        if key == "strips":
+            flat = [np.asarray(s, dtype=np.float32) for f in frames for s in f]
+            columns = rr.LineStrips3D.columns(strips=flat).partition([len(f) for f in frames])
+        else:
+            columns = rr.Points3D.columns(positions=np.concatenate([np.reshape(f, (-1, 3)) for f in frames])).partition(
+                [len(np.reshape(f, (-1, 3))) for f in frames]
+            )
+        rec.send_columns(path, indexes=_times(len(frames), item["fps"]), columns=columns)
 
 
 def log_skeleton(

@@ -40,6 +40,7 @@ def served_store(real_store, tmp_path_factory) -> HubStore:
     gmm.save_pretrained(store.model_dir(f"motionhub/{gmm.config.name}"))
     _tiny_dogcode(store)
     _tiny_lifting(store)
+    _tiny_mann(store)
     return store
 
 
@@ -63,6 +64,14 @@ def _tiny_lifting(store: HubStore) -> None:
     lifting = method("lifting")
     overrides = {"steps": 3, "batch_size": 16, "joint_features": 4, "test_clips": ("D1_049_KAN01_001",)}
     lifting.train(store, lifting.config("budget", "stgnet", overrides), "budget")
+
+
+def _tiny_mann(store: HubStore) -> None:
+    """A MANN trained one small epoch on the served iCub retargets (the generation routes, not the walking)."""
+    from model_zoo.registry import method
+
+    mann = method("mann")
+    mann.train(store, mann.config("budget", "episodes", {"hidden": 32, "gating_hidden": 8, "epochs": 1}), "budget")
 
 
 def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:

@@ -38,4 +38,4 @@ def test_schemathesis_checks_all_find_nothing(server, tmp_path):
     )
     out = result.stdout + result.stderr
     assert result.returncode == 0, out[-6000:]
-    assert "Selected: 20/20" in out or "Tested: 20" in out, out[-2000:]
+    assert "Selected: 22/22" in out or "Tested: 22" in out, out[-2000:]

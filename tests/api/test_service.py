@@ -177,6 +177,7 @@ def test_catalogue(server):
         "motionhub/dog-gmm-half-pose",
         "motionhub/dogcode",
         "motionhub/lifting-stgnet",
+        "motionhub/mann-icub",
     ]
     model = httpx.get(f"{server}/v1/models/motionhub/dog-gmm-half-pose", timeout=30).json()
     assert model["config"]["n_components"] == 10

@@ -1,0 +1,233 @@
+"""ADHERENT's generator: the joypad's Bezier knots and facing clamps against hand-computed values, the blend at its
+ends, the stop rule, the footstep extractor on a hand-built two-step sequence, command scripts, and a real walk."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from model_zoo.mann.joypad import FACING_CAPS, WalkCommand, blend, desired_trajectory, sticks_from_velocity
+
+
+def test_bezier_knots_and_velocities_against_hand_computed_values():
+    t = np.arange(7) / 6
+    forward = desired_trajectory(WalkCommand((0.0, -1.0)))  # P1 = (0.4, 0), P2 = (0.4, 0): x = 0.4 (2t - t^2)
+    assert forward.walking_type == "forward"
+    assert np.allclose(forward.positions, np.column_stack([0.4 * (2 * t - t**2), np.zeros(7)]))
+    assert np.isclose(forward.positions[1, 0], 0.4 * 11 / 36) and np.allclose(forward.velocities, [0.4, 0.0])
+    back = desired_trajectory(WalkCommand((0.0, 1.0)))  # a = 0.6, c = -0.6: x = -0.24 (2t - t^2)
+    assert back.walking_type == "backward" and np.allclose(back.positions[:, 0], -0.24 * (2 * t - t**2))
+    right = desired_trajectory(WalkCommand((1.0, 0.0)))  # P1 = (0.016, 0), P2 = (0, -0.36)
+    assert right.walking_type == "sideways"
+    assert np.allclose(right.positions[3], [0.008, -0.09]) and np.allclose(right.positions[-1], [0.0, -0.36])
+    step = right.positions[4] - right.positions[3]
+    assert np.allclose(right.velocities[3], 0.4 * step / np.linalg.norm(step))  # along knot i -> i + 1
+    assert np.allclose(right.velocities[-1], right.velocities[-2])  # the last repeats
+    half = desired_trajectory(WalkCommand((0.0, -0.5)))  # the stick is normalised: the same curve as a full push
+    assert np.allclose(half.positions, forward.positions)
+    idle = desired_trajectory(WalkCommand((0.05, 0.0), (1.0, 0.0)))
+    assert idle.walking_type == "idle" and not idle.positions.any() and not idle.velocities.any()
+    assert np.allclose(idle.facings, [1.0, 0.0])  # an idle motion stick never turns on the spot
+
+
+@pytest.mark.parametrize(
+    "motion, facing, angle",
+    [
+        ((0.0, -1.0), (1.0, 0.0), -FACING_CAPS["forward"]),  # facing right, clamped to 20 deg
+        ((0.0, -1.0), (-0.1, -1.0), math.atan2(0.1, 1.0)),  # inside the cone: as commanded
+        ((0.0, 1.0), (-1.0, 0.0), FACING_CAPS["backward"]),  # 6 deg walking backward
+        ((1.0, 0.0), (1.0, 0.0), -FACING_CAPS["sideways_same"]),  # sideways right facing right: 10 deg
+        ((1.0, 0.0), (-1.0, 0.0), FACING_CAPS["sideways_opposite"]),  # sideways right facing left: 15 deg
+    ],
+)
+def test_facing_clamps_per_walking_type(motion, facing, angle):
+    d = desired_trajectory(WalkCommand(motion, facing))
+    angles = np.arctan2(d.facings[:, 1], d.facings[:, 0])
+    assert np.allclose(angles, angle * np.arange(7) / 6)  # linear from straight ahead
+    assert np.allclose(np.linalg.norm(d.facings, axis=1), 1.0)
+
+
+def test_blend_is_the_network_at_t0_and_the_user_at_t1():
+    rng = np.random.default_rng(0)
+    network, user = rng.normal(size=(7, 2)), rng.normal(size=(7, 2))
+    b = blend(network, user, 1.5)
+    assert np.allclose(b[0], network[0]) and np.allclose(b[-1], user[-1])
+    w = 0.5**1.5  # a larger tau keeps the middle knots nearer the network
+    assert np.allclose(b[3], (1 - w) * network[3] + w * user[3]) and w < 0.5
+    assert np.allclose(blend(network, user, 1.3)[3], (1 - 0.5**1.3) * network[3] + 0.5**1.3 * user[3])
+
+
+def test_a_velocity_command_is_the_stick_along_it():
+    assert sticks_from_velocity((0.3, 0.0)).motion == pytest.approx((0.0, -1.0))
+    assert sticks_from_velocity((0.0, 0.2)).motion == pytest.approx((-1.0, 0.0))  # left is the stick's -x
+    assert sticks_from_velocity((0.0, 0.0)).idle
+    d = desired_trajectory(sticks_from_velocity((0.3, 0.0), facing_deg=10.0))
+    assert np.isclose(np.degrees(np.arctan2(d.facings[-1, 1], d.facings[-1, 0])), 10.0)
+
+
+def _pose(x: float, y: float, z: float) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([x, y, z]), np.eye(3)
+
+
+def test_footstep_extractor_on_a_hand_built_two_step_sequence():
+    """Left stands while the right swings (lifts at step 2, lands at step 10 0.3 m ahead), then the left swings
+    (lifts at 13, lands at 20 0.6 m ahead); the walk ends at step 25."""
+    from model_zoo.mann.footsteps import DOUBLE_SUPPORT_S, FootstepExtractor
+
+    ex, dt = FootstepExtractor(), 0.02
+    for k in range(26):
+        right_z = 0.02 if 2 <= k < 10 else 0.0
+        left_z = 0.02 if 13 <= k < 20 else 0.0
+        right_x = 0.3 if k >= 10 else 0.0
+        left_x = 0.6 if k >= 20 else 0.0
+        support = 0 if k < 10 else 4 if k < 20 else 1  # left, then right, then left (another vertex)
+        ex.update(k * dt, support, [_pose(left_x, 0.1, left_z), _pose(right_x, -0.1, right_z)])
+    steps = ex.finish(25 * dt)
+    assert [s.foot for s in steps] == ["right", "left", "right", "left"]
+    right0, left0, right1, left1 = steps
+    assert right0.activation == 0.0 and right0.deactivation == pytest.approx(2 * dt)  # lifted at step 2
+    assert left0.activation == 0.0 and left0.deactivation == pytest.approx(13 * dt)
+    assert right1.activation == pytest.approx(10 * dt) and np.allclose(right1.position, [0.3, -0.1, 0.0])
+    assert right1.deactivation == pytest.approx(25 * dt)  # the last footstep of each foot ends at the final time
+    assert left1.activation == pytest.approx(20 * dt) and left1.deactivation == pytest.approx(25 * dt)
+    assert np.isclose(left1.yaw, 0.0) and DOUBLE_SUPPORT_S == 0.04
+
+
+def test_a_pending_footstep_ends_after_double_support_and_close_steps_merge():
+    from model_zoo.mann.footsteps import FootstepExtractor
+
+    ex, dt = FootstepExtractor(), 0.02
+    for k in range(20):  # the feet never differ in height: nothing lifts; the right steps in place at 10
+        support = 0 if k < 10 else 4 if k < 15 else 5
+        ex.update(k * dt, support, [_pose(0.0, 0.1, 0.0), _pose(0.01 * (k >= 15), -0.1, 0.0)])
+    steps = ex.finish(19 * dt)
+    # the first right footstep was pending: ends at the right's next activation... merged with it (1 cm apart)
+    rights = [s for s in steps if s.foot == "right"]
+    assert len(rights) == 1 and rights[0].deactivation == pytest.approx(19 * dt)
+    left = next(s for s in steps if s.foot == "left")
+    assert left.deactivation == pytest.approx(19 * dt)
+
+
+def test_command_scripts_from_json_and_csv_and_their_errors(tmp_path):
+    from hub.errors import InputError
+    from model_zoo.mann.commands import commands_at, parse_script, read_script
+
+    script = parse_script('[{"t": 0, "motion": [0, -1]}, {"t": 2, "velocity": [0, 0.3], "facing_deg": 5}]')
+    held = commands_at(script, np.array([0.0, 1.99, 2.0, 10.0]))
+    assert held[0].motion == (0.0, -1.0) and held[1] == held[0] and held[2].motion == pytest.approx((-1.0, 0.0))
+    csv = tmp_path / "course.csv"
+    csv.write_text("t,motion_x,motion_y,facing_x,facing_y\n0,0,-1,0,0\n\n3,1,0,0.5,0\n")
+    assert [c.motion for c in read_script(csv).commands] == [[0.0, -1.0], [1.0, 0.0]]
+    bad = {
+        '[{"t": 0, "motion": [0, -1.5]}]': "commands.0.motion.1",
+        '[{"t": 0, "motion": [0, -1], "speed": 2}]': "commands.0.speed",
+        '{"commands": []}': "commands",
+        '[{"t": 1, "motion": [0, -1]}, {"t": 1, "motion": [0, 1]}]': "commands[1].t",
+        '[{"t": 0}]': "either motion",
+        '[{"t": 0, "motion": [0, -1], "velocity": [0, 0]}]': "either motion",
+        '[{"t": NaN, "motion": [0, -1]}]': "commands.0.t",
+    }
+    for text, where in bad.items():
+        with pytest.raises(InputError, match=f".*{where.replace('[', '.').replace(']', '.')}"):
+            parse_script(text)
+    csv.write_text("t,motion_x,motion_y\n0,0,-1\n1,nan,0\n")
+    with pytest.raises(InputError, match=r"course.csv:3: .*motion_x"):
+        read_script(csv)
+    csv.write_text("t,speed\n0,1\n")
+    with pytest.raises(InputError, match=r"course.csv:1: the header"):
+        read_script(csv)
+
+
+@pytest.fixture(scope="module")
+def walker(real_store):
+    """A MANN trained one tiny epoch on the test store's iCub retargets, and the iCub: the loop, not the quality."""
+    from hub.robots.icub import ICub, adherent_urdf
+    from model_zoo.mann.configuration import preset
+    from model_zoo.mann.data import load_episodes, split_samples
+    from model_zoo.mann.inference import NumpyMANN
+    from model_zoo.mann.training import fit
+
+    episodes = load_episodes(real_store.dataset_dir("motionhub/icub-retargets"))
+    cfg = preset("budget", hidden=32, gating_hidden=8, epochs=1, batch_size=256)
+    model, _ = fit(cfg, *split_samples(episodes, cfg))
+    return NumpyMANN(model), ICub(adherent_urdf())
+
+
+def test_the_stop_rule_holds_the_yaw_when_the_input_does_not_change(walker):
+    from model_zoo.mann.features import DT, Y_SLICES
+    from model_zoo.mann.generator import WalkGenerator
+
+    net, robot = walker
+    for rule in (True, False):
+        g = WalkGenerator(net, robot, stop_rule=rule)
+        x = g.prepare(WalkCommand())
+        assert np.allclose(x[:12], 0.0)  # a still history at the start
+        g.prepare(WalkCommand())  # the same state again: the normalised input has not moved
+        y, omega = net.predict(x)
+        y[Y_SLICES["yaw_rate"]] = 1.0
+        r = g.apply(y, omega)
+        assert r.stopped == rule and np.isclose(r.yaw, 0.0 if rule else DT)
+
+
+def test_a_generated_walk_document(walker):
+    from model_zoo.mann.commands import parse_script
+    from model_zoo.mann.walk import generate, walk_document
+
+    net, robot = walker
+    script = parse_script('[{"t": 0, "motion": [0, -1]}, {"t": 1, "velocity": [0, 0]}]')
+    walk = generate(net, robot, script, 2.0)
+    assert walk.joints.shape == (101, 32) and np.isfinite(walk.base_position).all()
+    assert walk.walking_type[1] == "forward" and walk.walking_type[-1] == "idle"
+    doc = walk_document(robot, walk, model="test", revision=None)
+    assert doc["frames"] == 101 and len(doc["postural"]["com"]) == 201  # 100 Hz
+    assert set(doc["postural"]["links"]) == {"root_link", "chest", "head", "l_foot", "r_foot"}
+    assert 0.0 <= doc["zmp"]["fraction_inside"] <= 1.0 and doc["footsteps"] and doc["dcm_plan"]["omega"] > 0
+    com = np.array(doc["postural"]["com"])
+    assert 0.4 < com[0, 2] < 0.7 and np.isfinite(com).all()  # standing, the iCub's CoM is about half a metre up
+    ends = [(s["activation"], s["deactivation"]) for s in doc["footsteps"]]
+    assert all(a <= d <= 2.0 for a, d in ends)
+
+
+def test_a_walk_as_bvh_reads_back_with_pinocchio_positions(walker, tmp_path):
+    import pinocchio as pin
+
+    from hub.formats import read_bvh
+    from hub.robots.icub_bvh import write_icub_bvh
+    from hub.rotations import quat_to_matrix
+    from model_zoo.mann.walk import generate
+
+    net, robot = walker
+    walk = generate(net, robot, [WalkCommand((0.0, -1.0))] * 20, 0.4)
+    write_icub_bvh(robot, walk.joints, walk.base_position, walk.base_quaternion, 50, tmp_path / "walk.bvh")
+    back = read_bvh(tmp_path / "walk.bvh")
+    t, knee = 15, robot.model.getJointId("l_knee")
+    root = robot.placements(np.zeros(32), [robot.base_id])[0]
+    rot = quat_to_matrix(walk.base_quaternion[t]) @ root.rotation.T
+    origin = walk.base_position[t] - rot @ root.translation
+    pin.forwardKinematics(robot.model, robot.data, robot.to_q(walk.joints[t]))
+    expected = rot @ robot.data.oMi[knee].translation + origin
+    assert back.num_frames == 21 and np.abs(back.positions()[t, back.skeleton.index("l_knee")] - expected).max() < 1e-4
+
+
+def test_live_batched_steps_equal_single_steps(walker):
+    """Several generators stepped through one ``predict_batch`` give what each gives alone (float32: the two paths
+    round differently, which 20 autoregressive steps grow to about 1e-3)."""
+    from model_zoo.mann.generator import WalkGenerator
+
+    net, robot = walker
+    commands = [WalkCommand((0.0, -1.0)), WalkCommand((1.0, 0.0), (1.0, 0.0)), WalkCommand()]
+    alone = [WalkGenerator(net, robot) for _ in commands]
+    together = [WalkGenerator(net, robot) for _ in commands]
+    for _ in range(20):
+        for g, c in zip(alone, commands):
+            g.step(c)
+        x = np.stack([g.prepare(c) for g, c in zip(together, commands)])
+        y, omega = net.predict_batch(x)
+        single = [net.predict(row) for row in x]
+        assert np.allclose(y, [s[0] for s in single], atol=1e-4) and np.allclose(omega, [s[1] for s in single])
+        for g, yi, wi in zip(together, y, omega):
+            g.apply(yi, wi)
+    for a, b in zip(alone, together):
+        assert np.allclose(a.joints, b.joints, atol=1e-2) and np.allclose(a.base_position, b.base_position, atol=1e-2)
