@@ -29,7 +29,7 @@ import numpy as np
 
 from eval.metrics import foot_skating
 from eval.registry import SuiteResult, register_suite
-from eval.suites.mann import SKATE_HEIGHT_M, SKATE_SPEED_MPS, _feet
+from eval.suites.mann import SKATE_HEIGHT_M, SKATE_SPEED_MPS, lowest_foot_vertices
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.icub_retargets import world_vertices
 from hub.rerun_views import Plot
@@ -220,7 +220,7 @@ def generate_suite(store: HubStore) -> SuiteResult:
         "tracking": tracking_figures(walk),
         "stops": {"with_stop_rule": stop_figures(walk), "without_stop_rule": stop_figures(free)},
         "footsteps": footstep_figures(walk.footsteps, _type_at(walk, walk.footsteps)),
-        "foot_skating": foot_skating(_feet(vertices), FPS, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS),
+        "foot_skating": foot_skating(lowest_foot_vertices(vertices), FPS, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS),
         "zmp": {k: zmp[k] for k in ("fraction_inside", "worst_excursion_cm", "p95_excursion_cm", "without_support_s")},
         "training_minutes_by_task": _training_minutes(store),
     }
@@ -239,7 +239,7 @@ def generate_suite(store: HubStore) -> SuiteResult:
         "generate",
         results,
         rows,
-        _robot(walk),
+        _robot(robot, walk),
         series,
         FPS,
         revisions,
@@ -340,9 +340,8 @@ def _plots() -> list[Plot]:
     ]
 
 
-def _robot(walk: GeneratedWalk) -> list[dict]:
+def _robot(robot: ICub, walk: GeneratedWalk) -> list[dict]:
     urdf, package = mesh_model()
-    robot = ICub(adherent_urdf())
     return [
         {
             "path": "world/icub",

@@ -43,7 +43,7 @@ from model_zoo.mann.inference import NumpyMANN, rollout_along
 from model_zoo.mann.method import repo_id
 from model_zoo.registry import load_checkpoint
 
-__all__ = ["mann_suite", "JOINT_GROUPS", "joint_rmse_deg", "one_step_rmse"]
+__all__ = ["mann_suite", "JOINT_GROUPS", "joint_rmse_deg", "one_step_rmse", "lowest_foot_vertices"]
 
 log = logging.getLogger("motionhub.eval")
 JOINT_GROUPS = {
@@ -85,7 +85,7 @@ def _base_quaternion(yaw: np.ndarray) -> np.ndarray:
     return np.stack([np.zeros_like(half), np.zeros_like(half), np.sin(half), np.cos(half)], axis=1)
 
 
-def _feet(vertices: np.ndarray) -> np.ndarray:
+def lowest_foot_vertices(vertices: np.ndarray) -> np.ndarray:
     """(T, 2, 3) the lowest vertex of each foot (left, right)."""
     per_foot = vertices.reshape(len(vertices), 2, 4, 3)
     lowest = np.argmin(per_foot[..., 2], axis=2)
@@ -118,9 +118,11 @@ def _rollout_figures(robot: ICub, net: NumpyMANN, episode) -> tuple[dict, dict]:
         "base_drift_m": {"final": float(drift[-1]), "mean": float(drift.mean()), "max": float(drift.max())},
         "foot_skating": {
             "generated": foot_skating(
-                _feet(base[:, None] + offsets), 1 / DT, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS
+                lowest_foot_vertices(base[:, None] + offsets), 1 / DT, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS
             ),
-            "retarget": foot_skating(_feet(recorded_vertices), 1 / DT, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS),
+            "retarget": foot_skating(
+                lowest_foot_vertices(recorded_vertices), 1 / DT, height=SKATE_HEIGHT_M, speed=SKATE_SPEED_MPS
+            ),
         },
         "support_foot_changes_per_s": {
             "generated": float(np.count_nonzero(np.diff(support // 4)) / seconds),

@@ -240,6 +240,22 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     report = write_report(result, tmp_path / "report", command="motionhub eval run mann")
     robots = {d["path"]: (d["urdf"], d["package_path"]) for d in result.skeletons}
     assert layout_problems(report["rrd"], robots) == []
+    from eval.suites.generate import COURSE, generate_suite
+
+    walked = generate_suite(store)  # the joypad course on the same checkpoint: its figures and report, not its walking
+    figures = walked.results
+    assert len(figures["stops"]["with_stop_rule"]) == sum(what == "stop" for _, what, _ in COURSE)
+    assert set(figures["tracking"]["per_segment"]) == {f"{t:g} s {what}" for t, what, _ in COURSE}
+    assert 0 <= figures["zmp"]["fraction_inside"] <= 1 and figures["training_minutes_by_task"]
+    assert set(figures["footsteps_held_out_retargets"]) and figures["footsteps"]
+    assert {o["path"] for o in walked.overlays} >= {"world/footsteps/left", "world/footsteps/right", "world/zmp"}
+    report = write_report(walked, tmp_path / "walked", command="motionhub eval run generate")
+    assert (
+        layout_problems(
+            report["rrd"], {"world/icub": (walked.skeletons[0]["urdf"], walked.skeletons[0]["package_path"])}
+        )
+        == []
+    )
     import subprocess
     import sys
     from pathlib import Path
