@@ -8,12 +8,14 @@ the stop rule. Figures:
   curve, against the base velocity in the facing frame averaged over ``SMOOTH_S``, a gait cycle) and yaw rate (the
   command's facing at the horizon over 1.2 s against the base's): RMSE and the lag that best aligns them;
 - per stop: distance (of the base averaged over ``SMOOTH_S``, without its sway) and time from the release of the
-  stick until the averaged speed stays under ``STILL_MPS``, and the in-place rotation after it until the next command, with and without the stop rule (the paper's reason
-  for the rule);
+  stick until the averaged speed stays under ``STILL_MPS``, the in-place rotation after it until the next command
+  (None when it never stands still) and over the whole idle stretch, with and without the stop rule (the paper's
+  reason for the rule);
 - footsteps (``model_zoo.mann.footsteps``): count, length and width (the step from the previous footstep of the
   other foot, in the new footstep's heading), duration, per commanded walking type; beside them the footsteps the
   same extractor finds in the held-out retargets (the MANN checkpoint's test clips), per their task;
-- foot skating (the MANN suite's thresholds), the ZMP-in-support fraction and worst excursion (``postural``);
+- foot skating (the MANN suite's thresholds), the ZMP-in-support fraction, worst and 95th-percentile excursion
+  (``postural``);
 - how much of each walking type the training data holds, beside what the generator does with it.
 
 The report: the iCub (icub-models meshes) walking the course, its footsteps on the ground (left blue, right red,
@@ -129,6 +131,8 @@ def stop_figures(walk: GeneratedWalk) -> list[dict]:
     """Per stop of the course: the distance and time to stand still after the release, the rotation after that."""
     speed = np.linalg.norm(_local_velocity(walk), axis=1)
     smooth = _smooth(walk.base_position[:, :2], SMOOTH_S)  # the base without its sway: the distance it travels
+    last = len(walk.yaw) - 1
+    turned = lambda a, b: float(np.degrees(abs(walk.yaw[min(b, last)] - walk.yaw[min(a, last)])))  # noqa: E731
     out = []
     for k, (t, what, _) in enumerate(COURSE):
         if what != "stop":
@@ -144,9 +148,8 @@ def stop_figures(walk: GeneratedWalk) -> list[dict]:
                 "stop_time_s": (still - start) * DT,
                 "stop_distance_m": float(path),
                 "stood_still": bool(still < end),
-                "rotation_after_stop_deg": float(
-                    np.degrees(abs(walk.yaw[min(end, len(walk.yaw) - 1)] - walk.yaw[min(still, end)]))
-                ),
+                "rotation_after_stop_deg": turned(still, end) if still < end else None,
+                "rotation_while_idle_deg": turned(start, end),
             }
         )
     return out
@@ -281,9 +284,11 @@ def _rows(results: dict) -> list[tuple]:
         for s in stops:
             rows.append(
                 (
-                    f"stop at {s['at_s']:g} s ({rule.replace('_', ' ')}): time / distance / rotation after",
-                    f"{s['stop_time_s']:.2f} / {s['stop_distance_m']:.3f} / {s['rotation_after_stop_deg']:.1f}",
-                    "s / m / deg",
+                    f"stop at {s['at_s']:g} s ({rule.replace('_', ' ')}): time / distance / turned after it / while idle",
+                    f"{s['stop_time_s']:.2f} / {s['stop_distance_m']:.3f} / "
+                    + ("-" if s["rotation_after_stop_deg"] is None else f"{s['rotation_after_stop_deg']:.1f}")
+                    + f" / {s['rotation_while_idle_deg']:.1f}",
+                    "s / m / deg / deg",
                 )
             )
     for kind, f in results["footsteps"].items():
