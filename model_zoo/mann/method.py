@@ -39,9 +39,9 @@ def _train(store: HubStore, cfg: MannConfig, preset_name: str, progress=None) ->
 
 
 def _load(path: Path):
-    from model_zoo.mann.modeling import MANN
+    from model_zoo.mann.modeling import load_model
 
-    return MANN.from_pretrained(str(path), strict=True).eval()
+    return load_model(path)
 
 
 def _export_onnx(model, out: Path) -> Path:

@@ -25,7 +25,7 @@ from torch import nn
 from model_zoo.mann.configuration import RESIDUALS
 from model_zoo.mann.features import X_DIM, X_SLICES, Y_DIM, Y_SLICES
 
-__all__ = ["MANN", "ExpertLayer", "residual_blocks", "MIN_STD"]
+__all__ = ["MANN", "ExpertLayer", "residual_blocks", "MIN_STD", "load_model"]
 
 MIN_STD = 1e-6  # a feature whose spread is below this is a constant: its std becomes 1
 
@@ -122,3 +122,8 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
         """Physical y (B, 103) and omega (B, K) from physical x (B, 137), in eval mode (no dropout)."""
         y, omega = self(self.normalise_x(x))
         return self.denormalise_y(y), omega
+
+
+def load_model(path) -> MANN:
+    """A saved checkpoint (config.json + model.safetensors), strict, in eval mode."""
+    return MANN.from_pretrained(str(path), strict=True).eval()

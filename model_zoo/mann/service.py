@@ -40,9 +40,9 @@ class WalkModel:
 
 
 def load_walk_model(path: Path) -> WalkModel:
-    from model_zoo.mann.method import METHOD
+    from model_zoo.mann.modeling import load_model
 
-    return WalkModel(NumpyMANN(METHOD.load(path)), ICub(adherent_urdf()))
+    return WalkModel(NumpyMANN(load_model(path)), ICub(adherent_urdf()))
 
 
 class WalkRequest(BaseModel):
