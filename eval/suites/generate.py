@@ -36,7 +36,6 @@ from hub.constants import DATASET_REPO_IDS
 from hub.datasets.icub_retargets import world_vertices
 from hub.rerun_views import Plot
 from hub.robots.icub import ADHERENT_JOINTS, ICub, adherent_urdf, foot_vertices, mesh_model
-from hub.rotations import quat_to_matrix
 from hub.store import HubStore, content_revision
 from model_zoo.mann.commands import CommandScript
 from model_zoo.mann.configuration import MannConfig
@@ -178,9 +177,7 @@ def recorded_footsteps(robot: ICub, joints, base_position, base_quaternion) -> l
     """The footsteps the generator's extractor finds in a recorded (retargeted) walk at 50 Hz."""
     vertices = world_vertices(robot, joints, base_position, base_quaternion)
     support = np.argmin(vertices[..., 2], axis=1)
-    root = robot.placements(np.zeros(32), [robot.base_id])[0]
-    rot = quat_to_matrix(np.asarray(base_quaternion)) @ root.rotation.T
-    origin = np.asarray(base_position) - rot @ root.translation
+    rot, origin = robot.urdf_root_in_world(base_position, base_quaternion)
     extractor = FootstepExtractor()
     for t, q in enumerate(joints):
         feet = robot.placements(q, [robot.foot_ids["left"], robot.foot_ids["right"]])

@@ -39,6 +39,7 @@ from hub.store import HubStore, content_revision
 from model_zoo.mann.configuration import MannConfig
 from model_zoo.mann.data import load_episodes, split_samples
 from model_zoo.mann.features import DT, X_SLICES, Y_SLICES
+from model_zoo.mann.generator import yaw_quaternion
 from model_zoo.mann.inference import NumpyMANN, rollout_along
 from model_zoo.mann.method import repo_id
 from model_zoo.registry import load_checkpoint
@@ -79,12 +80,6 @@ def _yaw_of(quaternions: np.ndarray) -> np.ndarray:
     return np.arctan2(forward[:, 1], forward[:, 0])
 
 
-def _base_quaternion(yaw: np.ndarray) -> np.ndarray:
-    """root_link orientations of a yaw-only base whose forward (-x) heads at ``yaw``: a rotation of yaw + pi about z."""
-    half = 0.5 * (yaw + np.pi)
-    return np.stack([np.zeros_like(half), np.zeros_like(half), np.sin(half), np.cos(half)], axis=1)
-
-
 def lowest_foot_vertices(vertices: np.ndarray) -> np.ndarray:
     """(T, 2, 3) the lowest vertex of each foot (left, right)."""
     per_foot = vertices.reshape(len(vertices), 2, 4, 3)
@@ -100,7 +95,7 @@ def _rollout_figures(robot: ICub, net: NumpyMANN, episode) -> tuple[dict, dict]:
     recorded_joints = episode.frames.joints[frames]
     rec_quat = episode.base_quaternions[frames]
     yaw = _yaw_of(rec_quat[:1])[0] + np.concatenate([[0.0], np.cumsum(roll.yaw_rate[1:] * DT)])
-    quat = _base_quaternion(yaw)
+    quat = yaw_quaternion(yaw)
     offsets = world_vertices(robot, roll.joints, np.zeros((steps, 3)), quat)
     base, support = feasible_base(offsets, episode.frames.base_positions[frames[0], :2])
     recorded_vertices = world_vertices(robot, recorded_joints, episode.frames.base_positions[frames], rec_quat)

@@ -312,13 +312,8 @@ def world_vertices(
     robot: ICub, joints: np.ndarray, base_position: np.ndarray, base_quaternion: np.ndarray
 ) -> np.ndarray:
     """(T, 8, 3) foot-rectangle corners in the world from stored joints and root_link poses (pinocchio FK)."""
-    from hub.rotations import quat_to_matrix
 
-    root_in_urdf = robot.placements(np.zeros(32), [robot.base_id])[0]
-    rot = (
-        quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root_in_urdf.rotation.T
-    )  # URDF root in the world
-    origin = np.asarray(base_position, dtype=np.float64) - rot @ root_in_urdf.translation
+    rot, origin = robot.urdf_root_in_world(base_position, base_quaternion)
     local = np.stack([robot.foot_vertices(q) for q in joints])
     return np.einsum("tij,tkj->tki", rot, local) + origin[:, None]
 

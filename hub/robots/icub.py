@@ -190,6 +190,15 @@ class ICub:
         pin.framesForwardKinematics(self.model, self.data, self.to_q(joints))
         return [self.data.oMf[f] for f in frames]
 
+    def urdf_root_in_world(self, base_position, base_quaternion) -> tuple[np.ndarray, np.ndarray]:
+        """(rotations (T, 3, 3), origins (T, 3)) of the URDF root frame in the world, from root_link poses (positions
+        (T, 3), quaternions x y z w (T, 4)): what turns this model's FK into world coordinates."""
+        from hub.rotations import quat_to_matrix
+
+        root = self.placements(np.zeros(32), [self.base_id])[0]
+        rot = quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root.rotation.T
+        return rot, np.asarray(base_position, dtype=np.float64) - rot @ root.translation
+
     def foot_vertices(self, joints: np.ndarray) -> np.ndarray:
         """(8, 3) foot-rectangle corners (left 4, right 4) in the URDF root frame at ``joints``."""
         corners = foot_vertices()

@@ -15,7 +15,7 @@ import numpy as np
 
 from hub.motion import Motion
 from hub.robots.icub import ICub
-from hub.rotations import matrix_to_quat, quat_to_matrix
+from hub.rotations import matrix_to_quat
 from hub.skeleton import Skeleton
 
 __all__ = ["icub_skeleton", "icub_bvh_motion", "write_icub_bvh"]
@@ -55,9 +55,7 @@ def icub_bvh_motion(
 ) -> Motion:
     """A motion on ``icub_skeleton`` from ADHERENT-ordered joints (T, 32) and root_link poses (world, x y z w)."""
     skeleton = icub_skeleton(robot)
-    root = robot.placements(np.zeros(32), [robot.base_id])[0]
-    urdf_root = quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root.rotation.T
-    origin = np.asarray(base_position, dtype=np.float64) - urdf_root @ root.translation
+    urdf_root, origin = robot.urdf_root_in_world(base_position, base_quaternion)
     rest, _ = _world_frames(robot, np.zeros(32))
     n, count = len(joints), len(skeleton.names)
     rotations = np.zeros((n, count, 4))

@@ -29,7 +29,7 @@ import numpy as np
 
 from hub.robots.icub import ICub, foot_vertices
 from hub.robots.icub_retarget import LegOdometry
-from model_zoo.mann.features import DT, PAST, WINDOW, X_DIM, X_SLICES, Y_SLICES, trajectory_length
+from model_zoo.mann.features import DT, PAST, WINDOW, X_DIM, X_SLICES, Y_SLICES, to_local, trajectory_length
 from model_zoo.mann.footsteps import FootstepExtractor
 from model_zoo.mann.inference import NumpyMANN
 from model_zoo.mann.joypad import TAU, WalkCommand, blend, desired_trajectory
@@ -55,8 +55,8 @@ def yaw_quaternion(yaw: np.ndarray) -> np.ndarray:
 
 
 def _local(vectors: np.ndarray, facing: np.ndarray) -> np.ndarray:
-    """(K, 2) world ground vectors in the local frame whose x is ``facing``."""
-    return vectors @ np.array([[facing[0], -facing[1]], [facing[1], facing[0]]])
+    """(K, 2) world ground vectors in the local frame whose x is ``facing`` (``features.to_local`` of one frame)."""
+    return to_local(vectors[None], facing[None])[0]
 
 
 def _world(vectors: np.ndarray, facing: np.ndarray) -> np.ndarray:

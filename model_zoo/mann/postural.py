@@ -48,12 +48,8 @@ def postural(robot: ICub, joints: np.ndarray, base_position: np.ndarray, base_qu
     """The postural of a walk given at ``fps`` (root_link poses), interpolated to CONTROLLER_HZ."""
     import pinocchio as pin
 
-    from hub.rotations import quat_to_matrix
-
     ids = [robot.model.getFrameId(name) for name in LINKS]
-    root = robot.placements(np.zeros(32), [robot.base_id])[0]
-    world = quat_to_matrix(np.asarray(base_quaternion, dtype=np.float64)) @ root.rotation.T  # URDF root in the world
-    origin = np.asarray(base_position, dtype=np.float64) - np.einsum("tij,j->ti", world, root.translation)
+    world, origin = robot.urdf_root_in_world(base_position, base_quaternion)
     n = len(joints)
     links = np.empty((len(LINKS), n, 4))
     com = np.empty((n, 3))
