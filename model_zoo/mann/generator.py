@@ -23,23 +23,30 @@ that axis (the released code's initial base yaw pi is root_link's own).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from hub.robots.icub import ICub, foot_vertices
 from hub.robots.icub_retarget import LegOdometry
-from model_zoo.mann.features import DT, PAST, WINDOW, X_DIM, X_SLICES, Y_SLICES, to_local, trajectory_length
+from model_zoo.mann.features import DT, PAST, WINDOW, X_DIM, X_SLICES, Y_SLICES, trajectory_length
 from model_zoo.mann.footsteps import FootstepExtractor
 from model_zoo.mann.inference import NumpyMANN
-from model_zoo.mann.joypad import TAU, WalkCommand, blend, desired_trajectory
+from model_zoo.mann.joypad import BLOCKS, KNOTS, TAU, WalkCommand, desired_trajectory
 
 __all__ = ["STOP_NORM", "HISTORY", "WalkGenerator", "StepResult", "yaw_quaternion"]
 
 STOP_NORM = 0.05
 HISTORY = -WINDOW[0] + 1  # 51 samples: 1 s at 50 Hz, the present included
+HISTORY_SPARE = 500  # rows appended before the history buffer is compacted
+PAST_ROWS = slice(0, HISTORY, 10)  # of the last HISTORY rows: the window's past samples, -1 s ... 0
+TRAJECTORY_X = X_SLICES["future_velocities"].stop  # x[:72]: the trajectory blocks
+FUTURE_Y = slice(Y_SLICES["future_positions"].start, Y_SLICES["future_velocities"].stop)  # the 3 blocks, in order
 CHEST_FRAME = "chest"
-NETWORK_PRESENT = {"positions": (0.0, 0.0), "facings": (1.0, 0.0), "velocities": (0.4, 0.0)}  # the released code's
+# the network's knot 0 (the present) of positions, facings, velocities: the released code's
+NETWORK_KNOT0 = np.array([[[0.0, 0.0]], [[1.0, 0.0]], [[0.4, 0.0]]])
+BLEND_WEIGHTS = np.stack([KNOTS ** TAU[b] for b in BLOCKS])[:, :, None]  # joypad.blend's t^tau, (3, 7, 1)
 
 
 def _rot_z(angle: float) -> np.ndarray:
@@ -52,15 +59,6 @@ def yaw_quaternion(yaw: np.ndarray) -> np.ndarray:
     half = 0.5 * (np.asarray(yaw, dtype=np.float64) + np.pi)
     zero = np.zeros_like(half)
     return np.stack([zero, zero, np.sin(half), np.cos(half)], axis=-1)
-
-
-def _local(vectors: np.ndarray, facing: np.ndarray) -> np.ndarray:
-    """(K, 2) world ground vectors in the local frame whose x is ``facing`` (``features.to_local`` of one frame)."""
-    return to_local(vectors[None], facing[None])[0]
-
-
-def _world(vectors: np.ndarray, facing: np.ndarray) -> np.ndarray:
-    return vectors @ np.array([[facing[0], facing[1]], [-facing[1], facing[0]]])
 
 
 @dataclass
@@ -110,10 +108,11 @@ class WalkGenerator:
         self.base_position, self.facing, support, feet = self._place()
         self.footsteps.update(0.0, support, feet)
         self.support_vertex = support
-        p = self.base_position[:2]
-        self._positions = np.tile(p, (HISTORY, 1))
-        self._facings = np.tile(self.facing, (HISTORY, 1))
-        self._velocities = np.zeros((HISTORY, 2))
+        # the trajectory history, a row (position, facing, velocity) a step, the newest at row _end - 1; rows are
+        # appended in place and the last HISTORY moved to the front when the buffer is full
+        self._history = np.zeros((HISTORY + HISTORY_SPARE, 6))
+        self._history[:HISTORY] = [*self.base_position[:2], *self.facing, 0.0, 0.0]
+        self._end = HISTORY
 
     @property
     def t(self) -> float:
@@ -129,14 +128,16 @@ class WalkGenerator:
         joints and yaw; the leg odometry moved on by one step."""
         chest, left, right = self._frame_placements()
         rot = self.urdf_root_rotation()
-        local = np.concatenate([self._corners @ m.rotation.T + m.translation for m in (left, right)])
-        offsets = local @ rot.T  # the 8 foot vertices relative to the URDF root, world axes
-        origin, support = self.odometry.step(offsets)
-        feet = [(origin + rot @ m.translation, rot @ m.rotation) for m in (left, right)]
-        chest_dir = (rot @ chest.rotation[:, 2])[:2]
-        base_dir = np.array([np.cos(self.yaw), np.sin(self.yaw)])
-        s = base_dir + chest_dir / np.linalg.norm(chest_dir)
-        return origin + rot @ self._root_translation, s / np.linalg.norm(s), support, feet
+        rotations = rot @ np.stack([left.rotation, right.rotation])  # the feet in world axes
+        translations = np.stack([left.translation, right.translation]) @ rot.T  # from the URDF root, world axes
+        offsets = np.einsum("kij,vj->kvi", rotations, self._corners) + translations[:, None]  # the 8 foot vertices
+        origin, support = self.odometry.step(offsets.reshape(-1, 3))
+        feet = [(origin + translations[k], rotations[k]) for k in (0, 1)]
+        cx, cy = rot[:2] @ chest.rotation[:, 2]
+        norm = math.hypot(cx, cy)
+        fx, fy = math.cos(self.yaw) + cx / norm, math.sin(self.yaw) + cy / norm
+        norm = math.hypot(fx, fy)
+        return origin + rot @ self._root_translation, np.array([fx / norm, fy / norm]), support, feet
 
     def _frame_placements(self) -> list:
         """The chest and foot frames in the URDF root frame at the present joints (joint FK and only these three
@@ -150,34 +151,23 @@ class WalkGenerator:
     # -- one step ---------------------------------------------------------------------------------------------------
     def prepare(self, command: WalkCommand) -> np.ndarray:
         """The network input x (137) of the next step, and the stop rule's decision for it."""
-        facing, present = self.facing, self._positions[-1]
-        past = slice(HISTORY - 1 - (PAST - 1) * 10, HISTORY, 10)
-        past_pos = _local(self._positions[past] - present, facing)
-        past_fac = _local(self._facings[past], facing)
-        past_vel = _local(self._velocities[past], facing)
+        f0, f1 = self.facing
+        to_local_frame = np.array([[f0, -f1], [f1, f0]])  # v @ it = (v . f, v . left(f)): features.to_local
+        past = self._history[self._end - HISTORY : self._end][PAST_ROWS].copy()
+        past[:, :2] -= past[-1, :2]
+        past = (past.reshape(-1, 2) @ to_local_frame).reshape(PAST, 3, 2)  # (positions, facings, velocities) a row
         desired = desired_trajectory(command)
         self._type = desired.walking_type
-        future = {}
-        for block, user in (
-            ("positions", desired.positions),
-            ("facings", desired.facings),
-            ("velocities", desired.velocities),
-        ):
-            if self._prediction is None:
-                future[block] = user[1:]
-                continue
-            net = np.vstack([NETWORK_PRESENT[block], self._prediction[Y_SLICES[f"future_{block}"]].reshape(6, 2)])
-            future[block] = blend(net, user, TAU[block])[1:]
-        f = future["facings"]
-        future["facings"] = f / np.linalg.norm(f, axis=1, keepdims=True)
+        if self._prediction is None:
+            future = desired.stacked[:, 1:]
+        else:
+            network = np.concatenate([NETWORK_KNOT0, self._prediction[FUTURE_Y].reshape(3, 6, 2)], axis=1)
+            future = ((1 - BLEND_WEIGHTS) * network + BLEND_WEIGHTS * desired.stacked)[:, 1:]
+            future[1] /= np.linalg.norm(future[1], axis=1, keepdims=True)
+        window = np.concatenate([past.transpose(1, 0, 2), future], axis=1)  # (3 blocks, 12 samples, 2)
         x = np.empty(X_DIM)
-        x[X_SLICES["past_positions"]] = past_pos.ravel()
-        x[X_SLICES["future_positions"]] = future["positions"].ravel()
-        x[X_SLICES["past_facings"]] = past_fac.ravel()
-        x[X_SLICES["future_facings"]] = future["facings"].ravel()
-        x[X_SLICES["past_velocities"]] = past_vel.ravel()
-        x[X_SLICES["future_velocities"]] = future["velocities"].ravel()
-        x[X_SLICES["trajectory_length"]] = trajectory_length(np.vstack([past_pos, future["positions"]])[None])[0]
+        x[:TRAJECTORY_X] = window.ravel()  # x's layout: per block its 6 past samples then its 6 future ones
+        x[X_SLICES["trajectory_length"]] = trajectory_length(window[:1])[0]
         x[X_SLICES["joints"]] = self.joints
         x[X_SLICES["joint_velocities"]] = self.joint_velocities
         xn = (x - self.net.x_mean) / self.net.x_std
@@ -197,10 +187,9 @@ class WalkGenerator:
         self.steps += 1
         self.base_position, self.facing, self.support_vertex, feet = self._place()
         new = self.footsteps.update(self.t, self.support_vertex, feet)
-        velocity = _world(y[Y_SLICES["base_velocity"]][None], np.array([np.cos(self.yaw), np.sin(self.yaw)]))[0]
-        self._positions = np.vstack([self._positions[1:], self.base_position[:2]])
-        self._facings = np.vstack([self._facings[1:], self.facing])
-        self._velocities = np.vstack([self._velocities[1:], velocity])
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        forward, left = y[Y_SLICES["base_velocity"]]
+        self._append_history([*self.base_position[:2], *self.facing, c * forward - s * left, s * forward + c * left])
         self._prediction = y
         return StepResult(
             self.t,
@@ -214,6 +203,13 @@ class WalkGenerator:
             self._stopped,
             new,
         )
+
+    def _append_history(self, row) -> None:
+        if self._end == len(self._history):
+            self._history[: HISTORY - 1] = self._history[self._end - HISTORY + 1 : self._end]
+            self._end = HISTORY - 1
+        self._history[self._end] = row
+        self._end += 1
 
     def step(self, command: WalkCommand) -> StepResult:
         return self.apply(*self.net.predict(self.prepare(command)))

@@ -30,7 +30,7 @@ stick's, its magnitude does not matter (the released joypad walks at its one spe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -40,6 +40,7 @@ __all__ = [
     "SPEED",
     "DEADZONE",
     "TAU",
+    "BLOCKS",
     "FACING_CAPS",
     "WalkCommand",
     "DesiredTrajectory",
@@ -56,6 +57,7 @@ CONTROL_OFFSET = 0.04  # the control point's offset, 0.1 s
 DEADZONE = 0.1  # a motion stick shorter than this is idle
 IDLE_SPEED = 0.02  # m/s: a commanded velocity below it is a stop
 TAU = {"positions": 1.5, "facings": 1.3, "velocities": 1.3}
+BLOCKS = ("positions", "facings", "velocities")  # the trajectory blocks, in the order of x's and y's features
 FACING_CAPS = {  # half-angles of the facing cone (rad) per walking type
     "forward": math.pi / 9,
     "backward": math.pi / 30,
@@ -84,6 +86,10 @@ class DesiredTrajectory:
     facings: np.ndarray  # (7, 2)
     velocities: np.ndarray  # (7, 2)
     walking_type: str  # forward, backward, sideways or idle
+    stacked: np.ndarray = field(init=False, repr=False)  # (3, 7, 2): positions, facings, velocities
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stacked", np.stack([self.positions, self.facings, self.velocities]))
 
 
 def walking_type(command: WalkCommand) -> str:
@@ -144,7 +150,7 @@ def desired_trajectory(command: WalkCommand) -> DesiredTrajectory:
 
 
 def _frozen(d: DesiredTrajectory) -> DesiredTrajectory:
-    for a in (d.positions, d.facings, d.velocities):
+    for a in (d.positions, d.facings, d.velocities, d.stacked):
         a.flags.writeable = False
     return d
 

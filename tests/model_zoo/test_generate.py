@@ -171,6 +171,35 @@ def test_the_stop_rule_holds_the_yaw_when_the_input_does_not_change(walker):
         assert r.stopped == rule and np.isclose(r.yaw, 0.0 if rule else DT)
 
 
+def test_the_input_is_the_history_in_the_local_frame_and_the_blended_future(walker):
+    """prepare's vectorised x against the features' and the joypad's own definitions, after the history buffer has
+    been compacted."""
+    from model_zoo.mann.features import X_SLICES, Y_SLICES, to_local, trajectory_length
+    from model_zoo.mann.generator import HISTORY, HISTORY_SPARE, WalkGenerator
+    from model_zoo.mann.joypad import TAU, blend, desired_trajectory
+
+    net, robot = walker
+    g = WalkGenerator(net, robot)
+    command = WalkCommand((0.3, -1.0), (0.5, -1.0))
+    results = [g.step(command) for _ in range(HISTORY_SPARE + 20)]
+    history = g._history[g._end - HISTORY : g._end]
+    assert np.allclose(history[:, :2], [r.base_position[:2] for r in results[-HISTORY:]])
+    assert np.allclose(history[:, 2:4], [r.facing for r in results[-HISTORY:]])
+    x, past, f = g.prepare(command), history[::10], g.facing[None]
+    for block, columns in (("positions", slice(0, 2)), ("facings", slice(2, 4)), ("velocities", slice(4, 6))):
+        world = past[:, columns] - (past[-1, :2] if block == "positions" else 0.0)
+        assert np.allclose(x[X_SLICES[f"past_{block}"]], to_local(world[None], f)[0].ravel())
+    desired, present = desired_trajectory(command), {"positions": (0, 0), "facings": (1, 0), "velocities": (0.4, 0)}
+    for block in ("positions", "facings", "velocities"):
+        network = np.vstack([present[block], g._prediction[Y_SLICES[f"future_{block}"]].reshape(6, 2)])
+        expected = blend(network, getattr(desired, block), TAU[block])[1:]
+        if block == "facings":
+            expected /= np.linalg.norm(expected, axis=1, keepdims=True)
+        assert np.allclose(x[X_SLICES[f"future_{block}"]], expected.ravel())
+    positions = np.concatenate([x[X_SLICES["past_positions"]], x[X_SLICES["future_positions"]]]).reshape(1, 12, 2)
+    assert np.isclose(x[X_SLICES["trajectory_length"]][0], trajectory_length(positions)[0])
+
+
 def test_a_generated_walk_document(walker):
     from model_zoo.mann.commands import parse_script
     from model_zoo.mann.walk import generate, walk_document
