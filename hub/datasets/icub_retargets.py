@@ -2,7 +2,8 @@
 
 Every walking clip of ``../shared/data/human`` (Bandai Namco walks in all styles with their extra
 takes, turns left and right, backward and sideways walks; CMU 131 start-walk-stop; the upright
-walking stretches of CMU 14 between its sitting phases; the DeepMimic walk), each also mirrored
+walking stretches of CMU 14 between its sitting phases; the DeepMimic walk; and the standing of ReActIdle's two
+genuine idle clips, 101 s, MIT, the stillness a walking generator stops into), each also mirrored
 (left and right swapped, the base orientation mirrored), retargeted by ``hub.robots.icub_retarget``
 (WBGR + kinematically feasible base) onto ``iCubGazeboSimpleCollisionsV2_5_xsens.urdf``.
 Runs, jogs, hops and dashes are left out: their flight phases break the one-contact assumption
@@ -21,7 +22,7 @@ left out too, so that the dataset stays publishable.
 | retarget.ik_converged | 1 | 0 where the IK had not converged (the frame is kept, flagged and counted) |
 
 Tasks are the walking type (``forward``, ``turn-left``, ``turn-right``, ``backward``,
-``sideways-left``, ``sideways-right``, ``start-walk-stop``, ``walk-about``); a mirrored copy
+``sideways-left``, ``sideways-right``, ``start-walk-stop``, ``walk-about``, ``standing``); a mirrored copy
 takes the mirrored type. ``meta/icub.urdf`` is the URDF it was retargeted to.
 """
 
@@ -53,7 +54,8 @@ __all__ = ["icub_retargets_spec", "icub_frames", "check_icub", "walking_clips", 
 NAME = "icub-retargets"
 URDF_FILE = "meta/icub.urdf"
 CONFIG = RetargetConfig()
-# (source, source task) -> walking type
+# (source, source task) -> walking type; ReActIdle's genuine standing idle, so that a generator trained on it has
+# standing to stop into (the walking clips hold almost none: no 2.2 s window whose base stays within 5 cm)
 WALKING = {
     ("bandai-namco", "walk"): "forward",
     ("bandai-namco", "walk-turn-left"): "turn-left",
@@ -64,6 +66,7 @@ WALKING = {
     ("cmu-131", "start-walk-stop"): "start-walk-stop",
     ("cmu-14", "sit"): "walk-about",
     ("deepmimic", "walk"): "forward",
+    ("reactidle", "idle"): "standing",
 }
 MIRRORED = {
     "turn-left": "turn-right",

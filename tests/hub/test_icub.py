@@ -298,3 +298,13 @@ def test_a_clip_with_missing_joints_fails_the_build_naming_the_file(tmp_path):
     with pytest.raises(BuildError, match=rf"{clip}.bvh.*lacks the joints \['LowerLeg_L'\]"):
         build_dataset(dataset_spec("icub-retargets", source.parent), store)
     assert not store.dataset_dir("motionhub/icub-retargets").exists()
+
+
+def test_the_walking_clips_include_standing_idle_to_stop_into(human_dir):
+    from hub.datasets.icub_retargets import walking_clips
+
+    clips = walking_clips(human_dir)
+    idle = [c for c in clips if c.source == "reactidle"]
+    assert [c.id for c in idle] == ["reactidle/002_genuine", "reactidle/003_genuine"]
+    assert {c.task for c in idle} == {"standing"} and "standing" not in {c.task for c in clips if c not in idle}
+    assert {c.task for c in clips} >= {"forward", "turn-left", "backward", "start-walk-stop"}
