@@ -8,7 +8,10 @@ Each step (``WalkGenerator``):
    12 window positions (``features.trajectory_length``, the training's definition); the joints and joint velocities
    the network gave last;
 2. the stop rule: when the normalised x differs from the previous step's by a norm under ``STOP_NORM`` the yaw rate
-   of this step is forced to zero (no spurious rotation on the spot);
+   of this step is forced to zero (no spurious rotation on the spot); the start rule (ours, a departure from the
+   released code): when the motion stick leaves idle while the robot stands still (the same test at the step
+   before), the previous joint velocities the network reads are the checkpoint's start velocities, those of a
+   person about to walk off (``training.start_state``); the joint positions stay as they are;
 3. the network's y: the joints, the yaw integrated (yaw += y[102] dt), the base position by the support-vertex leg
    odometry on the feet boxes (``hub.robots.icub_retarget.LegOdometry``), the facing recomputed from the base and
    the chest (pinocchio FK of the new joints), the newest history velocity from y[100:102] turned by the yaw.
@@ -89,8 +92,9 @@ class WalkGenerator:
         start_xy=(0.0, 0.0),
         start_yaw: float = 0.0,
         stop_rule: bool = True,
+        start_rule: bool = True,
     ) -> None:
-        self.net, self.robot, self.stop_rule = net, robot, stop_rule
+        self.net, self.robot, self.stop_rule, self.start_rule = net, robot, stop_rule, start_rule
         self._frames = [robot.model.getFrameId(CHEST_FRAME), robot.foot_ids["left"], robot.foot_ids["right"]]
         self._corners = foot_vertices()
         root = robot.placements(np.zeros(32), [robot.base_id])[0]
@@ -103,7 +107,7 @@ class WalkGenerator:
         self.steps = 0
         self._prediction: np.ndarray | None = None
         self._previous_xn: np.ndarray | None = None
-        self._stopped = False
+        self._stopped = self._still = False
         self._type = "idle"
         self.base_position, self.facing, support, feet = self._place()
         self.footsteps.update(0.0, support, feet)
@@ -157,6 +161,8 @@ class WalkGenerator:
         past[:, :2] -= past[-1, :2]
         past = (past.reshape(-1, 2) @ to_local_frame).reshape(PAST, 3, 2)  # (positions, facings, velocities) a row
         desired = desired_trajectory(command)
+        if self.start_rule and self._still and self._type == "idle" and desired.walking_type != "idle":
+            self.joint_velocities = np.asarray(self.net.start_joint_velocities, dtype=np.float64).copy()
         self._type = desired.walking_type
         if self._prediction is None:
             future = desired.stacked[:, 1:]
@@ -171,9 +177,8 @@ class WalkGenerator:
         x[X_SLICES["joints"]] = self.joints
         x[X_SLICES["joint_velocities"]] = self.joint_velocities
         xn = (x - self.net.x_mean) / self.net.x_std
-        self._stopped = (
-            self.stop_rule and self._previous_xn is not None and np.linalg.norm(xn - self._previous_xn) < STOP_NORM
-        )
+        self._still = self._previous_xn is not None and np.linalg.norm(xn - self._previous_xn) < STOP_NORM
+        self._stopped = self.stop_rule and self._still
         self._previous_xn = xn
         return x
 

@@ -200,6 +200,31 @@ def test_the_input_is_the_history_in_the_local_frame_and_the_blended_future(walk
     assert np.isclose(x[X_SLICES["trajectory_length"]][0], trajectory_length(positions)[0])
 
 
+def test_the_start_rule_gives_a_standing_robot_the_start_velocities_when_the_stick_leaves_idle(walker):
+    from model_zoo.mann.features import X_SLICES, Y_SLICES
+    from model_zoo.mann.generator import WalkGenerator
+
+    net, robot = walker
+    forward = WalkCommand((0.0, -1.0))
+    for rule in (True, False):
+        g = WalkGenerator(net, robot, start_rule=rule)
+        stand = np.zeros(103)  # a network that holds the posture, joint velocities 0.3, the base and future still
+        stand[Y_SLICES["joints"]], stand[Y_SLICES["joint_velocities"]] = g.joints, 0.3
+        stand[Y_SLICES["future_facings"]] = np.tile([1.0, 0.0], 6)
+        g.prepare(WalkCommand())
+        g.apply(stand, np.ones(4) / 4)
+        moving = g.prepare(forward)  # not seen standing yet (its input changed): no rule
+        assert np.allclose(moving[X_SLICES["joint_velocities"]], 0.3)
+        g = WalkGenerator(net, robot, start_rule=rule)
+        for _ in range(3):
+            g.prepare(WalkCommand())
+            g.apply(stand, np.ones(4) / 4)  # from the second step on the input stays the same: standing
+        x = g.prepare(forward)
+        expected = net.start_joint_velocities if rule else np.full(32, 0.3)
+        assert np.allclose(x[X_SLICES["joint_velocities"]], expected, atol=1e-6)
+        assert np.allclose(x[X_SLICES["joints"]], stand[Y_SLICES["joints"]])  # the posture stays
+
+
 def test_a_generated_walk_document(walker):
     from model_zoo.mann.commands import parse_script
     from model_zoo.mann.walk import generate, walk_document
