@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from hub.io import atomic_write_text
+from model_zoo.mann.closed_loop import SCORED
 
 __all__ = ["model_card", "refresh_card"]
 
@@ -21,6 +22,23 @@ def _model_index(name: str, evaluation: dict | None) -> str:
         f"model-index:\n- name: {name}\n  results:\n  - task:\n      type: motion-generation\n      name: humanoid walking\n"
         f"    dataset:\n      type: motionhub/icub-retargets\n      name: held-out episodes ({', '.join(evaluation['test_clips'])})\n"
         f"    metrics:\n{metrics}"
+    )
+
+
+def _candidates(training: dict) -> str:
+    if "candidates" not in training:
+        return ""
+    rows = "".join(
+        f"| {c['seed']} | {c['closed_loop_score']:.3f} | "
+        + " | ".join(f"{c['closed_loop'][k]['speed']:.2f}, {c['closed_loop'][k]['yaw_rate']:+.1f}" for k in SCORED)
+        + " |\n"
+        for c in training["candidates"]
+    )
+    return (
+        f"Kept seed {training['chosen_seed']} of {len(training['candidates'])} networks by the generator's closed-loop "
+        "check (`model_zoo/mann/closed_loop.py`: held joypad sticks from standing, no recorded data; lower is better; "
+        "speed m/s, yaw rate deg/s over the last 4 s):\n\n"
+        f"| seed | score | {' | '.join(SCORED)} |\n|---|---|{'---|' * len(SCORED)}\n{rows}\n"
     )
 
 
@@ -69,7 +87,7 @@ Use: `motionhub generate walk --commands script.json --seconds S --out walk.json
 ## Data and licence
 
 Trained on `motionhub/icub-retargets` (human walking retargeted onto iCub: Bandai Namco CC BY-NC 4.0; CMU mocap,
-free use without resale; DeepMimic MIT; the iCub model BSD-3-Clause), so the checkpoint is **CC BY-NC 4.0, for
+free use without resale; DeepMimic MIT; ReActIdle's standing idle MIT; the iCub model BSD-3-Clause), so the checkpoint is **CC BY-NC 4.0, for
 non-commercial use**. Dataset revisions: {", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
 Split: {split}; {training["train_samples"]} training and {training["test_samples"]} test samples at 50 Hz.
 
@@ -78,7 +96,7 @@ Split: {split}; {training["train_samples"]} training and {training["test_samples
 Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} samples/s;
 normalised MSE {training["train_loss"][0]:.3f} -> {training["train_loss"][-1]:.3f} (train), test {training["test_loss"][-1]:.3f}.
 
-## Evaluation
+{_candidates(training)}## Evaluation
 
 {scored}
 ## Configuration

@@ -2,12 +2,26 @@
 
 ``split``: ``episodes`` (whole episodes held out with their mirrors, ``test_clips``: a forward walk, a turn and a
 start-stop) or ``tail`` (the paper's: the last ``tail_fraction`` of the concatenated samples, which leaks the
-neighbouring frames of the same take into the test set; kept for comparison). The budget preset keeps the
-architecture and the optimiser, trains 10 epochs (the first AdamWR period) instead of 150, and uses no dropout
-instead of the paper's 0.3: chosen on a validation split of training clips (``benchmarks/tune_mann.py``; the test
-clips touched neither training nor the choice), one-step joint RMSE 9.20 deg with dropout 0.3, 5.54 with 0.3 on the
-hidden layers only, 3.29 with none. With our 62 k training samples (the paper had about 427 k) the input dropout
-keeps the network from carrying the previous frame's joints through.
+neighbouring frames of the same take into the test set; kept for comparison).
+
+The budget preset keeps the architecture and the optimiser, trains 10 epochs (the first AdamWR period) instead of
+150, keeps the paper's dropout 0.3 on the input x but none on the hidden layers, and trains ``candidates`` = 3
+networks (seeds 23456, 23457, 23458), keeping the one whose generator does best on the closed-loop check
+(``closed_loop``: held joypad sticks from standing; no recorded data, so the test clips stay out of the choice). All
+chosen on a validation split of training clips (``benchmarks/tune_mann.py``; the test clips touched neither training
+nor the choice), by what the generator does, not by the one-step error:
+
+- one-step joint RMSE: 9.20 deg with dropout 0.3 everywhere, 5.54 on the hidden layers only, 3.29 with none; the
+  network without dropout carries the previous frame's joints through (shuffling the future trajectory of training
+  inputs moves its predicted joints by 0.05 std, shuffling the previous joints by 1.3), so it walks by its own
+  dynamics: by seed alone, 0.01, 0.42 or 0.60 m/s under a held forward stick (closed-loop scores 1.65, 0.44, 1.49);
+- with input dropout 0.3 the commands steer it (both seeds tried walk at 0.36-0.44 m/s and turn both ways) but,
+  without standing in the data, it never stands still (0.29-0.45 m/s held idle); with ReActIdle's standing in
+  icub-retargets and the start state a real start (``training.start_state``) it walks at 0.41, turns at -11 / +12
+  deg/s, stands still (0.000 m/s) and stops (0.001 m/s), but does not walk off again once it has stopped (0.001
+  m/s on the restart): score 0.48, one-step 9.15 deg, the checkpoint's recipe;
+- not taken: 1 deg of noise on the previous joints (0.95, 1.99), the previous joint velocities dropped for half the
+  samples (2.02), a rollout fine-tuning on windows of 8 frames fed their own joints (froze: 0.01 m/s forward).
 
 Variants: ``episodes`` (the default, the generator's checkpoint), ``tail`` (the paper's split) and ``residual``: the
 joint positions predicted as a change from the previous frame's (``residual="positions"``, a departure from the
@@ -52,6 +66,9 @@ class MannConfig:
         recorded frame), so that the network learns to pull a drifting joint back rather than carry it on.
     residual: blocks of y predicted as a change from x's previous frame (``modeling.RESIDUALS``): ``none`` (the
         paper), ``positions`` (joint positions), ``positions+velocities`` (and joint velocities).
+    candidates: networks trained from the seeds ``seed``, ``seed + 1``, ...; the one whose generator scores best on
+        the closed-loop check (``closed_loop``: held joypad sticks, no recorded data) is kept; 1: one network, no
+        check (a departure from the paper where > 1, ``training.train``).
     learning_rate: AdamW's initial rate, cosine-annealed with warm restarts.
     weight_decay: AdamWR's normalised weight decay (scaled by sqrt(1 / (batches per epoch x T_i))).
     restart_epochs: T_e, the first period (epochs); restart_mult: T_mult.
@@ -68,6 +85,7 @@ class MannConfig:
     input_dropout: float | None = None
     residual: str = "none"
     joint_noise_deg: float = 0.0
+    candidates: int = 1
     learning_rate: float = 1e-4
     weight_decay: float = 2.5e-3
     restart_epochs: int = 10
@@ -87,6 +105,8 @@ class MannConfig:
             raise UnknownNameError(f"split must be one of {SPLITS}, got {self.split!r}")
         if self.residual not in RESIDUALS:
             raise UnknownNameError(f"residual must be one of {tuple(RESIDUALS)}, got {self.residual!r}")
+        if self.candidates < 1:
+            raise ConfigError(f"candidates must be >= 1, got {self.candidates}")
         if self.experts < 1 or self.epochs < 1 or self.batch_size < 1 or not 0 <= self.dropout < 1:
             raise ConfigError(f"experts, epochs and batch_size must be >= 1 and dropout in [0, 1): {self}")
 
@@ -105,7 +125,7 @@ class MannConfig:
 
 PRESETS = {
     "paper": MannConfig(),
-    "budget": MannConfig(epochs=10, dropout=0.0),
+    "budget": MannConfig(epochs=10, dropout=0.0, input_dropout=0.3, candidates=3),
 }
 
 

@@ -15,7 +15,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,7 @@ from model_zoo.mann.data import Samples, load_episodes, split_samples
 from model_zoo.mann.features import X_SLICES
 from model_zoo.mann.modeling import MANN, MIN_STD
 
-__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation", "start_state"]
+__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation", "start_state", "augmented"]
 
 
 @dataclass
@@ -58,24 +58,35 @@ def normalisation(samples: Samples) -> tuple[np.ndarray, ...]:
     )
 
 
-STILL_M = 0.05  # a standing sample's base stays within this of the present over the whole window
+STILL_M = 0.05  # a standing sample's base stays within this of the present
 
 
 def start_state(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
-    """The generator's standing start: the joints and joint velocities of the training sample, among those whose base
-    stays within STILL_M over the whole window (1 s before, 1.2 s after; the samples with a still past when there
-    are none), whose joints are nearest the median of theirs. A still history with the mean posture and zero joint
-    velocities is no state the data holds (standing people sway): from it the network does not start to walk."""
+    """The generator's standing start: the joints and joint velocities of the training sample whose joints are
+    nearest the median of the first non-empty group of: the starts (the base within STILL_M over the past 1 s and
+    beyond it within the next 1.2 s: a person about to walk off), the samples still over the whole window, those
+    with a still past. A still history with the mean posture and zero joint velocities is no state the data holds
+    (standing people sway): from it the network does not start to walk; nor from an idling person's posture, where
+    idle standing is in the data (measured: 0.00 m/s under a held forward stick)."""
     x = samples.x
-    positions = np.concatenate([x[:, X_SLICES["past_positions"]], x[:, X_SLICES["future_positions"]]], axis=1)
-    still = np.abs(positions).max(axis=1) < STILL_M
-    if not still.any():
-        still = np.abs(x[:, X_SLICES["past_positions"]]).max(axis=1) < STILL_M
-    if not still.any():
-        return x[:, X_SLICES["joints"]].mean(axis=0), np.zeros(x[:, X_SLICES["joints"]].shape[1])
-    joints = x[still][:, X_SLICES["joints"]]
-    k = int(np.argmin(np.linalg.norm(joints - np.median(joints, axis=0), axis=1)))
-    return joints[k], x[still][k, X_SLICES["joint_velocities"]]
+    past = np.abs(x[:, X_SLICES["past_positions"]]).max(axis=1) < STILL_M
+    future = np.abs(x[:, X_SLICES["future_positions"]]).max(axis=1) < STILL_M
+    for group in (past & ~future, past & future, past):
+        if group.any():
+            joints = x[group][:, X_SLICES["joints"]]
+            k = int(np.argmin(np.linalg.norm(joints - np.median(joints, axis=0), axis=1)))
+            return joints[k], x[group][k, X_SLICES["joint_velocities"]]
+    return x[:, X_SLICES["joints"]].mean(axis=0), np.zeros(x[:, X_SLICES["joints"]].shape[1])
+
+
+def augmented(xb: torch.Tensor, cfg: MannConfig, noise: torch.Tensor) -> torch.Tensor:
+    """A normalised training batch as the network sees it: Gaussian noise of std ``noise`` (z-scores) on the
+    previous-frame joints where ``joint_noise_deg`` asks for it. The targets stay the recorded frames."""
+    if not cfg.joint_noise_deg:
+        return xb
+    xb = xb.clone()
+    xb[:, X_SLICES["joints"]] += torch.randn(len(xb), noise.numel()) * noise
+    return xb
 
 
 def _mse(model: MANN, x: torch.Tensor, y: torch.Tensor, batch: int = 4096) -> float:
@@ -102,8 +113,7 @@ def fit(
         (torch.as_tensor(s.y, dtype=torch.float32) - model.y_mean) / model.y_std,
     )
     (x, y), (tx, ty) = norm(train_set), norm(test_set)
-    joints = X_SLICES["joints"]
-    noise = math.radians(cfg.joint_noise_deg) / model.x_std[joints]  # the noise's std in x's z-scores
+    noise = math.radians(cfg.joint_noise_deg) / model.x_std[X_SLICES["joints"]]  # the noise's std in x's z-scores
     batches = max(1, len(x) // cfg.batch_size)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, fused=True)
     log, start, seen = TrainingLog(), time.perf_counter(), 0
@@ -117,11 +127,7 @@ def fit(
                 group["lr"] = cfg.learning_rate * eta
                 group["weight_decay"] = cfg.weight_decay * math.sqrt(1.0 / (batches * period)) / cfg.learning_rate
             idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-            xb = x[idx]
-            if cfg.joint_noise_deg:
-                xb = xb.clone()
-                xb[:, joints] += torch.randn(len(idx), noise.numel()) * noise
-            loss = ((model(xb)[0] - y[idx]) ** 2).mean()
+            loss = ((model(augmented(x[idx], cfg, noise))[0] - y[idx]) ** 2).mean()
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -138,17 +144,37 @@ def fit(
 
 
 def train(cfg: MannConfig, root: Path, progress: Callable | None = None) -> tuple[MANN, TrainingLog, dict]:
-    """Load icub-retargets at ``root``, split, train; returns the model, its log and what it was trained on."""
+    """Load icub-retargets at ``root``, split, train ``cfg.candidates`` networks and keep the one of the best
+    closed-loop score (``closed_loop``; with one candidate, that one unchecked); returns the model, its log and what
+    it was trained on. The test split touches neither training nor the choice: the check drives the generator with
+    joypad commands alone."""
     episodes = load_episodes(root)
     train_set, test_set = split_samples(episodes, cfg)
-    model, log = fit(cfg, train_set, test_set, progress)
+    shared = None if progress is None else (lambda n, total: progress(n, total * cfg.candidates))
+    runs = [fit(replace(cfg, seed=cfg.seed + k), train_set, test_set, shared) for k in range(cfg.candidates)]
     info = {
         "train_samples": len(train_set),
         "test_samples": len(test_set),
         "test_episodes": sorted({int(e) for e in test_set.episode}),
         "test_clips": sorted({e.clip for e in episodes if e.index in set(test_set.episode.tolist())}),
     }
-    return model, log, info
+    if cfg.candidates == 1:
+        return *runs[0], info
+    checks = [_closed_loop_check(model, root) for model, _ in runs]
+    best = int(np.argmin([c["closed_loop_score"] for c in checks]))
+    info["candidates"] = [{"seed": cfg.seed + k, **c} for k, c in enumerate(checks)]
+    info["chosen_seed"] = cfg.seed + best
+    return *runs[best], info
+
+
+def _closed_loop_check(model: MANN, root: Path) -> dict:
+    from hub.robots.icub import ICub
+    from model_zoo.mann.closed_loop import closed_loop, score
+    from model_zoo.mann.data import URDF_FILE
+    from model_zoo.mann.inference import NumpyMANN
+
+    figures = closed_loop(NumpyMANN(model), ICub(root / URDF_FILE))
+    return {"closed_loop_score": score(figures), "closed_loop": figures}
 
 
 def save_model(

@@ -71,7 +71,11 @@ def _tiny_mann(store: HubStore) -> None:
     from model_zoo.registry import method
 
     mann = method("mann")
-    mann.train(store, mann.config("budget", "episodes", {"hidden": 32, "gating_hidden": 8, "epochs": 1}), "budget")
+    mann.train(
+        store,
+        mann.config("budget", "episodes", {"hidden": 32, "gating_hidden": 8, "epochs": 1, "candidates": 1}),
+        "budget",
+    )
 
 
 def start_server(store: HubStore, *extra: str) -> tuple[subprocess.Popen, str]:

@@ -13,7 +13,7 @@ from model_zoo.mann.configuration import MannConfig, preset
 from model_zoo.mann.features import WINDOW, X_SLICES, Y_SLICES, EpisodeFrames, episode_xy, valid_frames
 from model_zoo.mann.modeling import MANN, ExpertLayer
 
-TINY = {"hidden": 64, "gating_hidden": 16, "epochs": 2, "batch_size": 64}
+TINY = {"hidden": 64, "gating_hidden": 16, "epochs": 2, "batch_size": 64, "candidates": 1}
 
 
 def _straight_walk(n: int = 200, speed: float = 0.5, heading: float = 0.0) -> EpisodeFrames:
@@ -132,18 +132,23 @@ def test_the_checkpoint_stores_its_normalisation_and_loads_strictly(tmp_path):
         assert torch.allclose(model.eval().predict(x)[0], again.predict(x)[0])
 
 
-def test_the_start_state_is_a_standing_sample_nearest_the_median_posture():
+def test_the_start_state_is_a_start_nearest_the_median_posture_else_a_standing_sample():
     from model_zoo.mann.data import Samples
     from model_zoo.mann.training import start_state
 
     rng = np.random.default_rng(3)
-    x = rng.normal(size=(6, 137))
-    x[:3, :24] = 0.01  # three samples stand still over the whole window; the others move
+    x = rng.normal(size=(8, 137))
+    x[:3, :24] = 0.01  # three samples stand still over the whole window
     x[:3, X_SLICES["joints"]] = [[0.0] * 32, [0.1] * 32, [0.3] * 32]
     x[1, X_SLICES["joint_velocities"]] = 0.5
-    samples = Samples(x, np.zeros((6, 103)), np.zeros(6, int), np.arange(6))
-    joints, velocities = start_state(samples)
+    samples = Samples(x, np.zeros((8, 103)), np.zeros(8, int), np.arange(8))
+    joints, velocities = start_state(samples)  # no starts: the standing sample nearest the median
     assert np.allclose(joints, 0.1) and np.allclose(velocities, 0.5)
+    x[5:, :12] = 0.01  # three starts: a still past, a future that leaves (the others move)
+    x[5:, X_SLICES["joints"]] = [[0.7] * 32, [0.9] * 32, [0.8] * 32]
+    x[7, X_SLICES["joint_velocities"]] = 0.2
+    joints, velocities = start_state(Samples(x, np.zeros((8, 103)), np.zeros(8, int), np.arange(8)))
+    assert np.allclose(joints, 0.8) and np.allclose(velocities, 0.2)
 
 
 @pytest.fixture(scope="module")
@@ -179,6 +184,46 @@ def test_a_few_epochs_on_real_data_reduce_the_loss(episodes):
     assert torch.allclose(
         model.y_mean, torch.as_tensor(train.y.mean(axis=0), dtype=torch.float32), atol=1e-5
     )  # train split only
+
+
+def test_augmentation_noises_the_previous_joints_alone():
+    from model_zoo.mann.training import augmented
+
+    torch.manual_seed(0)
+    x = torch.randn(400, 137)
+    assert augmented(x, preset("budget"), torch.zeros(32)) is x  # the paper: the batch as it is
+    noisy = augmented(x, preset("budget", joint_noise_deg=2.0), torch.full((32,), 0.1))
+    assert torch.equal(noisy[:, :73], x[:, :73]) and torch.equal(noisy[:, 105:], x[:, 105:])
+    assert abs(float((noisy - x)[:, 73:105].std()) - 0.1) < 0.01
+
+
+def test_the_closed_loop_score_by_hand():
+    from model_zoo.mann.closed_loop import score
+
+    good = {k: {"speed": 0.4, "yaw_rate": 0.0} for k in ("forward", "restart")}
+    good |= {"turn_right": {"speed": 0.4, "yaw_rate": -12.0}, "turn_left": {"speed": 0.4, "yaw_rate": 12.0}}
+    good |= {k: {"speed": 0.0, "yaw_rate": 0.0} for k in ("idle", "stop")}
+    assert score(good) == 0.0
+    bad = good | {"idle": {"speed": 0.3, "yaw_rate": 10.0}, "turn_left": {"speed": 0.1, "yaw_rate": -3.0}}
+    assert score(bad) == pytest.approx(0.3 + 0.1 + 0.3 + 0.2)  # drift, its spin, the slow turn, the wrong way
+
+
+def test_candidates_keep_the_network_of_the_best_closed_loop_score(real_store):
+    from model_zoo.mann.training import train
+
+    cfg = preset("budget", **{**TINY, "epochs": 1, "candidates": 2})
+    model, log, info = train(cfg, real_store.dataset_dir("motionhub/icub-retargets"))
+    scores = [c["closed_loop_score"] for c in info["candidates"]]
+    assert [c["seed"] for c in info["candidates"]] == [cfg.seed, cfg.seed + 1]
+    assert info["chosen_seed"] == cfg.seed + int(np.argmin(scores)) == model.config["seed"]
+    assert set(info["candidates"][0]["closed_loop"]) == {
+        "forward",
+        "turn_right",
+        "turn_left",
+        "idle",
+        "stop",
+        "restart",
+    }
 
 
 @pytest.mark.parametrize("residual", ["none", "positions", "positions+velocities"])
