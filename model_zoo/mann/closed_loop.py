@@ -1,10 +1,11 @@
 """The generator's closed-loop check: a network driven from standing by held joypad sticks, and one score to rank
 networks by.
 
-A one-step figure cannot see what the generator does with a network: fed its own joints, the pose evolves by the
-network's own dynamics, which the commanded trajectory steers only weakly (shuffling the future trajectory of
-training inputs changes the predicted joints by 0.05 std, shuffling the previous joints by 1.3), so networks of the
-same one-step error (3.3 deg) walk forward at 0.01, 0.42 or 0.60 m/s depending on the seed. Each run
+A one-step figure cannot see what the generator does with a network: fed its own joints, the pose of a network
+trained without dropout evolves by the network's own dynamics, which the commanded trajectory steers only weakly
+(shuffling the future trajectory of training inputs changes the predicted joints by 0.05 std, shuffling the previous
+joints by 1.3), so networks of the same one-step error (3.3 deg) walk forward at 0.01, 0.42 or 0.60 m/s depending on
+the seed (``configuration``: the budget preset's input dropout and candidates). Each run
 (``SCENARIOS``) starts from the checkpoint's standing state at the origin facing +x; its figures are over the last
 ``MEASURED_S``: the speed (m/s; along the asked direction where there is one, else the straight-line distance
 covered over the time) and the yaw rate (deg/s).
