@@ -8,7 +8,6 @@ figures and score (``model_zoo.mann.closed_loop``: held sticks from standing), w
 
     python benchmarks/tune_mann.py --home STORE [--epochs 10] [--dropout 0.3,0.1,0.0] [--input-dropout 0.0]
         [--residual none,positions,positions+velocities] [--seeds 1,2,3]
-        [--hidden 256]
 """
 
 from __future__ import annotations
@@ -51,7 +50,6 @@ def main() -> None:
     ap.add_argument("--residual", default="none", help="comma-separated MannConfig.residual values to compare")
     ap.add_argument("--joint-noise-deg", type=float, default=0.0, help="MannConfig.joint_noise_deg")
     ap.add_argument("--seeds", default=None, help="comma-separated seeds (default: the preset's)")
-    ap.add_argument("--hidden", type=int, default=None, help="MannConfig.hidden (default: the preset's)")
     args = ap.parse_args()
     test_clips = preset("budget").test_clips
     episodes = [e for e in load_episodes(args.home / "datasets/motionhub/icub-retargets") if e.clip not in test_clips]
@@ -73,8 +71,6 @@ def main() -> None:
             overrides["input_dropout"] = float(args.input_dropout)
         if args.epochs:
             overrides["epochs"] = args.epochs
-        if args.hidden:
-            overrides["hidden"] = args.hidden
         cfg = preset("budget", **overrides)
         train_set, validation = split_samples(episodes, cfg)
         model, log = fit(cfg, train_set, validation)
@@ -86,7 +82,6 @@ def main() -> None:
                     "residual": residual,
                     "joint_noise_deg": args.joint_noise_deg,
                     "epochs": cfg.epochs,
-                    "hidden": cfg.hidden,
                     "seed": seed,
                     "validation_rmse_deg": one_step(model, validation),
                     "train_rmse_deg": one_step(model, train_set)["all"],
