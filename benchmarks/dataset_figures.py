@@ -57,6 +57,19 @@ def main() -> None:
     for source, (n, f) in sorted(by_source.items()):
         print(f"| {source} | {n} | {f} | {f / fps / 60:.2f} |")
     if args.name == "dog-mocap":
+        frames_in: dict[str, float] = defaultdict(float)
+        for e in meta["episodes"]:
+            for behaviour, fraction in e["behaviours"].items():
+                frames_in[behaviour] += fraction * e["frames"]
+        print("| behaviour (per frame) | minutes |\n|---|---|")
+        for behaviour, f in sorted(frames_in.items(), key=lambda kv: -kv[1]):
+            print(f"| {behaviour} | {f / fps / 60:.2f} |")
+        print("| source task (motion_imitation's name) -> task (measured) | episodes |\n|---|---|")
+        pairs: dict[tuple[str, str], int] = defaultdict(int)
+        for e in meta["episodes"]:
+            pairs[(e["source_task"], e["task"])] += 1
+        for (source, task), n in sorted(pairs.items()):
+            print(f"| {source} -> {task} | {n} |")
         fk = pose_fk(skeleton, frames["observation.state"])[0]
         err = np.abs(fk - frames["observation.joint_positions"].reshape(len(fk), -1, 3)).max()
         traj = frames["observation.root_trajectory"]

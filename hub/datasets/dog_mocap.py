@@ -1,7 +1,10 @@
 """``motionhub/dog-mocap``: the MANN dog motion capture (Zhang et al. 2018) as a LeRobot dataset.
 
-One episode per BVH clip plus its mirrored copy (``episode.mirrored``), 60 fps, task = the clip's
-motion type from ``clips.csv`` (``dog_sit_stand00`` -> ``sit_stand``). Per frame:
+One episode per BVH clip plus its mirrored copy (``episode.mirrored``), 60 fps. Task = the behaviour most of the
+clip's frames show, measured (``behaviours``: lying, sitting, begging, paw raising, standing, walking, trotting,
+running, jumping, by the hips' and neck's heights above the lowest paw, the front paw tips and the planar speed);
+the clip's motion type from ``clips.csv`` (motion_imitation's name, ``dog_sit_stand00`` -> ``sit_stand``) is kept
+beside it as ``source_task``, and each episode lists the fraction of its frames in each behaviour. Per frame:
 
 | key | shape | what |
 |---|---|---|
@@ -42,7 +45,7 @@ from hub.root_frame import to_root_centric, yaw_matrix
 from hub.skeleton import Skeleton
 from hub.transforms import mirror
 
-__all__ = ["dog_mocap_spec", "motion_type", "world_positions", "KIND"]
+__all__ = ["dog_mocap_spec", "motion_type", "behaviours", "episode_behaviours", "BEHAVIOURS", "world_positions", "KIND"]
 
 NAME = "dog-mocap"
 FPS = 60
@@ -58,6 +61,39 @@ DEMO = Source(
     licence="CC0-1.0",
     citation="motionhub hub/demo.py",
 )
+
+
+BEHAVIOURS = ("lying", "sitting", "begging", "paw_raising", "standing", "walking", "trotting", "running", "jumping")
+LOW_HIPS_M = 0.30  # hips below this above the lowest paw: sitting, lying or begging (standing: 0.44-0.48)
+SITTING_NECK_M = 0.30  # with the hips low, the neck above this: sitting (chest up), below: lying
+RAISED_PAW_M = 0.15  # a front paw tip above this over the lowest paw is raised (clips.csv's measure)
+AIRBORNE_M = 0.15  # every paw tip above the ground by this: jumping (in the air, or on a raised surface)
+SPEEDS_MPS = (0.2, 1.5, 2.8)  # standing < walking < trotting < running (clips.csv's speed bands)
+
+
+def behaviours(joint_positions: np.ndarray, planar_speed: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """What the dog does in each frame (T,) of ``BEHAVIOURS``, from its joint positions (T, J, 3; z up, the ground at
+    0) and the planar speed of its root (T,) m/s. Heights are above the frame's lowest paw tip, so a dog standing on a
+    box stands. In order: the speed band; with the hips low, sitting (neck high) or lying; one front paw raised while
+    low or still: paw raising, both while low: begging (on the hind legs); all paws off the ground: jumping."""
+    z = np.asarray(joint_positions)[..., 2]
+    paws = z[:, [skeleton.index(n) for n in PAW_TIPS]]
+    ground = paws.min(axis=1)
+    hips, neck = (z[:, skeleton.index(n)] - ground for n in ("Hips", "Neck"))
+    raised = (paws[:, :2] - ground[:, None] > RAISED_PAW_M).sum(axis=1)
+    out = np.array(BEHAVIOURS[4:8], dtype=object)[np.searchsorted(SPEEDS_MPS, planar_speed, side="right")]
+    low = hips < LOW_HIPS_M
+    out[low] = np.where(neck[low] > SITTING_NECK_M, "sitting", "lying")
+    out[(low | (planar_speed < SPEEDS_MPS[0])) & (raised == 1)] = "paw_raising"
+    out[low & (raised == 2)] = "begging"
+    out[ground > AIRBORNE_M] = "jumping"
+    return out
+
+
+def _dominant(labels: np.ndarray) -> tuple[str, dict[str, float]]:
+    """The most frequent behaviour and the fraction of frames in each (those that occur, in BEHAVIOURS' order)."""
+    fractions = {b: float(np.mean(labels == b)) for b in BEHAVIOURS if (labels == b).any()}
+    return max(fractions, key=fractions.get), {b: round(f, 4) for b, f in fractions.items()}
 
 
 def motion_type(clip_name: str) -> str:
@@ -158,7 +194,7 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
     )
 
     def episodes() -> Iterator[Episode]:
-        for clip, load, info, task in items:
+        for clip, load, info, source_task in items:
             motion = load()
             if motion.fps != FPS:
                 raise SourceFormatError(
@@ -167,16 +203,20 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
             if motion.skeleton.names != skeleton.names:
                 raise SourceFormatError(f"clip {clip} has a different hierarchy than {items[0][0]}", path=info["file"])
             for mirrored, m in ((False, motion), (True, mirror(motion))):
+                frames = episode_frames(m, mirrored)
+                task, fractions = _dominant(episode_behaviours(frames, m.skeleton))
                 spec.episode_info.append(
                     {
                         **info,
                         "task": task,
+                        "source_task": source_task,
+                        "behaviours": fractions,
                         "mirrored": mirrored,
                         "frames": m.num_frames,
                         "licence": spec.sources[info["source"]].licence,
                     }
                 )
-                yield Episode(task=task, frames=episode_frames(m, mirrored))
+                yield Episode(task=task, frames=frames)
 
     spec.episodes = episodes()
     return spec
@@ -195,6 +235,13 @@ def check_dog_mocap(report: ValidationReport, dataset: BuiltDataset) -> None:
         check_kinematics(
             report, dataset.skeleton, frames["observation.state"], frames["observation.joint_positions"], "pose"
         )
+
+
+def episode_behaviours(frames: dict[str, np.ndarray], skeleton: Skeleton) -> np.ndarray:
+    """``behaviours`` of an episode's frames (the dataset's columns: root-centric joint positions, root trajectory)."""
+    positions = frames["observation.joint_positions"].reshape(-1, skeleton.num_joints, 3).astype(np.float64)
+    trajectory = frames["observation.root_trajectory"].astype(np.float64)
+    return behaviours(positions, np.hypot(trajectory[:, 3], trajectory[:, 4]), skeleton)
 
 
 def world_positions(frames: dict[str, np.ndarray], skeleton: Skeleton) -> np.ndarray:

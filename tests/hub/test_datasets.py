@@ -83,14 +83,21 @@ def test_dog_mocap_rotations_reproduce_positions_through_fk(dog_root):
 def test_dog_mocap_tasks_contacts_and_root_trajectory(dog_root):
     frames = read_frames(dog_root)
     tasks = pq.read_table(dog_root / "meta/tasks.parquet").to_pandas()
-    assert {"run", "sit"} <= set(tasks.index)
+    assert {"running", "sitting"} <= set(tasks.index)
     episodes = json.loads((dog_root / MOTIONHUB_META_FILE).read_text())["episodes"]
     index = {e["clip"]: e["episode_index"] for e in episodes if not e["mirrored"]}
+    by_clip = {e["clip"]: e for e in episodes if not e["mirrored"]}
     run = frames["episode_index"] == index["D1_010_KAN01_002"]
     assert (
-        _task_of(dog_root, index["D1_010_KAN01_002"]) == "run"
-        and _task_of(dog_root, index["D1_003_KAN01_001"]) == "sit"
+        _task_of(dog_root, index["D1_010_KAN01_002"]) == "running"
+        and _task_of(dog_root, index["D1_003_KAN01_001"]) == "sitting"
     )
+    # measured, the source's name beside it: "sit_stand" whose hips never go below 0.44 m (clips.csv) stands
+    assert (
+        by_clip["D1_001_KAN01_001"]["source_task"] == "sit_stand" and by_clip["D1_001_KAN01_001"]["task"] == "standing"
+    )
+    assert by_clip["D1_001_KAN01_001"]["behaviours"].get("sitting", 0.0) == 0.0
+    assert sum(by_clip["D1_049_KAN01_001"]["behaviours"].values()) == pytest.approx(1.0, abs=1e-3)
     speed = np.hypot(frames["observation.root_trajectory"][run, 3], frames["observation.root_trajectory"][run, 4])
     assert 3.0 < np.median(speed) < 5.0  # SOURCES: D1_010_KAN01_002 canters at about 4.1 m/s
     sit = frames["episode_index"] == index["D1_003_KAN01_001"]
