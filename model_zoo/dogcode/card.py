@@ -56,7 +56,7 @@ Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f
 {training["dog_windows"]} dog windows, {training["intermediate_windows"]} intermediate windows
 (60 frames, 10 overlap, 20 fps; mirrored copies included).
 
-Losses (first -> last generator step): {", ".join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ("rec", "fk", "ee", "lc", "adv") if k in training["last_losses"])}.
+Losses (first -> last generator step): {", ".join(f"{k} {training['first_losses'].get(k, float('nan')):.4f} -> {training['last_losses'].get(k, float('nan')):.4f}" for k in ("rec", "fk", "ee", "lc", "adv", "ground") if k in training["last_losses"])}.
 
 {_evaluation(evaluation)}## Configuration
 
@@ -86,10 +86,7 @@ def _model_index(variant: str, evaluation: dict | None) -> str:
 def _evaluation(evaluation: dict | None) -> str:
     if not evaluation:
         return "## Evaluation\n\nNot scored yet: `motionhub eval run dogcode-table1` writes Table 1 here.\n\n"
-    rows = "\n".join(
-        f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |"
-        for row, v in evaluation["table"].items()
-    )
+    rows = _table_rows(evaluation["table"])
     text = (
         f"## Evaluation\n\nDog Code's Table 1 (GMM-Mahalanobis of the dog mocap fits, lower is more dog-like) on held-out human "
         f"clips ({', '.join(evaluation['test_clips'])}; {evaluation['test_seconds']:.1f} s), `motionhub eval run dogcode-table1`, "
@@ -104,7 +101,21 @@ def _evaluation(evaluation: dict | None) -> str:
             f"\nSynchrony of the human feet and the front paws (precision / recall within 100 ms): {sync}; without the planting "
             f"stage (`Mapper(..., plant=False)`): {alone}.\n"
         )
+    styles = evaluation.get("held_out_styles")
+    if styles:
+        rows = _table_rows(styles["table"])
+        text += (
+            f"\nOn the walking styles held out of training ({', '.join(styles['styles'])}: {styles['clips']} clips, "
+            f"{styles['seconds']:.1f} s):\n\n| row | this model | IK | ratio |\n|---|---|---|---|\n{rows}\n"
+        )
     return text + "\n"
+
+
+def _table_rows(table: dict) -> str:
+    return "\n".join(
+        f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |"
+        for row, v in table.items()
+    )
 
 
 def refresh_card(path: Path, evaluation: dict) -> None:

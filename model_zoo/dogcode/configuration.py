@@ -5,7 +5,8 @@ as they are), ``nor`` (no R: the human's leg or arm rotations go into E^I direct
 
 Rates (choice, from section 5.0.1): windows of 60 frames at 20 fps (3 s) for the human side; the
 dog mocap (60 fps) is "slowed down by a factor of three", i.e. its 60 fps frames are read as 20 fps
-frames, so a dog window is 1 s of real dog motion. Mapped dog motion comes out at 20 fps.
+frames, so a dog window is 1 s of real dog motion (``dog_slowdown`` 3; 1 reads every third frame,
+each of the three phases, so that a window is 3 s of dog motion). Mapped dog motion comes out at 20 fps.
 
 The budget preset keeps the architecture's shape (kernel 11, strides, L = 3, n = 4, the losses) and
 the optimiser with narrower layers, a smaller batch and fewer steps; its figures are in
@@ -21,16 +22,14 @@ from hub.errors import ConfigError, UnknownNameError
 __all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
 
 VARIANTS = ("ours", "nocb", "nor", "nornocb")
-DOG_TASKS = (
-    "walk",
-    "run",
-    "turn",
-    "walk_run",
-    "sit",
-    "sit_stand",
-    "sit_walk",
-    "shake",
-)  # locomotion, idle, sitting, paw raising ("shake"; not "beg": on the hind legs)
+DOG_BEHAVIOURS = (
+    "standing",
+    "walking",
+    "trotting",
+    "running",
+    "sitting",
+    "paw_raising",
+)  # the paper's locomotion, idle, sitting and paw raising, as measured per frame (hub.datasets.dog_mocap.behaviours)
 
 
 @dataclass(frozen=True)
@@ -54,20 +53,30 @@ class DogCodeConfig:
     rear_steps: int = 40_000
     # The FK and end-effector MSEs are in m^2 (paw errors of centimetres: 1e-3), the rotations' normalised (about 0.3):
     # with equal weights the mapped paws did not follow R's at all (height correlation 0.03 on a walk); ee 100 ties
-    # them to R's with the GMM scores of before, ee 200 broke D^Qrear (model_zoo/dogcode/README.md).
-    weights: dict = field(default_factory=lambda: {"rec": 1.0, "fk": 10.0, "ee": 100.0, "lc": 0.1, "adv": 0.1})
+    # them to R's with the GMM scores of before, ee 200 broke D^Qrear (model_zoo/dogcode/README.md). ground (ours, not
+    # the paper's: the front paws' heights above the lowest paw against R's, training.py) 1000 keeps the networks' own
+    # step timing (validation synchrony 0.61 -> 0.93); 2000 and 3000 won over the discriminators (half-pose GMM 9.6 ->
+    # 15.8, 39.3).
+    weights: dict = field(
+        default_factory=lambda: {"rec": 1.0, "fk": 10.0, "ee": 100.0, "lc": 0.1, "adv": 0.1, "ground": 1000.0}
+    )
     seed: int = 0
-    dog_tasks: tuple[str, ...] = DOG_TASKS
+    dog_behaviours: tuple[str, ...] = DOG_BEHAVIOURS  # D^Q: the dog windows all of whose frames do one of these
     test_clips: tuple[str, ...] = (
         "cmu_subject14/14_30",
         "bandai_namco/dataset-2/dataset-2_walk_normal_001",
         "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
         "reactidle/003_genuine",
     )
+    # Walking styles of human-vr-tracks (Bandai Namco's ``style``) held out of D^H with all their clips: a new user's
+    # way of walking, reported beside the test clips (``eval run dogcode-table1``).
+    test_styles: tuple[str, ...] = ("feminine",)
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise UnknownNameError(f"variant must be one of {VARIANTS}, got {self.variant!r}")
+        if self.dog_slowdown not in (1, 3):
+            raise ConfigError(f"dog_slowdown must be 1 or 3 (the dog mocap's 60 fps over 20), got {self.dog_slowdown}")
 
     @property
     def uses_codebook(self) -> bool:

@@ -1,11 +1,12 @@
 """Training and test data of Dog Code from the hub datasets (paper section 5.0.1).
 
-- D^Q: ``motionhub/dog-mocap`` episodes of locomotion, idling, sitting and paw raising (its mirrored
-  copies are in the dataset), ``observation.state`` split into the two front-leg chains (48) and the
-  rest without the head (69: hips, spine, rear legs, tail, hips position). Its 60 fps frames are read
-  as 20 fps frames (slowed down x 3).
-- D^H: the ``motionhub/human-vr-tracks`` episodes with all six trackers, but the test clips, at 20 fps,
-  each also mirrored; D^I = R(D^H). For NoR the human's leg (standing) or arm (sitting) rotations
+- D^Q: the ``motionhub/dog-mocap`` windows all of whose frames show locomotion, idling, sitting or paw
+  raising (``DogCodeConfig.dog_behaviours``, measured per frame by ``hub.datasets.dog_mocap.behaviours``,
+  not the clips' names; its mirrored copies are in the dataset), ``observation.state`` split into the
+  two front-leg chains (48) and the rest without the head (69: hips, spine, rear legs, tail, hips
+  position). Its 60 fps frames are read as 20 fps frames (slowed down x 3).
+- D^H: the ``motionhub/human-vr-tracks`` episodes with all six trackers, but the test clips and the
+  held-out walking styles (``human_split``), at 20 fps, each also mirrored; D^I = R(D^H). For NoR the human's leg (standing) or arm (sitting) rotations
   take R's place.
 - Windows of 60 frames with 10 frames of overlap.
 """
@@ -19,7 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import MOTIONHUB_META_FILE, SKELETON_FILE
-from hub.datasets.frames import read_frames
+from hub.datasets.dog_mocap import episode_behaviours
+from hub.datasets.frames import episode_frames, read_frames
 from hub.datasets.pose_features import pose_names
 from hub.human_body import TRACKERS, canonical_human
 from hub.rotations import matrix_to_quat, quat_to_matrix, rot6d_to_matrix
@@ -33,6 +35,7 @@ __all__ = [
     "HumanClip",
     "load_dog",
     "load_human",
+    "human_split",
     "front_columns",
     "rear_columns",
     "resample_tracks",
@@ -94,16 +97,20 @@ def load_dog(root: Path, cfg: DogCodeConfig) -> DogData:
     state = frames["observation.state"].astype(np.float64)
     traj = frames["observation.root_trajectory"].astype(np.float64)
     neutral = neutral_pose(skeleton, state, np.hypot(traj[:, 3], traj[:, 4]))
-    keep = [e["episode_index"] for e in meta["episodes"] if e["task"] in cfg.dog_tasks]
     front_cols, rear_cols = front_columns(names), rear_columns(names)
-    front, rear = [], []
-    for ep in keep:
-        rows = np.nonzero(frames["episode_index"] == ep)[0]
-        rows = rows[np.argsort(frames["frame_index"][rows])]
-        for w in _windows(state[rows], cfg):
-            front.append(w[:, front_cols])
-            rear.append(w[:, rear_cols])
-    return DogData(skeleton, names, np.stack(front), np.stack(rear), neutral, keep)
+    front, rear, kept = [], [], []
+    step = 3 // cfg.dog_slowdown  # 60 fps frames per 20 fps frame
+    for e in meta["episodes"]:
+        ep = episode_frames(frames, e["episode_index"])
+        selected = np.isin(episode_behaviours(ep, skeleton), cfg.dog_behaviours)
+        pose = ep["observation.state"].astype(np.float64)
+        for phase in range(step):
+            for w, ok in zip(_windows(pose[phase::step], cfg), _windows(selected[phase::step], cfg)):
+                if ok.all():
+                    front.append(w[:, front_cols])
+                    rear.append(w[:, rear_cols])
+                    kept.append(e["episode_index"])
+    return DogData(skeleton, names, np.stack(front), np.stack(rear), neutral, sorted(set(kept)))
 
 
 def resample_tracks(
@@ -143,14 +150,27 @@ def human_chains(body: np.ndarray, sitting: np.ndarray) -> np.ndarray:
     return np.where(sitting[:, None] > 0.5, arms, legs)
 
 
-def load_human(root: Path, cfg: DogCodeConfig, retargeter: Retargeter, *, test: bool = False) -> list[HumanClip]:
-    """The full-body human clips at ``cfg.fps``: the test clips (``test``) or all the others."""
+SPLITS = ("train", "test", "styles")
+
+
+def human_split(episode: dict, cfg: DogCodeConfig) -> str:
+    """Where a human-vr-tracks episode belongs: ``test`` (a test clip), ``styles`` (a held-out walking style) or
+    ``train`` (D^H)."""
+    if episode["clip"] in cfg.test_clips:
+        return "test"
+    return "styles" if episode.get("style") in cfg.test_styles else "train"
+
+
+def load_human(root: Path, cfg: DogCodeConfig, *, split: str = "train") -> list[HumanClip]:
+    """The full-body human clips of one split (``human_split``) at ``cfg.fps``."""
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
     meta = json.loads((root / MOTIONHUB_META_FILE).read_text())
     frames = read_frames(root)
     fps_in = json.loads((root / "meta" / "info.json").read_text())["fps"]
     clips = []
     for e in meta["episodes"]:
-        if e.get("vr_only") or (e["clip"] in cfg.test_clips) != test:
+        if e.get("vr_only") or human_split(e, cfg) != split:
             continue
         rows = np.nonzero(frames["episode_index"] == e["episode_index"])[0]
         rows = rows[np.argsort(frames["frame_index"][rows])]

@@ -11,6 +11,14 @@ FK positions are of each front-leg chain (Arm, ForeArm, Hand, paw tip) relative 
 with the rest of the dog in its neutral pose; for NoR the intermediate domain's chain is the human's
 leg or arm on the canonical skeleton, scaled by R's size ratio, so the end-effector loss compares
 lengths of the same order. Choice: loss weights ``DogCodeConfig.weights`` (the paper gives none).
+
+Ours beside the paper (``weights["ground"]``, 0 turns it off; the variants with R only): the *ground* term, the
+squared difference between the front paw tips' heights above the lowest of the four paw tips in the mapped whole
+dog (FK of the full pose) and in R's (its front legs on the neutral body). A paw is down when it is within 2.4 cm of
+the ground, so the step timing a user sees rests on that height, which the end-effector loss (3D, relative to the
+scapula, with the rest of the body neutral) weighs little and D^Qrear, which pitches and lifts the body under the
+front legs, never saw. In the autoencoder steps the mapped front legs stand on the neutral body; in D^Qrear's steps
+on D^Qrear's own rear body (D^Q frozen), so that it learns to carry the front paws' contacts.
 """
 
 from __future__ import annotations
@@ -24,14 +32,25 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
+from hub.dog import PAW_TIPS
 from hub.human_body import canonical_human
+from hub.kinematics_torch import forward_kinematics_rot6d
 from hub.rotations_torch import rot6d_to_matrix as rot6d_to_matrix_t
+from hub.skeleton import Skeleton
 from model_zoo.dogcode.configuration import DogCodeConfig
-from model_zoo.dogcode.data import HUMAN_LEGS, DogData, intermediate_windows, load_dog, load_human
+from model_zoo.dogcode.data import (
+    HUMAN_LEGS,
+    DogData,
+    front_columns,
+    intermediate_windows,
+    load_dog,
+    load_human,
+    rear_columns,
+)
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.retargeter import FRONT_CHAINS, Retargeter
 
-__all__ = ["ChainFK", "Trainer", "TrainingLog", "train"]
+__all__ = ["ChainFK", "PawHeights", "Trainer", "TrainingLog", "train"]
 
 log = logging.getLogger("motionhub.dogcode")
 
@@ -53,6 +72,29 @@ class ChainFK:
             pos = pos + (world @ self.offsets[:, k, :, None])[..., 0]
             out.append(pos)
         return torch.stack(out, dim=-2)
+
+
+class PawHeights:
+    """The paw tips' heights (..., 4) above the lowest of them, of whole dog poses assembled from front legs (..., 48)
+    and the rear body (..., 69) on the neutral pose (neck and head), by differentiable FK."""
+
+    def __init__(self, skeleton: Skeleton, names: list[str], neutral: np.ndarray) -> None:
+        self.skeleton = skeleton
+        self.front, self.rear = (torch.as_tensor(c(names)) for c in (front_columns, rear_columns))
+        self.neutral = torch.as_tensor(neutral, dtype=torch.float32)
+        self.rotating = torch.as_tensor(np.flatnonzero(skeleton.rotating))
+        self.identity = torch.tensor([1.0, 0.0, 0.0, 0.0, 1.0, 0.0])  # the 6D of no rotation, for the end sites
+        self.tips = [skeleton.index(n) for n in PAW_TIPS]
+
+    def __call__(self, front: torch.Tensor, rear: torch.Tensor | None = None) -> torch.Tensor:
+        """``rear`` None: the neutral rear body."""
+        pose = self.neutral.expand(*front.shape[:-1], -1).index_copy(-1, self.front, front)
+        if rear is not None:
+            pose = pose.index_copy(-1, self.rear, rear)
+        rot6d = self.identity.expand(*pose.shape[:-1], self.skeleton.num_joints, 6)
+        rot6d = rot6d.index_copy(-2, self.rotating, pose[..., :-3].reshape(*pose.shape[:-1], -1, 6))
+        z = forward_kinematics_rot6d(self.skeleton, rot6d, pose[..., -3:])[0][..., self.tips, 2]
+        return z - z.min(-1, keepdim=True).values
 
 
 def dog_chain_fk(retargeter: Retargeter) -> ChainFK:
@@ -106,6 +148,8 @@ class Trainer:
         )
         self.fk_q = dog_chain_fk(retargeter)
         self.fk_i = self.fk_q if cfg.uses_retargeter else human_chain_fk(retargeter.scale)
+        self.ground = cfg.weights.get("ground", 0.0) if cfg.uses_retargeter else 0.0
+        self.heights = PawHeights(dog.skeleton, dog.names, dog.neutral)
         m = self.model
         ae = [
             *m.intermediate.encoders.parameters(),
@@ -157,8 +201,16 @@ class Trainer:
             "lc": F.l1_loss(m.dog.encode(o["xiq"]), o["zi"]) + F.l1_loss(m.intermediate.encode(o["xqi"]), o["zq"]),
             "adv": _bce(m.dog.discriminator(o["xiq"]), 1.0) + _bce(m.intermediate.discriminator(o["xqi"]), 1.0),
         }
+        if self.ground:
+            losses["ground"] = self._ground_loss(miq, mi)
         losses["total"] = sum(w[k] * v for k, v in losses.items())
         return losses
+
+    def _ground_loss(self, front: torch.Tensor, intermediate: torch.Tensor, rear: torch.Tensor | None = None):
+        """The front paws' heights above the lowest paw, mapped (``rear`` None: on the neutral body) against R's."""
+        with torch.no_grad():
+            target = self.heights(intermediate)[..., :2]
+        return F.mse_loss(self.heights(front, rear)[..., :2], target)
 
     def discriminator_loss(self, mi: torch.Tensor, mq: torch.Tensor) -> torch.Tensor:
         m = self.model
@@ -191,9 +243,14 @@ class Trainer:
             zq, zi = m.dog.encode(self._norm(mq, "q")), m.intermediate.encode(self._norm(mi, "i"))
             front_iq = m.dog.decode(zi)
         rec = F.mse_loss(m.rear_decoder(zq).transpose(1, 2), self._norm(rear, "rear"))
-        fake = torch.cat([front_iq, m.rear_decoder(zi).transpose(1, 2)], dim=-1)
+        rear_iq = m.rear_decoder(zi).transpose(1, 2)
+        fake = torch.cat([front_iq, rear_iq], dim=-1)
         adv = _bce(m.rear_discriminator(fake), 1.0)
-        return {"rear_rec": rec, "rear_adv": adv, "total": rec + self.cfg.weights["adv"] * adv, "fake": fake.detach()}
+        losses = {"rear_rec": rec, "rear_adv": adv, "total": rec + self.cfg.weights["adv"] * adv, "fake": fake.detach()}
+        if self.ground:
+            losses["rear_ground"] = self._ground_loss(self._denorm(front_iq, "q"), mi, self._denorm(rear_iq, "rear"))
+            losses["total"] = losses["total"] + self.ground * losses["rear_ground"]
+        return losses
 
     def step_rear(self, step: int) -> dict:
         idx = torch.as_tensor(self.rng.integers(0, len(self.q), self.cfg.batch_size))
@@ -234,7 +291,7 @@ def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -
     """Load the data, train, and return the model, its loss log and what it was trained on."""
     dog = load_dog(dog_root, cfg)
     retargeter = Retargeter(dog.skeleton, dog.neutral)
-    clips = load_human(human_root, cfg, retargeter)
+    clips = load_human(human_root, cfg)
     intermediate = intermediate_windows(clips, retargeter, cfg)
     trainer = Trainer(cfg, dog, intermediate, retargeter)
     record = trainer.fit(progress)

@@ -1,0 +1,116 @@
+"""Choose Dog Code's training on a validation split, never on the test clips or the held-out styles.
+
+Validation: three walking clips of human-vr-tracks (a walk, a right turn, a tired walk, with all their takes) taken
+out of D^H for these runs; the test clips and the held-out styles (``DogCodeConfig.test_clips``, ``test_styles``) stay
+out of training and choice alike. Each run trains Ours (the budget preset with ``--set`` overrides) and prints, on the
+validation clips: synchrony of the networks alone and with planting (``eval.suites.dogcode_table1``'s), the GMM scores
+of the half and full pose (the store's fits, ``motionhub eval run datasets``), foot skating of the four paws, and
+how far the networks' front paws are from R's (relative to the chest, per axis).
+
+    python benchmarks/tune_dogcode.py --home STORE [--set steps=6400 --set levels=5 ...] [--save DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from eval.gmm import PoseGMM
+from eval.metrics import foot_skating
+from eval.suites.dogcode_table1 import ROWS, _synchrony, _world
+from hub.dog import PAW_TIPS
+from hub.kinematics import pose_fk
+from model_zoo.dogcode.configuration import preset
+from model_zoo.dogcode.data import load_human
+from model_zoo.dogcode.inference import Mapper
+from model_zoo.dogcode.method import _config
+from model_zoo.dogcode.training import _last_generator_losses, train
+
+VALIDATION = ("walk_youthful", "walk-turn-right_active", "walk_exhausted")  # Bandai Namco action_style, all takes
+
+
+def validation_clips(human_root: Path) -> tuple[str, ...]:
+    meta = json.loads((human_root / "meta/motionhub.json").read_text())
+    return tuple(e["clip"] for e in meta["episodes"] if any(f"_{v}_" in e["clip"] for v in VALIDATION))
+
+
+def figures(model, clips, store: Path) -> dict:
+    skeleton_mapper = Mapper(model, _skeleton(store), plant=False)
+    sk, paws = skeleton_mapper.skeleton, [skeleton_mapper.skeleton.index(n) for n in PAW_TIPS]
+    planted = Mapper(model, sk)
+    names = skeleton_mapper.names
+    out = {}
+    for label, mapper in (("networks", skeleton_mapper), ("planted", planted)):
+        dogs = [mapper.map(c.positions, c.rotations, c.fps) for c in clips]
+        worlds = [_world(sk, d) for d in dogs]
+        sync = {
+            side: _synchrony(clips, dogs, worlds, side, paws[k], 20, mapper.retargeter.scale)
+            for k, side in enumerate(("left", "right"))
+        }
+        out[label] = {
+            "synchrony": {s: [round(v["precision"], 3), round(v["recall"], 3)] for s, v in sync.items()},
+            "events human / dog": {s: [v["human_events"], v["dog_events"]] for s, v in sync.items()},
+            "skating": round(foot_skating(np.concatenate([w[:, paws] for w in worlds]), 20), 4),
+        }
+        if label == "networks":
+            for row in ("half_pose", "full_pose"):
+                gmm = PoseGMM.from_pretrained(store / "models/motionhub" / ROWS[row])
+                out[row] = round(float(np.mean(np.concatenate([gmm.score_motion(d.poses, names) for d in dogs]))), 2)
+            out["paw error vs R (m, x y z)"] = _paw_error(mapper, clips, dogs, paws)
+    return out
+
+
+def _paw_error(mapper: Mapper, clips, dogs, paws) -> list[float]:
+    """Mean absolute difference of the front paw tips, relative to the chest (the chains' parent), networks - R."""
+    sk, errors = mapper.skeleton, []
+    for clip, dog in zip(clips, dogs):
+        r = mapper.retargeter.retarget(clip.positions, clip.rotations, clip.fps)
+        pr, pn = pose_fk(sk, r.poses)[0], pose_fk(sk, dog.poses)[0]
+        for paw in paws[:2]:
+            chest = sk.parents[sk.parents[sk.parents[sk.parents[paw]]]]
+            errors.append(np.abs((pn[:, paw] - pn[:, chest]) - (pr[:, paw] - pr[:, chest])))
+    return np.concatenate(errors).mean(0).round(4).tolist()
+
+
+def _skeleton(store: Path):
+    from hub.skeleton import Skeleton
+
+    return Skeleton.from_json(store / "datasets/motionhub/dog-mocap/meta/skeleton.json")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--home", type=Path, required=True)
+    ap.add_argument("--set", action="append", default=[], help="a DogCodeConfig field=JSON value (repeatable)")
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--save", type=Path, default=None, help="also write the trained model there (config + weights)")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    dog_root, human_root = (args.home / "datasets/motionhub" / n for n in ("dog-mocap", "human-vr-tracks"))
+    overrides = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
+    overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
+    held = validation_clips(human_root)
+    cfg = _config("budget", "ours", {**overrides, "test_clips": preset("budget").test_clips + held})
+    start = time.perf_counter()
+    model, record, info = train(cfg, dog_root, human_root)
+    model.eval()
+    if args.save is not None:
+        model.save_pretrained(args.save)
+    clips = [c for c in load_human(human_root, cfg, split="test") if c.clip in held]
+    result = {
+        "set": overrides,
+        "train_s": round(time.perf_counter() - start),
+        "last_losses": {k: round(v, 4) for k, v in _last_generator_losses(record).items()},
+        "validation_clips": len(clips),
+        **figures(model, clips, args.home),
+    }
+    print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
