@@ -16,7 +16,16 @@ Ours, Ours without its planting stage (the networks only) and R alone (IK). Choi
 down while within 5 cm of its low baseline, a paw within 5 cm x R's dog/human leg ratio (the same
 lift for the dog's size), whatever their speed (height alone: the mapped paws may slide, which the
 skating figure reports).
-Foot skating: of Ours' four paws, beside the dog mocap's own.
+Foot skating: of Ours' four paws, each and together, beside the dog mocap's own (all its episodes, pooled by their
+contact frames; the figure of episode 0 alone, a dog standing still, was 1.1 %).
+
+Held-out styles (``DogCodeConfig.test_styles``: walking styles of human-vr-tracks none of whose clips is in D^H):
+Table 1's rows for IK and Ours and the synchrony of Ours, with and without planting, on all their clips, beside the
+test clips' figures. Transitions: the jerk of the front legs (the upper arm, forearm, hand and paw tip points, world,
+m/s^3 by third differences) over the second before and after each switch of R between standing and sitting (its arm
+weight crossing 0.5), for Ours and the networks alone, against the dog mocap's own switches (its hips crossing 0.3 m
+above the lowest paw, in its clips named sit, sit_stand and sit_walk), both at 20 fps in the time they play in (the
+mocap's every third frame: the real dog's speed, not slowed down).
 
 With ``motionhub eval run dogcode-table1 --write-cards``, each checkpoint's model card gets its rows of the table
 (``evaluation.json``, the card's Evaluation section and its ``model-index`` metadata; the weights are not touched).
@@ -37,7 +46,7 @@ from eval.synchrony import limb_synchrony
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.dog_mocap import world_positions as dog_world_positions
 from hub.datasets.frames import episode_frames, read_frames
-from hub.dog import PAW_TIPS
+from hub.dog import FRONT_LEGS, PAW_TIPS
 from hub.errors import MotionhubError
 from hub.kinematics import pose_fk
 from hub.rerun_views import Plot
@@ -67,6 +76,7 @@ METHOD_ABOUT = {
     "NoR": "Dog Code without the retarget R",
     "NoRNoCB": "Dog Code without R and without the codebook",
 }
+SIT_HIPS_M = 0.3  # a dog mocap switch between standing and sitting: its hips cross this height above the lowest paw
 PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
 
 
@@ -107,7 +117,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     ours = models["Ours"]
     cfg = DogCodeConfig.from_checkpoint(ours.config)
     mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}
-    clips = load_human(human_root, cfg, mappers["IK"].retargeter, test=True)
+    clips = load_human(human_root, cfg, split="test")
     if not clips:
         raise MotionhubError(f"none of the test clips {cfg.test_clips} is in {human_root}")
     mapped = {
@@ -152,16 +162,11 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         sync["Ours, networks only"],
     )
     skate_ours, skate_networks = (
-        foot_skating(np.concatenate([w[:, paws] for w in worlds[m]]), cfg.fps) for m in ("Ours", "Ours, networks only")
+        pooled_skating([w[:, paws] for w in worlds[m]], cfg.fps) for m in ("Ours", "Ours, networks only")
     )
-    dog_frames = read_frames(dog_root)
-    dog_world = dog_world_positions(episode_frames(dog_frames, 0), skeleton)
-    skate_mocap = foot_skating(dog_world[:, paws], 60)
-    results["foot_skating"] = {
-        "ours": skate_ours,
-        "ours_networks_only": skate_networks,
-        "dog_mocap_episode_0": skate_mocap,
-    }
+    mocap_worlds, sitting_episodes = _dog_mocap(dog_root, skeleton)
+    skate_mocap = pooled_skating([w[:, paws] for w in mocap_worlds], 60)
+    results["foot_skating"] = {"ours": skate_ours, "ours_networks_only": skate_networks, "dog_mocap": skate_mocap}
     for method, key in (
         ("Ours", "synchrony_ours"),
         ("IK", "synchrony_ik"),
@@ -190,6 +195,66 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(
         min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values()
     )
+    checks["synchrony of the networks alone >= 0.8 (precision and recall, both feet)"] = all(
+        min(s["precision"], s["recall"]) >= 0.8 for s in sync["Ours, networks only"].values()
+    )
+
+    # The walking styles held out of D^H.
+    style_clips = load_human(human_root, cfg, split="styles")
+    if style_clips:
+        held = _held_out_styles(style_clips, mappers, unplanted, gmms, names, skeleton, cfg, scale)
+        held["styles"] = sorted(cfg.test_styles)
+        results["held_out_styles"] = held
+        rows += _held_out_rows(held)
+        checks.update(_held_out_checks(held, results["ratios_ours_over_ik"]))
+
+    # Paws that skate, each: the dog mocap's over all its episodes.
+    per_paw = {
+        name: pooled_skating([w[:, [paw]] for w in worlds["Ours"]], cfg.fps) for name, paw in zip(PAW_TIPS, paws)
+    }
+    mocap_per_paw = {name: pooled_skating([w[:, [paw]] for w in mocap_worlds], 60) for name, paw in zip(PAW_TIPS, paws)}
+    results["foot_skating"].update({"ours_per_paw": per_paw, "dog_mocap_per_paw": mocap_per_paw})
+    rows += [(f"paw skating, Ours, {name}", round(v, 4), "fraction of contact frames") for name, v in per_paw.items()]
+    checks["paw skating of each paw <= 2x the dog mocap's"] = all(v <= 2 * skate_mocap for v in per_paw.values())
+
+    # Standing <-> sitting: the front legs' jerk around each switch, against the dog mocap's own.
+    front_points = [skeleton.index(n) for leg in FRONT_LEGS.values() for n in leg[1:]]
+    mapped_jerk, networks_jerk = (
+        [
+            {"clip": clip.clip, **j}
+            for clip, dog, world in zip(clips, mapped[m], worlds[m])
+            for j in transition_jerk(world[:, front_points], _crossings(dog.sitting, 0.5), cfg.fps)
+        ]
+        for m in ("Ours", "Ours, networks only")
+    )
+    mocap_jerk = [
+        {"episode": e, **j}
+        for e, world, hips in sitting_episodes
+        for j in transition_jerk(world[::3][:, front_points], _crossings(hips[::3], SIT_HIPS_M), 20)
+    ]
+    results["transitions"] = {"ours": mapped_jerk, "ours_networks_only": networks_jerk, "dog_mocap": mocap_jerk}
+    if mapped_jerk and mocap_jerk:
+        top = max(j["peak_jerk"] for j in mocap_jerk)
+        rows += [
+            (
+                f"front-leg jerk around a switch, {label} ({j['clip']} at {j['time_s']:.1f} s): mean / peak",
+                f"{j['mean_jerk']:.1f} / {j['peak_jerk']:.1f}",
+                "m/s^3",
+            )
+            for label, jerks in (("Ours", mapped_jerk), ("Ours, networks only", networks_jerk))
+            for j in jerks
+        ]
+        rows.append(
+            (
+                f"front-leg jerk around a switch, dog mocap ({len(mocap_jerk)} switches): mean / peak range",
+                f"{min(j['mean_jerk'] for j in mocap_jerk):.1f}-{max(j['mean_jerk'] for j in mocap_jerk):.1f} / "
+                f"{min(j['peak_jerk'] for j in mocap_jerk):.1f}-{top:.1f}",
+                "m/s^3",
+            )
+        )
+        checks["front-leg jerk around each switch within the dog mocap's range (peak)"] = all(
+            j["peak_jerk"] <= top for j in mapped_jerk
+        )
     evaluations = {  # each checkpoint's card gets its own rows (eval run --write-cards)
         repo_id(variant): {
             "table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS},
@@ -198,6 +263,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
             "date": datetime.date.today().isoformat(),
             "synchrony": results["synchrony_ours"] if method == "Ours" else None,
             "synchrony_networks_only": results["synchrony_ours_networks_only"] if method == "Ours" else None,
+            "held_out_styles": _held_out_card(results.get("held_out_styles"), method),
         }
         for method, variant in METHODS.items()
         if variant is not None
@@ -238,6 +304,128 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     return SuiteResult(
         "dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, evaluations, plots=plots
     )
+
+
+def pooled_skating(feet: list[np.ndarray], fps: float, height: float = 0.05) -> float:
+    """``foot_skating`` over several clips' feet (T, F, 3) pooled by their contact frames (clips are not joined: a
+    join would be a jump)."""
+    contacts = [int((f[..., 2] < height).sum()) for f in feet]
+    sliding = sum(foot_skating(f, fps, height=height) * c for f, c in zip(feet, contacts))
+    return float(sliding / max(sum(contacts), 1))
+
+
+def _dog_mocap(dog_root, skeleton: Skeleton) -> tuple[list[np.ndarray], list[tuple[int, np.ndarray, np.ndarray]]]:
+    """The dog mocap's world positions (T, J, 3) per episode, and its clips named for sitting (motion_imitation's
+    ``sit``, ``sit_stand``, ``sit_walk``; the switches are found by the hips, whatever the name says): (episode, world
+    positions, hips height above the lowest paw)."""
+    frames = read_frames(dog_root)
+    meta = json.loads((dog_root / "meta/motionhub.json").read_text())
+    hips, paws = skeleton.index("Hips"), [skeleton.index(n) for n in PAW_TIPS]
+    worlds, sitting = [], []
+    for e in meta["episodes"]:
+        ep = episode_frames(frames, e["episode_index"])
+        world = dog_world_positions(ep, skeleton)
+        worlds.append(world)
+        if e.get("source_task", e["task"]).startswith("sit"):
+            sitting.append((e["episode_index"], world, world[:, hips, 2] - world[:, paws, 2].min(axis=1)))
+    return worlds, sitting
+
+
+def _crossings(values: np.ndarray, level: float) -> np.ndarray:
+    """Frames where ``values`` crosses ``level`` (either way), each kept only 1 s (20 frames) after the previous."""
+    above = np.asarray(values) > level
+    frames = np.flatnonzero(above[1:] != above[:-1]) + 1
+    kept: list[int] = []
+    for f in frames:
+        if not kept or f - kept[-1] >= 20:
+            kept.append(int(f))
+    return np.array(kept, dtype=int)
+
+
+def transition_jerk(points: np.ndarray, switches: np.ndarray, fps: float, half_window_s: float = 1.0) -> list[dict]:
+    """The jerk (m/s^3; third differences, mean norm over the points) of points (T, P, 3) over ``half_window_s``
+    before and after each switch frame: its mean and its peak frame, and the switch's time (s)."""
+    jerk = np.linalg.norm(np.diff(points, n=3, axis=0), axis=-1).mean(-1) * fps**3  # (T - 3,)
+    half, out = int(round(half_window_s * fps)), []
+    for f in switches:
+        a, b = max(f - half, 0), min(f + half, len(jerk))
+        if b - a >= 4:
+            out.append({"time_s": f / fps, "mean_jerk": float(jerk[a:b].mean()), "peak_jerk": float(jerk[a:b].max())})
+    return out
+
+
+def _held_out_styles(clips, mappers, unplanted, gmms, names, skeleton, cfg, scale) -> dict:
+    """Table 1's rows for IK and Ours and Ours' synchrony (with and without planting) on the held-out styles' clips."""
+    paws = [skeleton.index(n) for n in PAW_TIPS[:2]]
+    mapped = {m: [mappers[m].map(c.positions, c.rotations, c.fps) for c in clips] for m in ("IK", "Ours")}
+    mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
+    table = {
+        row: {
+            m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]])))
+            for m in ("IK", "Ours")
+        }
+        for row in ROWS
+    }
+    sync = {}
+    for m in ("Ours", "Ours, networks only"):
+        worlds = [_world(skeleton, d) for d in mapped[m]]
+        sync[m] = {
+            side: _synchrony(clips, mapped[m], worlds, side, paw, cfg.fps, scale)
+            for side, paw in zip(("left", "right"), paws)
+        }
+    frames = sum(len(c.positions) for c in clips)
+    return {
+        "clips": len(clips),
+        "seconds": frames / cfg.fps,
+        "table": table,
+        "ratios_ours_over_ik": {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS},
+        "synchrony_ours": sync["Ours"],
+        "synchrony_ours_networks_only": sync["Ours, networks only"],
+    }
+
+
+def _held_out_card(held: dict | None, method: str) -> dict | None:
+    """What Ours' card shows of the held-out styles (the table, as the card's other rows: method and IK)."""
+    if held is None or method != "Ours":
+        return None
+    table = {row: {"method": v["Ours"], "IK": v["IK"]} for row, v in held["table"].items()}
+    return {"styles": held["styles"], "clips": held["clips"], "seconds": held["seconds"], "table": table}
+
+
+def _held_out_rows(held: dict) -> list[tuple[str, float | str, str]]:
+    styles = ", ".join(held["styles"])
+    rows = [
+        (f"held-out styles ({styles}) {row}: {m}", round(v, 2), "Mahalanobis")
+        for row, vals in held["table"].items()
+        for m, v in vals.items()
+    ]
+    for label, key in (("Ours", "synchrony_ours"), ("Ours, networks only", "synchrony_ours_networks_only")):
+        rows += [
+            (
+                f"held-out styles: synchrony {side} foot -> front paw ({label}): precision / recall",
+                f"{s['precision']:.2f} / {s['recall']:.2f}",
+                "within 100 ms",
+            )
+            for side, s in held[key].items()
+        ]
+    return rows
+
+
+def _held_out_checks(held: dict, test_ratios: dict) -> dict[str, bool]:
+    sync = held["synchrony_ours"]
+    left, right = sync["left"], sync["right"]
+    checks = {
+        f"held-out styles {row}: Ours / IK <= 1.1 x the test clips'": held["ratios_ours_over_ik"][row]
+        <= 1.1 * test_ratios[row]
+        for row in ROWS
+    }
+    checks["held-out styles: synchrony >= 0.9 (precision and recall, both feet)"] = all(
+        min(s["precision"], s["recall"]) >= 0.9 for s in sync.values()
+    )
+    checks["held-out styles: left and right synchrony within 0.05"] = all(
+        abs(left[k] - right[k]) <= 0.05 for k in ("precision", "recall")
+    )
+    return checks
 
 
 def _synchrony(clips: list, dogs: list, worlds: list, side: str, paw: int, fps: float, scale: float) -> dict:

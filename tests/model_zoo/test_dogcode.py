@@ -33,8 +33,8 @@ def data(store):
     cfg = preset("budget", **TINY)
     dog = load_dog(store.dataset_dir("motionhub/dog-mocap"), cfg)
     retargeter = Retargeter(dog.skeleton, dog.neutral)
-    clips = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg, retargeter)
-    test = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg, retargeter, test=True)
+    clips = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg)
+    test = load_human(store.dataset_dir("motionhub/human-vr-tracks"), cfg, split="test")
     return cfg, dog, retargeter, clips, test
 
 
@@ -172,7 +172,7 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
         trained.opt_ae.step()
     with torch.no_grad():
         after = {k: float(v) for k, v in trained.autoencoder_losses(mi, mq).items()}
-    for key in ("rec", "fk", "ee", "total"):
+    for key in ("rec", "fk", "ee", "ground", "total"):  # ground: the front paws' heights above the lowest paw, R's
         assert after[key] < before[key], (key, before[key], after[key])
     assert np.isfinite(list(after.values())).all()
     # the adversarial term (weight 0.1) can rise while the total falls: its own gradient must lower it
@@ -184,11 +184,55 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
     with torch.no_grad():
         assert float(trained.autoencoder_losses(mi, mq)["adv"]) < after["adv"]
     with torch.no_grad():
-        rear_before = float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"])
+        rear_before = trained.rear_losses(mi, mq, trained.rear[:16])
     for step in range(0, 20, 2):
         trained.step_rear(step)
     with torch.no_grad():
-        assert float(trained.rear_losses(mi, mq, trained.rear[:16])["rear_rec"]) < rear_before
+        rear_after = trained.rear_losses(mi, mq, trained.rear[:16])
+    for key in ("rear_rec", "rear_ground"):  # rear_ground: the same heights on D^Qrear's own rear body
+        assert float(rear_after[key]) < float(rear_before[key]), key
+
+
+def test_paw_heights_are_the_numpy_fk_of_the_assembled_pose_above_the_lowest_paw(data):
+    """The ground term's heights: torch FK of front + rear on the neutral pose equals hub.kinematics' on real poses."""
+    from hub.dog import PAW_TIPS
+    from hub.kinematics import pose_fk
+    from model_zoo.dogcode.data import rear_columns
+    from model_zoo.dogcode.training import PawHeights
+
+    cfg, dog, retargeter, clips, _ = data
+    heights = PawHeights(dog.skeleton, dog.names, dog.neutral)
+    front, rear = dog.front[:3, ::7], dog.rear[:3, ::7]  # real dog frames (3, 9, 48) and (3, 9, 69)
+    got = heights(torch.as_tensor(front, dtype=torch.float32), torch.as_tensor(rear, dtype=torch.float32)).numpy()
+    pose = np.tile(dog.neutral, (*front.shape[:2], 1))
+    pose[..., front_columns(dog.names)], pose[..., rear_columns(dog.names)] = front, rear
+    z = pose_fk(dog.skeleton, pose.reshape(-1, pose.shape[-1]))[0][:, [dog.skeleton.index(n) for n in PAW_TIPS], 2]
+    expected = (z - z.min(-1, keepdims=True)).reshape(got.shape)
+    assert np.abs(got - expected).max() < 1e-5 and got.min() == 0.0
+    on_neutral = heights(torch.as_tensor(front, dtype=torch.float32)).numpy()  # rear None: the neutral rear body
+    pose[..., rear_columns(dog.names)] = dog.neutral[rear_columns(dog.names)]
+    z = pose_fk(dog.skeleton, pose.reshape(-1, pose.shape[-1]))[0][:, [dog.skeleton.index(n) for n in PAW_TIPS], 2]
+    assert np.abs(on_neutral - (z - z.min(-1, keepdims=True)).reshape(got.shape)).max() < 1e-5
+
+
+def test_transition_jerk_and_pooled_skating_by_hand():
+    from eval.metrics import foot_skating
+    from eval.suites.dogcode_table1 import _crossings, pooled_skating, transition_jerk
+
+    t = np.arange(60) / 20.0
+    points = np.zeros((60, 2, 3))
+    points[:, :, 0] = (t**3)[:, None]  # x = t^3: jerk 6 m/s^3 everywhere, exactly by third differences
+    (jerk,) = transition_jerk(points, np.array([30]), 20)
+    assert jerk["time_s"] == 1.5 and jerk["mean_jerk"] == pytest.approx(6.0) and jerk["peak_jerk"] == pytest.approx(6.0)
+    points[31, 0, 0] += 0.01  # a 1 cm pop of one point: 1 cm x 20^3 x 3 (the largest third difference) / 2 points
+    assert transition_jerk(points, np.array([30]), 20)[0]["peak_jerk"] == pytest.approx(6.0 + 0.01 * 8000 * 3 / 2)
+    sitting = np.r_[np.zeros(10), np.ones(5), np.zeros(30), np.ones(15)]
+    assert _crossings(sitting, 0.5).tolist() == [10, 45]  # the one 5 frames after the first is within 1 s: dropped
+    still = np.zeros((40, 1, 3))
+    sliding = np.zeros((20, 1, 3))
+    sliding[:, 0, 0] = np.arange(20) * 0.1  # 2 m/s on the ground: every frame slides
+    assert pooled_skating([still], 20) == foot_skating(still, 20) == 0.0
+    assert pooled_skating([still, sliding], 20) == pytest.approx(20 / 60)  # by contact frames, not clip by clip
 
 
 def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
@@ -461,6 +505,7 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
     from eval.reports import write_report
     from eval.suites.datasets import DatasetsSuiteConfig, datasets_suite
     from eval.suites.dogcode_table1 import METHODS, ROWS, dogcode_table1
+    from hub.dog import PAW_TIPS
     from model_zoo.dogcode.configuration import VARIANTS
     from model_zoo.dogcode.method import repo_id
     from model_zoo.dogcode.training import train
@@ -468,8 +513,8 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
 
     store = copy_store(real_store, tmp_path / "hub")  # the suites and the checkpoints write into it
     datasets_suite(store, DatasetsSuiteConfig(max_samples=2000, max_window_samples=500, max_iter=20))
-    for variant in VARIANTS:
-        cfg = preset("budget", variant=variant, **{**TINY, "steps": 4, "rear_steps": 2})
+    for variant in VARIANTS:  # the test store's one "active" clip is the held-out style
+        cfg = preset("budget", variant=variant, **{**TINY, "steps": 4, "rear_steps": 2, "test_styles": ("active",)})
         model, record, info = train(
             cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
         )
@@ -486,6 +531,16 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
     for key in ("synchrony_ours", "synchrony_ik", "synchrony_ours_networks_only"):
         assert set(result.results[key]) == {"left", "right"}
     assert result.results["synchrony_ik"]["left"]["precision"] >= 0.9  # R alone steps with the human on the real walk
+    held = result.results["held_out_styles"]
+    assert held["styles"] == ["active"] and held["clips"] == 1 and set(held["table"]) == set(ROWS)
+    assert all(set(v) == {"IK", "Ours"} for v in held["table"].values())
+    assert set(held["synchrony_ours"]) == set(held["synchrony_ours_networks_only"]) == {"left", "right"}
+    assert "held-out styles: left and right synchrony within 0.05" in result.checks
+    skating = result.results["foot_skating"]
+    assert set(skating["ours_per_paw"]) == set(skating["dog_mocap_per_paw"]) == set(PAW_TIPS)
+    transitions = result.results["transitions"]  # cmu_subject14/14_30 sits down and stands up
+    assert {j["clip"] for j in transitions["ours"]} == {"cmu_subject14/14_30"}
+    assert all(j["peak_jerk"] >= j["mean_jerk"] > 0 for j in transitions["ours"] + transitions["dog_mocap"])
     assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
     from model_zoo.registry import method_of_repo
 
