@@ -21,10 +21,10 @@ import numpy as np
 import torch
 
 from eval.gmm import PoseGMM
-from eval.metrics import foot_skating
-from eval.suites.dogcode_table1 import ROWS, _synchrony, _world
+from eval.suites.dogcode_table1 import ROWS, _synchrony, _world, pooled_skating
 from hub.dog import PAW_TIPS
 from hub.kinematics import pose_fk
+from hub.skeleton import Skeleton
 from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import load_human
 from model_zoo.dogcode.inference import Mapper
@@ -40,12 +40,10 @@ def validation_clips(human_root: Path) -> tuple[str, ...]:
 
 
 def figures(model, clips, store: Path) -> dict:
-    skeleton_mapper = Mapper(model, _skeleton(store), plant=False)
-    sk, paws = skeleton_mapper.skeleton, [skeleton_mapper.skeleton.index(n) for n in PAW_TIPS]
-    planted = Mapper(model, sk)
-    names = skeleton_mapper.names
+    sk = Skeleton.from_json(store / "datasets/motionhub/dog-mocap/meta/skeleton.json")
+    networks, paws = Mapper(model, sk, plant=False), [sk.index(n) for n in PAW_TIPS]
     out = {}
-    for label, mapper in (("networks", skeleton_mapper), ("planted", planted)):
+    for label, mapper in (("networks", networks), ("planted", Mapper(model, sk))):
         dogs = [mapper.map(c.positions, c.rotations, c.fps) for c in clips]
         worlds = [_world(sk, d) for d in dogs]
         sync = {
@@ -55,12 +53,13 @@ def figures(model, clips, store: Path) -> dict:
         out[label] = {
             "synchrony": {s: [round(v["precision"], 3), round(v["recall"], 3)] for s, v in sync.items()},
             "events human / dog": {s: [v["human_events"], v["dog_events"]] for s, v in sync.items()},
-            "skating": round(foot_skating(np.concatenate([w[:, paws] for w in worlds]), 20), 4),
+            "skating": round(pooled_skating([w[:, paws] for w in worlds], 20), 4),
         }
         if label == "networks":
             for row in ("half_pose", "full_pose"):
                 gmm = PoseGMM.from_pretrained(store / "models/motionhub" / ROWS[row])
-                out[row] = round(float(np.mean(np.concatenate([gmm.score_motion(d.poses, names) for d in dogs]))), 2)
+                scores = [gmm.score_motion(d.poses, mapper.names) for d in dogs]
+                out[row] = round(float(np.mean(np.concatenate(scores))), 2)
             out["paw error vs R (m, x y z)"] = _paw_error(mapper, clips, dogs, paws)
     return out
 
@@ -75,12 +74,6 @@ def _paw_error(mapper: Mapper, clips, dogs, paws) -> list[float]:
             chest = sk.parents[sk.parents[sk.parents[sk.parents[paw]]]]
             errors.append(np.abs((pn[:, paw] - pn[:, chest]) - (pr[:, paw] - pr[:, chest])))
     return np.concatenate(errors).mean(0).round(4).tolist()
-
-
-def _skeleton(store: Path):
-    from hub.skeleton import Skeleton
-
-    return Skeleton.from_json(store / "datasets/motionhub/dog-mocap/meta/skeleton.json")
 
 
 def main() -> None:

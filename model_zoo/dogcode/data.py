@@ -6,8 +6,8 @@
   two front-leg chains (48) and the rest without the head (69: hips, spine, rear legs, tail, hips
   position). Its 60 fps frames are read as 20 fps frames (slowed down x 3).
 - D^H: the ``motionhub/human-vr-tracks`` episodes with all six trackers, but the test clips and the
-  held-out walking styles (``human_split``), at 20 fps, each also mirrored; D^I = R(D^H). For NoR the human's leg (standing) or arm (sitting) rotations
-  take R's place.
+  held-out walking styles (``human_split``), at 20 fps, each also mirrored; D^I = R(D^H). For NoR the
+  human's leg (standing) or arm (sitting) rotations take R's place.
 - Windows of 60 frames with 10 frames of overlap.
 """
 
