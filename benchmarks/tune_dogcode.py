@@ -32,11 +32,14 @@ from model_zoo.dogcode.method import _config
 from model_zoo.dogcode.training import _last_generator_losses, train
 
 VALIDATION = ("walk_youthful", "walk-turn-right_active", "walk_exhausted")  # Bandai Namco action_style, all takes
+IDLE_AND_SITTING = ("wave-both-hands_normal", "reactidle/002_genuine", "h36m_expmap/S1/sitting_2")  # --with-idle
 
 
-def validation_clips(human_root: Path) -> tuple[str, ...]:
+def validation_clips(human_root: Path, with_idle: bool = False) -> tuple[str, ...]:
     meta = json.loads((human_root / "meta/motionhub.json").read_text())
-    return tuple(e["clip"] for e in meta["episodes"] if any(f"_{v}_" in e["clip"] for v in VALIDATION))
+    walks = [f"_{v}_" for v in VALIDATION]
+    idle = [f"_{v}_" for v in IDLE_AND_SITTING[:1]] + list(IDLE_AND_SITTING[1:]) if with_idle else []
+    return tuple(e["clip"] for e in meta["episodes"] if any(k in e["clip"] for k in walks + idle))
 
 
 def figures(model, clips, store: Path) -> dict:
@@ -60,6 +63,9 @@ def figures(model, clips, store: Path) -> dict:
                 gmm = PoseGMM.from_pretrained(store / "models/motionhub" / ROWS[row])
                 scores = [gmm.score_motion(d.poses, mapper.names) for d in dogs]
                 out[row] = round(float(np.mean(np.concatenate(scores))), 2)
+                idle = [x for c, x in zip(clips, scores) if any(k in c.clip for k in IDLE_AND_SITTING)]
+                if idle:  # --with-idle: the standing and sitting clips alone
+                    out[f"{row} (idle, sitting)"] = round(float(np.mean(np.concatenate(idle))), 2)
             out["paw error vs R (m, x y z)"] = _paw_error(mapper, clips, dogs, paws)
     return out
 
@@ -82,12 +88,15 @@ def main() -> None:
     ap.add_argument("--set", action="append", default=[], help="a DogCodeConfig field=JSON value (repeatable)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--save", type=Path, default=None, help="also write the trained model there (config + weights)")
+    ap.add_argument(
+        "--with-idle", action="store_true", help="also hold out standing and sitting clips (IDLE_AND_SITTING)"
+    )
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     dog_root, human_root = (args.home / "datasets/motionhub" / n for n in ("dog-mocap", "human-vr-tracks"))
     overrides = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
-    held = validation_clips(human_root)
+    held = validation_clips(human_root, args.with_idle)
     cfg = _config("budget", "ours", {**overrides, "test_clips": preset("budget").test_clips + held})
     start = time.perf_counter()
     model, record, info = train(cfg, dog_root, human_root)

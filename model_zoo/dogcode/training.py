@@ -12,7 +12,8 @@ with the rest of the dog in its neutral pose; for NoR the intermediate domain's 
 leg or arm on the canonical skeleton, scaled by R's size ratio, so the end-effector loss compares
 lengths of the same order. Choice: loss weights ``DogCodeConfig.weights`` (the paper gives none).
 
-Ours beside the paper (``weights["ground"]``, 0 turns it off; the variants with R only): the *ground* term, the
+Ours beside the paper (``weights["ground"]``, 0 turns it off; ``weights["rear_ground"]``, its weight in D^Qrear's
+steps, the same unless given; the variants with R only): the *ground* term, the
 squared difference between the front paw tips' heights above the lowest of the four paw tips in the mapped whole
 dog (FK of the full pose) and in R's (its front legs on the neutral body). A paw is down when it is within 2.4 cm of
 the ground, so the step timing a user sees rests on that height, which the end-effector loss (3D, relative to the
@@ -149,6 +150,7 @@ class Trainer:
         self.fk_q = dog_chain_fk(retargeter)
         self.fk_i = self.fk_q if cfg.uses_retargeter else human_chain_fk(retargeter.scale)
         self.ground = cfg.weights.get("ground", 0.0) if cfg.uses_retargeter else 0.0
+        self.rear_ground = cfg.weights.get("rear_ground", self.ground) if cfg.uses_retargeter else 0.0
         self.heights = PawHeights(dog.skeleton, dog.names, dog.neutral)
         m = self.model
         ae = [
@@ -247,9 +249,9 @@ class Trainer:
         fake = torch.cat([front_iq, rear_iq], dim=-1)
         adv = _bce(m.rear_discriminator(fake), 1.0)
         losses = {"rear_rec": rec, "rear_adv": adv, "total": rec + self.cfg.weights["adv"] * adv, "fake": fake.detach()}
-        if self.ground:
+        if self.rear_ground:
             losses["rear_ground"] = self._ground_loss(self._denorm(front_iq, "q"), mi, self._denorm(rear_iq, "rear"))
-            losses["total"] = losses["total"] + self.ground * losses["rear_ground"]
+            losses["total"] = losses["total"] + self.rear_ground * losses["rear_ground"]
         return losses
 
     def step_rear(self, step: int) -> dict:
