@@ -123,13 +123,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     mapped = {
         m: [mapper.map(c.positions, c.rotations, c.fps, body=c.body) for c in clips] for m, mapper in mappers.items()
     }
-    table = {
-        row: {
-            m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]])))
-            for m in METHODS
-        }
-        for row in ROWS
-    }
+    table = _table(gmms, mapped, names, METHODS)
     frames = sum(len(c.positions) for c in clips)
     results: dict = {
         "table": table,
@@ -354,18 +348,23 @@ def transition_jerk(points: np.ndarray, switches: np.ndarray, fps: float, half_w
     return out
 
 
+def _table(gmms: dict, mapped: dict, names: list[str], methods) -> dict[str, dict[str, float]]:
+    """Table 1: each row's GMM score of each method's mapped clips, averaged over all their frames."""
+    return {
+        row: {
+            m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]])))
+            for m in methods
+        }
+        for row in ROWS
+    }
+
+
 def _held_out_styles(clips, mappers, unplanted, gmms, names, skeleton, cfg, scale) -> dict:
     """Table 1's rows for IK and Ours and Ours' synchrony (with and without planting) on the held-out styles' clips."""
     paws = [skeleton.index(n) for n in PAW_TIPS[:2]]
     mapped = {m: [mappers[m].map(c.positions, c.rotations, c.fps) for c in clips] for m in ("IK", "Ours")}
     mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
-    table = {
-        row: {
-            m: float(np.mean(np.concatenate([gmms[row].score_motion(d.poses, names) for d in mapped[m]])))
-            for m in ("IK", "Ours")
-        }
-        for row in ROWS
-    }
+    table = _table(gmms, mapped, names, ("IK", "Ours"))
     sync = {}
     for m in ("Ours", "Ours, networks only"):
         worlds = [_world(skeleton, d) for d in mapped[m]]

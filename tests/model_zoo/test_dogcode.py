@@ -206,13 +206,17 @@ def test_paw_heights_are_the_numpy_fk_of_the_assembled_pose_above_the_lowest_paw
     got = heights(torch.as_tensor(front, dtype=torch.float32), torch.as_tensor(rear, dtype=torch.float32)).numpy()
     pose = np.tile(dog.neutral, (*front.shape[:2], 1))
     pose[..., front_columns(dog.names)], pose[..., rear_columns(dog.names)] = front, rear
-    z = pose_fk(dog.skeleton, pose.reshape(-1, pose.shape[-1]))[0][:, [dog.skeleton.index(n) for n in PAW_TIPS], 2]
-    expected = (z - z.min(-1, keepdims=True)).reshape(got.shape)
-    assert np.abs(got - expected).max() < 1e-5 and got.min() == 0.0
+
+    def above_lowest(poses: np.ndarray) -> np.ndarray:
+        z = pose_fk(dog.skeleton, poses.reshape(-1, poses.shape[-1]))[0][
+            :, [dog.skeleton.index(n) for n in PAW_TIPS], 2
+        ]
+        return (z - z.min(-1, keepdims=True)).reshape(got.shape)
+
+    assert np.abs(got - above_lowest(pose)).max() < 1e-5 and got.min() == 0.0
     on_neutral = heights(torch.as_tensor(front, dtype=torch.float32)).numpy()  # rear None: the neutral rear body
     pose[..., rear_columns(dog.names)] = dog.neutral[rear_columns(dog.names)]
-    z = pose_fk(dog.skeleton, pose.reshape(-1, pose.shape[-1]))[0][:, [dog.skeleton.index(n) for n in PAW_TIPS], 2]
-    assert np.abs(on_neutral - (z - z.min(-1, keepdims=True)).reshape(got.shape)).max() < 1e-5
+    assert np.abs(on_neutral - above_lowest(pose)).max() < 1e-5
 
 
 def test_transition_jerk_and_pooled_skating_by_hand():
