@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Final
 
-__all__ = ["PAW_TIPS", "FRONT_PAW_TIPS", "FRONT_LEGS"]
+__all__ = ["PAW_TIPS", "FRONT_PAW_TIPS", "FRONT_LEGS", "REAR_LEGS"]
 
 # front left, front right, rear left, rear right: the End Sites below the paws
 PAW_TIPS: Final = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")
@@ -16,4 +16,9 @@ FRONT_PAW_TIPS: Final = PAW_TIPS[:2]
 FRONT_LEGS: Final = {
     "left": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftHand_end"),
     "right": ("RightShoulder", "RightArm", "RightForeArm", "RightHand", "RightHand_end"),
+}
+# each rear leg from the hip (its parent is Hips) to its paw tip: hip, knee, hock, paw tip
+REAR_LEGS: Final = {
+    "left": ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftFoot_end"),
+    "right": ("RightUpLeg", "RightLeg", "RightFoot", "RightFoot_end"),
 }

@@ -6,8 +6,8 @@ as the live path pads) -> E^I -> D^Q (front legs) and D^Qrear (hips, spine, rear
 tail); overlapping frames are cross-faded linearly; the head comes from R's IK. The dog's root
 follows the human's root scaled by R's size ratio. Choices after the networks: the hips height is
 the one that stands the pose on its lowest paw tip (D^Qrear's own wandered, and the front paws with
-it), and the front paws R marks planted are put on the ground and held (``planting.py``; off with
-``plant=False``).
+it), the front paws R marks planted are put on the ground and held, and the rear paws step: held through their
+own stances, lifted through their swings (``planting.py``; both off with ``plant=False``).
 
 Online (``OnlineMapper``): tracker frames arrive at any rate and times; each 20 fps frame of the
 session's clock (from its first tracker frame on) is interpolated as soon as a tracker frame at or
@@ -46,7 +46,7 @@ from hub.skeleton import Skeleton
 from hub.transforms import slerp, window_bounds
 from model_zoo.dogcode.data import front_columns, human_chains, rear_columns, resample_tracks
 from model_zoo.dogcode.modeling import DogCode, EncoderStream
-from model_zoo.dogcode.planting import PawPlanter
+from model_zoo.dogcode.planting import PawPlanter, RearStepper
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, online_terms
 
 __all__ = [
@@ -102,7 +102,7 @@ class Mapper:
     def __init__(
         self, model: DogCode | None, skeleton: Skeleton, neutral: np.ndarray | None = None, *, plant: bool = True
     ) -> None:
-        self.model, self.plant = model, plant  # plant: the front-paw planting stage after the networks (planting.py)
+        self.model, self.plant = model, plant  # plant: the paw planting stage after the networks (planting.py)
         neutral = model.neutral_pose.numpy().astype(np.float64) if model is not None else neutral
         self.retargeter = Retargeter(skeleton, neutral)
         self.names = self.retargeter.names
@@ -116,6 +116,7 @@ class Mapper:
         self.skeleton, self.tips = skeleton, [skeleton.index(n) for n in PAW_TIPS]
         self.rest_height = float(pose_fk(skeleton, self.retargeter.neutral[None])[0][0, self.tips, 2].min())
         self.planter = PawPlanter(skeleton, self.names, self.rest_height)
+        self.rear_stepper = RearStepper(skeleton, self.names, self.rest_height)
 
     def _grounded(self, poses: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
         """The poses with the hips height that stands each on its lowest paw tip, as high as in the neutral pose, and
@@ -173,8 +174,9 @@ class Mapper:
             front, rear = self._network(self._padded(intermediate))
             poses[:, self.front], poses[:, self.rear] = front[-len(poses) :], rear[-len(poses) :]
             poses, fk = self._grounded(_orthonormal(poses))
-            if self.plant:
+            if self.plant:  # the front legs' planting leaves the rear legs' FK as it was
                 poses = self.planter.plant(poses, r.planted, r.root_xy, r.heading, fk)
+                poses = self.rear_stepper.step(poses, r.root_xy, r.heading, self.fps, fk)
         return DogMotion(
             self.fps, poses, r.root_xy, r.heading, r.sitting, self.names, r.planted
         )  # R, grounding and planting keep 6D orthonormal

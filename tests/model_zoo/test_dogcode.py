@@ -10,12 +10,13 @@ import torch
 
 from eval.synchrony import limb_synchrony
 from hub.errors import MotionValueError
+from hub.kinematics import pose_fk
 from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import DogCodeConfig, preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ, EncoderStream
-from model_zoo.dogcode.planting import PawPlanter
+from model_zoo.dogcode.planting import PawPlanter, RearStepper, _held, stances
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
@@ -315,14 +316,18 @@ def test_mapper_gives_20fps_dog_motion_and_pads_short_input_as_online(trained, d
     for k in range(30):
         online.push(k / 20.0, clip.positions[k], clip.rotations[k])
     online.update()  # its window: the first frame standing for the 30 frames before it, as offline pads
-    assert np.abs(online._target - short.poses[-1]).max() < 1e-3
+    stepped = sum(mapper.rear_stepper.planter.columns, [])  # the rear paws step offline only
+    kept = np.setdiff1d(np.arange(129), stepped)
+    assert np.abs(online._target - short.poses[-1])[kept].max() < 1e-3
     with pytest.raises(MotionValueError, match="at least 2"):
         mapper.map(clip.positions[:1], clip.rotations[:1], 20.0)
 
 
 def test_mapped_dog_stands_on_its_lowest_paw(trained, data):
+    """The networks' poses are grounded; the planting after them may then lift a rear paw into a swing while no other
+    paw is down (0.2-0.6 % of the frames: planting.py)."""
     cfg, dog, _, clips, test = data
-    mapper = Mapper(trained.model.eval(), dog.skeleton)
+    mapper = Mapper(trained.model.eval(), dog.skeleton, plant=False)
     walk = next(c for c in clips + test if "walk_normal" in c.clip)
     world = dog_motion_to_motion(mapper.map(walk.positions, walk.rotations, walk.fps), dog.skeleton).positions()
     tips = world[:, [dog.skeleton.index(n) for n in PAW_TIPS]]
@@ -359,6 +364,65 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
         [r.planted[k : k + 60] for k in range(len(r.planted) - 60)]
     )  # online: the last frame of each window
     assert np.array_equal(planter.last_weights(windows), [planter.weights(w)[-1] for w in windows])
+
+
+def test_a_paw_held_while_the_body_moved_on_goes_back_without_a_jump():
+    """The network's paw 5 cm up, moving 2 cm a frame; planted over frames 10-19, it is held where it touched down
+    (18 cm behind the network's at the end) and goes back over ceil(0.18 / 0.05) = 4 frames, its height over 2."""
+    frames = np.arange(40)
+    world = np.stack([0.02 * frames, np.zeros(40), np.full(40, 0.05)], axis=-1)[:, None]  # (T, 1 paw, 3)
+    planted = ((frames >= 10) & (frames < 20))[:, None]
+    held, pull = _held(world, planted, 0.0, blend_frames=2, step=0.05)
+    assert np.allclose(held[10:20, 0], [0.2, 0.0, 0.0])
+    assert np.allclose(held[24:, 0], world[24:, 0]) and not np.allclose(held[23, 0, 0], world[23, 0, 0])
+    assert np.allclose(held[22:, 0, 2], 0.05) and held[21, 0, 2] < 0.05  # down exactly while planted, +- 2 frames
+    move = np.abs(np.diff(held[:, 0, 0]))
+    assert move.max() < 1.5 * (0.05 + 0.02)  # smoothstep: at most 1.5 x the average
+    assert pull[8:24, 0].all() and not pull[:8, 0].any() and not pull[24:, 0].any()  # touched down where it was
+
+
+def test_stances_fill_short_swings_and_drop_short_stances():
+    down = np.array([1, 1, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0], dtype=bool)[:, None]
+    out = stances(down, min_stance=2, min_swing=2)[:, 0].astype(int)
+    # the one-frame swing at 2 is filled; the one-frame stance at 8 dropped; the swing at the end is not between stances
+    assert out.tolist() == [1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 0]
+
+
+def test_rear_paws_step_instead_of_sliding_on_a_real_walk(data):
+    """R's walk keeps the neutral rear body, so its rear paws slide along with the root: stepped, they stand still
+    through each stance, rise through each swing, and the front legs are left as they were."""
+    cfg, dog, retargeter, clips, test = data
+    walk = next(c for c in clips + test if "walk_normal" in c.clip)
+    r = retargeter.retarget(walk.positions, walk.rotations, walk.fps)
+    rest = Mapper(None, dog.skeleton, dog.neutral).rest_height
+    stepper = RearStepper(dog.skeleton, retargeter.names, rest)
+    out = stepper.step(r.poses, r.root_xy, r.heading, cfg.fps)
+
+    def rear_tips(poses):
+        motion = DogMotion(cfg.fps, poses, r.root_xy, r.heading, r.sitting, retargeter.names, r.planted)
+        return dog_motion_to_motion(motion, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[2:]]]
+
+    before, after = rear_tips(r.poses), rear_tips(out)
+    fk = pose_fk(dog.skeleton, r.poses)
+    targets = fk[0][:, stepper.planter.joints[3]] + np.array([0.05, -0.03, 0.02])
+    swept, (positions, world) = stepper.sweep(r.poses, targets, fk)  # its FK, without FK: the leg turned as a whole
+    assert all(np.allclose(a, b, atol=1e-9) for a, b in zip(pose_fk(dog.skeleton, swept), (positions, world)))
+    hip, tip = stepper.planter.joints[0], stepper.planter.joints[3]
+    pointing = np.cross(positions[:, tip] - positions[:, hip], targets - positions[:, hip])
+    assert np.abs(pointing).max() < 1e-9  # the tip on the line from the hip to the target
+    speed = np.linalg.norm(np.diff(before[..., :2], axis=0), axis=-1) * cfg.fps
+    assert np.median(speed) > 0.5 and np.ptp(before[..., 2]) < 1e-6  # slid along the ground
+    front = front_columns(retargeter.names)
+    assert np.array_equal(out[:, front], r.poses[:, front])
+    step = np.linalg.norm(np.diff(after[..., :2], axis=0), axis=-1)
+    grounded = np.abs(after[..., 2] - rest) < 1e-6
+    held = grounded[1:] & grounded[:-1]
+    assert 0.4 < held.mean() < 0.8 and step[held].max() < 1e-6  # still on the ground about the duty (0.6) of the way
+    for side in range(2):  # each swing rises to the lift above the ground
+        flying = ~grounded[:, side]
+        edges = np.flatnonzero(np.diff(flying.astype(int))) + 1
+        swings = [run for run in np.split(np.arange(len(flying)), edges) if flying[run[0]]]
+        assert len(swings) >= 5 and all(after[run, side, 2].max() > rest + 0.05 for run in swings)
 
 
 def test_online_mapper_updates_and_inertializes(trained, data):
@@ -540,6 +604,8 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
     assert all(set(v) == {"IK", "Ours"} for v in held["table"].values())
     assert set(held["synchrony_ours"]) == set(held["synchrony_ours_networks_only"]) == {"left", "right"}
     assert "held-out styles: left and right synchrony within 0.05" in result.checks
+    assert set(result.results["walks_ratios_ours_over_ik"]) == set(ROWS)  # the test walk, compared like with like
+    assert held["walks_ratios_ours_over_ik"] is None and not any("walks" in c for c in result.checks)  # it waves
     skating = result.results["foot_skating"]
     assert set(skating["ours_per_paw"]) == set(skating["dog_mocap_per_paw"]) == set(PAW_TIPS)
     transitions = result.results["transitions"]  # cmu_subject14/14_30 sits down and stands up
