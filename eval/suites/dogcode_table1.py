@@ -134,6 +134,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         "checkpoints": revisions,
     }
     results["ratios_ours_over_ik"] = {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS}
+    results["walks_ratios_ours_over_ik"] = _walk_ratios(gmms, clips, mapped, names)
     results["paper_ratios_ours_over_ik"] = PAPER_RATIOS
     rows = [(f"{row}: {m}", round(v, 2), "Mahalanobis") for row, vals in table.items() for m, v in vals.items()]
 
@@ -189,6 +190,9 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(
         min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values()
     )
+    checks["synchrony >= 0.95 (precision and recall, both feet)"] = all(
+        min(s["precision"], s["recall"]) >= 0.95 for s in sync["Ours"].values()
+    )
     checks["synchrony of the networks alone >= 0.8 (precision and recall, both feet)"] = all(
         min(s["precision"], s["recall"]) >= 0.8 for s in sync["Ours, networks only"].values()
     )
@@ -200,7 +204,20 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         held["styles"] = sorted(cfg.test_styles)
         results["held_out_styles"] = held
         rows += _held_out_rows(held)
-        checks.update(_held_out_checks(held, results["ratios_ours_over_ik"]))
+        rows += [
+            (
+                f"Ours / IK {row}: test clips, held-out styles (all; walks)",
+                f"{results['ratios_ours_over_ik'][row]:.3f}, {held['ratios_ours_over_ik'][row]:.3f}; "
+                + ", ".join(
+                    f"{r[row]:.3f}"
+                    for r in (results["walks_ratios_ours_over_ik"], held["walks_ratios_ours_over_ik"])
+                    if r
+                ),
+                "ratio",
+            )
+            for row in ROWS
+        ]
+        checks.update(_held_out_checks(held, results["ratios_ours_over_ik"], results["walks_ratios_ours_over_ik"]))
 
     # Paws that skate, each: the dog mocap's over all its episodes.
     per_paw = {
@@ -378,9 +395,20 @@ def _held_out_styles(clips, mappers, unplanted, gmms, names, skeleton, cfg, scal
         "seconds": frames / cfg.fps,
         "table": table,
         "ratios_ours_over_ik": {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS},
+        "walks_ratios_ours_over_ik": _walk_ratios(gmms, clips, mapped, names),
         "synchrony_ours": sync["Ours"],
         "synchrony_ours_networks_only": sync["Ours, networks only"],
     }
+
+
+def _walk_ratios(gmms: dict, clips: list, mapped: dict, names: list[str]) -> dict[str, float] | None:
+    """Ours / IK of each row over the clips that walk (their names say ``walk``): the held-out styles are mostly walks,
+    the test clips mostly not, so these compare like with like."""
+    walks = [k for k, c in enumerate(clips) if "walk" in c.clip.rsplit("/", 1)[-1]]
+    if not walks:
+        return None
+    table = _table(gmms, {m: [mapped[m][k] for k in walks] for m in ("IK", "Ours")}, names, ("IK", "Ours"))
+    return {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS}
 
 
 def _held_out_card(held: dict | None, method: str) -> dict | None:
@@ -410,7 +438,7 @@ def _held_out_rows(held: dict) -> list[tuple[str, float | str, str]]:
     return rows
 
 
-def _held_out_checks(held: dict, test_ratios: dict) -> dict[str, bool]:
+def _held_out_checks(held: dict, test_ratios: dict, test_walk_ratios: dict | None) -> dict[str, bool]:
     sync = held["synchrony_ours"]
     left, right = sync["left"], sync["right"]
     checks = {
@@ -418,6 +446,16 @@ def _held_out_checks(held: dict, test_ratios: dict) -> dict[str, bool]:
         <= 1.1 * test_ratios[row]
         for row in ROWS
     }
+    if held["walks_ratios_ours_over_ik"] and test_walk_ratios:
+        checks.update(
+            {
+                f"held-out styles' walks {row}: Ours / IK <= 1.1 x the test walks'": held["walks_ratios_ours_over_ik"][
+                    row
+                ]
+                <= 1.1 * test_walk_ratios[row]
+                for row in ROWS
+            }
+        )
     checks["held-out styles: synchrony >= 0.9 (precision and recall, both feet)"] = all(
         min(s["precision"], s["recall"]) >= 0.9 for s in sync.values()
     )
