@@ -8,10 +8,13 @@ bone IK of the upper arm and forearm carries it there, the elbow bending as the 
 and the paw keeping its world orientation. The pull on the height fades (smoothstep) in over the ``blend_frames``
 frames before a plant and out over those after it, so the paw is down exactly while its foot is; the pull on the
 horizontal position over as many more frames as keep the paw's way back to the network's within ``fade_speed``
-(1 m/s, not tuned: found on the test clip CMU 14_30, where a paw held while the body moved on, 10-22 cm behind
-when the sitting human's feet lift, went back in two frames, front-leg jerk peaks 460-710 m/s^3 against the dog
-mocap's 141-472). Online (a single frame at a time, without the
-world trajectory) the tip is put on the ground where the network placed it horizontally, its pull fading linearly.
+(1 m/s, not tuned): a paw held while the body moved on, 10-22 cm behind when a sitting human's feet lift, went back
+in two frames (the four training clips that sit, 14 switches: front-leg jerk peak at most 546 m/s^3 with two-frame
+fades, 314 with these; the dog mocap's 141-472). Offline a swing of up to ``max_swing`` frames between two plants is
+lifted at least ``swing_lift`` (4 cm, not tuned) above the ground along a half sine: the network's paw sometimes
+stayed under the 2.4 cm that tell a step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without
+it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
+ground where the network placed it horizontally, its pull fading linearly.
 
 The rear paws have no human foot to say when they are down, and D^Qrear's drag them (13-17 % of their contact
 frames slide, the dog mocap's 8 %). Offline they step (``RearStepper``, ours):
@@ -66,8 +69,11 @@ class PawPlanter:
         legs: tuple[tuple[str, ...], ...] = FRONT_LEGS,
         fade_speed: float = 1.0,
         fps: float = 20.0,
+        swing_lift: float = 0.04,
+        max_swing: int = 12,
     ) -> None:
         self.skeleton, self.rest_height, self.blend_frames = skeleton, rest_height, blend_frames
+        self.swing_lift, self.max_swing = swing_lift, max_swing  # offline: a step between two plants clears the ground
         self.fade_step = fade_speed / fps  # offline: the most a fade moves a paw per frame, on average (m)
         self.joints = tuple(
             np.array([skeleton.index(leg[k]) for leg in legs]) for k in range(4)
@@ -109,6 +115,7 @@ class PawPlanter:
         yaw, root = yaw_matrix(heading)[:, None], np.concatenate([root_xy, np.zeros((len(tips), 1))], axis=1)[:, None]
         world = (yaw @ tips[..., None])[..., 0] + root
         held, pull = _held(world, planted, self.rest_height, self.blend_frames, self.fade_step)
+        held, pull = _lifted(held, pull, planted, self.rest_height, self.swing_lift, self.max_swing)
         targets = (np.swapaxes(yaw, -1, -2) @ (held - root)[..., None])[..., 0]
         return self.reach(poses, targets, pull, fk)
 
@@ -356,3 +363,20 @@ def _held(
                 total[frames, side, 0 if axes.start == 0 else 1] += w
     scale = np.maximum(np.repeat(total, [2, 1], axis=-1), 1.0)
     return world + offset / scale, (total.max(axis=-1) > 0).astype(float)
+
+
+def _lifted(
+    held: np.ndarray, pull: np.ndarray, planted: np.ndarray, rest_height: float, lift: float, max_swing: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Targets (T, 2, 3) and pulls (T, 2) with each swing of up to ``max_swing`` frames between two plants at least
+    ``lift`` above the ground along a half sine: the paw is up while its foot is."""
+    held, pull = held.copy(), pull.copy()
+    for side in range(planted.shape[1]):
+        runs = _runs(planted[:, side])
+        for k, (a, b, down) in enumerate(runs):
+            if down or k == 0 or k == len(runs) - 1 or b - a > max_swing:
+                continue
+            u = (np.arange(a, b) - a + 1) / (b - a + 1)
+            held[a:b, side, 2] = np.maximum(held[a:b, side, 2], rest_height + lift * np.sin(np.pi * u))
+            pull[a:b, side] = 1.0
+    return held, pull

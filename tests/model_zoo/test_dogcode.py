@@ -16,7 +16,7 @@ from model_zoo.dogcode.configuration import DogCodeConfig, preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
 from model_zoo.dogcode.modeling import FSQ, EncoderStream
-from model_zoo.dogcode.planting import PawPlanter, RearStepper, _held, stances
+from model_zoo.dogcode.planting import PawPlanter, RearStepper, _held, _runs, stances
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
 from model_zoo.dogcode.training import Trainer, save_model
 from tests.conftest import shared_path
@@ -343,13 +343,16 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
     sunk = r.poses.copy()
     sunk[:, -1] -= 0.03
     out = planter.plant(sunk, r.planted, r.root_xy, r.heading)
-    poses = DogMotion(20, out, r.root_xy, r.heading, r.sitting, retargeter.names, r.planted)
-    tips = dog_motion_to_motion(poses, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[:2]]]
+
+    def front_tips(poses):
+        motion = DogMotion(20, poses, r.root_xy, r.heading, r.sitting, retargeter.names, r.planted)
+        return dog_motion_to_motion(motion, dog.skeleton).positions()[:, [dog.skeleton.index(n) for n in PAW_TIPS[:2]]]
+
+    tips, sunk_tips = front_tips(out), front_tips(sunk)
     full = planter.weights(r.planted) == 1.0
     assert r.planted.mean() > 0.3 and np.abs(tips[..., 2][full] - planter.rest_height).max() < 1e-6
-    assert (
-        tips[..., 2][~r.planted] < tips[..., 2][full].mean() + 0.01
-    ).mean() > 0.3  # the others are left as they were
+    swinging = planter.weights(r.planted) == 0.0
+    assert (tips[..., 2][swinging] >= sunk_tips[..., 2][swinging] - 1e-6).all()  # a swing is lifted, never lowered
     held = full[1:] & full[:-1]
     step = np.linalg.norm(np.diff(tips[..., :2], axis=0), axis=-1)
     swinging = ~r.planted[1:] & ~r.planted[:-1]
@@ -357,6 +360,11 @@ def test_planting_puts_the_paws_down_with_the_human_feet_and_holds_them(data):
     assert np.median(step[held]) < 0.2 * np.median(
         step[swinging]
     )  # but a stance longer than the leg's reach slides at its end
+    for side in range(2):  # each step between two plants clears the ground, the paw up while its foot is
+        runs = _runs(r.planted[:, side])
+        steps = [(a, b) for k, (a, b, down) in enumerate(runs[1:-1], 1) if not down and b - a <= planter.max_swing]
+        assert len(steps) >= 5
+        assert all(tips[a:b, side, 2].max() >= planter.rest_height + 0.85 * planter.swing_lift for a, b in steps)
     assert np.array_equal(
         planter.reach(out, np.zeros((len(out), 2, 3)), np.zeros((len(out), 2))), out
     )  # no pull, no change
