@@ -21,7 +21,8 @@ contact frames; the figure of episode 0 alone, a dog standing still, was 1.1 %).
 
 Held-out styles (``DogCodeConfig.test_styles``: walking styles of human-vr-tracks none of whose clips is in D^H):
 Table 1's rows for IK and Ours and the synchrony of Ours, with and without planting, on all their clips, beside the
-test clips' figures. Transitions: the jerk of the front legs (the upper arm, forearm, hand and paw tip points, world,
+test clips' figures; and Ours / IK over the clips that walk alone in both sets (the held-out styles are mostly walks,
+the test clips mostly standing and sitting, which score differently), checked the same way. Transitions: the jerk of the front legs (the upper arm, forearm, hand and paw tip points, world,
 m/s^3 by third differences) over the second before and after each switch of R between standing and sitting (its arm
 weight crossing 0.5), for Ours and the networks alone, against the dog mocap's own switches (its hips crossing 0.3 m
 above the lowest paw, in its clips named sit, sit_stand and sit_walk), both at 20 fps in the time they play in (the
