@@ -30,6 +30,9 @@ RUNS = {
     "no-dropout": {**BEFORE, "dropout": 0.0},
     "dense": {**BEFORE, "dropout": 0.0, "outputs": 128, "batch_size": 16},
     "budget": {},  # today's budget preset: dense, no dropout, lambda_t = 0.1
+    "lr-3e-3": {"learning_rate": 3e-3},
+    "features-32": {"joint_features": 32},  # four times the parameters, fewer steps in the same time
+    "windows-64": {"batch_size": 64, "outputs": 32},  # four times the cameras a step, as many targets
 }
 
 

@@ -112,12 +112,10 @@ class PawPlanter:
         tips, targets = self.ground_targets(poses, fk)
         if root_xy is None:
             return self.reach(poses, targets, self.weights(planted), fk)
-        yaw, root = yaw_matrix(heading)[:, None], np.concatenate([root_xy, np.zeros((len(tips), 1))], axis=1)[:, None]
-        world = (yaw @ tips[..., None])[..., 0] + root
+        world = _to_world(tips, root_xy, heading)
         held, pull = _held(world, planted, self.rest_height, self.blend_frames, self.fade_step)
         held, pull = _lifted(held, pull, planted, self.rest_height, self.swing_lift, self.max_swing)
-        targets = (np.swapaxes(yaw, -1, -2) @ (held - root)[..., None])[..., 0]
-        return self.reach(poses, targets, pull, fk)
+        return self.reach(poses, _to_root(held, root_xy, heading), pull, fk)
 
     def ground_targets(
         self, poses: np.ndarray, fk: tuple[np.ndarray, np.ndarray] | None = None
@@ -214,13 +212,12 @@ class RearStepper:
         planter = self.planter
         fk = fk if fk is not None else pose_fk(planter.skeleton, poses)
         tips = fk[0][:, planter.joints[3]]
-        yaw = yaw_matrix(heading)[:, None, :2, :2]
-        world = (yaw @ tips[..., :2, None])[..., 0] + root_xy[:, None]
-        xy, lift = _stepped(world, self.stance(tips, world, fps), self.lift, self.max_swing)
-        targets = tips.copy()
-        targets[..., :2] = (np.swapaxes(yaw, -1, -2) @ (xy - root_xy[:, None])[..., None])[..., 0]
-        targets[..., 2] = np.maximum(tips[..., 2], planter.rest_height + lift)
-        targets[lift < 0, 2] = planter.rest_height
+        world = _to_world(tips, root_xy, heading)
+        world[..., :2], lift = _stepped(
+            world[..., :2], self.stance(tips, world[..., :2], fps), self.lift, self.max_swing
+        )
+        world[..., 2] = np.where(lift < 0, planter.rest_height, np.maximum(tips[..., 2], planter.rest_height + lift))
+        targets = _to_root(world, root_xy, heading)
         swept, fk = self.sweep(poses, targets, fk)
         return planter.reach(swept, targets, np.ones(tips.shape[:2]), fk)
 
@@ -309,13 +306,12 @@ def _stepped(world: np.ndarray, down: np.ndarray, lift: float, max_swing: int) -
                 xy[a:b, side], least[a:b, side] = holds[k], -1.0
                 continue
             u = (np.arange(a, b) - a + 1) / (b - a + 1)
-            v = np.clip((u - 0.2) / 0.6, 0.0, 1.0)  # across in the middle 60 % of the swing
-            fade = (v * v * (3 - 2 * v))[:, None]
+            fade = _smoothstep((u - 0.2) / 0.6)[:, None]  # across in the middle 60 % of the swing
             start = holds[k - 1] if k > 0 else world[a, side]
             end = holds[k + 1] if k + 1 < len(runs) else world[b - 1, side]
             if b - a <= max_swing:
                 xy[a:b, side] = start + fade * (end - start)
-                least[a:b, side] = lift * np.sin(np.pi * u)
+                least[a:b, side] = lift * _arc(b - a)
             else:
                 xy[a:b, side] += (1 - fade) * (start - world[a, side]) + fade * (end - world[b - 1, side])
     return xy, least
@@ -356,9 +352,9 @@ def _held(
                 (slice(2, 3), (blend_frames, blend_frames)),
             ):
                 frames = np.arange(max(a - before, 0), min(b + after, len(world)))
-                w = np.minimum((frames - a + before + 1) / (before + 1), (b + after - frames) / (after + 1))
-                w = np.clip(w, 0.0, 1.0)
-                w = w * w * (3 - 2 * w)
+                w = _smoothstep(
+                    np.minimum((frames - a + before + 1) / (before + 1), (b + after - frames) / (after + 1))
+                )
                 offset[frames, side, axes] += w[:, None] * (hold[axes] - world[frames, side, axes])
                 total[frames, side, 0 if axes.start == 0 else 1] += w
     scale = np.maximum(np.repeat(total, [2, 1], axis=-1), 1.0)
@@ -376,7 +372,27 @@ def _lifted(
         for k, (a, b, down) in enumerate(runs):
             if down or k == 0 or k == len(runs) - 1 or b - a > max_swing:
                 continue
-            u = (np.arange(a, b) - a + 1) / (b - a + 1)
-            held[a:b, side, 2] = np.maximum(held[a:b, side, 2], rest_height + lift * np.sin(np.pi * u))
+            held[a:b, side, 2] = np.maximum(held[a:b, side, 2], rest_height + lift * _arc(b - a))
             pull[a:b, side] = 1.0
     return held, pull
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def _arc(frames: int) -> np.ndarray:
+    """A half sine over the ``frames`` frames of a swing (0 at the frames just outside it)."""
+    return np.sin(np.pi * np.arange(1, frames + 1) / (frames + 1))
+
+
+def _to_world(tips: np.ndarray, root_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """Root-frame points (T, P, 3) -> world (the root's heading and ground position)."""
+    root = np.concatenate([root_xy, np.zeros((len(tips), 1))], axis=1)[:, None]
+    return (yaw_matrix(heading)[:, None] @ tips[..., None])[..., 0] + root
+
+
+def _to_root(world: np.ndarray, root_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    root = np.concatenate([root_xy, np.zeros((len(world), 1))], axis=1)[:, None]
+    return (np.swapaxes(yaw_matrix(heading)[:, None], -1, -2) @ (world - root)[..., None])[..., 0]
