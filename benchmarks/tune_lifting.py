@@ -5,7 +5,7 @@ training for these runs, seen by cameras of the training sectors; the test clips
 sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from one seed on what is
 left and prints the validation MPJPE (root-relative, mm).
 
-    python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,no-dropout,dense,budget]
+    python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,no-dropout,dense,budget,lr-3e-3,features-32,windows-64]
 """
 
 from __future__ import annotations
