@@ -257,8 +257,8 @@ def dragged_steps(
     down: np.ndarray, low: np.ndarray, world: np.ndarray, max_swing: int, stride: float, duty: float
 ) -> np.ndarray:
     """Stances (T, S) with steps put into each swing longer than ``max_swing`` frames in which the paw stays mostly
-    ``low`` (T, S; below a swing's lift): dragged, not swung. Along each paw's path (world, T, S, 2), each ``stride`` metres is a swing then a
-    stance (``duty`` of the distance), the paws' phases half a stride apart, so that they take turns."""
+    ``low`` (T, S; below a swing's lift): dragged, not swung. Along each paw's path (world, T, S, 2), each ``stride``
+    metres is a swing then a stance (``duty`` of the distance), the paws' phases half a stride apart: they take turns."""
     out = down.copy()
     path = np.concatenate([np.zeros((1, down.shape[1])), np.cumsum(np.linalg.norm(np.diff(world, axis=0), axis=-1), 0)])
     for side in range(down.shape[1]):
@@ -394,5 +394,6 @@ def _to_world(tips: np.ndarray, root_xy: np.ndarray, heading: np.ndarray) -> np.
 
 
 def _to_root(world: np.ndarray, root_xy: np.ndarray, heading: np.ndarray) -> np.ndarray:
+    """World points (T, P, 3) -> the root frame (``_to_world`` undone)."""
     root = np.concatenate([root_xy, np.zeros((len(world), 1))], axis=1)[:, None]
     return (np.swapaxes(yaw_matrix(heading)[:, None], -1, -2) @ (world - root)[..., None])[..., 0]
