@@ -56,9 +56,10 @@ class DogCodeConfig:
     # them to R's with the GMM scores of before, ee 200 broke D^Qrear (model_zoo/dogcode/README.md). ground (ours, not
     # the paper's: the front paws' heights above the lowest paw against R's, training.py) 1000 keeps the networks' own
     # step timing (validation synchrony 0.61 -> 0.93); 2000 and 3000 won over the discriminators (half-pose GMM 9.6 ->
-    # 15.8, 39.3). Its price was D^Q's (the autoencoder steps): with standing and sitting clips in the validation split
-    # the term on D^Qrear's steps alone (rear_ground) keeps the timing: ground 100 in the first, rear_ground 1000 (synchrony
-    # 0.92 / 0.92 | 0.82 / 0.94 -> 0.90 / 0.90 | 0.80 / 0.94, half-pose GMM 12.38 -> 10.24; benchmarks/README.md).
+    # 15.8, 39.3). Its price was D^Q's (the autoencoder steps): with standing and sitting clips in the validation
+    # split, the term in D^Qrear's steps (rear_ground) is what keeps the timing, so ground 100, rear_ground 1000
+    # (synchrony 0.92 / 0.92 | 0.82 / 0.94 -> 0.90 / 0.90 | 0.80 / 0.94, half-pose GMM 12.38 -> 10.24; seeds 1 and 2:
+    # 14.16, 15.24; benchmarks/README.md).
     weights: dict = field(
         default_factory=lambda: {
             "rec": 1.0,
