@@ -426,6 +426,7 @@ def test_rear_paws_step_instead_of_sliding_on_a_real_walk(data):
     grounded = np.abs(after[..., 2] - rest) < 1e-6
     held = grounded[1:] & grounded[:-1]
     assert 0.4 < held.mean() < 0.8 and step[held].max() < 1e-6  # still on the ground about the duty (0.6) of the way
+    assert not (~grounded).all(axis=1).any()  # the two rear paws take turns: never both in the air
     for side in range(2):  # each swing rises to the lift above the ground
         flying = ~grounded[:, side]
         edges = np.flatnonzero(np.diff(flying.astype(int))) + 1
