@@ -115,7 +115,7 @@ class Mapper:
         self.uses_retargeter = model is None or model.config["variant"] in ("ours", "nocb")
         self.skeleton, self.tips = skeleton, [skeleton.index(n) for n in PAW_TIPS]
         self.rest_height = float(pose_fk(skeleton, self.retargeter.neutral[None])[0][0, self.tips, 2].min())
-        self.planter = PawPlanter(skeleton, self.names, self.rest_height)
+        self.planter = PawPlanter(skeleton, self.names, self.rest_height, fps=self.fps)
         self.rear_stepper = RearStepper(skeleton, self.names, self.rest_height)
 
     def _grounded(self, poses: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:

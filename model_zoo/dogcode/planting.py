@@ -9,8 +9,8 @@ and the paw keeping its world orientation. The pull on the height fades (smooths
 frames before a plant and out over those after it, so the paw is down exactly while its foot is; the pull on the
 horizontal position over as many more frames as keep the paw's way back to the network's within ``fade_speed``
 (1 m/s, not tuned): a paw held while the body moved on, 10-22 cm behind when a sitting human's feet lift, went back
-in two frames (the four training clips that sit, 14 switches: front-leg jerk peak at most 546 m/s^3 with two-frame
-fades, 314 with these; the dog mocap's 141-472). Offline a swing of up to ``max_swing`` frames between two plants is
+in two frames (the four training clips that sit, 14 switches, ``benchmarks/tune_planting.py``: front-leg jerk peak
+at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog mocap's 141-472). Offline a swing of up to ``max_swing`` frames between two plants is
 lifted at least ``swing_lift`` (4 cm, not tuned) above the ground along a half sine: the network's paw sometimes
 stayed under the 2.4 cm that tell a step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without
 it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
@@ -29,9 +29,10 @@ frames slide, the dog mocap's 8 %). Offline they step (``RearStepper``, ours):
 - the leg is first turned as a whole about the hip to point at the target (the knee and hock as the network bent
   them), then two-bone IK of the thigh and shin takes the rest. Two-bone IK alone, keeping the hock's world
   orientation, bent the legs unlike a dog's.
-Thresholds from the dog mocap; the choices on every 12th training clip (19 clips, 117 s; full-pose GMM score, rear
-skating left / right): no stepping 28.18, 0.335 / 0.384; stepping 28.82, 0.065 / 0.010; without the turn 29.76,
-0.068 / 0.011; ``max_drift`` 0.04: 28.84, 0.089 / 0.051; 0.06 (kept): as stepping; 0.08: 28.92, 0.087 / 0.015.
+Thresholds from the dog mocap; the choices on every 12th training clip (``benchmarks/tune_planting.py``: 19 clips,
+117 s; full-pose GMM score, rear skating left / right): no stepping 28.19, 0.335 / 0.384; stepping 28.83, 0.065 /
+0.010; without the turn 29.77, 0.068 / 0.011; ``max_drift`` 0.04: 28.85, 0.089 / 0.051; 0.06 (kept): as stepping;
+0.08: 28.93, 0.087 / 0.015.
 A frame in which both rear paws swing while no front paw is planted is left in the air (0.2-0.6 % of the frames).
 Online the rear paws stay as the network placed them (the next stance is not known yet).
 """
