@@ -71,6 +71,8 @@ class DogCodeConfig:
             "rear_ground": 1000.0,
         }
     )
+    # The budget preset's figures move with the seed (model_zoo/dogcode/README.md, "Seeds"): 0 is, of seeds 0, 1 and 2,
+    # the best on the validation split (benchmarks/tune_dogcode.py --with-idle, full pose 26.87 / 30.96 / 28.93).
     seed: int = 0
     dog_behaviours: tuple[str, ...] = DOG_BEHAVIOURS  # D^Q: the dog windows all of whose frames do one of these
     test_clips: tuple[str, ...] = (
