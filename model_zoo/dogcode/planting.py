@@ -10,9 +10,9 @@ frames before a plant and out over those after it, so the paw is down exactly wh
 horizontal position over as many more frames as keep the paw's way back to the network's within ``fade_speed``
 (1 m/s, not tuned): a paw held while the body moved on, 10-22 cm behind when a sitting human's feet lift, went back
 in two frames (the four training clips that sit, 14 switches, ``benchmarks/tune_planting.py``: front-leg jerk peak
-at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog mocap's 141-472). Offline a swing of up to ``max_swing`` frames between two plants is
-lifted at least ``swing_lift`` (4 cm, not tuned) above the ground along a half sine: the network's paw sometimes
-stayed under the 2.4 cm that tell a step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without
+at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog mocap's 141-472).
+Offline a swing of up to ``max_swing`` frames between two plants is lifted at least ``swing_lift`` (4 cm, not tuned)
+above the ground along a half sine: the network's paw sometimes stayed under the 2.4 cm that tell a step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without
 it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
 ground where the network placed it horizontally, its pull fading linearly.
 
@@ -259,7 +259,8 @@ def dragged_steps(
 ) -> np.ndarray:
     """Stances (T, S) with steps put into each swing longer than ``max_swing`` frames in which the paw stays mostly
     ``low`` (T, S; below a swing's lift): dragged, not swung. Along each paw's path (world, T, S, 2), each ``stride``
-    metres is a swing then a stance (``duty`` of the distance), the paws' phases half a stride apart: they take turns."""
+    metres is a swing then a stance (``duty`` of the distance), the paws' phases half a stride apart: they take
+    turns."""
     out = down.copy()
     path = np.concatenate([np.zeros((1, down.shape[1])), np.cumsum(np.linalg.norm(np.diff(world, axis=0), axis=-1), 0)])
     for side in range(down.shape[1]):
