@@ -12,8 +12,8 @@ horizontal position over as many more frames as keep the paw's way back to the n
 in two frames (the four training clips that sit, 14 switches, ``benchmarks/tune_planting.py``: front-leg jerk peak
 at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog mocap's 141-472).
 Offline a swing of up to ``max_swing`` frames between two plants is lifted at least ``swing_lift`` (4 cm, not tuned)
-above the ground along a half sine: the network's paw sometimes stayed under the 2.4 cm that tell a step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without
-it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
+above the ground along a half sine: the network's paw sometimes stayed under the 2.4 cm that tell a step (every 12th
+training clip: planted synchrony recall 0.950 / 0.966 without it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
 ground where the network placed it horizontally, its pull fading linearly.
 
 The rear paws have no human foot to say when they are down, and D^Qrear's drag them (13-17 % of their contact
