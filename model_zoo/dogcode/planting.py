@@ -1,20 +1,20 @@
 """Planting the paws: a stage after the networks (the paper has none; its limitation is our choice).
 
-The networks place the front paws within a few centimetres of R's (the end-effector loss) but not
-on the ground, so a paw that should stand hovers, sinks or slides. Where R says a paw is planted
-(its human foot is on the floor, ``Retargeted.planted``), the paw's tip is moved onto the ground
-(the neutral pose's tip height) and, offline, held where it touched down for the whole plant; two-
-bone IK of the upper arm and forearm carries it there, the elbow bending as the network bent it
-and the paw keeping its world orientation. The pull on the height fades (smoothstep) in over the ``blend_frames``
-frames before a plant and out over those after it, so the paw is down exactly while its foot is; the pull on the
-horizontal position over as many more frames as keep the paw's way back to the network's within ``fade_speed``
-(1 m/s, not tuned): a paw held while the body moved on, 10-22 cm behind when a sitting human's feet lift, went back
-in two frames (the four training clips that sit, 14 switches, ``benchmarks/tune_planting.py``: front-leg jerk peak
-at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog mocap's 141-472).
-Offline a swing of up to ``max_swing`` frames between two plants is lifted at least ``swing_lift`` (4 cm, not tuned)
-above the ground along a half sine: the network's paw sometimes stayed under the 2.4 cm that tell a step (every 12th
-training clip: planted synchrony recall 0.950 / 0.966 without it, 0.978 / 0.993 with it). Online (a single frame at a time, without the world trajectory) the tip is put on the
-ground where the network placed it horizontally, its pull fading linearly.
+The networks place the front paws within a few centimetres of R's (the end-effector loss) but not on the ground, so a
+paw that should stand hovers, sinks or slides. Where R says a paw is planted (its human foot is on the floor,
+``Retargeted.planted``), the paw's tip is moved onto the ground (the neutral pose's tip height) and, offline, held
+where it touched down for the whole plant; two- bone IK of the upper arm and forearm carries it there, the elbow
+bending as the network bent it and the paw keeping its world orientation. The pull on the height fades (smoothstep) in
+over the ``blend_frames`` frames before a plant and out over those after it, so the paw is down exactly while its foot
+is; the pull on the horizontal position over as many more frames as keep the paw's way back to the network's within
+``fade_speed`` (1 m/s, not tuned): a paw held while the body moved on, 10-22 cm behind when a sitting human's feet
+lift, went back in two frames (the four training clips that sit, 14 switches, ``benchmarks/tune_planting.py``:
+front-leg jerk peak at most 546 m/s^3 with two-frame fades, 314 with these, 327 with the step lift too; the dog
+mocap's 141-472). Offline a swing of up to ``max_swing`` frames between two plants is lifted at least ``swing_lift``
+(4 cm, not tuned) above the ground along a half sine: the network's paw sometimes stayed under the 2.4 cm that tell a
+step (every 12th training clip: planted synchrony recall 0.950 / 0.966 without it, 0.978 / 0.993 with it). Online (a
+single frame at a time, without the world trajectory) the tip is put on the ground where the network placed it
+horizontally, its pull fading linearly.
 
 The rear paws have no human foot to say when they are down, and D^Qrear's drag them (13-17 % of their contact
 frames slide, the dog mocap's 8 %). Offline they step (``RearStepper``, ours):
