@@ -3,7 +3,7 @@
 The networks place the front paws within a few centimetres of R's (the end-effector loss) but not on the ground, so a
 paw that should stand hovers, sinks or slides. Where R says a paw is planted (its human foot is on the floor,
 ``Retargeted.planted``), the paw's tip is moved onto the ground (the neutral pose's tip height) and, offline, held
-where it touched down for the whole plant; two- bone IK of the upper arm and forearm carries it there, the elbow
+where it touched down for the whole plant; two-bone IK of the upper arm and forearm carries it there, the elbow
 bending as the network bent it and the paw keeping its world orientation. The pull on the height fades (smoothstep) in
 over the ``blend_frames`` frames before a plant and out over those after it, so the paw is down exactly while its foot
 is; the pull on the horizontal position over as many more frames as keep the paw's way back to the network's within
