@@ -7,7 +7,10 @@ validation clips: synchrony of the networks alone and with planting (``eval.suit
 of the half and full pose (the store's fits, ``motionhub eval run datasets``), foot skating of the four paws, and
 how far the networks' front paws are from R's (relative to the chest, per axis).
 
-    python benchmarks/tune_dogcode.py --home STORE [--set steps=6400 --set levels=5 ...] [--save DIR]
+    python benchmarks/tune_dogcode.py --home STORE [--set steps=6400 --set levels=5 ...] [--save DIR] [--every N]
+
+``--every N``: also the same figures every N steps of each stage (the autoencoders', then D^Qrear's), one JSON line
+each with its ``step``, to see where along training a setting lands (1-2 s a line).
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from model_zoo.dogcode.configuration import preset
 from model_zoo.dogcode.data import load_human
 from model_zoo.dogcode.inference import Mapper
 from model_zoo.dogcode.method import _config
-from model_zoo.dogcode.training import _last_generator_losses, train
+from model_zoo.dogcode.training import _last_generator_losses, prepare
 
 VALIDATION = ("walk_youthful", "walk-turn-right_active", "walk_exhausted")  # Bandai Namco action_style, all takes
 IDLE_AND_SITTING = ("wave-both-hands_normal", "reactidle/002_genuine", "h36m_expmap/S1/sitting_2")  # --with-idle
@@ -82,11 +85,25 @@ def _paw_error(mapper: Mapper, clips, dogs, paws) -> list[float]:
     return np.concatenate(errors).mean(0).round(4).tolist()
 
 
+def _along(trainer, cfg, clips, store: Path, every: int):
+    """A ``Trainer.fit`` progress callback printing the validation figures every ``every`` steps of each stage."""
+
+    def progress(step: int, total: int, losses: dict) -> None:
+        done = step + 1
+        if (done if done <= cfg.steps else done - cfg.steps) % every == 0:
+            trainer.model.eval()
+            print(json.dumps({"step": done, **figures(trainer.model, clips, store)}), flush=True)
+            trainer.model.train()
+
+    return progress
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--home", type=Path, required=True)
     ap.add_argument("--set", action="append", default=[], help="a DogCodeConfig field=JSON value (repeatable)")
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--every", type=int, default=0, help="also the figures every N steps of each stage")
     ap.add_argument("--save", type=Path, default=None, help="also write the trained model there (config + weights)")
     ap.add_argument(
         "--with-idle", action="store_true", help="also hold out standing and sitting clips (IDLE_AND_SITTING)"
@@ -99,11 +116,12 @@ def main() -> None:
     held = validation_clips(human_root, args.with_idle)
     cfg = _config("budget", "ours", {**overrides, "test_clips": preset("budget").test_clips + held})
     start = time.perf_counter()
-    model, record, info = train(cfg, dog_root, human_root)
-    model.eval()
+    clips = [c for c in load_human(human_root, cfg, split="test") if c.clip in held]
+    trainer, _ = prepare(cfg, dog_root, human_root)
+    record = trainer.fit(_along(trainer, cfg, clips, args.home, args.every) if args.every else None)
+    model = trainer.model.eval()
     if args.save is not None:
         model.save_pretrained(args.save)
-    clips = [c for c in load_human(human_root, cfg, split="test") if c.clip in held]
     result = {
         "set": overrides,
         "train_s": round(time.perf_counter() - start),

@@ -51,7 +51,7 @@ from model_zoo.dogcode.data import (
 from model_zoo.dogcode.modeling import DogCode
 from model_zoo.dogcode.retargeter import FRONT_CHAINS, Retargeter
 
-__all__ = ["ChainFK", "PawHeights", "Trainer", "TrainingLog", "train"]
+__all__ = ["ChainFK", "PawHeights", "Trainer", "TrainingLog", "prepare", "train"]
 
 log = logging.getLogger("motionhub.dogcode")
 
@@ -289,21 +289,25 @@ def _bce(logits: torch.Tensor, target: float) -> torch.Tensor:
     return F.binary_cross_entropy_with_logits(logits, torch.full_like(logits, target))
 
 
-def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -> tuple[DogCode, TrainingLog, dict]:
-    """Load the data, train, and return the model, its loss log and what it was trained on."""
+def prepare(cfg: DogCodeConfig, dog_root: Path, human_root: Path) -> tuple[Trainer, dict]:
+    """Load the data and build the trainer; also what it trains on."""
     dog = load_dog(dog_root, cfg)
     retargeter = Retargeter(dog.skeleton, dog.neutral)
     clips = load_human(human_root, cfg)
     intermediate = intermediate_windows(clips, retargeter, cfg)
-    trainer = Trainer(cfg, dog, intermediate, retargeter)
-    record = trainer.fit(progress)
     info = {
         "dog_windows": len(dog.front),
         "intermediate_windows": len(intermediate),
         "human_clips": [c.clip for c in clips],
-        "seconds": record.seconds,
     }
-    return trainer.model, record, info
+    return Trainer(cfg, dog, intermediate, retargeter), info
+
+
+def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -> tuple[DogCode, TrainingLog, dict]:
+    """Load the data, train, and return the model, its loss log and what it was trained on."""
+    trainer, info = prepare(cfg, dog_root, human_root)
+    record = trainer.fit(progress)
+    return trainer.model, record, {**info, "seconds": record.seconds}
 
 
 def save_model(
