@@ -9,8 +9,8 @@ frames, so a dog window is 1 s of real dog motion (``dog_slowdown`` 3; 1 reads e
 each of the three phases, so that a window is 3 s of dog motion). Mapped dog motion comes out at 20 fps.
 
 The budget preset keeps the architecture's shape (kernel 11, strides, L = 3, n = 4, the losses) and
-the optimiser with narrower layers, a smaller batch and fewer steps; its figures are in
-``model_zoo/dogcode/README.md``.
+the optimiser with narrower layers, a smaller batch, fewer steps and twice the learning rate (chosen on a validation
+split, ``PRESETS``); its figures are in ``model_zoo/dogcode/README.md``.
 """
 
 from __future__ import annotations
@@ -71,8 +71,6 @@ class DogCodeConfig:
             "rear_ground": 1000.0,
         }
     )
-    # The budget preset's figures move with the seed (model_zoo/dogcode/README.md, "Seeds"): 0 is, of seeds 0, 1 and 2,
-    # the best on the validation split (benchmarks/tune_dogcode.py --with-idle, full pose 26.87 / 30.96 / 28.93).
     seed: int = 0
     dog_behaviours: tuple[str, ...] = DOG_BEHAVIOURS  # D^Q: the dog windows all of whose frames do one of these
     test_clips: tuple[str, ...] = (
@@ -116,7 +114,15 @@ PRESETS = {
     "paper": DogCodeConfig(),
     # Minutes on 2 CPU cores: narrower convolutions (the paper's 128 / 256 units cost 0.6 s per step
     # here), a smaller batch, fewer steps; kernel, strides, FSQ, losses and optimiser as the paper.
-    "budget": DogCodeConfig(encoder_hidden=64, decoder_hidden=96, batch_size=32, steps=1_600, rear_steps=600),
+    # Learning rate and D^Qrear's steps chosen along training on the validation split over seeds 0, 1, 2
+    # (benchmarks/tune_dogcode.py --with-idle --every 100; half / full pose, mean and range): 1e-4 with 600 D^Qrear
+    # steps 13.21 (10.24-15.24) / 28.92 (26.87-30.96); 2e-4 with 200 10.28 (8.22-12.42) / 25.82 (24.71-26.69). D^Qrear's
+    # first 100-200 steps bring the timing (networks alone 0.88-0.97), its later ones make the full pose less dog-like.
+    # The figures still move with the seed (model_zoo/dogcode/README.md, "Seeds"): seed 2 is, of 0, 1 and 2, the best
+    # on the validation split by the full pose (24.71 / 26.06 / 26.69 for 2 / 0 / 1; the rule that chose 0 before).
+    "budget": DogCodeConfig(
+        encoder_hidden=64, decoder_hidden=96, batch_size=32, learning_rate=2e-4, steps=1_600, rear_steps=200, seed=2
+    ),
 }
 
 

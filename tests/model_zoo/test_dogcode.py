@@ -184,12 +184,16 @@ def test_a_few_training_steps_on_real_data_reduce_every_loss(trained):
         trained.opt_ae.step()
     with torch.no_grad():
         assert float(trained.autoencoder_losses(mi, mq)["adv"]) < after["adv"]
+    rear = trained.rear[:16]
     with torch.no_grad():
-        rear_before = trained.rear_losses(mi, mq, trained.rear[:16])
-    for step in range(0, 20, 2):
-        trained.step_rear(step)
+        rear_before = trained.rear_losses(mi, mq, rear)
+    for _step in range(10):  # D^Qrear's generator steps, on the same fixed batch
+        losses = trained.rear_losses(mi, mq, rear)
+        trained.opt_rear.zero_grad()
+        losses["total"].backward()
+        trained.opt_rear.step()
     with torch.no_grad():
-        rear_after = trained.rear_losses(mi, mq, trained.rear[:16])
+        rear_after = trained.rear_losses(mi, mq, rear)
     for key in ("rear_rec", "rear_ground"):  # rear_ground: the same heights on D^Qrear's own rear body
         assert float(rear_after[key]) < float(rear_before[key]), key
 
@@ -312,13 +316,15 @@ def test_mapper_gives_20fps_dog_motion_and_pads_short_input_as_online(trained, d
     assert motion.num_frames == len(out.poses)
     short = mapper.map(clip.positions[:30], clip.rotations[:30], 20.0)  # half a window
     assert short.poses.shape == (30, 129) and np.isfinite(short.poses).all()
-    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton), background=False)
+    # the networks (and grounding) of a padded offline input against the live path's window; planting left out, as
+    # it differs by design (offline it sees the stance's future, live it cannot)
+    networks = Mapper(trained.model.eval(), dog.skeleton, plant=False)
+    short = networks.map(clip.positions[:30], clip.rotations[:30], 20.0)
+    online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton, plant=False), background=False)
     for k in range(30):
         online.push(k / 20.0, clip.positions[k], clip.rotations[k])
     online.update()  # its window: the first frame standing for the 30 frames before it, as offline pads
-    stepped = sum(mapper.rear_stepper.planter.columns, [])  # the rear paws step offline only
-    kept = np.setdiff1d(np.arange(129), stepped)
-    assert np.abs(online._target - short.poses[-1])[kept].max() < 1e-3
+    assert np.abs(online._target - short.poses[-1]).max() < 1e-3
     with pytest.raises(MotionValueError, match="at least 2"):
         mapper.map(clip.positions[:1], clip.rotations[:1], 20.0)
 
