@@ -5,7 +5,7 @@ training for these runs, seen by cameras of the training sectors; the test clips
 sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from one seed on what is
 left and prints the validation MPJPE (root-relative, mm).
 
-    python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,no-dropout,dense,budget,lr-3e-3,features-32,windows-64]
+    python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ RUNS = {
     "lr-3e-3": {"learning_rate": 3e-3},
     "features-32": {"joint_features": 32},  # four times the parameters, fewer steps in the same time
     "windows-64": {"batch_size": 64, "outputs": 32},  # four times the cameras a step, as many targets
+    "decay-0.3": {"lr_decay": 0.3},  # the learning rate annealed to 3 % by the end (0.95 per 1,000 steps: 86 %)
 }
 
 
