@@ -318,13 +318,14 @@ def test_mapper_gives_20fps_dog_motion_and_pads_short_input_as_online(trained, d
     assert short.poses.shape == (30, 129) and np.isfinite(short.poses).all()
     # the networks (and grounding) of a padded offline input against the live path's window; planting left out, as
     # it differs by design (offline it sees the stance's future, live it cannot)
-    networks = Mapper(trained.model.eval(), dog.skeleton, plant=False)
-    short = networks.map(clip.positions[:30], clip.rotations[:30], 20.0)
+    unplanted = Mapper(trained.model.eval(), dog.skeleton, plant=False).map(
+        clip.positions[:30], clip.rotations[:30], 20.0
+    )
     online = OnlineMapper(Mapper(trained.model.eval(), dog.skeleton, plant=False), background=False)
     for k in range(30):
         online.push(k / 20.0, clip.positions[k], clip.rotations[k])
     online.update()  # its window: the first frame standing for the 30 frames before it, as offline pads
-    assert np.abs(online._target - short.poses[-1]).max() < 1e-3
+    assert np.abs(online._target - unplanted.poses[-1]).max() < 1e-3
     with pytest.raises(MotionValueError, match="at least 2"):
         mapper.map(clip.positions[:1], clip.rotations[:1], 20.0)
 
