@@ -85,12 +85,13 @@ def _paw_error(mapper: Mapper, clips, dogs, paws) -> list[float]:
     return np.concatenate(errors).mean(0).round(4).tolist()
 
 
-def _along(trainer, cfg, clips, store: Path, every: int):
+def _along(trainer, clips, store: Path, every: int):
     """A ``Trainer.fit`` progress callback printing the validation figures every ``every`` steps of each stage."""
 
     def progress(step: int, total: int, losses: dict) -> None:
         done = step + 1
-        if (done if done <= cfg.steps else done - cfg.steps) % every == 0:
+        steps = trainer.cfg.steps
+        if (done if done <= steps else done - steps) % every == 0:
             trainer.model.eval()
             print(json.dumps({"step": done, **figures(trainer.model, clips, store)}), flush=True)
             trainer.model.train()
@@ -118,7 +119,7 @@ def main() -> None:
     start = time.perf_counter()
     clips = [c for c in load_human(human_root, cfg, split="test") if c.clip in held]
     trainer, _ = prepare(cfg, dog_root, human_root)
-    record = trainer.fit(_along(trainer, cfg, clips, args.home, args.every) if args.every else None)
+    record = trainer.fit(_along(trainer, clips, args.home, args.every) if args.every else None)
     model = trainer.model.eval()
     if args.save is not None:
         model.save_pretrained(args.save)
