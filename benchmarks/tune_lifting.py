@@ -3,9 +3,12 @@
 Validation: four training clips (a walk, a run, a sit-stand, a step-up jump) with their mirrors, taken out of
 training for these runs, seen by cameras of the training sectors; the test clips (``LiftingConfig.test_clips``) and the held-out camera
 sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from one seed on what is
-left and prints the validation MPJPE (root-relative, mm).
+left and prints the validation MPJPE (root-relative, mm). With ``--steps N --every K`` a run trains N steps on the
+preset's own learning-rate schedule instead and prints the validation MPJPE every K steps (a learning curve; the
+3,000-step point of ``budget`` is the preset's run). ``--set FIELD=JSON`` overrides a config field of every run.
 
     python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
+    python benchmarks/tune_lifting.py --home STORE --runs budget,fps-60 --steps 3000 --every 500 [--set FIELD=JSON]
 """
 
 from __future__ import annotations
@@ -13,47 +16,68 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from model_zoo.lifting.configuration import preset
-from model_zoo.lifting.data import held_out_views, load_clips, sample_batch, split
+from model_zoo.lifting.data import at_rate, held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.modeling import Lifter
 from model_zoo.lifting.training import loss_terms, views_mpjpe_mm, weighted_loss
 
 VALIDATION_CLIPS = ("D1_007_KAN01_001", "D1_010_KAN01_001", "D1_006_KAN01_001", "D1_ex04_KAN02_001")
-BEFORE = {"dropout": 0.25, "outputs": 1, "batch_size": 256, "weights": (1.0, 1.0, 1.0)}  # the budget of 2026-12-16
+AT_60 = {"fps": 60}  # the budget of 2026-12-17 (lambda_t = 0.1, dense) ran at the mocap's 60 fps; runs tried on it too
+BEFORE = {**AT_60, "dropout": 0.25, "outputs": 1, "batch_size": 256, "weights": (1.0, 1.0, 1.0)}  # of 2026-12-16
 RUNS = {
     "base": BEFORE,
     "no-dropout": {**BEFORE, "dropout": 0.0},
     "dense": {**BEFORE, "dropout": 0.0, "outputs": 128, "batch_size": 16},
-    "budget": {},  # today's budget preset: dense, no dropout, lambda_t = 0.1
-    "lr-3e-3": {"learning_rate": 3e-3},
-    "features-32": {"joint_features": 32},  # four times the parameters, fewer steps in the same time
-    "windows-64": {"batch_size": 64, "outputs": 32},  # four times the cameras a step, as many targets
-    "decay-0.3": {"lr_decay": 0.3},  # the learning rate annealed to 3 % by the end (0.95 per 1,000 steps: 86 %)
+    "fps-60": AT_60,  # the model at 60 fps, its 243 frames 4 s
+    "lr-3e-3": {**AT_60, "learning_rate": 3e-3},
+    "features-32": {**AT_60, "joint_features": 32},  # four times the parameters, fewer steps in the same time
+    "windows-64": {**AT_60, "batch_size": 64, "outputs": 32},  # four times the cameras a step, as many targets
+    "decay-0.3": {**AT_60, "lr_decay": 0.3},  # the learning rate annealed to 3 % by the end (0.77 per 1,000: 46 %)
+    "budget": {},  # today's budget preset: dense, no dropout, lambda_t = 0.1, the model at 30 fps
 }
 
 
-def run(overrides: dict, train_clips, views, seconds: float) -> dict:
+def run(
+    overrides: dict, train_clips, views, seconds: float, steps: int | None = None, every: int = 500
+) -> Iterator[dict]:
+    """Train one budget run; yields the validation figure at the end (``seconds`` mode) or every ``every`` steps."""
     cfg = preset("budget", **overrides)
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
+    clips = at_rate(train_clips, cfg.fps)
     model = Lifter(cfg.to_dict()).train()
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
-    start, steps = time.perf_counter(), 0
-    while (elapsed := time.perf_counter() - start) < seconds:
-        for group in opt.param_groups:  # the same total decay over the run as the preset over its steps
-            group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * elapsed / seconds)
-        terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
+    trained, step = 0.0, 0  # seconds spent training (scoring not counted)
+    while trained < seconds if steps is None else step < steps:
+        progress = trained / seconds if steps is None else step / cfg.steps
+        for group in opt.param_groups:  # the preset's total decay over the run, or its decay per 1,000 steps
+            group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * progress)
+        t0 = time.perf_counter()
+        terms = loss_terms(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
         loss = weighted_loss(cfg, terms)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-        steps += 1
-    return {"steps": steps, "validation_mpjpe_mm": round(views_mpjpe_mm(model.eval(), views), 1)}
+        trained += time.perf_counter() - t0
+        step += 1
+        if steps is not None and step % every == 0:
+            yield _score(model, views, step, trained)
+    if steps is None:
+        yield _score(model, views, step, trained)
+
+
+def _score(model: Lifter, views, step: int, trained: float) -> dict:
+    """The validation MPJPE of the plain prediction and of the one averaged with the mirrored input's."""
+    model.eval()
+    plain, flip = (round(views_mpjpe_mm(model, views, flip), 1) for flip in (False, True))
+    model.train()
+    return {"steps": step, "train_seconds": round(trained, 1), "validation_mpjpe_mm": plain, "with_flip_mm": flip}
 
 
 def main() -> None:
@@ -61,7 +85,11 @@ def main() -> None:
     ap.add_argument("--home", type=Path, required=True)
     ap.add_argument("--seconds", type=float, default=240.0)
     ap.add_argument("--runs", default=",".join(RUNS))
+    ap.add_argument("--steps", type=int, help="train this many steps instead of --seconds")
+    ap.add_argument("--every", type=int, default=500, help="with --steps: score every this many steps")
+    ap.add_argument("--set", action="append", default=[], metavar="FIELD=JSON", help="override a config field")
     args = ap.parse_args()
+    extra = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.set)}
     cfg = preset("budget")
     train_clips, _ = split(load_clips(args.home / "datasets/motionhub/dog-mocap"), cfg)
     keep = [c for c in train_clips if c.clip not in VALIDATION_CLIPS]
@@ -69,7 +97,8 @@ def main() -> None:
     assert len({c.clip for c in validation}) == len(VALIDATION_CLIPS), "a validation clip is missing"
     views = held_out_views(validation, cfg, held_out_cameras=False)
     for name in args.runs.split(","):
-        print(json.dumps({"run": name, "seconds": args.seconds, **run(RUNS[name], keep, views, args.seconds)}))
+        for figures in run({**RUNS[name], **extra}, keep, views, args.seconds, args.steps, args.every):
+            print(json.dumps({"run": name, **extra, **figures}), flush=True)
 
 
 if __name__ == "__main__":

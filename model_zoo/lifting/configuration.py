@@ -1,14 +1,15 @@
 """Lifting configurations: STGNet (Imitation from Videos, section II.B) and the VideoPose3D baseline, paper and budget.
 
-Variants (one checkpoint each): ``stgnet`` (N = 4 STG modules, receptive field 243 frames at 60 fps), the
+Variants (one checkpoint each): ``stgnet`` (N = 4 STG modules, receptive field 243 frames), the
 ablation ``stgnet-n1`` .. ``stgnet-n3`` (Table I: N modules, receptive field 3^(N+1)) and ``videopose3d`` (Pavllo et
 al. 2019: 4 residual blocks of dilated temporal convolutions, the same receptive field, keypoints, data and budget).
 
 Presets:
 - ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.8 M parameters at N = 4; the paper's
   Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
-  17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay.
-- ``budget``: 16 features per joint (256 channels; about 1 M parameters each), no dropout, and windows of
+  17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay; the model at the mocap's 60 fps.
+- ``budget``: the model at 30 fps (the rate of the real animal videos we have; the 243 frames cover 8 s), 16
+  features per joint (256 channels; about 1 M parameters each), no dropout, and windows of
   ``receptive_field + outputs - 1`` frames of which the ``outputs`` = 128 middle ones are supervised in one dense
   pass, 16 windows a step, 3,000 steps, and lambda_t = 0.1 (eq. 23 leaves the weights open): a CPU run of under
   20 minutes on 2 cores. Each departure chosen on a validation split of training clips under training cameras
@@ -16,7 +17,8 @@ Presets:
   MPJPE 174 mm for the previous budget (dropout 0.25, one strided output per window, 256 windows a step), 143 mm
   without dropout, 108 mm with the dense 128-frame targets (a dense pass computes about 12 frame positions per
   supervised frame against 121 for a strided one), 83 mm with lambda_t = 0.1 (the root trajectory on the shared
-  trunk took capacity from the pose).
+  trunk took capacity from the pose); then along 2,000 steps of one thread each (``--steps``), 63.1 mm at 30 fps
+  against 73.7 at 60 fps (a step sees twice the motion at the same cost).
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ class LiftingConfig:
     jitter: std of the 2D noise added to training inputs, body scales (the tracker's residual error).
     test_clips: dog-mocap clips held out with their mirrors (walk, trot / run, sit-stand, turn, step-up jump).
     test_cameras: virtual cameras per held-out clip (from the held-out azimuth sectors, ``cameras.py``).
+    test_flip: inference averages the prediction with that of the mirrored input (VideoPose3D's test-time
+        augmentation; ``inference.lift_pixels``).
     """
 
     model: str = "stgnet"
@@ -70,6 +74,7 @@ class LiftingConfig:
         "D1_ex04_KAN02_002",  # step-up jump
     )
     test_cameras: int = 4
+    test_flip: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in ("stgnet", "videopose3d"):
@@ -103,6 +108,7 @@ PRESETS = {
     "paper": LiftingConfig(),
     "budget": LiftingConfig(
         joint_features=16,
+        fps=30,
         channels=256,
         dropout=0.0,
         steps=3000,

@@ -14,21 +14,22 @@ training or normalisation (the inputs are screen-normalised, there are no fitted
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from hub.constants import MOTIONHUB_META_FILE, SKELETON_FILE
+from hub.datasets.dog_mocap import FPS as MOCAP_FPS
 from hub.datasets.dog_mocap import world_positions
 from hub.datasets.frames import read_frames
-from hub.errors import BuildError
+from hub.errors import BuildError, ConfigError
 from hub.skeleton import Skeleton
 from model_zoo.lifting.cameras import Cameras, normalise, project, sample_cameras, to_camera
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.keypoints import load_map, video_dog
 
-__all__ = ["DogClip", "Batch", "View", "load_clips", "split", "sample_batch", "held_out_views", "SEGMENT"]
+__all__ = ["DogClip", "Batch", "View", "load_clips", "split", "at_rate", "sample_batch", "held_out_views", "SEGMENT"]
 
 SEGMENT = 300  # frames (5 s at 60 fps) per test camera
 
@@ -97,6 +98,14 @@ def split(clips: list[DogClip], cfg: LiftingConfig) -> tuple[list[DogClip], list
     """(train, test): the test clips with their mirrors held out."""
     held = set(cfg.test_clips)
     return [c for c in clips if c.clip not in held], [c for c in clips if c.clip in held]
+
+
+def at_rate(clips: list[DogClip], fps: int) -> list[DogClip]:
+    """The clips at the model's rate ``fps``: every (60 / fps)-th frame of the 60 fps mocap (a divisor of 60)."""
+    if MOCAP_FPS % fps:
+        raise ConfigError(f"fps must divide the dog mocap's {MOCAP_FPS} fps, got {fps}")
+    k = MOCAP_FPS // fps
+    return [replace(c, points=c.points[::k], facing=c.facing[::k]) for c in clips]
 
 
 def _view(points: np.ndarray, cameras: Cameras) -> tuple[np.ndarray, np.ndarray]:

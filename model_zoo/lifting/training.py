@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from model_zoo.lifting.configuration import LiftingConfig
-from model_zoo.lifting.data import Batch, held_out_views, load_clips, sample_batch, split
+from model_zoo.lifting.data import Batch, at_rate, held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.inference import lift_views
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
@@ -62,12 +62,13 @@ def weighted_loss(cfg: LiftingConfig, terms: dict[str, torch.Tensor]) -> torch.T
     return w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
 
 
-def views_mpjpe_mm(model: Lifter, views: list) -> float:
-    """Root-relative MPJPE (mm) of ``model`` over test or validation views (``data.View``), the mean of the views'."""
+def views_mpjpe_mm(model: Lifter, views: list, flip: bool | None = None) -> float:
+    """Root-relative MPJPE (mm) of ``model`` over test or validation views (``data.View``), the mean of the views';
+    ``flip`` as ``inference.lift_pixels``."""
     r = video_dog().root
     errors = [
         np.linalg.norm(p - (v.camera_points - v.camera_points[:, [r]]), axis=-1).mean()
-        for p, v in zip(lift_views(model, views), views)
+        for p, v in zip(lift_views(model, views, flip), views)
     ]
     return 1000 * float(np.mean(errors))
 
@@ -79,13 +80,14 @@ def train(
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     train_clips, test_clips = split(load_clips(root), cfg)
+    clips = at_rate(train_clips, cfg.fps)  # the test views stay at 60 fps; the model resamples them
     model = Lifter(cfg.to_dict())
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: cfg.lr_decay ** (s / 1000))
     log, running, t0 = TrainingLog(), [], time.perf_counter()
     model.train()
     for step in range(1, cfg.steps + 1):
-        terms = loss_terms(model, sample_batch(train_clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
+        terms = loss_terms(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
         loss = weighted_loss(cfg, terms)
         opt.zero_grad(set_to_none=True)
         loss.backward()
