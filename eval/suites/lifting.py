@@ -12,7 +12,9 @@ and after (lower = steadier limbs).
 
 Lifting: root-relative MPJPE (mm), P-MPJPE (mm) and MPJVE (mm per frame at 60 fps, VideoPose3D's
 ``mean_velocity_error``) of every lifting checkpoint on the held-out clips under held-out cameras (``data.py``),
-from the clean projected 2D: the STGNet ablation over N = 1..4 (Table I) and STGNet against VideoPose3D (Table II).
+from the clean projected 2D: the STGNet ablation over N = 1..4 (Table I) and STGNet against VideoPose3D (Table II),
+each averaged with the mirrored input's prediction where its config's ``test_flip`` says so (VideoPose3D's
+test-time augmentation), and STGNet without that average beside them.
 End to end: ``rs_dog`` tracked and lifted (bone-length CV, paw contact heights), and a DeepLabCut CSV written from a
 corrupted held-out view lifted by ``lift_file`` against its ground truth.
 """
@@ -260,6 +262,7 @@ def lifting_suite(store: HubStore) -> SuiteResult:
         predictions[variant] = lift_views(model, views)
         lifted[variant] = _lifting_metrics(predictions[variant], views)
     ablation = {str(int(v[-1]) if v.startswith("stgnet-n") else 4): lifted[v] for v in lifted if v.startswith("stgnet")}
+    plain = _lifting_metrics(lift_views(main, views, flip=False), views)  # what the mirrored-input average adds
     baseline = {v: lifted[v] for v in ("stgnet", "videopose3d") if v in lifted}
 
     rng = np.random.default_rng(TRACKING_SEED)
@@ -294,6 +297,8 @@ def lifting_suite(store: HubStore) -> SuiteResult:
         "tracking": tracking,
         "ablation": ablation,
         "baseline": baseline,
+        "stgnet_without_flip": plain,
+        "test_flip": cfg.test_flip,
         "end_to_end": end_to_end,
         "test_clips": sorted(cfg.test_clips),
         "held_out_views": len(views),
@@ -330,7 +335,7 @@ def lifting_suite(store: HubStore) -> SuiteResult:
                 "mm, mm, mm/frame",
             )
         )
-    for v, m in baseline.items():
+    for v, m in {**baseline, "stgnet without the mirrored-input average": plain}.items():
         rows.append(
             (
                 f"{v}: MPJPE / P-MPJPE / MPJVE",

@@ -47,6 +47,7 @@ def model_card(config: dict, training: dict, evaluation: dict | None = None, *, 
         f"lifting`, {evaluation['date']}; the paper: STGNet 23.9 mm and 3.25, VideoPose3D 22.3 mm and 4.40).\n"
     )
     count = f"{parameters:,} parameters, " if parameters else ""
+    flip = " Inference averages each prediction with the mirrored input's (`test_flip`)." if cfg.test_flip else ""
     return f"""---
 license: cc-by-nc-4.0
 library_name: motionhub
@@ -64,7 +65,7 @@ datasets:
 
 2D dog keypoints from a video (the 16-point `video-dog` set of `model_zoo/lifting/keypoints/`) to 3D joints in the
 camera frame (metres; x right, y down, z forward as OpenCV): root-relative joints and the root trajectory. {what};
-{count}receptive field {cfg.receptive_field} frames at {cfg.fps} fps. Use: `motionhub lift FILE --image-size W H`.
+{count}receptive field {cfg.receptive_field} frames at {cfg.fps} fps.{flip} Use: `motionhub lift FILE --image-size W H`.
 
 ## Data and licence
 

@@ -4,6 +4,10 @@
 skeleton graph, confidence 0); the clip is resampled to the model's rate (60 fps) by linear interpolation, padded
 at both ends by repeating its first and last frames (so a clip shorter than the receptive field is lifted, not
 refused), screen-normalised, run through the dilated model in one pass, and resampled back to the input's frames.
+With the config's ``test_flip`` (VideoPose3D's test-time augmentation) the clip mirrored left to right (x negated
+on the normalised screen, left and right joints swapped) goes through in the same pass, and its prediction,
+mirrored back, is averaged with the plain one (measured on the budget STGNet, every 12th training clip under
+held-out cameras: 64.7 mm plain, 56.8 averaged; the validation split in ``model_zoo/lifting/README.md``).
 
 ``camera_to_world``: the camera's pitch and roll are not known for a user's video, so they are estimated from the
 paws: the ground is the plane through the paws' lowest positions (per paw, the frames in its lowest
@@ -16,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from hub.datasets.dog_mocap import FPS as MOCAP_FPS
 from hub.errors import InputError
 from model_zoo.lifting.cameras import normalise
 from model_zoo.lifting.keypoints import video_dog
@@ -59,9 +64,29 @@ def fill_missing(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xy, present
 
 
+def _mirrored(x: torch.Tensor, perm: np.ndarray) -> torch.Tensor:
+    """(..., J, D) points mirrored left to right: x negated, left and right joints swapped."""
+    x = x[..., perm, :].clone()
+    x[..., 0] = -x[..., 0]
+    return x
+
+
 @torch.no_grad()
-def lift_pixels(model: Lifter, xy: np.ndarray, size: tuple[float, float], fps: float) -> tuple[np.ndarray, np.ndarray]:
-    """(T, 16, 2) pixels of a clip at ``fps`` -> root-relative joints (T, 16, 3) and root (T, 3), camera frame, m."""
+def _predict(model: Lifter, x: torch.Tensor, flip: bool) -> tuple[torch.Tensor, torch.Tensor]:
+    """The dilated pass over one (T, J, 2) normalised clip, averaged with its mirror's when ``flip``."""
+    if not flip:
+        pose, root = model(x[None], dense=True)
+        return pose[0], root[0]
+    perm = video_dog().mirror_permutation()
+    pose, root = model(torch.stack([x, _mirrored(x, perm)]), dense=True)
+    return (pose[0] + _mirrored(pose[1], perm)) / 2, (root[0] + root[1] * torch.tensor([-1.0, 1.0, 1.0])) / 2
+
+
+def lift_pixels(
+    model: Lifter, xy: np.ndarray, size: tuple[float, float], fps: float, flip: bool | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 16, 2) pixels of a clip at ``fps`` -> root-relative joints (T, 16, 3) and root (T, 3), camera frame, m;
+    ``flip`` (default: the config's ``test_flip``) averages with the mirrored clip."""
     xy, _ = fill_missing(np.asarray(xy, dtype=np.float64))
     T = len(xy)
     rate = model.config["fps"]
@@ -71,16 +96,17 @@ def lift_pixels(model: Lifter, xy: np.ndarray, size: tuple[float, float], fps: f
     pad = model.receptive_field // 2
     padded = np.concatenate([np.repeat(pixels[:1], pad, 0), pixels, np.repeat(pixels[-1:], pad, 0)])
     x = normalise(padded, np.asarray(size, dtype=np.float64)[None, None, :]).astype(np.float32)
-    pose, root = model(torch.from_numpy(x)[None], dense=True)
-    pose, root = pose[0].double().numpy(), root[0].double().numpy()
+    flip = model.config.get("test_flip", True) if flip is None else flip
+    pose, root = _predict(model, torch.from_numpy(x), flip)
+    pose, root = pose.double().numpy(), root.double().numpy()
     if len(t_model) != T or abs(fps - rate) > 1e-9:
         pose, root = _resample(pose, t_model, t_in), _resample(root, t_model, t_in)
     return pose, root
 
 
-def lift_views(model: Lifter, views: list) -> list[np.ndarray]:
-    """Root-relative predictions (T, 16, 3) for test views (``data.View``), at the model's rate."""
-    return [lift_pixels(model, v.pixels, tuple(v.size), model.config["fps"])[0] for v in views]
+def lift_views(model: Lifter, views: list, flip: bool | None = None) -> list[np.ndarray]:
+    """Root-relative predictions (T, 16, 3) for test views (``data.View``, at the dog mocap's rate)."""
+    return [lift_pixels(model, v.pixels, tuple(v.size), MOCAP_FPS, flip)[0] for v in views]
 
 
 def _plane(points: np.ndarray) -> tuple[np.ndarray, float]:

@@ -12,6 +12,7 @@ import torch
 
 from api.cli.main import main as cli
 from hub.constants import DATASET_REPO_IDS
+from hub.errors import ConfigError
 from hub.formats import read_badja, read_dlc, read_stanford_extra, read_tleap_csv
 from hub.formats.keypoints2d import STANFORD_EXTRA_NAMES
 from hub.skeleton import Skeleton
@@ -248,6 +249,50 @@ def test_dense_batches_pair_each_supervised_frame_with_its_own_pixels(dog_clips)
     assert misfit(0) < 1e-4 and misfit(1) > 20 * misfit(0)
 
 
+def test_a_30_fps_lifter_trains_on_every_other_frame_and_lifts_60_fps_views(dog_clips):
+    """``at_rate`` halves the mocap for a 30 fps model; the test views stay at 60 fps and are resampled, so a 30 fps
+    lifter's prediction at the even frames is its prediction on the even frames alone."""
+    from model_zoo.lifting.data import at_rate
+    from model_zoo.lifting.inference import lift_pixels, lift_views
+
+    half = at_rate(dog_clips[:2], 30)
+    assert [len(c.points) for c in half] == [(len(c.points) + 1) // 2 for c in dog_clips[:2]]
+    np.testing.assert_array_equal(half[0].points[1], dog_clips[0].points[2])
+    with pytest.raises(ConfigError, match="divide"):
+        at_rate(dog_clips[:1], 7)
+    torch.manual_seed(0)
+    model = Lifter(preset("budget", modules=1, joint_features=4, fps=30).to_dict()).eval()
+    torch.nn.init.normal_(model.pose_head.weight, std=0.1)  # a head that answers something
+    view = _view(dog_clips)
+    (lifted,) = lift_views(model, [view])
+    alone, _ = lift_pixels(model, view.pixels[::2], tuple(view.size), 30)
+    assert lifted.shape == view.camera_points.shape
+    np.testing.assert_allclose(lifted[::2], alone, atol=1e-5)
+
+
+def test_flip_averaging_makes_the_lifter_mirror_equivariant(dog_clips):
+    """With ``test_flip`` the clip mirrored in the image (u -> W - u, left and right swapped) lifts to the mirror of
+    the clip's lift (x negated, left and right swapped); a network alone is not."""
+    from model_zoo.lifting.inference import lift_pixels
+
+    torch.manual_seed(0)
+    model = Lifter(preset("budget", modules=1, joint_features=4).to_dict()).eval()
+    torch.nn.init.normal_(model.pose_head.weight, std=0.1)
+    torch.nn.init.normal_(model.root_head.weight, std=0.1)
+    view, perm = _view(dog_clips), video_dog().mirror_permutation()
+    mirrored = view.pixels[:, perm] * [-1, 1] + [view.size[0], 0]
+
+    def mirror(points: np.ndarray) -> np.ndarray:
+        return points * [-1, 1, 1]
+
+    for flip in (True, False):
+        pose, root = lift_pixels(model, view.pixels, tuple(view.size), 60, flip)
+        pose_m, root_m = lift_pixels(model, mirrored, tuple(view.size), 60, flip)
+        gap = np.abs(mirror(pose_m[:, perm]) - pose).max()
+        assert (gap < 1e-5) == flip, (flip, gap)
+        assert np.abs(mirror(root_m) - root).max() < 1e-5 or not flip
+
+
 # ---- motionhub lift ----
 
 
@@ -371,6 +416,11 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
         )
     assert set(result.results["ablation"]) == {"4"} and set(result.results["baseline"]) == {"stgnet", "videopose3d"}
     assert all(np.isfinite(v) for m_ in result.results["baseline"].values() for v in m_.values())
+    assert result.results["test_flip"] and result.results["stgnet_without_flip"].keys() == {
+        "mpjpe_mm",
+        "p_mpjpe_mm",
+        "mpjve",
+    }
     assert result.results["end_to_end"]["projected_dlc_csv"]["frames"] > 0
     assert set(result.evaluations) == {"motionhub/lifting-stgnet", "motionhub/lifting-videopose3d"}
     paths = write_report(result, tmp_path, command="motionhub eval run lifting")
