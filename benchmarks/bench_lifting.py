@@ -6,8 +6,9 @@ Tracking: ``model_zoo.lifting.tracking.track`` on 20 joints, 1,800 frames (60 s 
 clip from the store's dog-mocap (the 16 video-dog points plus 4 more of the skeleton) corrupted by the detector noise
 model, one thread, with and without the RTS smoother; median of 5. Lifting: the dilated model over a 3,600-frame
 window (60 s at 60 fps) at batch 1 and over 8 clips at once, untrained weights of each preset's architecture (speed
-does not depend on the weights), two threads. End to end: ``lift_keypoints`` (tracking + resampling to 60 fps +
-the store's ``motionhub/lifting-stgnet`` + ground fit) on that 60 s clip at 30 fps.
+does not depend on the weights), two threads; then the store's ``motionhub/lifting-stgnet`` through ``lift_pixels`` on
+the 60 s clip at 30 fps, with and without the mirrored-input average (``test_flip``). End to end: ``lift_keypoints``
+(tracking + resampling to the model's rate + the store's checkpoint + ground fit) on that 60 s clip at 30 fps.
 
 Goals (issue 17): tracking > 5,000 frames/s for 20 joints on one core; budget STGNet > 20,000 frames/s in batch;
 a 60 s clip at 30 fps tracked and lifted in under 1 s.
@@ -33,6 +34,7 @@ from hub.store import HubStore  # noqa: E402
 from model_zoo.lifting.configuration import preset  # noqa: E402
 from model_zoo.lifting.data import held_out_views, load_clips  # noqa: E402
 from model_zoo.lifting.detections import corrupt  # noqa: E402
+from model_zoo.lifting.inference import lift_pixels  # noqa: E402
 from model_zoo.lifting.keypoints import video_dog  # noqa: E402
 from model_zoo.lifting.modeling import Lifter  # noqa: E402
 from model_zoo.lifting.pipeline import lift_keypoints  # noqa: E402
@@ -88,6 +90,9 @@ def main() -> None:
                 print(f"lifting {name:6s} {variant:11s} batch {batch}: {batch * 3600 / s:9.0f} frames/s")
 
     model, _ = load_checkpoint(store, "motionhub/lifting-stgnet")  # trained: an untrained model lifts every joint to 0
+    for flip in (False, True):  # one clip through lift_pixels: padding, normalising, the pass (two with the flip)
+        s = median_s(lambda: lift_pixels(model, pixels30, tuple(view.size), 30, flip))
+        print(f"lift_pixels, 60 s at 30 fps, flip {'on ' if flip else 'off'}: {len(pixels30) / s:9.0f} frames/s")
     clip = corrupt(pixels30, video_dog().mirror_pairs, rng)
     s = median_s(lambda: lift_keypoints(model, clip.xy, clip.confidence, tuple(view.size), 30, TrackerConfig()))
     print(f"end to end, 60 s at 30 fps ({len(pixels30)} frames), tracked + lifted (budget STGNet): {s:.3f} s")

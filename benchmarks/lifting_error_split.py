@@ -4,7 +4,9 @@ Root-relative MPJPE (mm) of the store's ``motionhub/lifting-stgnet`` on four set
 pieces, ``LiftingConfig.test_cameras`` cameras each, fixed seed): the held-out clips under the held-out camera
 sectors (the figure ``motionhub eval run lifting`` reports), the same clips under cameras of the training sectors,
 and every 12th training clip under either. Held-out clips near training clips under training cameras means the
-cameras are not what is missing; training clips near held-out ones means the model underfits.
+cameras are not what is missing; training clips near held-out ones means the model underfits. Then, on the first
+set, the error per camera axis (x right, y down, z depth) and by how far the dog's root is off the optical axis
+(frames binned at the 25th, 50th, 75th and 90th percentiles of that angle).
 
     python benchmarks/lifting_error_split.py --home STORE
 """
@@ -15,10 +17,33 @@ import argparse
 import json
 from pathlib import Path
 
+import numpy as np
+
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.data import held_out_views, load_clips, split
+from model_zoo.lifting.inference import lift_views
+from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import load_model
 from model_zoo.lifting.training import views_mpjpe_mm
+
+
+def by_axis_and_angle(model, views) -> dict:
+    """Mean absolute error per camera axis (mm) and MPJPE (mm) of frames binned by the root's off-axis angle."""
+    r = video_dog().root
+    errors, angles = [], []
+    for p, v in zip(lift_views(model, views), views):
+        errors.append(p - (v.camera_points - v.camera_points[:, [r]]))
+        root = v.camera_points[:, r]
+        angles.append(np.degrees(np.arctan2(np.linalg.norm(root[:, :2], axis=-1), root[:, 2])))
+    error, angle = np.concatenate(errors), np.concatenate(angles)
+    per_frame = np.linalg.norm(error, axis=-1).mean(-1)
+    edges = np.quantile(angle, [0, 0.25, 0.5, 0.75, 0.9, 1])
+    bins = {
+        f"{lo:.1f}-{hi:.1f} deg": round(1000 * float(per_frame[(angle >= lo) & (angle <= hi)].mean()), 1)
+        for lo, hi in zip(edges[:-1], edges[1:])
+    }
+    axis = dict(zip("xyz", (1000 * np.abs(error).mean((0, 1))).round(1).tolist()))
+    return {"mean_abs_error_mm": axis, "mpjpe_mm_by_off_axis_angle": bins}
 
 
 def main() -> None:
@@ -38,6 +63,7 @@ def main() -> None:
         "every 12th training clip, held-out cameras": held_out_views(seen, cfg),
     }
     print(json.dumps({name: round(views_mpjpe_mm(model, views), 1) for name, views in sets.items()}))
+    print(json.dumps(by_axis_and_angle(model, sets["held-out clips, held-out cameras"])))
 
 
 if __name__ == "__main__":
