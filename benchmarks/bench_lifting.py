@@ -3,12 +3,13 @@
     python benchmarks/bench_lifting.py [--home ~/.cache/motionhub]
 
 Tracking: ``model_zoo.lifting.tracking.track`` on 20 joints, 1,800 frames (60 s at 30 fps) of a projected real dog
-clip from the store's dog-mocap (the 16 video-dog points plus 4 more of the skeleton) corrupted by the detector noise
-model, one thread, with and without the RTS smoother; median of 5. Lifting: the dilated model over a 3,600-frame
-window (model frames: 60 s at 60 fps, 120 s at the budget's 30) at batch 1 and over 8 clips at once, untrained
-weights of each preset's architecture (speed does not depend on the weights), two threads; then the store's ``motionhub/lifting-stgnet`` through ``lift_pixels`` on
-the 60 s clip at 30 fps, with and without the mirrored-input average (``test_flip``). End to end: ``lift_keypoints``
-(tracking + resampling to the model's rate + the store's checkpoint + ground fit) on that 60 s clip at 30 fps.
+clip from the store's dog-mocap (the 16 video-dog points plus 4 more of the skeleton) corrupted by the detector
+noise model, one thread, with and without the RTS smoother; median of 5. Lifting: the dilated model over a
+3,600-frame window (model frames: 60 s at 60 fps, 120 s at the budget's 30) at batch 1 and over 8 clips at once,
+untrained weights of each preset's architecture (speed does not depend on the weights), two threads; then the
+store's ``motionhub/lifting-stgnet`` through ``lift_pixels`` on the 60 s clip at 30 fps, with and without the
+mirrored-input average (``test_flip``). End to end: ``lift_keypoints`` (tracking + resampling to the model's rate +
+the store's checkpoint + ground fit) on that 60 s clip at 30 fps.
 
 Goals (issue 17): tracking > 5,000 frames/s for 20 joints on one core; budget STGNet > 20,000 frames/s in batch;
 a 60 s clip at 30 fps tracked and lifted in under 1 s.
