@@ -2,11 +2,11 @@
 
 Validation: four training clips (a walk, a run, a sit-stand, a step-up jump) with their mirrors, taken out of
 training for these runs, seen by cameras of the training sectors; the test clips (``LiftingConfig.test_clips``) and
-the held-out camera sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from one
-seed on what is left and prints the validation MPJPE (root-relative, mm). With ``--steps N --every K`` a run trains
-N steps on the preset's own learning-rate schedule instead and prints the validation MPJPE every K steps (a learning
-curve; the 3,000-step point of ``budget`` is the preset's run). ``--set FIELD=JSON`` overrides a config field of
-every run.
+the held-out camera sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from the
+config's seed (0; ``--set seed=N``) on what is left and prints the validation MPJPE (root-relative, mm). With
+``--steps N --every K`` a run trains N steps on the preset's own learning-rate schedule instead and prints the
+validation MPJPE every K steps (a learning curve; the 3,000-step point of ``budget`` is the preset's run, less the
+validation clips). ``--set FIELD=JSON`` overrides a config field of every run.
 
     python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
     python benchmarks/tune_lifting.py --home STORE --runs budget,fps-60 --steps 3000 --every 500 [--set FIELD=JSON]
@@ -49,8 +49,8 @@ def run(
 ) -> Iterator[dict]:
     """Train one budget run; yields the validation figure at the end (``seconds`` mode) or every ``every`` steps."""
     cfg = preset("budget", **overrides)
-    torch.manual_seed(0)
-    rng = np.random.default_rng(0)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
     clips = at_rate(train_clips, cfg.fps)
     model = Lifter(cfg.to_dict()).train()
     opt = torch.optim.Adam(model.parameters(), lr=cfg.learning_rate, amsgrad=True)
