@@ -23,6 +23,7 @@ import torch
 from hub.datasets.dog_mocap import FPS as MOCAP_FPS
 from hub.errors import InputError
 from model_zoo.lifting.cameras import normalise
+from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
 
@@ -96,7 +97,7 @@ def lift_pixels(
     pad = model.receptive_field // 2
     padded = np.concatenate([np.repeat(pixels[:1], pad, 0), pixels, np.repeat(pixels[-1:], pad, 0)])
     x = normalise(padded, np.asarray(size, dtype=np.float64)[None, None, :]).astype(np.float32)
-    flip = model.config.get("test_flip", True) if flip is None else flip
+    flip = model.config.get("test_flip", LiftingConfig.test_flip) if flip is None else flip
     pose, root = _predict(model, torch.from_numpy(x), flip)
     pose, root = pose.double().numpy(), root.double().numpy()
     if len(t_model) != T or abs(fps - rate) > 1e-9:
