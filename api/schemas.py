@@ -6,8 +6,9 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-from eval.scoring import METRICS
-from hub.validation import FPS_RANGE
+from eval.metrics import METRICS as REGISTRY
+from eval.metrics import upload_metrics
+from hub.input_checks import FPS_RANGE
 
 
 class DatasetPublic(BaseModel):
@@ -60,7 +61,11 @@ class ModelDetail(ModelPublic):
     config: dict
 
 
+METRICS = upload_metrics()
 Metric = Literal[METRICS]
+_METRIC_LIST = "; ".join(
+    f"{m}: {REGISTRY[m].about} ({REGISTRY[m].unit}, {REGISTRY[m].better} is better)" for m in METRICS
+)
 
 
 class MotionIn(BaseModel):
@@ -79,7 +84,7 @@ class ScoreRequest(BaseModel):
     metrics: list[Metric] | None = Field(
         None,
         max_length=2 * len(METRICS),
-        description="metrics to compute, each once (default: gmm_half_pose and gmm_full_pose)",
+        description=f"metrics to compute, each once (default: gmm_half_pose and gmm_full_pose). {_METRIC_LIST}",
     )
 
 
@@ -89,7 +94,8 @@ class ScoreResponse(BaseModel):
     frames: int
     fps: float
     scores: dict = Field(
-        description="per metric: mean and per-frame values (Mahalanobis distances), or value (jitter in m/s^3)"
+        description="per metric: mean and per-frame values (the GMM scores), or the value of the whole motion (jitter), "
+        "each with its unit"
     )
 
 

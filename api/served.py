@@ -8,7 +8,7 @@ import threading
 
 from api.repos import RepoIndex
 from hub.errors import CheckpointError, RepoNotFoundError
-from model_zoo.registry import Method, MethodService, Served, methods
+from model_zoo.registry import Method, MethodService, Served, methods, open_checkpoint
 
 __all__ = ["ServedModels"]
 
@@ -59,18 +59,14 @@ class ServedModels:
             failed = self._failed.get(name)
             if failed is not None and failed[0] == repo.sha:
                 raise CheckpointError(failed[1])
+            remedy = m.train_command(m.variant_of(service.repo_id))
             try:
-                served = Served(service.repo_id, repo.sha, service.load(repo.root))
-            except (
-                OSError,
-                ValueError,
-                RuntimeError,
-                KeyError,
-                TypeError,
-            ) as exc:  # a broken checkpoint: serve the rest
-                why = f"{service.repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: {m.train_command()}"
-                self._failed[name] = (repo.sha, why)
-                raise CheckpointError(why) from exc
+                served = Served(
+                    service.repo_id, repo.sha, open_checkpoint(service.repo_id, repo.root, service.load, remedy)
+                )
+            except CheckpointError as exc:  # a broken checkpoint: serve the rest
+                self._failed[name] = (repo.sha, str(exc))
+                raise
             log.debug("serving %s at %s", service.repo_id, repo.sha[:12])
             self._served[name] = served
             return served

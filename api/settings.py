@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from hub.errors import ConfigError
-from hub.validation import Limits
+from hub.input_checks import Limits
 
 __all__ = ["Settings"]
 
@@ -18,7 +18,7 @@ class Settings:
     Attributes:
         home: the hub store served (``MOTIONHUB_HOME`` when None).
         max_body_bytes: request bodies above this get 413 before they are read (default 32 MiB: a BVH of 10 minutes).
-        limits: frames in and out and numbers per request (``hub.validation.Limits``; 413 above them).
+        limits: frames in and out and numbers per request (``hub.input_checks.Limits``; 413 above them).
         work_threads: CPU-heavy steps (decoding and scoring, mapping, report rendering) run at once, in work threads
             of this worker process; 1, because a second thread contends with the event loop for the interpreter lock
             (the crowd run of benchmarks/README.md: live updates p99 28-34 ms with 2, 16-19 ms with 1); more CPU

@@ -31,7 +31,7 @@ from eval.metrics import mpjpe  # noqa: E402
 from eval.registry import SuiteResult  # noqa: E402
 from eval.reports import write_report  # noqa: E402
 from hub.demo import dog_skeleton  # noqa: E402
-from hub.validation import Limits  # noqa: E402
+from hub.input_checks import Limits  # noqa: E402
 
 
 def _direct(gmm: PoseGMM, x: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ def main() -> None:
     args = ap.parse_args()
     import torch
 
-    from eval.suites.generate import COURSE_S, course_script
+    from eval.suites.mann_joypad import COURSE_S, course_script
     from hub.store import HubStore
     from model_zoo.mann.features import DT
     from model_zoo.mann.service import LiveWalk, load_walk_model, update_live

@@ -88,8 +88,7 @@ def _paw_error(mapper: Mapper, clips, dogs, paws) -> list[float]:
 def _along(trainer, clips, store: Path, every: int):
     """A ``Trainer.fit`` progress callback printing the validation figures every ``every`` steps of each stage."""
 
-    def progress(step: int, total: int, losses: dict) -> None:
-        done = step + 1
+    def progress(done: int, total: int, loss: float | None = None) -> None:
         steps = trainer.cfg.steps
         if (done if done <= steps else done - steps) % every == 0:
             trainer.model.eval()

@@ -16,7 +16,7 @@ import argparse
 import json
 from pathlib import Path
 
-from eval.suites.mann import one_step_rmse
+from eval.suites.mann_recorded import one_step_rmse
 from model_zoo.mann.configuration import preset
 from model_zoo.mann.data import load_episodes, split_samples
 from model_zoo.mann.training import fit

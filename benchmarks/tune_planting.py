@@ -63,7 +63,7 @@ def main() -> None:
     names = json.loads((dog_root / "meta/info.json").read_text())["features"]["observation.state"]["names"]
     gmm = PoseGMM.from_pretrained(store.model_dir("motionhub/dog-gmm-full-pose"))
     model, _ = load_checkpoint(store, "motionhub/dogcode")
-    cfg = DogCodeConfig.from_checkpoint(model.config)
+    cfg = DogCodeConfig.from_dict(model.config)
     train_clips = load_human(human_root, cfg, split="train")
     every, sitting = train_clips[::12], [c for c in train_clips if "sit" in c.clip]
     front = [skeleton.index(n) for leg in FRONT_LEGS.values() for n in leg[1:]]

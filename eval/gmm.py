@@ -22,17 +22,39 @@ windows drawn with the seed. The score is the distance (not squared).
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 from huggingface_hub import ModelHubMixin
 
-from hub.errors import MotionValueError
+from hub.datasets.frames import episode_frames
+from hub.errors import MotionhubError, MotionValueError
 from hub.rerun_views import Plot
+from hub.store import HubStore
 
-__all__ = ["GMMConfig", "PoseGMM", "pose_features", "windows_of", "FRONT_LEG_JOINTS", "score_plot"]
+__all__ = [
+    "DOG_GMMS",
+    "GMMConfig",
+    "PoseGMM",
+    "fit_dog_gmms",
+    "load_dog_gmms",
+    "pose_features",
+    "windows_of",
+    "FRONT_LEG_JOINTS",
+    "score_plot",
+]
 
+log = logging.getLogger("motionhub.eval")
+# The fits of Dog Code's Table 1, by row: half / full pose, per pose and per window of 5 frames of the 60 fps mocap;
+# each is the store's model ``motionhub/<name>`` (``GMMConfig.name``), fitted by ``fit_dog_gmms``.
+DOG_GMMS = {
+    "half_pose": "dog-gmm-half-pose",
+    "half_pose_window": "dog-gmm-half-window5-60fps",
+    "full_pose": "dog-gmm-full-pose",
+    "full_pose_window": "dog-gmm-full-window5-60fps",
+}
 FRONT_LEG_JOINTS = [f"{side}{part}" for side in ("Left", "Right") for part in ("Shoulder", "Arm", "ForeArm", "Hand")]
 
 
@@ -245,3 +267,57 @@ gmm = PoseGMM.from_pretrained("motionhub/{config.name}")
 def score_plot(origin: str, model: str) -> Plot:
     """The report's plot of per-frame scores of the GMM ``model`` (e.g. ``dog-gmm-half-pose``) under ``origin``."""
     return Plot(origin, f"{model} score", "Mahalanobis", "lower is more natural")
+
+
+def fit_dog_gmms(
+    store: HubStore,
+    frames: dict,
+    names: list[str],
+    train: list[int],
+    revision: str,
+    *,
+    seed: int = 0,
+    max_iter: int = 100,
+    max_samples: int = 50_000,
+    max_window_samples: int = 10_000,
+) -> dict[str, PoseGMM]:
+    """Fit the four ``DOG_GMMS`` on the dog-mocap episodes ``train`` (their ``frames`` as read, ``names`` of
+    ``observation.state``, the dataset's ``revision``) and **write each into the store** as ``motionhub/<name>``,
+    replacing an earlier fit; returns them by name."""
+    gmms = {}
+    for part in ("half", "full"):
+        per_episode = [pose_features(episode_frames(frames, e)["observation.state"], names, part) for e in train]
+        part_names = per_episode[0][1]
+        for window in (1, 5):  # windows are consecutive 60 fps mocap frames (window_fps 60, Dog Code's time scale)
+            samples = np.concatenate([f if window == 1 else windows_of(f, window) for f, _ in per_episode])
+            feature_names = part_names if window == 1 else [f"{n}@t{k}" for k in range(window) for n in part_names]
+            config = GMMConfig(
+                part=part,
+                window=window,
+                seed=seed,
+                max_iter=max_iter,
+                max_samples=max_samples if window == 1 else max_window_samples,
+                feature_names=feature_names,
+                dataset_revision=revision,
+                train_episodes=[int(e) for e in train],
+            )
+            log.info("fitting %s on %d samples", config.name, min(len(samples), config.max_samples))
+            gmm = PoseGMM.fit(samples, config)
+            gmm.save_pretrained(store.model_dir(f"motionhub/{config.name}"))
+            gmms[config.name] = gmm
+    return gmms
+
+
+def load_dog_gmms(store: HubStore) -> dict[str, PoseGMM]:
+    """The store's ``DOG_GMMS`` by Table 1 row.
+
+    Raises:
+        MotionhubError: one is missing (the message says how to fit them).
+    """
+    out = {}
+    for row, name in DOG_GMMS.items():
+        path = store.model_dir(f"motionhub/{name}")
+        if not (path / "config.json").exists():
+            raise MotionhubError(f"{path} is missing: fit the GMMs first with: motionhub eval run datasets")
+        out[row] = PoseGMM.from_pretrained(path)
+    return out

@@ -19,8 +19,8 @@ __all__ = ["SuiteResult", "register_suite", "suites", "suite", "SUITE_MODULES"]
 SUITE_MODULES = (
     "eval.suites.datasets",
     "eval.suites.dogcode_table1",
-    "eval.suites.mann",
-    "eval.suites.generate",
+    "eval.suites.mann_recorded",
+    "eval.suites.mann_joypad",
     "eval.suites.lifting",
     "eval.suites.robot_retarget",
 )

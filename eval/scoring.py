@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from eval.gmm import PoseGMM, score_plot
-from eval.metrics import jitter
+from eval.metrics import METRICS as REGISTRY
+from eval.metrics import Metric, upload_metrics
 from eval.registry import SuiteResult
 from eval.reports import write_report
 from hub.constants import DATASET_REPO_IDS
@@ -36,11 +37,11 @@ from hub.datasets.pose_features import pose_names, pose_vector
 from hub.demo import dog_skeleton
 from hub.errors import MotionhubError, MotionValueError, RepoNotFoundError
 from hub.formats import read_bvh_bytes
+from hub.input_checks import Limits, check_bounded, check_fps, check_rot6d, float_array
 from hub.kinematics import pose_fk
 from hub.root_frame import to_root_centric
 from hub.skeleton import Skeleton
 from hub.store import HubStore
-from hub.validation import Limits, check_bounded, check_fps, check_rot6d, float_array
 
 __all__ = [
     "Scorer",
@@ -54,13 +55,8 @@ __all__ = [
     "MORPHOLOGIES",
 ]
 
-GMM_METRICS = {
-    "gmm_half_pose": "dog-gmm-half-pose",
-    "gmm_half_window": "dog-gmm-half-window5-60fps",
-    "gmm_full_pose": "dog-gmm-full-pose",
-    "gmm_full_window": "dog-gmm-full-window5-60fps",
-}
-METRICS = (*GMM_METRICS, "jitter")
+METRICS = upload_metrics()  # what a scoring call computes (eval.metrics): the GMM scores and jitter
+GMM_METRICS = {m: REGISTRY[m].gmm for m in METRICS if REGISTRY[m].gmm}  # metric -> the GMM fit it scores by
 RENDERS_PER_CHILD = 16  # reports a rendering child process writes before it is replaced (its threads freed)
 # Default: the per-pose scores of Dog Code's Table 1 (half and full pose); windows and jitter on request.
 DEFAULT_METRICS = ("gmm_half_pose", "gmm_full_pose")
@@ -94,7 +90,7 @@ class Morphology:
 
     @property
     def available(self) -> list[str]:
-        return [m for m in METRICS if m in self.gmms or m == "jitter"]
+        return [m for m in METRICS if m in self.gmms or REGISTRY[m].gmm is None]
 
 
 def load_morphology(store: HubStore, name: str, spec: MorphologySpec) -> Morphology:
@@ -253,24 +249,10 @@ class Scorer:
         joints = [body.names[k].partition(".")[0] for k in rot[::6]]
         check_rot6d(poses[:, rot].reshape(len(poses), -1, 6), "motion.poses", joints)
         fps = check_fps(fps, "motion.fps")
-        scores: dict = {}
-        for m in metrics:
-            if m == "jitter":
-                if len(poses) < 4:
-                    raise MotionValueError("jitter needs at least 4 poses")
-                scores[m] = {"value": jitter(pose_fk(body.skeleton, poses)[0], fps), "unit": "m/s^3"}
-                continue
-            gmm = body.gmms[m]
-            if gmm.config.window > 1 and len(poses) < gmm.config.window:
-                raise MotionValueError(f"{m} needs at least {gmm.config.window} poses")
-            values = gmm.score_motion(poses, body.names)
-            scores[m] = {
-                "mean": float(values.mean()),
-                "per_frame": np.round(values.astype(np.float64), 4).tolist(),
-                "unit": "Mahalanobis",
-                "model": f"motionhub/{gmm.config.name}",
-                "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
-            }
+        short = [m for m in metrics if len(poses) < REGISTRY[m].min_frames]
+        if short:
+            raise MotionValueError(f"{short[0]} needs at least {REGISTRY[short[0]].min_frames} poses")
+        scores = {m: _score(REGISTRY[m], body, poses, fps) for m in metrics}
         report_id = uuid.uuid4().hex
         self.reports.save(report_id, ScoredMotion(morphology, poses, fps, scores))
         return report_id, scores
@@ -278,6 +260,21 @@ class Scorer:
     def report(self, report_id: str) -> Path | None:
         """The Rerun report of a scoring call (rendered on its first request, by whichever worker gets it), or None."""
         return self.reports.rendered(report_id, lambda scored: self.morphologies[scored.morphology].skeleton)
+
+
+def _score(spec: Metric, body: Morphology, poses: np.ndarray, fps: float) -> dict:
+    """One metric of a scored motion: a GMM score per frame (and its mean), or a value of the whole motion."""
+    if spec.gmm is None:
+        return {"value": spec.function(pose_fk(body.skeleton, poses)[0], fps), "unit": spec.unit}
+    gmm = body.gmms[spec.name]
+    values = gmm.score_motion(poses, body.names)
+    return {
+        "mean": float(values.mean()),
+        "per_frame": np.round(values.astype(np.float64), 4).tolist(),
+        "unit": spec.unit,
+        "model": f"motionhub/{gmm.config.name}",
+        "window_fps": gmm.config.window_fps if gmm.config.window > 1 else None,
+    }
 
 
 def render_score_report(skeleton: Skeleton, scored: ScoredMotion, out: Path) -> None:
@@ -320,12 +317,15 @@ class ScoringReports:
     memory. Its Rerun report is rendered once, on its first request, under a file lock (other requests, in any worker,
     wait for it and then read the same file), into a temporary folder whose ``report.rrd`` is renamed into place: a
     reader sees the whole file or none, and it never changes after. At most ``max_reports`` are kept and at most
-    ``max_bytes`` on disk; the least recently requested (modification time, touched on each request) go first.
+    ``max_bytes`` on disk; the least recently requested go first. The order is the folders' modification times set
+    explicitly in nanoseconds on each save and request (``_touch``): the kernel stamps a file's own times from a
+    coarse clock, so two touches milliseconds apart could tie and leave the order to the directory's.
     """
 
     def __init__(self, root: Path, *, max_reports: int, max_bytes: int) -> None:
         self.root, self.max_reports, self.max_bytes = Path(root), max_reports, max_bytes
         self.renders = 0  # reports this process rendered
+        self._last_use_ns = 0  # the last time _touch set
         self._pool: ProcessPoolExecutor | None = None
         self._pool_lock = threading.Lock()
 
@@ -358,6 +358,10 @@ class ScoringReports:
         np.savez(staging / "motion.npz", poses=scored.poses, fps=scored.fps, morphology=scored.morphology)
         (staging / "scores.json").write_text(json.dumps(scored.scores))
         staging.rename(self.root / report_id)
+        try:
+            self._touch(self.root / report_id)
+        except FileNotFoundError:  # evicted at once by another call's quota
+            pass
         self._evict()
 
     def rendered(self, report_id: str, skeleton_of: Callable[[ScoredMotion], Skeleton]) -> Path | None:
@@ -375,10 +379,17 @@ class ScoringReports:
                             scored = self._load(folder)
                             self._render(skeleton_of(scored), scored, Path(staging))
                             os.replace(Path(staging) / "report.rrd", rrd)
-            os.utime(folder)
+            self._touch(folder)
         except FileNotFoundError:  # evicted meanwhile by another call
             return None
         return rrd
+
+    def _touch(self, folder: Path) -> None:
+        """Mark ``folder`` as used now: its times set to the fine clock, later than any this process set before."""
+        with self._pool_lock:
+            self._last_use_ns = max(time.time_ns(), self._last_use_ns + 1)
+            now = self._last_use_ns
+        os.utime(folder, ns=(now, now))
 
     @staticmethod
     def _load(folder: Path) -> ScoredMotion:
@@ -393,7 +404,7 @@ class ScoringReports:
         for folder in self.root.iterdir():
             if not folder.name.startswith("."):
                 try:
-                    folders.append((folder.stat().st_mtime, _folder_bytes(folder), folder))
+                    folders.append((folder.stat().st_mtime_ns, _folder_bytes(folder), folder))
                 except FileNotFoundError:
                     continue
         folders.sort(key=lambda f: f[0], reverse=True)

@@ -23,11 +23,9 @@ __all__ = [
     "rot6d_to_matrix",
     "rot6d_orthonormal",
     "quat_to_rot6d",
-    "rot6d_to_quat",
     "euler_to_matrix",
     "matrix_to_euler",
     "euler_to_quat",
-    "quat_to_euler",
     "axis_angle_to_matrix",
     "matrix_to_axis_angle",
     "axis_angle_to_quat",
@@ -103,11 +101,6 @@ def quat_to_rot6d(q: np.ndarray) -> np.ndarray:
     return matrix_to_rot6d(quat_to_matrix(q))
 
 
-def rot6d_to_quat(r: np.ndarray) -> np.ndarray:
-    """(..., 6) -> (..., 4) xyzw."""
-    return matrix_to_quat(rot6d_to_matrix(r))
-
-
 def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
     """(..., 3) radians, in the order's axis sequence -> (..., 3, 3)."""
     f, lead = _flat(angles, (3,))
@@ -123,11 +116,6 @@ def matrix_to_euler(m: np.ndarray, order: str) -> np.ndarray:
 def euler_to_quat(angles: np.ndarray, order: str) -> np.ndarray:
     """(..., 3) radians -> (..., 4) xyzw."""
     return matrix_to_quat(euler_to_matrix(angles, order))
-
-
-def quat_to_euler(q: np.ndarray, order: str) -> np.ndarray:
-    """(..., 4) xyzw -> (..., 3) radians."""
-    return matrix_to_euler(quat_to_matrix(q), order)
 
 
 def axis_angle_to_matrix(v: np.ndarray) -> np.ndarray:

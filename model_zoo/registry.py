@@ -9,31 +9,47 @@ sessions). Registering a method is one line of ``METHODS`` below; its module is 
 from __future__ import annotations
 
 import importlib
+import json
+import os
+import types
+import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Protocol
 
+from hub.constants import DATASET_REPO_IDS
 from hub.errors import CheckpointError, ConfigError, RepoNotFoundError, UnknownNameError
+from hub.input_checks import Limits
+from hub.io import atomic_write_text
 from hub.store import HubStore, content_revision
-from hub.validation import Limits
 
 __all__ = [
     "METHODS",
     "Method",
     "MethodService",
     "Command",
+    "DemoCall",
     "HttpRoute",
     "LiveRoute",
     "LiveSession",
     "Served",
     "Trained",
+    "TrainingLog",
+    "Progress",
     "Mapped",
     "method",
     "methods",
     "method_of_repo",
+    "dataset_kinds",
+    "lazy",
+    "lazy_value",
     "load_checkpoint",
+    "open_checkpoint",
     "parse_overrides",
+    "refresh_card",
+    "save_checkpoint",
+    "train_into_store",
 ]
 
 # name -> the module that defines its METHOD
@@ -105,7 +121,7 @@ def json_body_schema(model: type) -> dict:
 class HttpRoute:
     """A POST route of a method. ``handle(served, body bytes, media type, limits)`` runs in the service's worker pool
     and returns the response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes,
-    and checks the ``hub.validation.Limits`` of what it answers (frames out) before building it. The service answers
+    and checks the ``hub.input_checks.Limits`` of what it answers (frames out) before building it. The service answers
     415 itself for a media type not in ``media_types``, and 413 for a body over the limits of size and numbers, so a
     handler sees only those."""
 
@@ -140,54 +156,82 @@ class Command:
 
 
 @dataclass(frozen=True)
+class DemoCall:
+    """A request that shows what a method serves (``motionhub demo`` sends it): ``POST path`` with the JSON ``body``
+    (``about`` says what it is, in a few words); ``describe(status, response JSON)`` says in one line what came back."""
+
+    path: str
+    body: dict
+    about: str
+    describe: Callable[[int, dict], str]
+
+
+@dataclass(frozen=True)
 class MethodService:
-    """What a method serves: the checkpoint (``repo_id``, made servable by ``load(path)``), routes and live sessions."""
+    """What a method serves: the checkpoint (``repo_id``, made servable by ``load(path)``), routes and live sessions,
+    and ``demo(store) -> DemoCall | None``: a request built from the store's data that ``motionhub demo`` sends."""
 
     repo_id: str
     load: Callable[[Path], Any]
     http: tuple[HttpRoute, ...] = ()
     live: tuple[LiveRoute, ...] = ()
+    demo: Callable[[HubStore], DemoCall | None] | None = None
+
+
+class TrainingLog(Protocol):
+    """What a method's ``train`` logs: its wall-clock time and the figures ``training.json`` keeps of the run."""
+
+    seconds: float
+
+    def summary(self) -> dict: ...
+
+
+Progress = Callable[[int, int, "float | None"], None]  # (steps done, steps in all, the latest loss or None)
 
 
 @dataclass(frozen=True)
 class Method:
-    """One method of the hub (module docstring).
+    """One method of the hub (module docstring): what it declares; ``train_into_store``, ``save_checkpoint``,
+    ``refresh_card`` and ``open_checkpoint`` below do the rest once for every method.
 
     Attributes:
         name: ``motionhub models train NAME``.
-        title: one line for listings.
         config_class: its typed configuration (a dataclass); ``config(preset, variant, overrides)`` makes one.
         variants: the checkpoints it trains (the first is the default); ``repo_id(variant)`` names each.
         presets: the training presets (the first is the default; "budget" is the CPU one, "paper" the paper's).
         config: ``(preset, variant, overrides) -> config``.
-        train: ``(store, config, preset name, progress(step, total)) -> Trained``: trains and writes the checkpoint
-            into the store atomically.
+        trains_on: the datasets (names of ``hub.constants.DATASET_REPO_IDS``) its training reads from the store.
+        train: ``(config, {dataset name: built folder}, progress | None) -> (model, log, info)``: the model (a
+            ``save_pretrained`` module), its ``TrainingLog`` and what else ``training.json`` keeps; ``progress`` is
+            called with the steps done of the total (``Progress``).
         load: ``(checkpoint folder) -> model``, strict.
-        write_card: ``(checkpoint folder, evaluation dict) -> None``: the card and its ``model-index`` rewritten with
-            evaluation figures (weights untouched), or None.
+        card: ``(config.json, training.json, evaluation.json or None) -> README text``: the model card.
         map_file: ``(model, input file) -> Mapped`` for ``motionhub map FILE --model REPO``, or None.
-        export_onnx: ``(model, out path) -> path`` for ``motionhub models export NAME --onnx``, or None.
+        export_onnx: ``(model, out path) -> (path, max difference from torch)`` for ``motionhub models export NAME
+            --onnx``, or None.
         service: ``() -> MethodService`` (imported when the service starts), or None.
         commands: ``() -> tuple[Command, ...]``: the method's own command line verbs (``motionhub lift``), or None.
+        dataset_kinds: the dataset kinds it builds (name -> the module whose ``KIND`` is its ``DatasetKind``), read
+            by ``dataset_kinds()``: a kind that needs the method's checkpoint (``video-lifted-animal``).
         demo: whether ``motionhub demo`` trains its main checkpoint when the store lacks it (the one its service
             calls use).
     """
 
     name: str
-    title: str
     config_class: type
     variants: tuple[str, ...]
     presets: tuple[str, ...]
     repo_id: Callable[[str], str]
     config: Callable[[str, str, dict], Any]
-    train: Callable[..., Trained]
+    trains_on: tuple[str, ...]
+    train: Callable[[Any, dict, Progress | None], tuple[Any, TrainingLog, dict]]
     load: Callable[[Path], Any]
-    write_card: Callable[[Path, dict], None] | None = None
+    card: Callable[[dict, dict, dict | None], str]
     map_file: Callable[[Any, Path], Mapped] | None = None
-    export_onnx: Callable[[Any, Path], Path] | None = None
+    export_onnx: Callable[[Any, Path], tuple[Path, float]] | None = None
     service: Callable[[], MethodService] | None = None
     commands: Callable[[], tuple[Command, ...]] | None = None
-    datasets: tuple[str, ...] = field(default=())
+    dataset_kinds: dict[str, str] = field(default_factory=dict)
     demo: bool = False
 
     def repo_ids(self) -> list[str]:
@@ -203,6 +247,25 @@ class Method:
             if self.repo_id(v) == repo_id:
                 return v
         raise UnknownNameError(f"{repo_id} is not a checkpoint of {self.name}; its repos: {', '.join(self.repo_ids())}")
+
+
+def lazy(target: str) -> Callable:
+    """``"package.module:function"`` as a function that imports its module on the first call, so that a method's
+    registration names its heavy code without importing it (torch, pinocchio) when the registry is read."""
+    module, _, name = target.partition(":")
+
+    def call(*args, **kwargs):
+        return getattr(importlib.import_module(module), name)(*args, **kwargs)
+
+    call.__name__, call.__qualname__ = name, target
+    return call
+
+
+def lazy_value(target: str) -> Callable[[], Any]:
+    """``"package.module:NAME"`` as a function of no arguments that imports its module and returns ``NAME`` (a
+    method's ``SERVICE`` or ``COMMANDS``)."""
+    module, _, name = target.partition(":")
+    return lambda: getattr(importlib.import_module(module), name)
 
 
 def method(name: str) -> Method:
@@ -230,6 +293,78 @@ def method_of_repo(repo_id: str) -> Method:
     )
 
 
+def dataset_kinds() -> dict[str, str]:
+    """Every dataset kind: the hub's own (``hub.datasets.DATASETS``), then those the methods declare
+    (``Method.dataset_kinds``); name -> the module of its ``KIND``. Pass it as ``kinds`` to ``hub.datasets``."""
+    from hub.datasets import DATASETS
+
+    kinds = dict(DATASETS)
+    for m in methods():
+        kinds.update({k: v for k, v in m.dataset_kinds.items() if k not in kinds})
+    return kinds
+
+
+def train_into_store(
+    m: Method, store: HubStore, variant: str, cfg: Any, preset: str, progress: Progress | None = None
+) -> Trained:
+    """Train ``cfg`` on the store's datasets of ``m.trains_on`` and write the checkpoint of ``variant`` into the store
+    in one rename (``HubStore.staging``): the weights, ``training.json`` (with the datasets' revisions) and the card."""
+    roots = {name: store.existing_dataset_dir(DATASET_REPO_IDS[name]) for name in m.trains_on}
+    model, log, info = m.train(cfg, roots, progress)
+    final = store.model_dir(m.repo_id(variant))
+    revisions = {DATASET_REPO_IDS[name]: content_revision(root) for name, root in roots.items()}
+    with store.staging(final) as tmp:
+        save_checkpoint(m, model, tmp, log, info, preset=preset, dataset_revisions=revisions)
+    return Trained(m.repo_id(variant), final, log.seconds)
+
+
+def save_checkpoint(
+    m: Method, model: Any, path: Path, log: TrainingLog, info: dict, *, preset: str, dataset_revisions: dict
+) -> Path:
+    """Write a trained ``model`` into ``path``: ``config.json`` + ``model.safetensors`` (``save_pretrained``),
+    ``training.json`` (the preset, time, machine, datasets' revisions, ``log.summary()`` and ``info``) and the card."""
+    import platform
+
+    import torch
+
+    path.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(path)
+    training = {
+        "preset": preset,
+        "seconds": round(log.seconds, 1),
+        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
+        **log.summary(),
+        "dataset_revisions": dataset_revisions,
+        **info,
+    }
+    atomic_write_text(path / "training.json", json.dumps(training, indent=1) + "\n")
+    atomic_write_text(path / "README.md", m.card(_read_json(path / "config.json"), training, None))
+    return path
+
+
+def refresh_card(m: Method, path: Path, evaluation: dict) -> None:
+    """Write ``evaluation.json`` into the saved checkpoint ``path`` and rebuild its card from it, ``config.json`` and
+    ``training.json`` (the weights untouched), each file whole or not at all."""
+    card = m.card(_read_json(path / "config.json"), _read_json(path / "training.json"), evaluation)
+    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
+    atomic_write_text(path / "README.md", card)
+
+
+def _read_json(path: Path) -> dict:
+    return json.loads(path.read_text())
+
+
+def open_checkpoint(repo_id: str, path: Path, load: Callable[[Path], Any], remedy: str) -> Any:
+    """``load(path)``, with a failure of a checkpoint that is there but broken raised as ``CheckpointError`` naming
+    the repo, the cause and ``remedy`` (the one path by which the CLI, the suites and the service load)."""
+    try:
+        return load(path)
+    except (OSError, ValueError, RuntimeError, KeyError, TypeError) as exc:
+        raise CheckpointError(
+            f"{repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: {remedy}"
+        ) from exc
+
+
 def load_checkpoint(store: HubStore, repo_id: str) -> tuple[Any, str]:
     """The model of checkpoint ``repo_id`` in ``store`` and its content revision.
 
@@ -242,34 +377,52 @@ def load_checkpoint(store: HubStore, repo_id: str) -> tuple[Any, str]:
     remedy = owner.train_command(owner.variant_of(repo_id))
     if not (path / "config.json").exists():
         raise RepoNotFoundError(repo_id, "model", store.root, remedy=remedy)
-    try:
-        return owner.load(path), content_revision(path)
-    except (OSError, ValueError, RuntimeError, KeyError, TypeError) as exc:
-        raise CheckpointError(
-            f"{repo_id} in the store could not be loaded ({type(exc).__name__}: {exc}); retrain it with: {remedy}"
-        ) from exc
+    return open_checkpoint(repo_id, path, owner.load, remedy), content_revision(path)
 
 
 def parse_overrides(config_class: type, pairs: Sequence[str]) -> dict:
-    """``["steps=100", "batch_size=8"]`` -> typed overrides of ``config_class``'s fields (int, float, bool, str)."""
-    types = {f.name: f.type for f in fields(config_class)}
+    """``["steps=100", "batch_size=8"]`` -> overrides of ``config_class``'s fields, typed from its annotations (int,
+    float, bool, str, or one of them or None: ``none``).
+
+    Raises:
+        ConfigError: not FIELD=VALUE, an unknown field, a value not of the field's type, or a field of another type.
+    """
+    types = typing.get_type_hints(config_class)
+    names = sorted(f.name for f in fields(config_class))
     out = {}
     for pair in pairs:
         key, sep, value = pair.partition("=")
-        if not sep or key not in types:
-            raise ConfigError(f"--set {pair!r}: expected FIELD=VALUE with FIELD one of {', '.join(sorted(types))}")
-        kind = str(types[key])
-        try:
-            if kind in ("int", "<class 'int'>"):
-                out[key] = int(value)
-            elif kind in ("float", "<class 'float'>"):
-                out[key] = float(value)
-            elif kind in ("bool", "<class 'bool'>"):
-                out[key] = {"true": True, "false": False}[value.lower()]
-            elif kind in ("str", "<class 'str'>"):
-                out[key] = value
-            else:
-                raise ConfigError(f"--set {key}: a {kind} field cannot be set from the command line")
-        except (ValueError, KeyError):
-            raise ConfigError(f"--set {pair!r}: {value!r} is not a {kind}") from None
+        if not sep or key not in names:
+            raise ConfigError(f"--set {pair!r}: expected FIELD=VALUE with FIELD one of {', '.join(names)}")
+        out[key] = _typed(key, value, types[key])
     return out
+
+
+def _typed(key: str, value: str, kind: Any) -> Any:
+    """``value`` as a ``kind`` (a scalar type, or ``T | None``)."""
+    options = (
+        typing.get_args(kind)
+        if isinstance(kind, types.UnionType) or typing.get_origin(kind) is typing.Union
+        else (kind,)
+    )
+    scalars = [t for t in options if t is not type(None)]
+    if type(None) in options and value.lower() == "none":
+        return None
+    if len(scalars) != 1 or scalars[0] not in _PARSERS:
+        raise ConfigError(f"--set {key}: a {_name(kind)} field cannot be set from the command line")
+    try:
+        return _PARSERS[scalars[0]](value)
+    except (ValueError, KeyError):
+        raise ConfigError(f"--set {key}={value}: {value!r} is not a {_name(kind)}") from None
+
+
+def _name(kind: Any) -> str:
+    return getattr(kind, "__name__", None) or str(kind)
+
+
+_PARSERS: dict[type, Callable[[str], Any]] = {
+    int: int,
+    float: float,
+    bool: lambda v: {"true": True, "false": False}[v.lower()],
+    str: str,
+}

@@ -114,3 +114,38 @@ def test_no_method_is_wired_by_name_into_api_or_generic_eval():
         and (m.startswith("api") or (m.startswith("eval") and not m.startswith("eval.suites")))
     ]
     assert not wired, "; ".join(sorted(wired))
+
+
+def _code_strings_and_names(tree: ast.AST) -> list[tuple[int, str]]:
+    """(line, text) of every string constant that is not a docstring, and every name, of a module's code."""
+    docstrings = {
+        id(node.body[0].value)
+        for node in ast.walk(tree)
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef))
+        and ast.get_docstring(node, clean=False) is not None
+    }
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
+            out.append((node.lineno, node.value))
+        elif isinstance(node, ast.Name):
+            out.append((node.lineno, node.id))
+        elif isinstance(node, ast.Attribute):
+            out.append((node.lineno, node.attr))
+    return out
+
+
+def test_api_code_names_no_method():
+    """The service and the CLI know the methods only through the registry: no method's name, repo or route in their
+    code (docstrings and comments may explain; the MANN *dog* is a dataset's skeleton, not the MANN method)."""
+    import re
+
+    method = re.compile(r"dogcode|dog code|\bmann\b(?! dog)|mann[-_](?!dog)|lifting|stgnet|videopose|icub-walk", re.I)
+    found = [
+        f"{path.relative_to(REPO)}:{line}: {text[:80]!r}"
+        for name, path in _modules().items()
+        if name.startswith("api")
+        for line, text in _code_strings_and_names(ast.parse(path.read_text()))
+        if method.search(text)
+    ]
+    assert not found, "; ".join(found)

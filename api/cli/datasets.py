@@ -24,7 +24,7 @@ from hub.datasets import dataset_kind, dataset_names, dataset_spec, repo_id_of
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
 from hub.store import HubStore
-from model_zoo.registry import methods
+from model_zoo.registry import dataset_kinds
 
 log = logging.getLogger("motionhub.datasets")
 
@@ -39,8 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     verbs = noun.add_subparsers(dest="verb", metavar="VERB", required=True)
 
     build = verbs.add_parser("build", help="build a dataset into the hub store")
-    methods()  # the methods register the dataset kinds that need their models
-    build.add_argument("name", choices=dataset_names(), help="dataset to build")
+    build.add_argument("name", choices=dataset_names(dataset_kinds()), help="dataset to build")
     build.add_argument("--source", type=Path, help="source folder (default: ../shared/data/..., else the demo motions)")
     build.add_argument("--out", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
     build.add_argument("--clips", help="comma-separated clip names: build a subset (for quick checks)")
@@ -77,10 +76,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run_build(args: argparse.Namespace) -> int:
     store = HubStore(args.out)
-    options = {"store": store} if "store" in dataset_kind(args.name).options else {}
+    kinds = dataset_kinds()
+    options = {"store": store} if "store" in dataset_kind(args.name, kinds).options else {}
     clips = args.clips.split(",") if args.clips else None
-    spec = dataset_spec(args.name, args.source, clips=clips, with_unpublishable=args.with_unpublishable, **options)
-    path = build_dataset(spec, store, mode=args.writer)
+    spec = dataset_spec(
+        args.name, args.source, clips=clips, kinds=kinds, with_unpublishable=args.with_unpublishable, **options
+    )
+    path = build_dataset(spec, store, mode=args.writer, kinds=kinds)
     print(
         f"built {spec.repo_id} ({len(spec.episode_info)} episodes, {sum(e['frames'] for e in spec.episode_info)} frames) at {path}"
     )
@@ -121,6 +123,6 @@ def run_info(args: argparse.Namespace) -> int:
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    report = validate_dataset(args.path)
+    report = validate_dataset(args.path, dataset_kinds())
     print(report.text())
     return 0 if report.ok else 1

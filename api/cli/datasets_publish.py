@@ -62,10 +62,11 @@ def run_view(args: argparse.Namespace) -> int:
 
     from hub.datasets import repo_id_of
     from hub.datasets.view import record_episode
+    from model_zoo.registry import dataset_kinds
 
     root = HubStore(args.home).existing_dataset_dir(repo_id_of(args.name))
     out = args.save or Path(tempfile.gettempdir()) / f"{root.name}_episode_{args.episode}.rrd"
-    record_episode(root, args.episode, out)
+    record_episode(root, args.episode, out, dataset_kinds())
     if args.save or not os.environ.get("DISPLAY"):
         print(f"wrote {out}; open it with: rerun {out}")
         return 0

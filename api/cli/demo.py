@@ -102,7 +102,8 @@ def _gmms(store: HubStore) -> None:
 
 def _models(store: HubStore, steps: int | None) -> None:
     """Train the main checkpoint of every registered method the demo uses that the store lacks, with its budget preset."""
-    from model_zoo.registry import methods
+    from api.cli.progress import TrainingProgress
+    from model_zoo.registry import methods, train_into_store
 
     for m in (m for m in methods() if m.demo):
         repo = m.repo_id(m.variants[0])
@@ -111,7 +112,9 @@ def _models(store: HubStore, steps: int | None) -> None:
             continue
         cfg = m.config(m.presets[0], m.variants[0], {} if steps is None else {"steps": steps})
         log.info("%s: training the %s preset (the paper's: %s --preset paper)", repo, m.presets[0], m.train_command())
-        trained = m.train(store, cfg, m.presets[0] if steps is None else f"{m.presets[0]}, {steps} steps")
+        preset = m.presets[0] if steps is None else f"{m.presets[0]}, {steps} steps"
+        with TrainingProgress(f"training {repo}") as progress:
+            trained = train_into_store(m, store, m.variants[0], cfg, preset, progress)
         log.info("%s: trained in %.0f s -> %s", repo, trained.seconds, trained.path)
 
 
@@ -129,6 +132,7 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
     from api.readiness import wait_until_ready
     from api.server import uvicorn_options
     from api.settings import Settings
+    from model_zoo.registry import methods
 
     settings = Settings(home=store.root)
     server = uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, **uvicorn_options(settings)))
@@ -163,33 +167,12 @@ def _serve(store: HubStore, host: str, port: int, keep: bool) -> None:
         url,
         reply["report_id"],
     )
-    human = read_frames(store.dataset_dir("motionhub/human-vr-tracks"))
-    tracks = human["observation.trackers"][human["episode_index"] == 0].reshape(-1, 6, 9).astype(np.float64)
-    from hub.rotations import matrix_to_quat, rot6d_to_matrix
-
-    body = {
-        "fps": 30,
-        "trackers": np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1)
-        .round(5)
-        .tolist(),
-    }
-    mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=body, timeout=120)
-    if mapped.status_code == 200:
-        m = mapped.json()
-        log.info(
-            "POST %s/v1/map/human-to-quadruped (%d tracker frames at 30 fps) -> %d dog poses at %d fps, arms driving the paws in %.0f %% of them, "
-            "front paws planted with the human feet in %.0f %%; live: ws://%s:%d/v1/map/stream",
-            url,
-            len(tracks),
-            len(m["poses"]),
-            m["fps"],
-            100 * np.mean(m["sitting"]),
-            100 * np.mean(m["planted"]),
-            host,
-            port,
-        )
-    else:
-        log.info("POST %s/v1/map/human-to-quadruped -> %d %s", url, mapped.status_code, mapped.text[:200])
+    for service in (m.service() for m in methods() if m.service):
+        call = service.demo(store) if service.demo else None
+        if call is not None:
+            reply = httpx.post(f"{url}{call.path}", json=call.body, timeout=120)
+            body = reply.json() if reply.headers.get("content-type", "").startswith("application/json") else {}
+            log.info("POST %s%s (%s) -> %s", url, call.path, call.about, call.describe(reply.status_code, body))
     log.info(
         "use it: HF_ENDPOINT=%s python -c \"from lerobot.datasets.lerobot_dataset import LeRobotDataset; LeRobotDataset('motionhub/dog-mocap')\"",
         url,

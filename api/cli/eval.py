@@ -52,17 +52,15 @@ def run_suite(args: argparse.Namespace) -> int:
     from eval.registry import suite
     from eval.reports import write_report
     from hub.store import content_revision
-    from model_zoo.registry import method_of_repo
+    from model_zoo.registry import method_of_repo, refresh_card
 
     store = HubStore(args.home)
     result = suite(args.suite)(store)
     if args.write_cards:  # the cards change, the weights do not; the revisions reported are taken after
         for repo, evaluation in result.evaluations.items():
-            owner = method_of_repo(repo)
-            if owner.write_card is not None:
-                owner.write_card(store.model_dir(repo), evaluation)
-                result.revisions[repo] = content_revision(store.model_dir(repo))
-                print(f"wrote the evaluation into the card of {repo}")
+            refresh_card(method_of_repo(repo), store.model_dir(repo), evaluation)
+            result.revisions[repo] = content_revision(store.model_dir(repo))
+            print(f"wrote the evaluation into the card of {repo}")
     paths = write_report(result, args.out or Path("out/eval") / args.suite)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))

@@ -30,15 +30,15 @@ def _default_model() -> str:
 def add_parser(sub: argparse._SubParsersAction) -> None:
     cmd = sub.add_parser(
         "map",
-        help="map a motion file with a model of the store (default: Dog Code, human -> dog), offline",
+        help="map a motion file with a model of the store (default: the first method that maps files), offline",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    cmd.add_argument("file", type=Path, help="the input motion (Dog Code: a human BVH or a tracker JSON)")
+    cmd.add_argument("file", type=Path, help="the input motion, of a kind the model's method reads")
     cmd.add_argument(
         "--out", type=Path, required=True, help="OUT.bvh (the mapped skeleton) or OUT.json (the method's document)"
     )
-    cmd.add_argument("--model", help="checkpoint repo id in the store (default: motionhub/dogcode)")
+    cmd.add_argument("--model", help=f"checkpoint repo id in the store (default: {_default_model()})")
     cmd.add_argument("--home", type=Path, help="hub store folder")
     cmd.set_defaults(handler=run_map)
 

@@ -14,9 +14,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from api.cli.progress import TrainingProgress
 from hub.errors import MotionhubError, UnknownNameError
 from hub.store import HubStore
-from model_zoo.registry import METHODS, load_checkpoint, method, method_of_repo, parse_overrides
+from model_zoo.registry import (
+    METHODS,
+    load_checkpoint,
+    method,
+    method_of_repo,
+    parse_overrides,
+    train_into_store,
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -49,8 +57,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     m = method(args.model)
     preset = args.preset or m.presets[0]
     if preset not in m.presets:
@@ -59,39 +65,24 @@ def run_train(args: argparse.Namespace) -> int:
     unknown = [v for v in variants if v not in m.variants]
     if unknown:
         raise UnknownNameError(f"{m.name} has no variant {unknown[0]!r}; available: {', '.join(m.variants)}, all")
-    overrides = parse_overrides(m.config_class, args.set)
-    overrides |= {k: v for k, v in (("steps", args.steps), ("seed", args.seed)) if v is not None}
+    given = {"steps": args.steps, "seed": args.seed}
+    overrides = parse_overrides(m.config_class, [*args.set, *(f"{k}={v}" for k, v in given.items() if v is not None)])
     store = HubStore(args.home)
     for variant in variants:
         cfg = m.config(preset, variant, overrides)
-        with tqdm(desc=f"training {m.repo_id(variant)}", unit="step", disable=None) as bar:
-
-            def progress(done: int, total: int) -> None:
-                bar.total = total
-                bar.update(done)
-
-            trained = m.train(store, cfg, preset, progress)
+        with TrainingProgress(f"training {m.repo_id(variant)}") as progress:
+            trained = train_into_store(m, store, variant, cfg, preset, progress)
         print(f"trained {trained.repo_id} ({preset}) in {trained.seconds:.0f} s -> {trained.path}")
     return 0
 
 
 def run_export(args: argparse.Namespace) -> int:
-    import numpy as np
-    import onnxruntime
-    import torch
-
     m = method(args.model)
     if m.export_onnx is None:
         raise UnknownNameError(f"{m.name} has no ONNX export")
     repo = m.repo_id(args.variant or m.variants[0])
     model, revision = load_checkpoint(HubStore(args.home), repo)
-    out = m.export_onnx(model, args.out or Path(f"{repo.split('/')[-1]}.onnx"))
-    x = torch.randn(16, model.x_mean.numel()) * model.x_std + model.x_mean  # inputs of the training data's spread
-    with torch.no_grad():
-        expected = [t.numpy() for t in model.predict(x)]
-    session = onnxruntime.InferenceSession(str(out), providers=["CPUExecutionProvider"])
-    got = session.run(None, {"x": x.numpy()})
-    worst = max(float(np.abs(a - b).max()) for a, b in zip(got, expected))
+    out, worst = m.export_onnx(model, args.out or Path(f"{repo.split('/')[-1]}.onnx"))
     print(
         f"exported {repo} ({revision[:12]}) to {out}; ONNX Runtime against torch on 16 inputs: max difference {worst:.2e}"
     )

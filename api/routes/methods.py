@@ -15,7 +15,7 @@ from api.errors import unprocessable
 from api.live import serve_session
 from api.schemas import errors
 from api.served import ServedModels
-from hub.validation import Limits, count_numbers
+from hub.input_checks import Limits, count_numbers
 from model_zoo.registry import HttpRoute, LiveRoute
 
 __all__ = ["methods_router"]

@@ -18,10 +18,10 @@ from pydantic import BaseModel, Field, ValidationError
 from api.errors import unprocessable
 from api.schemas import errors
 from hub.formats import BVH_MEDIA_TYPES, read_bvh_bytes
+from hub.input_checks import FPS_RANGE, Limits, count_numbers, float_array
 from hub.robots.icub_retarget import icub_csv_text, icub_motion_document, retarget_human
 from hub.robots.quadruped import ROBOTS
 from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
-from hub.validation import FPS_RANGE, Limits, count_numbers, float_array
 from model_zoo.registry import json_body_schema
 
 __all__ = ["router", "DogPositions", "RobotMotionResponse", "HumanoidMotionResponse"]

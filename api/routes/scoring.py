@@ -17,7 +17,7 @@ from api.errors import unprocessable
 from api.schemas import ScoreRequest, ScoreResponse, errors
 from eval.scoring import METRICS, Scorer
 from hub.formats import BVH_MEDIA_TYPES
-from hub.validation import Limits, count_numbers
+from hub.input_checks import Limits, count_numbers
 from model_zoo.registry import json_body_schema
 
 router = APIRouter(prefix="/v1", tags=["scoring"])

@@ -40,7 +40,7 @@ import logging
 
 import numpy as np
 
-from eval.gmm import PoseGMM, score_plot
+from eval.gmm import DOG_GMMS, load_dog_gmms, score_plot
 from eval.metrics import foot_skating
 from eval.registry import SuiteResult, register_suite
 from eval.synchrony import limb_synchrony
@@ -63,12 +63,7 @@ from model_zoo.registry import load_checkpoint
 __all__ = ["dogcode_table1"]
 
 log = logging.getLogger("motionhub.eval")
-ROWS = {
-    "half_pose": "dog-gmm-half-pose",
-    "half_pose_window": "dog-gmm-half-window5-60fps",
-    "full_pose": "dog-gmm-full-pose",
-    "full_pose_window": "dog-gmm-full-window5-60fps",
-}
+ROWS = DOG_GMMS  # Table 1's rows and the GMM each is scored by
 METHODS = {"IK": None, "Ours": "ours", "NoCB": "nocb", "NoR": "nor", "NoRNoCB": "nornocb"}
 METHOD_ABOUT = {
     "IK": "the retarget R alone (front legs), the neutral body, the head by IK",
@@ -77,18 +72,9 @@ METHOD_ABOUT = {
     "NoR": "Dog Code without the retarget R",
     "NoRNoCB": "Dog Code without R and without the codebook",
 }
+SIDES = ("left", "right")  # the human's feet, and the front paws they drive (PAW_TIPS[:2])
 SIT_HIPS_M = 0.3  # a dog mocap switch between standing and sitting: its hips cross this height above the lowest paw
 PAPER_RATIOS = {"half_pose": 0.59, "half_pose_window": 0.56, "full_pose": 0.63, "full_pose_window": 0.68}
-
-
-def _gmms(store: HubStore) -> dict[str, PoseGMM]:
-    out = {}
-    for row, name in ROWS.items():
-        path = store.model_dir(f"motionhub/{name}")
-        if not (path / "config.json").exists():
-            raise MotionhubError(f"{path} is missing: fit the GMMs first with: motionhub eval run datasets")
-        out[row] = PoseGMM.from_pretrained(path)
-    return out
 
 
 def _world(skeleton: Skeleton, dog) -> np.ndarray:
@@ -103,139 +89,149 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     human_root = store.existing_dataset_dir(DATASET_REPO_IDS["human-vr-tracks"])
     skeleton = Skeleton.from_json(dog_root / "meta/skeleton.json")
     names = json.loads((dog_root / "meta/info.json").read_text())["features"]["observation.state"]["names"]
-    gmms = _gmms(store)
-    models, revisions = (
-        {},
-        {
-            DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root),
-            DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human_root),
-        },
-    )
-    for method, variant in METHODS.items():
-        if variant is None:
-            continue
-        models[method], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
+    gmms = load_dog_gmms(store)
+    models, revisions = _checkpoints(store, dog_root, human_root)
     ours = models["Ours"]
-    cfg = DogCodeConfig.from_checkpoint(ours.config)
+    cfg = DogCodeConfig.from_dict(ours.config)
     mappers = {m: Mapper(models.get(m), skeleton, ours.neutral_pose.numpy().astype(np.float64)) for m in METHODS}
+    unplanted = Mapper(ours, skeleton, plant=False)
     clips = load_human(human_root, cfg, split="test")
     if not clips:
         raise MotionhubError(f"none of the test clips {cfg.test_clips} is in {human_root}")
     mapped = {
         m: [mapper.map(c.positions, c.rotations, c.fps, body=c.body) for c in clips] for m, mapper in mappers.items()
     }
+    mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
+    worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours", "Ours, networks only")}
+    scale = mappers["IK"].retargeter.scale
+    mocap_worlds, sitting_episodes = _dog_mocap(dog_root, skeleton)
+    figures = [
+        table_figures(gmms, clips, mapped, names, cfg),
+        synchrony_figures(clips, mapped, worlds, skeleton, cfg.fps, scale),
+        skating_figures(worlds, mocap_worlds, skeleton, cfg.fps),
+        transition_figures(clips, mapped, worlds, sitting_episodes, skeleton, cfg.fps),
+    ]
+    results = {"checkpoints": revisions, **{k: v for f in figures for k, v in f[0].items()}}
+    rows = [r for f in figures for r in f[1]]
+    checks = {k: v for f in figures for k, v in f[2].items()}
+    style_clips = load_human(human_root, cfg, split="styles")
+    if style_clips:
+        held = _held_out_styles(style_clips, mappers, unplanted, gmms, names, skeleton, cfg, scale)
+        results["held_out_styles"] = {**held, "styles": sorted(cfg.test_styles)}
+        rows += _held_out_rows(results["held_out_styles"]) + _ratio_rows(results, held)
+        checks.update(_held_out_checks(held, results["ratios_ours_over_ik"], results["walks_ratios_ours_over_ik"]))
+    drawn, series, plots = _report(clips[0], mapped, gmms, skeleton, names, cfg.fps)
+    return SuiteResult(
+        "dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, _evaluations(results), plots=plots
+    )
+
+
+def _checkpoints(store: HubStore, dog_root, human_root) -> tuple[dict, dict]:
+    """Each method's checkpoint (IK has none), and the revisions of the checkpoints and the datasets."""
+    revisions = {
+        DATASET_REPO_IDS["dog-mocap"]: content_revision(dog_root),
+        DATASET_REPO_IDS["human-vr-tracks"]: content_revision(human_root),
+    }
+    models = {}
+    for method, variant in METHODS.items():
+        if variant is not None:
+            models[method], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
+    return models, revisions
+
+
+def table_figures(gmms: dict, clips: list, mapped: dict, names: list[str], cfg: DogCodeConfig) -> tuple:
+    """Table 1 on the test clips, Ours / IK per row (all clips, and their walks), and the paper's ratios."""
     table = _table(gmms, mapped, names, METHODS)
     frames = sum(len(c.positions) for c in clips)
-    results: dict = {
+    results = {
         "table": table,
         "test_clips": [c.clip for c in clips],
         "test_frames_20fps": frames,
         "test_seconds": frames / cfg.fps,
         "human_frames_at_60fps": int(round(frames / cfg.fps * 60)),
-        "checkpoints": revisions,
+        "ratios_ours_over_ik": {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS},
+        "walks_ratios_ours_over_ik": _walk_ratios(gmms, clips, mapped, names),
+        "paper_ratios_ours_over_ik": PAPER_RATIOS,
     }
-    results["ratios_ours_over_ik"] = {row: table[row]["Ours"] / table[row]["IK"] for row in ROWS}
-    results["walks_ratios_ours_over_ik"] = _walk_ratios(gmms, clips, mapped, names)
-    results["paper_ratios_ours_over_ik"] = PAPER_RATIOS
     rows = [(f"{row}: {m}", round(v, 2), "Mahalanobis") for row, vals in table.items() for m, v in vals.items()]
+    checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
+    checks |= {
+        f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"]
+        for row in ROWS
+    }
+    return results, rows, checks
 
-    # Synchrony of the human feet with the dog's front paws (stretches driven by the legs), and foot skating.
-    paws = [skeleton.index(n) for n in PAW_TIPS]
-    unplanted = Mapper(models["Ours"], skeleton, plant=False)
-    mapped["Ours, networks only"] = [unplanted.map(c.positions, c.rotations, c.fps) for c in clips]
-    worlds = {m: [_world(skeleton, d) for d in mapped[m]] for m in ("IK", "Ours", "Ours, networks only")}
-    scale = mappers["IK"].retargeter.scale
+
+def synchrony_figures(clips: list, mapped: dict, worlds: dict, skeleton: Skeleton, fps: float, scale: float) -> tuple:
+    """The human feet against the front paws they drive, for Ours, IK and Ours without planting."""
+    paws = [skeleton.index(n) for n in PAW_TIPS[:2]]
     sync = {
-        m: {
-            side: _synchrony(clips, mapped[m], worlds[m], side, paw, cfg.fps, scale)
-            for side, paw in (("left", paws[0]), ("right", paws[1]))
-        }
+        m: {side: _synchrony(clips, mapped[m], worlds[m], side, paw, fps, scale) for side, paw in zip(SIDES, paws)}
         for m in worlds
     }
-    results["synchrony_ours"], results["synchrony_ik"], results["synchrony_ours_networks_only"] = (
-        sync["Ours"],
-        sync["IK"],
-        sync["Ours, networks only"],
-    )
-    skate_ours, skate_networks = (
-        pooled_skating([w[:, paws] for w in worlds[m]], cfg.fps) for m in ("Ours", "Ours, networks only")
-    )
-    mocap_worlds, sitting_episodes = _dog_mocap(dog_root, skeleton)
-    skate_mocap = pooled_skating([w[:, paws] for w in mocap_worlds], 60)
-    results["foot_skating"] = {"ours": skate_ours, "ours_networks_only": skate_networks, "dog_mocap": skate_mocap}
-    for method, key in (
-        ("Ours", "synchrony_ours"),
-        ("IK", "synchrony_ik"),
-        ("Ours, networks only", "synchrony_ours_networks_only"),
-    ):
-        for side, s in results[key].items():
-            rows.append(
-                (
-                    f"synchrony {side} foot -> front paw ({method}): precision / recall",
-                    f"{s['precision']:.2f} / {s['recall']:.2f}",
-                    "within 100 ms",
-                )
-            )
-    rows += [
-        ("paw skating, Ours", round(skate_ours, 4), "fraction of contact frames"),
-        ("paw skating, Ours (networks only)", round(skate_networks, 4), "fraction of contact frames"),
-        ("paw skating, dog mocap", round(skate_mocap, 4), "fraction of contact frames"),
+    keys = {"Ours": "synchrony_ours", "IK": "synchrony_ik", "Ours, networks only": "synchrony_ours_networks_only"}
+    results = {key: sync[m] for m, key in keys.items()}
+    rows = [
+        (
+            f"synchrony {side} foot -> front paw ({m}): precision / recall",
+            f"{s['precision']:.2f} / {s['recall']:.2f}",
+            "within 100 ms",
+        )
+        for m in keys
+        for side, s in sync[m].items()
     ]
-    checks = {f"{row}: Ours < IK": table[row]["Ours"] < table[row]["IK"] for row in ROWS}
-    checks.update(
-        {
-            f"{row}: NoR and NoRNoCB > Ours": min(table[row]["NoR"], table[row]["NoRNoCB"]) > table[row]["Ours"]
-            for row in ROWS
-        }
-    )
-    checks["synchrony >= 0.9 (precision and recall, both feet)"] = all(
-        min(s["precision"], s["recall"]) >= 0.9 for s in sync["Ours"].values()
-    )
-    checks["synchrony >= 0.95 (precision and recall, both feet)"] = all(
-        min(s["precision"], s["recall"]) >= 0.95 for s in sync["Ours"].values()
-    )
-    checks["synchrony of the networks alone >= 0.8 (precision and recall, both feet)"] = all(
-        min(s["precision"], s["recall"]) >= 0.8 for s in sync["Ours, networks only"].values()
-    )
 
-    # The walking styles held out of D^H.
-    style_clips = load_human(human_root, cfg, split="styles")
-    if style_clips:
-        held = _held_out_styles(style_clips, mappers, unplanted, gmms, names, skeleton, cfg, scale)
-        held["styles"] = sorted(cfg.test_styles)
-        results["held_out_styles"] = held
-        rows += _held_out_rows(held)
-        rows += [
-            (
-                f"Ours / IK {row}: test clips, held-out styles (all; walks)",
-                f"{results['ratios_ours_over_ik'][row]:.3f}, {held['ratios_ours_over_ik'][row]:.3f}; "
-                + ", ".join(
-                    f"{r[row]:.3f}"
-                    for r in (results["walks_ratios_ours_over_ik"], held["walks_ratios_ours_over_ik"])
-                    if r
-                ),
-                "ratio",
-            )
-            for row in ROWS
-        ]
-        checks.update(_held_out_checks(held, results["ratios_ours_over_ik"], results["walks_ratios_ours_over_ik"]))
+    def at_least(m: str, level: float) -> bool:
+        return all(min(s["precision"], s["recall"]) >= level for s in sync[m].values())
 
-    # Paws that skate, each: the dog mocap's over all its episodes.
-    per_paw = {
-        name: pooled_skating([w[:, [paw]] for w in worlds["Ours"]], cfg.fps) for name, paw in zip(PAW_TIPS, paws)
+    checks = {
+        "synchrony >= 0.9 (precision and recall, both feet)": at_least("Ours", 0.9),
+        "synchrony >= 0.95 (precision and recall, both feet)": at_least("Ours", 0.95),
+        "synchrony of the networks alone >= 0.8 (precision and recall, both feet)": at_least(
+            "Ours, networks only", 0.8
+        ),
     }
-    mocap_per_paw = {name: pooled_skating([w[:, [paw]] for w in mocap_worlds], 60) for name, paw in zip(PAW_TIPS, paws)}
-    results["foot_skating"].update({"ours_per_paw": per_paw, "dog_mocap_per_paw": mocap_per_paw})
-    rows += [(f"paw skating, Ours, {name}", round(v, 4), "fraction of contact frames") for name, v in per_paw.items()]
-    checks["paw skating of each paw <= 2x the dog mocap's"] = all(v <= 2 * skate_mocap for v in per_paw.values())
+    return results, rows, checks
 
-    # Standing <-> sitting: the front legs' jerk around each switch, against the dog mocap's own.
+
+def skating_figures(worlds: dict, mocap_worlds: list, skeleton: Skeleton, fps: float) -> tuple:
+    """Paw skating of Ours (with and without planting; each paw) beside the dog mocap's (all its episodes, 60 fps)."""
+    paws = [skeleton.index(n) for n in PAW_TIPS]
+    ours, networks = (pooled_skating([w[:, paws] for w in worlds[m]], fps) for m in ("Ours", "Ours, networks only"))
+    mocap = pooled_skating([w[:, paws] for w in mocap_worlds], 60)
+    per_paw = {name: pooled_skating([w[:, [paw]] for w in worlds["Ours"]], fps) for name, paw in zip(PAW_TIPS, paws)}
+    mocap_per_paw = {name: pooled_skating([w[:, [paw]] for w in mocap_worlds], 60) for name, paw in zip(PAW_TIPS, paws)}
+    results = {
+        "foot_skating": {
+            "ours": ours,
+            "ours_networks_only": networks,
+            "dog_mocap": mocap,
+            "ours_per_paw": per_paw,
+            "dog_mocap_per_paw": mocap_per_paw,
+        }
+    }
+    unit = "fraction of contact frames"
+    rows = [
+        ("paw skating, Ours", round(ours, 4), unit),
+        ("paw skating, Ours (networks only)", round(networks, 4), unit),
+        ("paw skating, dog mocap", round(mocap, 4), unit),
+    ]
+    rows += [(f"paw skating, Ours, {name}", round(v, 4), unit) for name, v in per_paw.items()]
+    checks = {"paw skating of each paw <= 2x the dog mocap's": all(v <= 2 * mocap for v in per_paw.values())}
+    return results, rows, checks
+
+
+def transition_figures(
+    clips: list, mapped: dict, worlds: dict, sitting_episodes: list, skeleton: Skeleton, fps: float
+) -> tuple:
+    """The front legs' jerk around each standing <-> sitting switch, Ours and its networks alone, against the dog
+    mocap's own switches (every third frame: 20 fps in the real dog's time)."""
     front_points = [skeleton.index(n) for leg in FRONT_LEGS.values() for n in leg[1:]]
     mapped_jerk, networks_jerk = (
         [
             {"clip": clip.clip, **j}
             for clip, dog, world in zip(clips, mapped[m], worlds[m])
-            for j in transition_jerk(world[:, front_points], _crossings(dog.sitting, 0.5), cfg.fps)
+            for j in transition_jerk(world[:, front_points], _crossings(dog.sitting, 0.5), fps)
         ]
         for m in ("Ours", "Ours, networks only")
     )
@@ -244,30 +240,48 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         for e, world, hips in sitting_episodes
         for j in transition_jerk(world[::3][:, front_points], _crossings(hips[::3], SIT_HIPS_M), 20)
     ]
-    results["transitions"] = {"ours": mapped_jerk, "ours_networks_only": networks_jerk, "dog_mocap": mocap_jerk}
-    if mapped_jerk and mocap_jerk:
-        top = max(j["peak_jerk"] for j in mocap_jerk)
-        rows += [
-            (
-                f"front-leg jerk around a switch, {label} ({j['clip']} at {j['time_s']:.1f} s): mean / peak",
-                f"{j['mean_jerk']:.1f} / {j['peak_jerk']:.1f}",
-                "m/s^3",
-            )
-            for label, jerks in (("Ours", mapped_jerk), ("Ours, networks only", networks_jerk))
-            for j in jerks
-        ]
-        rows.append(
-            (
-                f"front-leg jerk around a switch, dog mocap ({len(mocap_jerk)} switches): mean / peak range",
-                f"{min(j['mean_jerk'] for j in mocap_jerk):.1f}-{max(j['mean_jerk'] for j in mocap_jerk):.1f} / "
-                f"{min(j['peak_jerk'] for j in mocap_jerk):.1f}-{top:.1f}",
-                "m/s^3",
-            )
+    results = {"transitions": {"ours": mapped_jerk, "ours_networks_only": networks_jerk, "dog_mocap": mocap_jerk}}
+    if not (mapped_jerk and mocap_jerk):
+        return results, [], {}
+    rows = [
+        (
+            f"front-leg jerk around a switch, {label} ({j['clip']} at {j['time_s']:.1f} s): mean / peak",
+            f"{j['mean_jerk']:.1f} / {j['peak_jerk']:.1f}",
+            "m/s^3",
         )
-        checks["front-leg jerk around each switch within the dog mocap's range (peak)"] = all(
-            j["peak_jerk"] <= top for j in mapped_jerk
+        for label, jerks in (("Ours", mapped_jerk), ("Ours, networks only", networks_jerk))
+        for j in jerks
+    ]
+    means, peaks = [j["mean_jerk"] for j in mocap_jerk], [j["peak_jerk"] for j in mocap_jerk]
+    rows.append(
+        (
+            f"front-leg jerk around a switch, dog mocap ({len(mocap_jerk)} switches): mean / peak range",
+            f"{min(means):.1f}-{max(means):.1f} / {min(peaks):.1f}-{max(peaks):.1f}",
+            "m/s^3",
         )
-    evaluations = {  # each checkpoint's card gets its own rows (eval run --write-cards)
+    )
+    within = all(j["peak_jerk"] <= max(peaks) for j in mapped_jerk)
+    return results, rows, {"front-leg jerk around each switch within the dog mocap's range (peak)": within}
+
+
+def _ratio_rows(results: dict, held: dict) -> list[tuple]:
+    """Ours / IK per row on the test clips and the held-out styles, all clips and their walks."""
+    walks = [r for r in (results["walks_ratios_ours_over_ik"], held["walks_ratios_ours_over_ik"]) if r]
+    return [
+        (
+            f"Ours / IK {row}: test clips, held-out styles (all; walks)",
+            f"{results['ratios_ours_over_ik'][row]:.3f}, {held['ratios_ours_over_ik'][row]:.3f}; "
+            + ", ".join(f"{r[row]:.3f}" for r in walks),
+            "ratio",
+        )
+        for row in ROWS
+    ]
+
+
+def _evaluations(results: dict) -> dict:
+    """Each checkpoint's card gets its own rows (``eval run --write-cards``)."""
+    table = results["table"]
+    return {
         repo_id(variant): {
             "table": {row: {"method": table[row][method], "IK": table[row]["IK"]} for row in ROWS},
             "test_clips": results["test_clips"],
@@ -281,28 +295,29 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
         if variant is not None
     }
 
-    first = clips[0]
-    human_world = pose_fk(_canonical(), first.body)[0]
+
+def _report(first, mapped: dict, gmms: dict, skeleton: Skeleton, names: list[str], fps: float) -> tuple:
+    """The first test clip: the human with its trackers and every method's dog beside it, their scores and Ours'
+    sitting state."""
     drawn = [
         {
             "path": "world/human",
             "label": "human input (VR trackers green)",
             "skeleton": _canonical(),
-            "positions": human_world,
-            "fps": cfg.fps,
+            "positions": pose_fk(_canonical(), first.body)[0],
+            "fps": fps,
             "trackers": first.positions,
         }
     ]
     for k, m in enumerate(METHODS):
-        world = _world(skeleton, mapped[m][0]) + np.array([0.0, -1.0 - k, 0.0])
         drawn.append(
             {
                 "path": f"world/dog/{m}",
                 "label": m,
                 "about": METHOD_ABOUT[m],
                 "skeleton": skeleton,
-                "positions": world,
-                "fps": cfg.fps,
+                "positions": _world(skeleton, mapped[m][0]) + np.array([0.0, -1.0 - k, 0.0]),
+                "fps": fps,
             }
         )
     series = {
@@ -313,9 +328,7 @@ def dogcode_table1(store: HubStore) -> SuiteResult:
     series["metrics/sitting/Ours"] = mapped["Ours"][0].sitting
     plots = [score_plot(f"metrics/{row}", ROWS[row]) for row in ("half_pose", "full_pose")]
     plots.append(Plot("metrics/sitting", "Dog Code's sitting state", "1 = sitting", "", lanes=True))
-    return SuiteResult(
-        "dogcode-table1", results, rows, drawn, series, cfg.fps, revisions, checks, evaluations, plots=plots
-    )
+    return drawn, series, plots
 
 
 def pooled_skating(feet: list[np.ndarray], fps: float, height: float = 0.05) -> float:

@@ -142,7 +142,8 @@ def write_dlc_csv(xy: np.ndarray, likelihood: np.ndarray, names: tuple[str, ...]
     path.write_text("\n".join(lines) + "\n")
 
 
-def _lifting_metrics(predictions: list[np.ndarray], views: list[View]) -> dict:
+def lifting_figures(predictions: list[np.ndarray], views: list[View]) -> dict:
+    """MPJPE and P-MPJPE (mm) and MPJVE (mm per frame at 60 fps) of root-relative ``predictions`` of ``views``."""
     r = video_dog().root
     truth = [v.camera_points - v.camera_points[:, r : r + 1] for v in views]
     pred, gt = np.concatenate(predictions), np.concatenate(truth)
@@ -238,7 +239,51 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     views = held_out_views(test, cfg)
     revisions = {DATASET_REPO_IDS["dog-mocap"]: content_revision(root), repo_id("stgnet"): main_revision}
     video = (shared_data_dir() or Path("/nonexistent")) / "video2d"
+    models = {"stgnet": main, **_other_variants(store, revisions)}
+    predictions = {variant: lift_views(model, views) for variant, model in models.items()}
+    lifted = {variant: lifting_figures(p, views) for variant, p in predictions.items()}
+    view = views[0]
+    noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, np.random.default_rng(TRACKING_SEED))
+    results = {
+        "tracking": tracking_figures(views, video),
+        "ablation": {_modules(v): m for v, m in lifted.items() if v.startswith("stgnet")},
+        "baseline": {v: lifted[v] for v in ("stgnet", "videopose3d") if v in lifted},
+        "stgnet_without_flip": lifting_figures(lift_views(main, views, flip=False), views),  # what the average adds
+        "test_flip": cfg.test_flip,
+        "end_to_end": end_to_end_figures(main, view, noisy, video),
+        "test_clips": sorted(cfg.test_clips),
+        "held_out_views": len(views),
+        "test_frames": int(sum(len(v.pixels) for v in views)),
+        "paper": {"stgnet": {"mpjpe_mm": 23.948, "mpjve": 3.247}, "videopose3d": {"mpjpe_mm": 22.275, "mpjve": 4.395}},
+        "mpjve_unit": "mm per frame at 60 fps (VideoPose3D's mean_velocity_error)",
+    }
+    drawn, series = _drawn(view, predictions["stgnet"][0], noisy.xy, track(noisy.xy, noisy.confidence, VIDEO_FPS).xy)
+    date = datetime.date.today().isoformat()
+    evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
+    plots = [Plot("metrics/joint_error", "STGNet mean joint error per leg, root-relative", "mm", "lower is better")]
+    rows = _tracking_rows(results["tracking"]) + _lifting_rows(results) + _end_to_end_rows(results["end_to_end"])
+    checks = _checks(results["tracking"], lifted)
+    return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations, plots=plots)
 
+
+def _modules(variant: str) -> str:
+    """Table I's N of an STGNet variant (``stgnet`` is N = 4)."""
+    return str(int(variant[-1]) if variant.startswith("stgnet-n") else 4)
+
+
+def _other_variants(store: HubStore, revisions: dict) -> dict:
+    """The lifting checkpoints of the store besides the main STGNet (those not trained are left out)."""
+    models = {}
+    for variant in VARIANTS[1:]:
+        try:
+            models[variant], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
+        except RepoNotFoundError as exc:
+            log.info("%s", exc)
+    return models
+
+
+def tracking_figures(views: list[View], video: Path) -> dict:
+    """The tracking stages on the held-out views and BADJA's ``rs_dog``; real detector output where the data is."""
     tracking = {"projected_held_out": tracking_stages([v.pixels[::2] for v in views], VIDEO_FPS)}
     rs_dog = video / "badja" / "joint_annotations" / "rs_dog.json"
     if rs_dog.is_file():
@@ -250,62 +295,40 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     cows = sorted((video / "cow_tleap_lameness" / "03_2023_keypoints").glob("*.csv"))
     if cows:
         tracking["real_cow_tleap"] = real_tracking(cows, "cow_tleap", 30.0, read_tleap_csv)
+    return tracking
 
-    lifted, models = {}, {"stgnet": main}
-    for variant in VARIANTS[1:]:
-        try:
-            models[variant], revisions[repo_id(variant)] = load_checkpoint(store, repo_id(variant))
-        except RepoNotFoundError as exc:
-            log.info("%s", exc)
-    predictions = {}
-    for variant, model in models.items():
-        predictions[variant] = lift_views(model, views)
-        lifted[variant] = _lifting_metrics(predictions[variant], views)
-    ablation = {str(int(v[-1]) if v.startswith("stgnet-n") else 4): lifted[v] for v in lifted if v.startswith("stgnet")}
-    plain = _lifting_metrics(lift_views(main, views, flip=False), views)  # what the mirrored-input average adds
-    baseline = {v: lifted[v] for v in ("stgnet", "videopose3d") if v in lifted}
 
-    rng = np.random.default_rng(TRACKING_SEED)
-    view = views[0]
-    noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, rng)
-    end_to_end = {}
+def end_to_end_figures(model, view: View, noisy, video: Path) -> dict:
+    """A DeepLabCut CSV of the corrupted held-out ``view`` lifted by ``lift_file`` against its truth, and BADJA's
+    ``rs_dog`` tracked and lifted (no 3D truth: its bone lengths and paw contacts)."""
+    out = {}
+    r = video_dog().root
     with tempfile.TemporaryDirectory() as tmp:
         csv_path = Path(tmp) / "projected_held_out_view.csv"
         write_dlc_csv(noisy.xy, noisy.confidence, video_dog().names, csv_path)
-        result = lift_file(main, csv_path, tuple(view.size), VIDEO_FPS)
-        r = video_dog().root
-        truth = view.camera_points[::2]
-        end_to_end["projected_dlc_csv"] = {
-            "clip": view.clip,
-            "frames": len(truth),
-            "mpjpe_mm": round(1000 * mpjpe(result.joints_camera, truth, root=r), 2),
-            "root_error_cm": round(100 * float(np.linalg.norm(result.root_camera - truth[:, r], axis=-1).mean()), 2),
-            "bone_length_cv_mean": result.summary["bone_length_cv_mean"],
-        }
+        result = lift_file(model, csv_path, tuple(view.size), VIDEO_FPS)
+    truth = view.camera_points[::2]
+    out["projected_dlc_csv"] = {
+        "clip": view.clip,
+        "frames": len(truth),
+        "mpjpe_mm": round(1000 * mpjpe(result.joints_camera, truth, root=r), 2),
+        "root_error_cm": round(100 * float(np.linalg.norm(result.root_camera - truth[:, r], axis=-1).mean()), 2),
+        "bone_length_cv_mean": result.summary["bone_length_cv_mean"],
+    }
+    rs_dog = video / "badja" / "joint_annotations" / "rs_dog.json"
     if rs_dog.is_file():
-        points = read_keypoints(rs_dog)
-        xy, likelihood = to_video_dog(points, load_map("badja"))
-        rs = lift_keypoints(main, xy, likelihood, (1280, 720), VIDEO_FPS, TrackerConfig())
-        end_to_end["badja_rs_dog"] = {
+        xy, likelihood = to_video_dog(read_keypoints(rs_dog), load_map("badja"))
+        rs = lift_keypoints(model, xy, likelihood, (1280, 720), VIDEO_FPS, TrackerConfig())
+        out["badja_rs_dog"] = {
             "image_size_assumed": [1280, 720],
             "bone_length_cv_mean": rs.summary["bone_length_cv_mean"],
             "paw_contact_height_std_cm": rs.summary["ground"]["paw_contact_height_std_cm"],
             "camera_pitch_down_deg": rs.summary["ground"]["camera_pitch_down_deg"],
         }
+    return out
 
-    results = {
-        "tracking": tracking,
-        "ablation": ablation,
-        "baseline": baseline,
-        "stgnet_without_flip": plain,
-        "test_flip": cfg.test_flip,
-        "end_to_end": end_to_end,
-        "test_clips": sorted(cfg.test_clips),
-        "held_out_views": len(views),
-        "test_frames": int(sum(len(v.pixels) for v in views)),
-        "paper": {"stgnet": {"mpjpe_mm": 23.948, "mpjve": 3.247}, "videopose3d": {"mpjpe_mm": 22.275, "mpjve": 4.395}},
-        "mpjve_unit": "mm per frame at 60 fps (VideoPose3D's mean_velocity_error)",
-    }
+
+def _tracking_rows(tracking: dict) -> list[tuple]:
     rows = []
     for name, stages in tracking.items():
         if "raw" in stages:
@@ -314,42 +337,45 @@ def lifting_suite(store: HubStore) -> SuiteResult:
                 for k, v in stages.items()
                 if k == "raw" or k.startswith(("filtered", "smoothed"))
             ]
-        else:
-            rows += [
-                (
-                    f"tracking {name}: frames with swaps undone / points bridged",
-                    f"{stages['frames_with_swaps_undone']} / {stages['points_bridged']}",
-                    "count",
-                ),
-                (
-                    f"tracking {name}: 2D limb-length CV before / after",
-                    f"{stages['limb_length_cv_before']:.4f} / {stages['limb_length_cv_after']:.4f}",
-                    "",
-                ),
-            ]
-    for n, m in sorted(ablation.items()):
-        rows.append(
-            (
-                f"STGNet N={n}: MPJPE / P-MPJPE / MPJVE",
-                f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
-                "mm, mm, mm/frame",
-            )
-        )
-    for v, m in {**baseline, "stgnet without the mirrored-input average": plain}.items():
-        rows.append(
-            (
-                f"{v}: MPJPE / P-MPJPE / MPJVE",
-                f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
-                "mm, mm, mm/frame",
-            )
-        )
-    for k, m in end_to_end.items():
+            continue
         rows += [
-            (f"end to end {k}: {key.replace('_', ' ')}", value, "")
-            for key, value in m.items()
-            if isinstance(value, float)
+            (
+                f"tracking {name}: frames with swaps undone / points bridged",
+                f"{stages['frames_with_swaps_undone']} / {stages['points_bridged']}",
+                "count",
+            ),
+            (
+                f"tracking {name}: 2D limb-length CV before / after",
+                f"{stages['limb_length_cv_before']:.4f} / {stages['limb_length_cv_after']:.4f}",
+                "",
+            ),
         ]
+    return rows
 
+
+def _lifting_rows(results: dict) -> list[tuple]:
+    named = {f"STGNet N={n}": m for n, m in sorted(results["ablation"].items())}
+    named |= {**results["baseline"], "stgnet without the mirrored-input average": results["stgnet_without_flip"]}
+    return [
+        (
+            f"{name}: MPJPE / P-MPJPE / MPJVE",
+            f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
+            "mm, mm, mm/frame",
+        )
+        for name, m in named.items()
+    ]
+
+
+def _end_to_end_rows(end_to_end: dict) -> list[tuple]:
+    return [
+        (f"end to end {k}: {key.replace('_', ' ')}", value, "")
+        for k, m in end_to_end.items()
+        for key, value in m.items()
+        if isinstance(value, float)
+    ]
+
+
+def _checks(tracking: dict, lifted: dict) -> dict[str, bool]:
     held = tracking["projected_held_out"]
     checks = {
         "tracking: refined < raw (held-out views)": held["smoothed_position_direction"] < held["raw"],
@@ -359,9 +385,4 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     }
     if "videopose3d" in lifted:
         checks["lifting: STGNet MPJVE below VideoPose3D's"] = lifted["stgnet"]["mpjve"] < lifted["videopose3d"]["mpjve"]
-    tracked = track(noisy.xy, noisy.confidence, VIDEO_FPS).xy
-    drawn, series = _drawn(view, predictions["stgnet"][0], noisy.xy, tracked)
-    date = datetime.date.today().isoformat()
-    evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
-    plots = [Plot("metrics/joint_error", "STGNet mean joint error per leg, root-relative", "mm", "lower is better")]
-    return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations, plots=plots)
+    return checks

@@ -30,16 +30,15 @@ from hub.errors import InputError, RepoNotFoundError
 from hub.formats import read_amp_json, read_bvh
 from hub.paths import shared_data_dir
 from hub.rerun_views import Plot
-from hub.robots.quadruped import JOINT_NAMES, ROBOTS, write_motion
+from hub.robots.quadruped import HKU_VIDEO_RETARGETS, JOINT_NAMES, ROBOTS, write_motion
 from hub.robots.quadruped_retarget import KEYPOINT_NAMES, DogKeypoints, QuadrupedRetarget, retargeter
 from hub.store import HubStore
 
-__all__ = ["robot_retarget_suite", "retarget_figures", "start_offset_deg", "amp_ranges"]
+__all__ = ["robot_retarget_suite", "aliengo_drawing", "retarget_figures", "start_offset_deg", "amp_ranges"]
 
 log = logging.getLogger("motionhub.eval")
 
 BVH_DIR = "quadruped/ai4animation_mann_dog_bvh"
-HKU_DIR = "quadruped/hku_imitation_from_video/datasets/video_motion_limp_aliengo"
 RS_DOG = "video2d/badja/joint_annotations/rs_dog.json"
 ROBOT = "aliengo"
 OFFSETS = 10
@@ -131,14 +130,53 @@ def _rs_dog(store: HubStore, data: Path) -> DogKeypoints | None:
 @register_suite("robot-retarget")
 def robot_retarget_suite(store: HubStore) -> SuiteResult:
     """Dog motion onto AlienGo: limits, ground, skating, tracking, start offsets, physics, AMP layout."""
+    data = shared_data_dir()
+    if data is None:
+        raise InputError("the dog clips and robot models are in ../shared/data, which is absent")
+    clips, drawn, series, amp_motions = clip_figures(store, data)
+    hku_physics = {
+        path.stem: replay(retargeter(ROBOT).robot, read_amp_json(path, leg_order="FL_FR_RL_RR")).summary()
+        for path in sorted((data / HKU_VIDEO_RETARGETS).glob("*.txt"))
+    }
+    results = {
+        "robot": ROBOT,
+        "urdf": ROBOTS[ROBOT].urdf,
+        "config": retargeter(ROBOT).config.__dict__,
+        "clips": clips,
+        "physics_pass_share": round(float(np.mean([f["physics"]["passed"]["all"] for f in clips.values()])), 3),
+        "amp_side_by_side": _amp_side_by_side(amp_motions, data),
+        "physics_of_the_hku_files": hku_physics,
+        "keypoints": list(KEYPOINT_NAMES),
+        "evaluated_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+    }
+    rows = _clip_rows(clips) + _hku_rows(hku_physics)
+    rows.append(("physics smoke test: clips passing all three", results["physics_pass_share"], "share"))
+    plot = Plot(
+        "plots/toe_height",
+        "toe heights: AlienGo against the dog",
+        "m",
+        "each toe's lowest point; the dog's paw tips lowered by their planted heights",
+    )
+    return SuiteResult(
+        "robot-retarget",
+        results,
+        rows,
+        skeletons=drawn,
+        series=series,
+        series_fps=60,
+        checks=_checks(clips),
+        plots=[plot],
+    )
+
+
+def clip_figures(store: HubStore, data: Path) -> tuple[dict, list, dict, dict]:
+    """``retarget_figures`` of each held-out clip (its first 20 s), the walking segment and the lifted ``rs_dog``, one
+    thread each; the segment's drawing and toe heights, and the motions written as AMP files."""
     from threadpoolctl import threadpool_limits
 
     from model_zoo.lifting.configuration import LiftingConfig
 
-    data = shared_data_dir()
-    if data is None:
-        raise InputError("the dog clips and robot models are in ../shared/data, which is absent")
-    clips, rows, drawn, series, amp_motions = {}, [], [], {}, {}
+    clips, drawn, series, amp_motions = {}, [], {}, {}
     with threadpool_limits(1):
         pieces = {clip: (clip, 0, MAX_CLIP_FRAMES) for clip in LiftingConfig().test_clips} | SEGMENTS
         for name, (clip, start, stop) in pieces.items():
@@ -153,47 +191,38 @@ def robot_retarget_suite(store: HubStore) -> SuiteResult:
         rs_dog = _rs_dog(store, data)
         if rs_dog is not None:
             clips["badja_rs_dog_lifted"], _ = retarget_figures(rs_dog)
+    return clips, drawn, series, amp_motions
+
+
+def _clip_rows(clips: dict) -> list[tuple]:
+    rows = []
     for name, f in clips.items():
+        skating, physics = f["toe_skating"], f["physics"]
         rows += [
             (f"{name}: lowest toe", f["lowest_toe_mm"], "mm (negative: below the ground)"),
-            (
-                f"{name}: toe skating robot / source",
-                f"{f['toe_skating']['robot']} / {f['toe_skating']['source']}",
-                "fraction",
-            ),
+            (f"{name}: toe skating robot / source", f"{skating['robot']} / {skating['source']}", "fraction"),
             (f"{name}: keypoint error max", f["keypoint_error_mm"]["max"], "mm"),
             (f"{name}: velocity-limit frames", len(f["velocity_limit_exceeded"]["frames"]), "frames"),
             (f"{name}: start-offset difference", f.get("start_offset_max_deg", "-"), "deg"),
-            (f"{name}: torque peak / limit", f["physics"]["torque_peak_over_limit"], "ratio"),
-            (f"{name}: foot penetration", f["physics"]["penetration_mm"], "mm"),
-            (f"{name}: physics pass", str(f["physics"]["passed"]["all"]), "torque, penetration, tracking"),
+            (f"{name}: torque peak / limit", physics["torque_peak_over_limit"], "ratio"),
+            (f"{name}: foot penetration", physics["penetration_mm"], "mm"),
+            (f"{name}: physics pass", str(physics["passed"]["all"]), "torque, penetration, tracking"),
         ]
-    amp = _amp_side_by_side(amp_motions, data)
-    hku_physics = {
-        path.stem: replay(retargeter(ROBOT).robot, read_amp_json(path, leg_order="FL_FR_RL_RR")).summary()
-        for path in sorted((data / HKU_DIR).glob("*.txt"))
-    }
-    for name, f in hku_physics.items():
-        rows.append(
-            (
-                f"HKU video retarget {name} (the authors'): torque peak / limit, penetration, pass",
-                f"{f['torque_peak_over_limit']}, {f['penetration_mm']} mm, {f['passed']['all']}",
-                "for comparison",
-            )
+    return rows
+
+
+def _hku_rows(hku_physics: dict) -> list[tuple]:
+    return [
+        (
+            f"HKU video retarget {name} (the authors'): torque peak / limit, penetration, pass",
+            f"{f['torque_peak_over_limit']}, {f['penetration_mm']} mm, {f['passed']['all']}",
+            "for comparison",
         )
-    passed = [f["physics"]["passed"]["all"] for f in clips.values()]
-    results = {
-        "robot": ROBOT,
-        "urdf": ROBOTS[ROBOT].urdf,
-        "config": retargeter(ROBOT).config.__dict__,
-        "clips": clips,
-        "physics_pass_share": round(float(np.mean(passed)), 3),
-        "amp_side_by_side": amp,
-        "physics_of_the_hku_files": hku_physics,
-        "keypoints": list(KEYPOINT_NAMES),
-        "evaluated_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-    }
-    rows.append(("physics smoke test: clips passing all three", results["physics_pass_share"], "share"))
+        for name, f in hku_physics.items()
+    ]
+
+
+def _checks(clips: dict) -> dict[str, bool]:
     checks = {}
     for name, f in clips.items():
         checks[f"{name}: joints within the URDF limits"] = f["joint_values_outside_limits"] == 0
@@ -202,29 +231,13 @@ def robot_retarget_suite(store: HubStore) -> SuiteResult:
         checks[f"{name}: toe skating at most {SKATING_RATIO:g}x the source's"] = (
             f["toe_skating"]["robot"] <= SKATING_RATIO * f["toe_skating"]["source"] + 0.01
         )
-    return SuiteResult(
-        "robot-retarget",
-        results,
-        rows,
-        skeletons=drawn,
-        series=series,
-        series_fps=60,
-        checks=checks,
-        plots=[
-            Plot(
-                "plots/toe_height",
-                "toe heights: AlienGo against the dog",
-                "m",
-                "each toe's lowest point; the dog's paw tips lowered by their planted heights",
-            )
-        ],
-    )
+    return checks
 
 
 def _amp_side_by_side(motions: dict, data: Path) -> dict:
     """The retargeted ``motions`` written as AMP files and read back, beside the HKU AlienGo files' value ranges."""
     out = {"hku": {}, "ours": {}}
-    for path in sorted((data / HKU_DIR).glob("*.txt")):
+    for path in sorted((data / HKU_VIDEO_RETARGETS).glob("*.txt")):
         out["hku"][path.stem] = amp_ranges(read_amp_json(path, leg_order="FL_FR_RL_RR"))
     with tempfile.TemporaryDirectory() as tmp:
         for k, (name, motion) in enumerate(motions.items()):
@@ -232,6 +245,23 @@ def _amp_side_by_side(motions: dict, data: Path) -> dict:
             write_motion(retargeter(ROBOT).robot, motion, path, leg_order="FL_FR_RL_RR")
             out["ours"][name] = amp_ranges(read_amp_json(path, leg_order="FL_FR_RL_RR"))
     return out
+
+
+def aliengo_drawing(motion, label: str, data: Path, offset: np.ndarray) -> dict:
+    """What a report draws of an AlienGo motion (``RobotMotion``, legs FL, FR, RL, RR): the robot with its meshes,
+    moved by ``offset`` (m)."""
+    spec = ROBOTS["aliengo"]
+    return {
+        "path": "world/aliengo",
+        "label": label,
+        "urdf": data / spec.urdf,
+        "package_path": data / spec.package_path,
+        "joints": list(JOINT_NAMES),
+        "angles": motion.joint_angles,
+        "base_positions": motion.root_positions + offset,
+        "base_rotations": motion.root_rotations,
+        "fps": motion.fps,
+    }
 
 
 def _draw(drawn: list, series: dict, motion, dog: DogKeypoints, result: QuadrupedRetarget, data: Path) -> None:
@@ -246,20 +276,7 @@ def _draw(drawn: list, series: dict, motion, dog: DogKeypoints, result: Quadrupe
             "fps": motion.fps,
         }
     )
-    spec = ROBOTS[ROBOT]
-    drawn.append(
-        {
-            "path": "world/aliengo",
-            "label": "AlienGo (retargeted)",
-            "urdf": data / spec.urdf,
-            "package_path": data / spec.package_path,
-            "joints": list(JOINT_NAMES),
-            "angles": result.motion.joint_angles,
-            "base_positions": result.motion.root_positions + beside,
-            "base_rotations": result.motion.root_rotations,
-            "fps": result.motion.fps,
-        }
-    )
+    drawn.append(aliengo_drawing(result.motion, "AlienGo (retargeted)", data, beside))
     planted = dog.planted_toes()
     for k, name in enumerate(KEYPOINT_NAMES[4:]):
         series[f"plots/toe_height/aliengo {name}"] = result.toes_world[:, k, 2]

@@ -5,14 +5,16 @@ under ``../shared/data``, validation checks, world positions, view) as ``KIND``,
 ``dataset_kind(name)``. ``dataset_spec(name, source)`` falls back to the procedural demo motions when no source is
 given and the shared data is absent (and says so). A new kind is its module plus one line here; a kind that needs a
 trained model (``video-lifted-animal`` lifts with the lifting method's checkpoint) lives with its method in
-``model_zoo`` and is registered from there with ``register_dataset_kind`` (the import direction stays hub <-
-model_zoo); such kinds have no demo motions.
+``model_zoo`` and is declared by it (``Method.dataset_kinds``); ``model_zoo.registry.dataset_kinds()`` gives every
+kind, and the functions here that look a kind up take that mapping as ``kinds`` (the import direction stays hub <-
+model_zoo; without it they know the hub's own kinds). Such kinds have no demo motions.
 """
 
 from __future__ import annotations
 
 import importlib
 import logging
+from collections.abc import Mapping
 from pathlib import Path
 
 from hub.constants import DATASET_REPO_IDS
@@ -20,7 +22,7 @@ from hub.datasets.spec import DatasetKind, DatasetSpec
 from hub.errors import MotionhubError, SourceNotFoundError, UnknownNameError
 from hub.paths import shared_data_dir
 
-__all__ = ["DATASETS", "dataset_kind", "dataset_names", "dataset_spec", "register_dataset_kind", "repo_id_of"]
+__all__ = ["DATASETS", "dataset_kind", "dataset_names", "dataset_spec", "repo_id_of"]
 
 log = logging.getLogger("motionhub.datasets")
 
@@ -31,24 +33,16 @@ DATASETS: dict[str, str] = {
 }
 
 
-_REGISTERED: dict[str, str] = {}  # kinds registered by the methods of model_zoo: name -> module
+def dataset_names(kinds: Mapping[str, str] | None = None) -> list[str]:
+    """The kinds of ``kinds`` (name -> module; default the hub's own, ``DATASETS``)."""
+    return list(kinds or DATASETS)
 
 
-def register_dataset_kind(name: str, module: str) -> None:
-    """Register the kind ``name`` whose ``KIND`` is in ``module`` (a method's dataset, registered by the method)."""
-    _REGISTERED[name] = module
-
-
-def dataset_names() -> list[str]:
-    """The hub's own kinds, then those the methods registered."""
-    return [*DATASETS, *(n for n in _REGISTERED if n not in DATASETS)]
-
-
-def dataset_kind(name: str) -> DatasetKind:
-    """The registration of dataset ``name``."""
-    modules = {**_REGISTERED, **DATASETS}
+def dataset_kind(name: str, kinds: Mapping[str, str] | None = None) -> DatasetKind:
+    """The registration of dataset ``name`` among ``kinds`` (default the hub's own)."""
+    modules = kinds or DATASETS
     if name not in modules:
-        raise UnknownNameError(f"unknown dataset {name!r}; available: {', '.join(dataset_names())}")
+        raise UnknownNameError(f"unknown dataset {name!r}; available: {', '.join(modules)}")
     kind = importlib.import_module(modules[name]).KIND
     if kind.name != name:
         raise MotionhubError(f"{modules[name]} registers {kind.name!r}, not {name!r}")
@@ -61,11 +55,16 @@ def repo_id_of(name: str) -> str:
 
 
 def dataset_spec(
-    name: str, source: str | Path | None = None, *, clips: list[str] | None = None, **options
+    name: str,
+    source: str | Path | None = None,
+    *,
+    clips: list[str] | None = None,
+    kinds: Mapping[str, str] | None = None,
+    **options,
 ) -> DatasetSpec:
-    """The spec of dataset ``name`` from ``source``, the shared data, or the demo motions. ``options`` (the hub
-    store, ``with_unpublishable``) go to the kinds that take them (``DatasetKind.options``)."""
-    kind = dataset_kind(name)
+    """The spec of dataset ``name`` (one of ``kinds``) from ``source``, the shared data, or the demo motions.
+    ``options`` (the hub store, ``with_unpublishable``) go to the kinds that take them (``DatasetKind.options``)."""
+    kind = dataset_kind(name, kinds)
     unknown = sorted(k for k, v in options.items() if v and k not in kind.options)
     if unknown:
         raise UnknownNameError(f"{name} takes no {', '.join(unknown)}; it takes: {', '.join(kind.options) or 'none'}")

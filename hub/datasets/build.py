@@ -18,6 +18,7 @@ import logging
 import shutil
 import sys
 import time
+from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
 
@@ -75,8 +76,11 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> Path:
-    """Write ``spec`` into the store and return the dataset folder. Replaces an earlier build."""
+def build_dataset(
+    spec: DatasetSpec, store: HubStore, *, mode: str = "fast", kinds: Mapping[str, str] | None = None
+) -> Path:
+    """Write ``spec`` into the store and return the dataset folder, validated as its kind among ``kinds``
+    (``hub.datasets.dataset_kind``). Replaces an earlier build."""
 
     final = store.dataset_dir(spec.repo_id)
     start = time.perf_counter()
@@ -101,7 +105,7 @@ def build_dataset(spec: DatasetSpec, store: HubStore, *, mode: str = "fast") -> 
             (tmp / MOTIONHUB_META_FILE).write_text(json.dumps(meta, indent=1, default=_json_default) + "\n")
             text = card.read_text() if card.exists() else f"# {spec.repo_id}\n"
             (tmp / CARD_FILE).write_text(text.rstrip() + "\n" + _summary(spec, time.perf_counter() - start))
-            report = validate_dataset(tmp)
+            report = validate_dataset(tmp, kinds)
             if not report.ok:
                 raise BuildError(f"the built {spec.name} failed validation, nothing was written:\n{report.text()}")
     except BuildError:

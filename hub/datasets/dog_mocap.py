@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.checks import BuiltDataset, ValidationReport, check_kinematics
+from hub.datasets.kind_checks import BuiltDataset, ValidationReport, check_kinematics
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import (
     ROOT_TRAJECTORY_NAMES,

@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.checks import BuiltDataset, ValidationReport, check_kinematics
 from hub.datasets.human_sources import SOURCES, Clip, source_clips
+from hub.datasets.kind_checks import BuiltDataset, ValidationReport, check_kinematics
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import pose_names, position_names
 from hub.datasets.spec import DatasetKind, DatasetSpec

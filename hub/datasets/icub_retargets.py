@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.checks import BuiltDataset, ValidationReport
 from hub.datasets.human_sources import BANDAI_FOLDERS, Clip, source_clips
 from hub.datasets.human_sources import SOURCES as HUMAN_SOURCES
+from hub.datasets.kind_checks import BuiltDataset, ValidationReport
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import position_names
 from hub.datasets.spec import DatasetKind, DatasetSpec

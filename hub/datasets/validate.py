@@ -11,13 +11,14 @@ the dataset's own kind (the ``check`` hook of its ``DatasetKind``).
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from hub.constants import CODEBASE_VERSION, MOTIONHUB_META_FILE, SKELETON_FILE
-from hub.datasets.checks import BuiltDataset, ValidationReport
 from hub.datasets.frames import read_frames
+from hub.datasets.kind_checks import BuiltDataset, ValidationReport
 from hub.errors import MotionhubError
 from hub.skeleton import Skeleton
 
@@ -26,8 +27,9 @@ __all__ = ["validate_dataset"]
 TIMESTAMP_TOLERANCE_S = 1e-4
 
 
-def validate_dataset(path: str | Path) -> ValidationReport:
-    """Validate the dataset folder ``path``; never raises for a bad dataset, reports instead."""
+def validate_dataset(path: str | Path, kinds: Mapping[str, str] | None = None) -> ValidationReport:
+    """Validate the dataset folder ``path``, with the checks of its kind among ``kinds`` (``hub.datasets.
+    dataset_kind``); never raises for a bad dataset, reports instead."""
     root = Path(path)
     report = ValidationReport(root)
     info_path = root / "meta" / "info.json"
@@ -92,7 +94,7 @@ def validate_dataset(path: str | Path) -> ValidationReport:
     frames = read_frames(root, files)
     _check_frames(report, frames, episodes, info)
     if skeleton is not None and meta.get("kind") and frames:
-        _check_kind(report, BuiltDataset(root, info, meta, skeleton, frames))
+        _check_kind(report, BuiltDataset(root, info, meta, skeleton, frames), kinds)
     return report
 
 
@@ -165,14 +167,14 @@ def _check_frames(report: ValidationReport, frames: dict, episodes: dict, info: 
     )
 
 
-def _check_kind(report: ValidationReport, dataset: BuiltDataset) -> None:
+def _check_kind(report: ValidationReport, dataset: BuiltDataset, kinds: Mapping[str, str] | None) -> None:
     """The checks of the dataset's own kind (``meta/motionhub.json`` ``kind``), from its registration."""
     from hub.datasets import dataset_kind, dataset_names
 
-    name, known = dataset.meta["kind"], dataset_names()
+    name, known = dataset.meta["kind"], dataset_names(kinds)
     if report.add(
         "known dataset kind",
         name in known,
         f"kind {name!r}" + ("" if name in known else f"; known: {', '.join(known)}"),
     ):
-        dataset_kind(name).check(report, dataset)
+        dataset_kind(name, kinds).check(report, dataset)

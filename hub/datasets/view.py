@@ -15,6 +15,7 @@ layout is ``hub.rerun_views.layout``, the camera framed on what was drawn.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -80,8 +81,9 @@ def _signals(frames: dict, info: dict) -> dict[str, np.ndarray]:
     return out
 
 
-def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
-    """Write episode ``episode`` of the dataset at ``root`` to the Rerun file ``out``; returns it."""
+def record_episode(root: str | Path, episode: int, out: str | Path, kinds: Mapping[str, str] | None = None) -> Path:
+    """Write episode ``episode`` of the dataset at ``root`` (its kind one of ``kinds``: ``hub.datasets.dataset_kind``)
+    to the Rerun file ``out``; returns it."""
     import rerun as rr
 
     root, out = Path(root), Path(out)
@@ -89,7 +91,7 @@ def record_episode(root: str | Path, episode: int, out: str | Path) -> Path:
     skeleton = Skeleton.from_json(root / SKELETON_FILE)
     fps = info["fps"]
     ep_meta = meta["episodes"][episode]
-    kind = dataset_kind(meta["kind"])
+    kind = dataset_kind(meta["kind"], kinds)
     body = (
         frames["reference.mask"].reshape(-1) > 0.5
         if "reference.mask" in frames

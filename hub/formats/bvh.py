@@ -26,12 +26,12 @@ import numpy as np
 
 from hub.errors import MotionValueError, SourceFormatError
 from hub.formats.units import detect_units
+from hub.input_checks import FPS_RANGE
 from hub.io import Y_UP_TO_Z_UP, atomic_write_text, read_text, unit_scale
 from hub.kinematics import forward_kinematics_matrices
 from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
-from hub.validation import FPS_RANGE
 
 __all__ = ["read_bvh", "read_bvh_bytes", "write_bvh"]
 

@@ -28,6 +28,7 @@ from hub.paths import shared_data_dir
 from hub.rotations import matrix_to_quat
 
 __all__ = [
+    "HKU_VIDEO_RETARGETS",
     "LEGS",
     "JOINT_NAMES",
     "BODY_LINKS",
@@ -57,6 +58,8 @@ class RobotSpec:
 
 
 _ROBOTS_DIR = "quadruped/unitree_ros/robots"
+# the AlienGo motions the HKU authors retargeted from videos (Zhao, Luo et al. 2025), AMP JSON, legs FL_FR_RL_RR
+HKU_VIDEO_RETARGETS = "quadruped/hku_imitation_from_video/datasets/video_motion_limp_aliengo"
 ROBOTS: dict[str, RobotSpec] = {
     "aliengo": RobotSpec(
         "aliengo",

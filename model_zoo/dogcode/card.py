@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from hub.io import atomic_write_text
-
-__all__ = ["model_card", "refresh_card"]
+__all__ = ["model_card"]
 
 VARIANT_TEXT = {
     "ours": "Dog Code: R + shared FSQ codebook",
@@ -18,8 +15,9 @@ VARIANT_TEXT = {
 
 
 def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
-    """The card from the checkpoint's config, its ``training.json`` and, once ``motionhub eval run dogcode-table1``
+    """The card from the checkpoint's config.json, its ``training.json`` and, once ``motionhub eval run dogcode-table1``
     has scored it, its ``evaluation.json``."""
+    config = {k: v for k, v in config.items() if k not in ("skeleton", "input_dim")}  # the model's own keys
     variant = config["variant"]
     return f"""---
 license: cc-by-nc-4.0
@@ -116,13 +114,3 @@ def _table_rows(table: dict) -> str:
         f"| {row.replace('_', ' ')} | {v['method']:.2f} | {v['IK']:.2f} | {v['method'] / v['IK']:.2f} |"
         for row, v in table.items()
     )
-
-
-def refresh_card(path: Path, evaluation: dict) -> None:
-    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (the weights are not touched), each
-    file whole or not at all."""
-    config = json.loads((path / "config.json").read_text())
-    training = json.loads((path / "training.json").read_text())
-    card = model_card({k: v for k, v in config.items() if k not in ("skeleton", "input_dim")}, training, evaluation)
-    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
-    atomic_write_text(path / "README.md", card)

@@ -15,9 +15,10 @@ split, ``PRESETS``); its figures are in ``model_zoo/dogcode/README.md``.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field
 
 from hub.errors import ConfigError, UnknownNameError
+from model_zoo.configs import config_from_dict, from_preset
 
 __all__ = ["DogCodeConfig", "PRESETS", "VARIANTS", "preset"]
 
@@ -101,13 +102,9 @@ class DogCodeConfig:
         return asdict(self)
 
     @classmethod
-    def from_checkpoint(cls, config: dict) -> DogCodeConfig:
+    def from_dict(cls, config: dict) -> DogCodeConfig:
         """The config of a saved model (its config.json also holds the model's ``skeleton`` and ``input_dim``)."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(config) - known - {"skeleton", "input_dim"}
-        if unknown:
-            raise ConfigError(f"unknown Dog Code config keys {sorted(unknown)} (config.json of a checkpoint)")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items() if k in known})
+        return config_from_dict(cls, config, method="Dog Code", also=("skeleton", "input_dim"))
 
 
 PRESETS = {
@@ -127,6 +124,4 @@ PRESETS = {
 
 
 def preset(name: str, variant: str = "ours", **overrides) -> DogCodeConfig:
-    if name not in PRESETS:
-        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
-    return replace(PRESETS[name], variant=variant, **overrides)
+    return from_preset(PRESETS, name, variant=variant, **overrides)

@@ -50,6 +50,7 @@ from model_zoo.dogcode.planting import PawPlanter, RearStepper
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, online_terms
 
 __all__ = [
+    "dog_document",
     "DogMotion",
     "Mapper",
     "OnlineFrame",
@@ -217,6 +218,19 @@ class Mapper:
             pull = self.planter.last_weights(planted)
             last = self.planter.reach(last, self.planter.ground_targets(last, fk)[1], pull, fk)
         return last
+
+
+def dog_document(dog: DogMotion) -> dict:
+    """The JSON document of a mapped dog motion (``motionhub map`` and ``POST /v1/map/human-to-quadruped``): fps,
+    names, poses, root (x, y, heading), sitting, planted."""
+    return {
+        "fps": dog.fps,
+        "names": dog.names,
+        "poses": dog.poses.round(6).tolist(),
+        "root": np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(),
+        "sitting": dog.sitting.round(4).tolist(),
+        "planted": dog.planted.tolist(),
+    }
 
 
 def dog_motion_to_motion(dog: DogMotion, skeleton: Skeleton) -> Motion:

@@ -18,10 +18,10 @@ import numpy as np
 
 from hub.errors import MotionValueError, SourceFormatError, SourceNotFoundError
 from hub.human_body import TRACKERS, canonical_human, to_canonical, tracker_poses
+from hub.input_checks import check_bounded, check_fps, float_array, unit_quaternions
 from hub.kinematics import forward_kinematics
 from hub.motion import Motion
 from hub.rotations import quat_to_matrix
-from hub.validation import check_bounded, check_fps, float_array, unit_quaternions
 
 __all__ = [
     "trackers_from_array",
@@ -41,7 +41,7 @@ def trackers_from_array(trackers, fps) -> tuple[np.ndarray, np.ndarray, float]:
 
 def tracker_quaternions(trackers, field: str = "trackers") -> tuple[np.ndarray, np.ndarray]:
     """(positions (T, 6, 3), unit xyzw quaternions (T, 6, 4)) from a (T, 6, 7) array-like; errors name the field
-    (``hub.validation``: positions within 1 km, quaternions normalisable)."""
+    (``hub.input_checks``: positions within 1 km, quaternions normalisable)."""
     shape = "(frames, 6 devices, [x, y, z, qx, qy, qz, qw])"
     array = float_array(trackers, field, shape)
     if array.ndim != 3 or array.shape[1:] != (len(TRACKERS), 7) or not len(array):

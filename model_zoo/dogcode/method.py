@@ -5,14 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from hub.constants import DATASET_REPO_IDS
-from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import PRESETS, VARIANTS, DogCodeConfig, preset
-from model_zoo.registry import Mapped, Method, Trained
+from model_zoo.registry import Mapped, Method, lazy, lazy_value
 
 __all__ = ["METHOD"]
-
-DATASETS = ("dog-mocap", "human-vr-tracks")
 
 
 def repo_id(variant: str) -> str:
@@ -28,74 +24,38 @@ def _config(preset_name: str, variant: str, overrides: dict) -> DogCodeConfig:
     return preset(preset_name, variant=variant, **overrides)
 
 
-def _train(store: HubStore, cfg: DogCodeConfig, preset_name: str, progress=None) -> Trained:
-    """Train ``cfg`` on the store's dog-mocap and human-vr-tracks and write the checkpoint in one rename."""
-    from model_zoo.dogcode.training import save_model, train
+def _train(cfg: DogCodeConfig, roots: dict[str, Path], progress=None):
+    """Train ``cfg`` on the built dog-mocap (D^Q) and human-vr-tracks (D^H)."""
+    from model_zoo.dogcode.training import train
 
-    dog, human = (store.existing_dataset_dir(DATASET_REPO_IDS[n]) for n in DATASETS)
-    total = cfg.steps + cfg.rear_steps
-    model, record, info = train(
-        cfg, dog, human, progress=None if progress is None else lambda step, _, losses: progress(1, total)
-    )
-    final = store.model_dir(repo_id(cfg.variant))
-    revisions = {DATASET_REPO_IDS[n]: content_revision(root) for n, root in zip(DATASETS, (dog, human))}
-    with store.staging(final) as tmp:
-        save_model(model, tmp, record, info, preset_name=preset_name, dataset_revisions=revisions)
-    return Trained(repo_id(cfg.variant), final, record.seconds)
-
-
-def _load(path: Path):
-    from model_zoo.dogcode.inference import load_model
-
-    return load_model(path)
-
-
-def _write_card(path: Path, evaluation: dict) -> None:
-    from model_zoo.dogcode.card import refresh_card
-
-    refresh_card(path, evaluation)
+    return train(cfg, roots["dog-mocap"], roots["human-vr-tracks"], progress)
 
 
 def _map_file(model, path: Path) -> Mapped:
     """A full-body human motion or a tracker JSON -> the dog at 20 fps (``motionhub map``)."""
     from hub.skeleton import Skeleton
-    from model_zoo.dogcode.inference import Mapper, dog_motion_to_motion
+    from model_zoo.dogcode.inference import Mapper, dog_document, dog_motion_to_motion
     from model_zoo.dogcode.inputs import read_tracker_file
 
     mapper = Mapper(model, Skeleton.from_dict(model.skeleton))
     positions, rotations, fps = read_tracker_file(path)
     dog = mapper.map(positions, rotations, fps)
-    document = {
-        "fps": dog.fps,
-        "names": dog.names,
-        "poses": dog.poses.round(6).tolist(),
-        "root": [[float(x), float(y), float(h)] for (x, y), h in zip(dog.root_xy, dog.heading)],
-        "sitting": dog.sitting.round(4).tolist(),
-        "planted": dog.planted.tolist(),
-    }
     summary = f"{len(positions)} frames at {fps:g} fps -> {len(dog.poses)} dog frames at {dog.fps} fps"
-    return Mapped(dog_motion_to_motion(dog, mapper.retargeter.skeleton), document, summary)
-
-
-def _service():
-    from model_zoo.dogcode.service import SERVICE
-
-    return SERVICE
+    return Mapped(dog_motion_to_motion(dog, mapper.retargeter.skeleton), dog_document(dog), summary)
 
 
 METHOD = Method(
     name="dogcode",
-    title="Dog Code: human VR trackers -> dog motion through a shared FSQ codebook (Egan et al.)",
     config_class=DogCodeConfig,
     variants=VARIANTS,
     presets=("budget", "paper"),
     repo_id=repo_id,
     config=_config,
+    trains_on=("dog-mocap", "human-vr-tracks"),
     train=_train,
-    load=_load,
-    write_card=_write_card,
+    load=lazy("model_zoo.dogcode.inference:load_model"),
+    card=lazy("model_zoo.dogcode.card:model_card"),
     map_file=_map_file,
-    service=_service,
-    datasets=DATASETS,
+    service=lazy_value("model_zoo.dogcode.service:SERVICE"),
     demo=True,
 )

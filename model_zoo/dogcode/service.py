@@ -10,11 +10,13 @@ from __future__ import annotations
 import numpy as np
 from pydantic import BaseModel, Field
 
+from hub.constants import DATASET_REPO_IDS
 from hub.errors import MotionValueError
 from hub.formats import BVH_MEDIA_TYPES
+from hub.input_checks import FPS_RANGE, Limits, check_time
 from hub.skeleton import Skeleton
-from hub.validation import FPS_RANGE, Limits, check_time
-from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served, json_body_schema
+from hub.store import HubStore
+from model_zoo.registry import DemoCall, HttpRoute, LiveRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "TrackerSequence", "DogMotionResponse", "LiveMapping"]
 
@@ -58,7 +60,7 @@ def load_mapper(path):
 def map_human_to_quadruped(served: Served, body: bytes, media_type: str, limits: Limits) -> DogMotionResponse:
     """A tracker sequence (JSON) or a full-body human BVH -> the dog motion at 20 fps (at most ``limits`` frames in
     and out, checked before mapping)."""
-    from model_zoo.dogcode.inference import dog_motion_to_motion
+    from model_zoo.dogcode.inference import dog_document, dog_motion_to_motion
     from model_zoo.dogcode.inputs import trackers_from_array, trackers_from_bvh
 
     if media_type == "application/json":
@@ -72,15 +74,7 @@ def map_human_to_quadruped(served: Served, body: bytes, media_type: str, limits:
     dog = mapper.map(positions, rotations, fps)
     world = dog_motion_to_motion(dog, mapper.retargeter.skeleton).positions()
     return DogMotionResponse.model_construct(
-        fps=dog.fps,
-        names=dog.names,
-        poses=dog.poses.round(6).tolist(),
-        joint_positions=world.round(5).tolist(),
-        root=np.column_stack([dog.root_xy, dog.heading]).round(6).tolist(),
-        sitting=dog.sitting.round(4).tolist(),
-        planted=dog.planted.tolist(),
-        model=served.repo_id,
-        revision=served.revision,
+        **dog_document(dog), joint_positions=world.round(5).tolist(), model=served.repo_id, revision=served.revision
     )
 
 
@@ -139,6 +133,29 @@ BODY_DOC = {
     "required": True,
 }
 
+
+def demo_call(store: HubStore) -> DemoCall:
+    """The first human-vr-tracks episode's six trackers, mapped to the dog (``motionhub demo``)."""
+    from hub.datasets.frames import read_frames
+    from hub.rotations import matrix_to_quat, rot6d_to_matrix
+
+    human = read_frames(store.dataset_dir(DATASET_REPO_IDS["human-vr-tracks"]))
+    tracks = human["observation.trackers"][human["episode_index"] == 0].reshape(-1, 6, 9).astype(np.float64)
+    trackers = np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1)
+
+    def describe(status: int, reply: dict) -> str:
+        if status != 200:
+            return f"{status} {reply}"[:200]
+        return (
+            f"{len(reply['poses'])} dog poses at {reply['fps']} fps, arms "
+            f"driving the paws in {100 * np.mean(reply['sitting']):.0f} % of them, front paws planted with the human "
+            f"feet in {100 * np.mean(reply['planted']):.0f} %; live: WS /v1/map/stream"
+        )
+
+    body = {"fps": 30, "trackers": trackers.round(5).tolist()}
+    return DemoCall("/v1/map/human-to-quadruped", body, f"{len(tracks)} tracker frames at 30 fps", describe)
+
+
 SERVICE = MethodService(
     repo_id="motionhub/dogcode",
     load=load_mapper,
@@ -163,4 +180,5 @@ SERVICE = MethodService(
             update_live,
         ),
     ),
+    demo=demo_call,
 )

@@ -130,6 +130,10 @@ class TrainingLog:
     losses: list[dict] = field(default_factory=list)
     seconds: float = 0.0
 
+    def summary(self) -> dict:
+        """What ``training.json`` keeps: the losses of the first and the last generator step."""
+        return {"first_losses": self.losses[0], "last_losses": _last_generator_losses(self)}
+
 
 class Trainer:
     """One Dog Code model and its data; ``step_autoencoders`` / ``step_rear`` run single updates."""
@@ -280,7 +284,7 @@ class Trainer:
                 record.losses.append(losses)
                 log.info("step %d/%d %s", step, total, " ".join(f"{k} {v:.4f}" for k, v in losses.items()))
             if progress is not None:
-                progress(step, total, losses)
+                progress(step + 1, total, losses.get("total"))
         record.seconds = time.perf_counter() - start
         return record
 
@@ -308,33 +312,6 @@ def train(cfg: DogCodeConfig, dog_root: Path, human_root: Path, progress=None) -
     trainer, info = prepare(cfg, dog_root, human_root)
     record = trainer.fit(progress)
     return trainer.model, record, {**info, "seconds": record.seconds}
-
-
-def save_model(
-    model: DogCode, path: Path, record: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
-) -> Path:
-    """Write the checkpoint (config.json + model.safetensors) and its model card into ``path``."""
-    import json
-    import os
-    import platform
-
-    from model_zoo.dogcode.card import model_card
-
-    path.mkdir(parents=True, exist_ok=True)
-    model.save_pretrained(path)
-    first, last = record.losses[0], _last_generator_losses(record)
-    training = {
-        "preset": preset_name,
-        "seconds": round(record.seconds, 1),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
-        "first_losses": first,
-        "last_losses": last,
-        "dataset_revisions": dataset_revisions,
-        **info,
-    }
-    (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
-    (path / "README.md").write_text(model_card(model.config, training))
-    return path
 
 
 def _last_generator_losses(record: TrainingLog) -> dict:

@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from hub.io import atomic_write_text
-
-__all__ = ["model_card", "refresh_card"]
+__all__ = ["model_card"]
 
 
 def _model_index(name: str, evaluation: dict | None) -> str:
@@ -28,10 +25,11 @@ def _model_index(name: str, evaluation: dict | None) -> str:
     )
 
 
-def model_card(config: dict, training: dict, evaluation: dict | None = None, *, parameters: int | None = None) -> str:
-    """The card from the checkpoint's config, its ``training.json`` and, once scored, its ``evaluation.json``."""
+def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
+    """The card from the checkpoint's config.json, its ``training.json`` and, once scored, its ``evaluation.json``."""
     from model_zoo.lifting.configuration import LiftingConfig
 
+    config = config.get("config", config)  # config.json holds the model's config under "config"
     cfg = LiftingConfig.from_dict(config)
     name = f"motionhub/lifting-{cfg.variant}"
     what = (
@@ -46,7 +44,7 @@ def model_card(config: dict, training: dict, evaluation: dict | None = None, *, 
         f"{evaluation['p_mpjpe_mm']:.1f} mm, MPJVE {evaluation['mpjve']:.2f} mm/frame at 60 fps (`motionhub eval run "
         f"lifting`, {evaluation['date']}; the paper: STGNet 23.9 mm and 3.25, VideoPose3D 22.3 mm and 4.40).\n"
     )
-    count = f"{parameters:,} parameters, " if parameters else ""
+    count = f"{training['parameters']:,} parameters, " if training.get("parameters") else ""
     flip = " Inference averages each prediction with the mirrored input's (`test_flip`)." if cfg.test_flip else ""
     return f"""---
 license: cc-by-nc-4.0
@@ -89,11 +87,3 @@ loss {training["loss"][0][1]:.5f} -> {training["loss"][-1][1]:.5f}; held-out MPJ
 {json.dumps(config, indent=1)}
 ```
 """
-
-
-def refresh_card(path: Path, evaluation: dict) -> None:
-    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (weights untouched)."""
-    config = json.loads((path / "config.json").read_text())
-    training = json.loads((path / "training.json").read_text())
-    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
-    atomic_write_text(path / "README.md", model_card(config.get("config", config), training, evaluation))

@@ -19,6 +19,7 @@ import argparse
 import json
 from pathlib import Path
 
+from hub.metrics import mpjpe
 from model_zoo.registry import Command
 
 __all__ = ["COMMANDS"]
@@ -66,10 +67,9 @@ def _truth_error(lifted, path: Path) -> str:
             field="joints_3d_camera",
         )
     r = video_dog().root
-    rel = lambda p: p - p[:, r : r + 1]  # noqa: E731
-    mpjpe = np.linalg.norm(rel(lifted.joints_camera) - rel(truth), axis=-1).mean() * 1000
+    error = mpjpe(lifted.joints_camera, truth, root=r) * 1000
     root = np.linalg.norm(lifted.root_camera - truth[:, r], axis=-1).mean() * 100
-    return f"against {path.name}: MPJPE {mpjpe:.1f} mm (root-relative), root error {root:.1f} cm"
+    return f"against {path.name}: MPJPE {error:.1f} mm (root-relative), root error {root:.1f} cm"
 
 
 def run(args: argparse.Namespace) -> int:

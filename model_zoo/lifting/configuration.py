@@ -23,9 +23,10 @@ Presets:
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass
 
 from hub.errors import ConfigError, UnknownNameError
+from model_zoo.configs import config_from_dict, from_preset
 
 __all__ = ["LiftingConfig", "PRESETS", "VARIANTS", "preset"]
 
@@ -97,11 +98,7 @@ class LiftingConfig:
 
     @classmethod
     def from_dict(cls, config: dict) -> LiftingConfig:
-        known = {f.name for f in fields(cls)}
-        unknown = set(config) - known
-        if unknown:
-            raise ConfigError(f"unknown lifting config keys {sorted(unknown)} (config.json of a checkpoint)")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items()})
+        return config_from_dict(cls, config, method="lifting")
 
 
 PRESETS = {
@@ -130,6 +127,4 @@ def _variant_fields(variant: str) -> dict:
 
 def preset(name: str, variant: str = "stgnet", **overrides) -> LiftingConfig:
     """The ``name`` preset for ``variant``, with ``overrides`` (``--set``) applied."""
-    if name not in PRESETS:
-        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
-    return replace(PRESETS[name], **{**_variant_fields(variant), **overrides})
+    return from_preset(PRESETS, name, **{**_variant_fields(variant), **overrides})

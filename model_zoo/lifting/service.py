@@ -21,9 +21,9 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hub.errors import InputError
+from hub.input_checks import FPS_RANGE, Limits
 from hub.robots.quadruped import ROBOTS
 from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
-from hub.validation import FPS_RANGE, Limits
 from model_zoo.lifting.modeling import load_model
 from model_zoo.registry import HttpRoute, MethodService, Served, json_body_schema
 

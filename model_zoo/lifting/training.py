@@ -11,9 +11,6 @@ the norm 94 mm (``squared_loss=True`` gives the paper's). The learning rate deca
 
 from __future__ import annotations
 
-import json
-import os
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,13 +19,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from hub.metrics import mpjpe
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.data import Batch, at_rate, held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.inference import lift_views
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
 
-__all__ = ["TrainingLog", "loss_terms", "weighted_loss", "views_mpjpe_mm", "train", "save_model"]
+__all__ = ["TrainingLog", "loss_terms", "weighted_loss", "views_mpjpe_mm", "train"]
 
 
 @dataclass
@@ -37,6 +35,13 @@ class TrainingLog:
     loss: list[float] = field(default_factory=list)
     seconds: float = 0.0
     samples_per_second: float = 0.0
+
+    def summary(self) -> dict:
+        """What ``training.json`` keeps: the throughput and the loss every 100 steps."""
+        return {
+            "samples_per_second": round(self.samples_per_second),
+            "loss": [[s, round(v, 6)] for s, v in zip(self.steps, self.loss)],
+        }
 
 
 def _bones(pose: torch.Tensor) -> torch.Tensor:
@@ -66,10 +71,7 @@ def views_mpjpe_mm(model: Lifter, views: list, flip: bool | None = None) -> floa
     """Root-relative MPJPE (mm) of ``model`` over test or validation views (``data.View``), the mean of the views';
     ``flip`` as ``inference.lift_pixels``."""
     r = video_dog().root
-    errors = [
-        np.linalg.norm(p - (v.camera_points - v.camera_points[:, [r]]), axis=-1).mean()
-        for p, v in zip(lift_views(model, views, flip), views)
-    ]
+    errors = [mpjpe(p, v.camera_points, root=r) for p, v in zip(lift_views(model, views, flip), views)]
     return 1000 * float(np.mean(errors))
 
 
@@ -93,13 +95,14 @@ def train(
         loss.backward()
         opt.step()
         sched.step()
-        running.append(loss.item())
+        value = loss.item()
+        running.append(value)
         if step % 100 == 0 or step == cfg.steps:
             log.steps.append(step)
             log.loss.append(float(np.mean(running)))
             running = []
         if progress:
-            progress(step, cfg.steps)
+            progress(step, cfg.steps, value)
     log.seconds = time.perf_counter() - t0
     log.samples_per_second = cfg.steps * cfg.batch_size * cfg.outputs / log.seconds  # supervised frames
     model.eval()
@@ -107,31 +110,8 @@ def train(
         "train_clips": sorted({c.clip for c in train_clips}),
         "test_clips": sorted({c.clip for c in test_clips}),
         "train_frames": int(sum(len(c.points) for c in train_clips)),
+        "parameters": sum(p.numel() for p in model.parameters()),
     }
     if test_clips:
         info["test_mpjpe_mm"] = round(views_mpjpe_mm(model, held_out_views(test_clips, cfg)), 2)
     return model, log, info
-
-
-def save_model(
-    model: Lifter, path: Path, log: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
-) -> Path:
-    """Write the checkpoint (config.json + model.safetensors), training.json and the card."""
-    from model_zoo.lifting.card import model_card
-
-    path.mkdir(parents=True, exist_ok=True)
-    model.save_pretrained(path)
-    training = {
-        "preset": preset_name,
-        "seconds": round(log.seconds, 1),
-        "samples_per_second": round(log.samples_per_second),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
-        "loss": [[s, round(v, 6)] for s, v in zip(log.steps, log.loss)],
-        "dataset_revisions": dataset_revisions,
-        **info,
-    }
-    (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
-    (path / "README.md").write_text(
-        model_card(model.config, training, parameters=sum(p.numel() for p in model.parameters()))
-    )
-    return path

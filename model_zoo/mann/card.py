@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
-from hub.io import atomic_write_text
 from model_zoo.mann.closed_loop import SCORED
 
-__all__ = ["model_card", "refresh_card"]
+__all__ = ["model_card"]
 
 
 def _model_index(name: str, evaluation: dict | None) -> str:
@@ -55,9 +53,10 @@ def _candidates(training: dict) -> str:
 
 
 def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
-    """The card from the checkpoint's config, its ``training.json`` and, once scored, its ``evaluation.json``."""
+    """The card from the checkpoint's config.json, its ``training.json`` and, once scored, its ``evaluation.json``."""
     from model_zoo.mann.configuration import MannConfig, repo_id, variant_of
 
+    config = config.get("config", config)  # config.json holds the model's config under "config"
     name = repo_id(variant_of(MannConfig.from_dict(config)))
     split = (
         f"whole episodes held out with their mirrors: {', '.join(training['test_clips'])}"
@@ -117,11 +116,3 @@ normalised MSE {training["train_loss"][0]:.3f} -> {training["train_loss"][-1]:.3
 {json.dumps(config, indent=1)}
 ```
 """
-
-
-def refresh_card(path: Path, evaluation: dict) -> None:
-    """Write ``evaluation.json`` into a saved checkpoint and rebuild its README (weights untouched)."""
-    config = json.loads((path / "config.json").read_text())
-    training = json.loads((path / "training.json").read_text())
-    atomic_write_text(path / "evaluation.json", json.dumps(evaluation, indent=1) + "\n")
-    atomic_write_text(path / "README.md", model_card(config.get("config", config), training, evaluation))

@@ -31,9 +31,10 @@ dropout and 3.29 for the plain network) but a poor generator (model_zoo/mann/REA
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass
 
 from hub.errors import ConfigError, UnknownNameError
+from model_zoo.configs import config_from_dict, from_preset
 
 __all__ = ["MannConfig", "PRESETS", "RESIDUALS", "SPLITS", "VARIANTS", "preset", "repo_id", "variant_of"]
 
@@ -116,11 +117,7 @@ class MannConfig:
     @classmethod
     def from_dict(cls, config: dict) -> MannConfig:
         """The config of a saved checkpoint (its config.json)."""
-        known = {f.name for f in fields(cls)}
-        unknown = set(config) - known
-        if unknown:
-            raise ConfigError(f"unknown MANN config keys {sorted(unknown)} (config.json of a checkpoint)")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in config.items()})
+        return config_from_dict(cls, config, method="MANN")
 
 
 PRESETS = {
@@ -130,11 +127,9 @@ PRESETS = {
 
 
 def preset(name: str, variant: str = "episodes", **overrides) -> MannConfig:
-    if name not in PRESETS:
-        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
     if variant not in VARIANT_SETTINGS:
         raise UnknownNameError(f"unknown variant {variant!r}; available: {', '.join(VARIANTS)}")
-    return replace(PRESETS[name], **{**VARIANT_SETTINGS[variant], **overrides})
+    return from_preset(PRESETS, name, **{**VARIANT_SETTINGS[variant], **overrides})
 
 
 def repo_id(variant: str) -> str:

@@ -19,7 +19,7 @@ import torch
 from model_zoo.mann.features import X_SLICES, Y_SLICES
 from model_zoo.mann.modeling import MANN, residual_blocks
 
-__all__ = ["NumpyMANN", "export_onnx", "rollout_along", "Rollout"]
+__all__ = ["NumpyMANN", "export_onnx", "export_onnx_checked", "rollout_along", "Rollout"]
 
 
 def _elu(v: np.ndarray) -> np.ndarray:
@@ -106,6 +106,20 @@ def export_onnx(model: MANN, path: Path) -> Path:
     )
     model.eval()  # the exporter can leave the module in training mode (dropout on)
     return path
+
+
+def export_onnx_checked(model: MANN, path: Path, inputs: int = 16) -> tuple[Path, float]:
+    """``export_onnx``, then ONNX Runtime against torch on ``inputs`` random inputs of the training data's spread:
+    the file and the largest difference of any output."""
+    import onnxruntime
+
+    path = export_onnx(model, path)
+    x = torch.randn(inputs, model.x_mean.numel()) * model.x_std + model.x_mean
+    with torch.no_grad():
+        expected = [t.numpy() for t in model.predict(x)]
+    session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    got = session.run(None, {"x": x.numpy()})
+    return path, max(float(np.abs(a - b).max()) for a, b in zip(got, expected))
 
 
 class Rollout:

@@ -16,8 +16,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from hub.errors import MotionValueError
+from hub.input_checks import Limits, check_time
 from hub.robots.icub import ICub, adherent_urdf
-from hub.validation import Limits, check_time
 from model_zoo.mann.commands import Command, CommandScript
 from model_zoo.mann.features import DT
 from model_zoo.mann.generator import WalkGenerator, yaw_quaternion

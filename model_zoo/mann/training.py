@@ -9,10 +9,7 @@ z-scores come from the training split alone and are stored in the checkpoint.
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import platform
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -26,7 +23,7 @@ from model_zoo.mann.data import Samples, load_episodes, split_samples
 from model_zoo.mann.features import X_SLICES
 from model_zoo.mann.modeling import MANN, MIN_STD
 
-__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "save_model", "normalisation", "start_state", "augmented"]
+__all__ = ["TrainingLog", "restart_schedule", "train", "fit", "normalisation", "start_state", "augmented"]
 
 
 @dataclass
@@ -36,6 +33,14 @@ class TrainingLog:
     test_loss: list[float] = field(default_factory=list)
     seconds: float = 0.0
     samples_per_second: float = 0.0
+
+    def summary(self) -> dict:
+        """What ``training.json`` keeps: the throughput and the train and test losses per epoch."""
+        return {
+            "samples_per_second": round(self.samples_per_second),
+            "train_loss": [round(v, 5) for v in self.train_loss],
+            "test_loss": [round(v, 5) for v in self.test_loss],
+        }
 
 
 def restart_schedule(epoch: float, first: int, mult: int) -> tuple[float, int]:
@@ -134,7 +139,7 @@ def fit(
             losses.append(loss.item())
             seen += len(idx)
             if progress is not None:
-                progress(1, cfg.epochs * batches)
+                progress(epoch * batches + b + 1, cfg.epochs * batches, losses[-1])
         log.epochs.append(epoch)
         log.train_loss.append(float(np.mean(losses)))
         log.test_loss.append(_mse(model, tx, ty) if len(tx) else float("nan"))
@@ -150,8 +155,10 @@ def train(cfg: MannConfig, root: Path, progress: Callable | None = None) -> tupl
     joypad commands alone."""
     episodes = load_episodes(root)
     train_set, test_set = split_samples(episodes, cfg)
-    shared = None if progress is None else (lambda n, total: progress(n, total * cfg.candidates))
-    runs = [fit(replace(cfg, seed=cfg.seed + k), train_set, test_set, shared) for k in range(cfg.candidates)]
+    runs = [
+        fit(replace(cfg, seed=cfg.seed + k), train_set, test_set, _candidate_progress(progress, k, cfg.candidates))
+        for k in range(cfg.candidates)
+    ]
     info = {
         "train_samples": len(train_set),
         "test_samples": len(test_set),
@@ -167,6 +174,13 @@ def train(cfg: MannConfig, root: Path, progress: Callable | None = None) -> tupl
     return *runs[best], info
 
 
+def _candidate_progress(progress: Callable | None, k: int, candidates: int) -> Callable | None:
+    """Candidate ``k``'s steps as part of all the candidates' (``model_zoo.registry.Progress``)."""
+    if progress is None:
+        return None
+    return lambda done, total, loss=None: progress(k * total + done, candidates * total, loss)
+
+
 def _closed_loop_check(model: MANN, root: Path) -> dict:
     from hub.robots.icub import ICub
     from model_zoo.mann.closed_loop import closed_loop, score
@@ -175,26 +189,3 @@ def _closed_loop_check(model: MANN, root: Path) -> dict:
 
     figures = closed_loop(NumpyMANN(model), ICub(root / URDF_FILE))
     return {"closed_loop_score": score(figures), "closed_loop": figures}
-
-
-def save_model(
-    model: MANN, path: Path, log: TrainingLog, info: dict, *, preset_name: str, dataset_revisions: dict
-) -> Path:
-    """Write the checkpoint (config.json + model.safetensors with the normalisation buffers), training.json and the card."""
-    from model_zoo.mann.card import model_card
-
-    path.mkdir(parents=True, exist_ok=True)
-    model.save_pretrained(path)
-    training = {
-        "preset": preset_name,
-        "seconds": round(log.seconds, 1),
-        "samples_per_second": round(log.samples_per_second),
-        "machine": f"{platform.machine()}, {os.cpu_count()} cores, torch {torch.__version__}",
-        "train_loss": [round(v, 5) for v in log.train_loss],
-        "test_loss": [round(v, 5) for v in log.test_loss],
-        "dataset_revisions": dataset_revisions,
-        **info,
-    }
-    (path / "training.json").write_text(json.dumps(training, indent=1) + "\n")
-    (path / "README.md").write_text(model_card(model.config, training))
-    return path

@@ -47,32 +47,35 @@ def served_store(real_store, tmp_path_factory) -> HubStore:
 def _tiny_dogcode(store: HubStore) -> None:
     """A Dog Code checkpoint trained for a few steps on the served data (the routes, not the quality, are under test)."""
     from model_zoo.dogcode.configuration import preset
-    from model_zoo.dogcode.method import repo_id
-    from model_zoo.dogcode.training import save_model, train
+    from model_zoo.dogcode.method import METHOD, repo_id
+    from model_zoo.dogcode.training import train
+    from model_zoo.registry import save_checkpoint
 
     cfg = preset("budget", encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=4, rear_steps=2, test_clips=())
     model, record, info = train(
         cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
     )
-    save_model(model, store.model_dir(repo_id("ours")), record, info, preset_name="test", dataset_revisions={})
+    save_checkpoint(METHOD, model, store.model_dir(repo_id("ours")), record, info, preset="test", dataset_revisions={})
 
 
 def _tiny_lifting(store: HubStore) -> None:
     """An STGNet trained a few steps on the served data (``POST /v1/lift``'s plumbing, not its accuracy)."""
-    from model_zoo.registry import method
+    from model_zoo.registry import method, train_into_store
 
     lifting = method("lifting")
     overrides = {"steps": 3, "batch_size": 16, "joint_features": 4, "test_clips": ("D1_049_KAN01_001",)}
-    lifting.train(store, lifting.config("budget", "stgnet", overrides), "budget")
+    train_into_store(lifting, store, "stgnet", lifting.config("budget", "stgnet", overrides), "budget")
 
 
 def _tiny_mann(store: HubStore) -> None:
     """A MANN trained one small epoch on the served iCub retargets (the generation routes, not the walking)."""
-    from model_zoo.registry import method
+    from model_zoo.registry import method, train_into_store
 
     mann = method("mann")
-    mann.train(
+    train_into_store(
+        mann,
         store,
+        "episodes",
         mann.config("budget", "episodes", {"hidden": 32, "gating_hidden": 8, "epochs": 1, "candidates": 1}),
         "budget",
     )

@@ -248,25 +248,24 @@ def test_scoring_json_bvh_parquet_and_report(server, dog_poses, tmp_path):
     assert r.status_code == 200 and r.json()["frames"] == 50 and abs(r.json()["fps"] - 60) < 0.01
 
 
-MALFORMED = [
-    ("application/json", b"not json", "not valid JSON"),
-    ("application/json", b'{"motion": {"poses": [[1, 2]]}}', "129 numbers per pose"),
-    ("application/json", b'{"motion": {"poses": []}}', "at least 1 item"),
-    ("application/json", b'{"motion": {"fps": -1, "poses": [[0]]}}', "greater than or equal to 1"),
-    ("application/json", b'{"motion": {"fps": 60}}', "poses"),
-    ("application/json", b'{"motion": {"poses": [[0]]}, "metrics": ["fid"]}', None),
-    ("text/plain", b"HIERARCHY\nROOT Hips\n{\n", "uploaded BVH"),
-    ("application/vnd.apache.parquet", b"PAR1garbage", "not a readable parquet"),
-    ("image/png", b"\x89PNG", "content-type"),
+MALFORMED = [  # (content type, body, what the 4xx says, the status: 422 for what is sent, 415 for its type)
+    ("application/json", b"not json", "not valid JSON", 422),
+    ("application/json", b'{"motion": {"poses": [[1, 2]]}}', "129 numbers per pose", 422),
+    ("application/json", b'{"motion": {"poses": []}}', "at least 1 item", 422),
+    ("application/json", b'{"motion": {"fps": -1, "poses": [[0]]}}', "greater than or equal to 1", 422),
+    ("application/json", b'{"motion": {"fps": 60}}', "poses", 422),
+    ("application/json", b'{"motion": {"poses": [[0]]}, "metrics": ["fid"]}', "metrics", 422),
+    ("text/plain", b"HIERARCHY\nROOT Hips\n{\n", "uploaded BVH", 422),
+    ("application/vnd.apache.parquet", b"PAR1garbage", "not a readable parquet", 422),
+    ("image/png", b"\x89PNG", "content-type", 415),
 ]
 
 
-@pytest.mark.parametrize("content_type, body, reason", MALFORMED)
-def test_malformed_motions_get_4xx_with_the_reason(server, content_type, body, reason):
+@pytest.mark.parametrize("content_type, body, reason, status", MALFORMED)
+def test_malformed_motions_get_4xx_with_the_reason(server, content_type, body, reason, status):
     r = httpx.post(f"{server}/v1/eval/score", content=body, headers={"content-type": content_type}, timeout=30)
-    assert 400 <= r.status_code < 500, r.text
-    if reason:
-        assert reason in r.text
+    assert r.status_code == status, r.text
+    assert reason in r.text
 
 
 def test_unknown_metric_and_nan_are_422(server, dog_poses):
@@ -303,24 +302,29 @@ HOSTILE = [
 ]
 
 
+NORMALISED_TO_A_FOLDER = {"meta/info.json/..": "meta"}  # the client removes the dot segment: the folder meta
+
+
 @pytest.mark.parametrize("path", HOSTILE)
 def test_hostile_paths_never_leave_the_store(server, served_store, path):
+    """httpx removes dot segments before sending (RFC 3986), so the service sees a path inside the repo or one that is
+    not there: every file request is 404, and a tree request is 404 but where the path became one of the repo's
+    folders, whose listing holds only the repo's own files."""
     for url in (
         f"{server}/datasets/motionhub/dog-mocap/resolve/main/{path}",
         f"{server}/motionhub/dog-gmm-half-pose/resolve/main/{path}",
     ):
         r = httpx.get(url, timeout=30)
-        assert r.status_code in (400, 404), (url, r.status_code, r.text[:200])
+        assert r.status_code == 404, (url, r.status_code, r.text[:200])
         assert b"root:" not in r.content
     r = httpx.get(f"{server}/api/datasets/motionhub/dog-mocap/tree/main/{path}", timeout=30)
-    assert r.status_code in (200, 400, 404), (
-        r.status_code
-    )  # 200 only where the client normalised it to a folder of the repo
+    assert r.status_code == (200 if path in NORMALISED_TO_A_FOLDER else 404), (r.status_code, r.text[:200])
     if r.status_code == 200:
         indexed = {
             s["rfilename"]
             for s in httpx.get(f"{server}/api/datasets/motionhub/dog-mocap", timeout=30).json()["siblings"]
         }
+        assert r.json() and all(e["path"].startswith(NORMALISED_TO_A_FOLDER[path] + "/") for e in r.json())
         assert all(e["path"] in indexed or any(f.startswith(e["path"] + "/") for f in indexed) for e in r.json())
 
 
@@ -397,7 +401,7 @@ def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_s
     import shutil
     import time
 
-    from model_zoo.registry import method
+    from model_zoo.registry import method, refresh_card
 
     home = tmp_path / "hub"
     for sub in ("datasets/motionhub/dog-mocap", "datasets/motionhub/human-vr-tracks"):
@@ -428,7 +432,8 @@ def test_a_checkpoint_trained_while_serving_is_served_without_a_restart(served_s
         mapped = httpx.post(f"{url}/v1/map/human-to-quadruped", json=trackers, timeout=60)
         assert mapped.status_code == 200 and mapped.json()["revision"] == content_revision(path)
 
-        method("dogcode").write_card(
+        refresh_card(
+            method("dogcode"),
             path,
             {
                 "table": {"full_pose": {"method": 1.0, "IK": 2.0}},

@@ -18,12 +18,11 @@ from hub.datasets.build import build_dataset
 from hub.datasets.publish import push_dataset, unpublishable_sources
 from hub.datasets.validate import validate_dataset
 from hub.errors import PublishRefusedError
-from model_zoo.registry import methods
+from model_zoo.registry import dataset_kinds
 from tests.api.conftest import start_server
 from tests.conftest import copy_store, shared_path
 
 MOTIONHUB = str(Path(sys.executable).with_name("motionhub"))
-methods()  # the lifting method registers the dataset kind
 CLIPS = "badja/rs_dog,badja/cat_jump,tleap/001,benchmark/*"  # the few-step STGNet holds out D1_049_KAN01_001
 REPO = "motionhub/video-lifted-animal"
 
@@ -37,14 +36,15 @@ def _motionhub(*args: str, home: Path) -> subprocess.CompletedProcess:
 def video_store(served_store, tmp_path_factory):
     shared_path("video2d/badja/joint_annotations/rs_dog.json")
     store = copy_store(served_store, tmp_path_factory.mktemp("video") / "hub")  # has a few-step STGNet
-    spec = dataset_spec("video-lifted-animal", shared_path("video2d"), clips=CLIPS.split(","), store=store)
-    build_dataset(spec, store)  # in-process (the command line is run below, with --with-unpublishable)
+    kinds = dataset_kinds()
+    spec = dataset_spec("video-lifted-animal", shared_path("video2d"), clips=CLIPS.split(","), kinds=kinds, store=store)
+    build_dataset(spec, store, kinds=kinds)  # in-process (the command line is run below, with --with-unpublishable)
     return store
 
 
 def test_it_validates_and_says_what_each_episode_is(video_store):
     root = video_store.dataset_dir(REPO)
-    report = validate_dataset(root)
+    report = validate_dataset(root, dataset_kinds())
     assert report.ok, report.text()
     meta = json.loads((root / "meta/motionhub.json").read_text())
     episodes = {e["clip"]: e for e in meta["episodes"]}

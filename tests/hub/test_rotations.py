@@ -19,14 +19,14 @@ def test_numpy_conversions_round_trip_to_1e9(quats):
     m = R.quat_to_matrix(quats)
     assert np.abs(R.matrix_to_quat(m) - quats).max() < 1e-9
     assert np.abs(R.rot6d_to_matrix(R.matrix_to_rot6d(m)) - m).max() < 1e-9
-    assert np.abs(R.rot6d_to_quat(R.quat_to_rot6d(quats)) - quats).max() < 1e-9
+    assert np.abs(R.matrix_to_quat(R.rot6d_to_matrix(R.quat_to_rot6d(quats))) - quats).max() < 1e-9
     raw = np.random.default_rng(1).normal(size=(500, 6))  # not orthonormal
     assert np.array_equal(R.rot6d_orthonormal(raw), R.matrix_to_rot6d(R.rot6d_to_matrix(raw)))
     assert np.abs(R.axis_angle_to_matrix(R.matrix_to_axis_angle(m)) - m).max() < 1e-9
     assert np.abs(R.axis_angle_to_quat(R.quat_to_axis_angle(quats)) - quats).max() < 1e-9
     for order in ORDERS:
         assert np.abs(R.euler_to_matrix(R.matrix_to_euler(m, order), order) - m).max() < 1e-9, order
-        assert np.abs(R.euler_to_quat(R.quat_to_euler(quats, order), order) - quats).max() < 1e-9, order
+        assert np.abs(R.euler_to_quat(R.matrix_to_euler(m, order), order) - quats).max() < 1e-9, order
 
 
 def test_torch_conversions_round_trip_and_match_numpy(quats):

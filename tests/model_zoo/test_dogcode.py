@@ -15,10 +15,12 @@ from hub.store import HubStore, content_revision
 from model_zoo.dogcode.configuration import DogCodeConfig, preset
 from model_zoo.dogcode.data import front_columns, intermediate_windows, load_dog, load_human, mirror_tracks
 from model_zoo.dogcode.inference import PAW_TIPS, DogMotion, Mapper, OnlineMapper, dog_motion_to_motion, load_model
+from model_zoo.dogcode.method import METHOD
 from model_zoo.dogcode.modeling import FSQ, EncoderStream
 from model_zoo.dogcode.planting import PawPlanter, RearStepper, _held, _runs, stances
 from model_zoo.dogcode.retargeter import OnlineRetargeter, Retargeter, _unwrap_after, human_joints
-from model_zoo.dogcode.training import Trainer, save_model
+from model_zoo.dogcode.training import Trainer
+from model_zoo.registry import save_checkpoint
 from tests.conftest import shared_path
 
 TINY = dict(encoder_hidden=16, decoder_hidden=24, batch_size=8, steps=40, rear_steps=10)
@@ -249,12 +251,13 @@ def test_checkpoint_round_trip_is_strict_and_exact(trained, data, tmp_path):
     from model_zoo.dogcode.training import TrainingLog
 
     record = TrainingLog(steps=[0], losses=[{"rec": 1.0, "total": 1.0}], seconds=1.0)
-    path = save_model(
+    path = save_checkpoint(
+        METHOD,
         trained.model,
         tmp_path / "dogcode",
         record,
         {"dog_windows": 1, "intermediate_windows": 1, "human_clips": []},
-        preset_name="budget",
+        preset="budget",
         dataset_revisions={"motionhub/dog-mocap": "0" * 40},
     )
     assert {"config.json", "model.safetensors", "README.md"} <= {p.name for p in path.iterdir()}
@@ -602,7 +605,9 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
         model, record, info = train(
             cfg, store.dataset_dir("motionhub/dog-mocap"), store.dataset_dir("motionhub/human-vr-tracks")
         )
-        save_model(model, store.model_dir(repo_id(variant)), record, info, preset_name="test", dataset_revisions={})
+        save_checkpoint(
+            METHOD, model, store.model_dir(repo_id(variant)), record, info, preset="test", dataset_revisions={}
+        )
     _check_the_ablations_differ(store, data)
     before = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
     result = dogcode_table1(store)
@@ -628,10 +633,10 @@ def test_table1_suite_writes_the_table_and_a_report(real_store, data, tmp_path):
     assert {j["clip"] for j in transitions["ours"]} == {"cmu_subject14/14_30"}
     assert all(j["peak_jerk"] >= j["mean_jerk"] > 0 for j in transitions["ours"] + transitions["dog_mocap"])
     assert result.results["checkpoints"]["motionhub/dogcode"] == content_revision(store.model_dir("motionhub/dogcode"))
-    from model_zoo.registry import method_of_repo
+    from model_zoo.registry import method_of_repo, refresh_card
 
     for repo, evaluation in result.evaluations.items():  # what `motionhub eval run dogcode-table1 --write-cards` does
-        method_of_repo(repo).write_card(store.model_dir(repo), evaluation)
+        refresh_card(method_of_repo(repo), store.model_dir(repo), evaluation)
     card = (store.model_dir("motionhub/dogcode") / "README.md").read_text()
     assert (
         "## Evaluation" in card

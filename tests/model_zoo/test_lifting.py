@@ -22,9 +22,17 @@ from model_zoo.lifting.data import held_out_views, load_clips, sample_batch
 from model_zoo.lifting.detections import DetectorNoise, corrupt
 from model_zoo.lifting.keypoints import load_map, shipped_maps, to_video_dog, video_dog
 from model_zoo.lifting.modeling import Lifter
-from model_zoo.lifting.tracking import TrackerConfig, kalman_step, process_noise, rts, track, transition
+from model_zoo.lifting.tracking import (
+    TrackerConfig,
+    kalman_step,
+    position_only,
+    process_noise,
+    rts,
+    track,
+    transition,
+)
 from model_zoo.lifting.training import loss_terms
-from model_zoo.registry import method
+from model_zoo.registry import method, train_into_store
 from tests.conftest import copy_store, shared_path
 
 VIDEO = "video2d"
@@ -137,6 +145,114 @@ def test_tracker_bridges_gaps_and_smooths(dog_clips):
     assert np.nanmean(np.linalg.norm(out.xy - truth, axis=-1)) < raw
 
 
+def _still_joints(frames: int = 60) -> np.ndarray:
+    """Two joints at rest 100 px apart on x, and a third fixing the body's size (the bounding box)."""
+    return np.tile([[0.0, 0.0], [100.0, 0.0], [50.0, 100.0]], (frames, 1, 1))
+
+
+def test_eq10_direction_cost_prefers_the_observation_along_the_tracks_motion():
+    """Two observations at the same chi-square distance from a moving track's prediction: the one along its motion
+    costs less by lambda (1 - cos); a track that has not moved has no direction to compare."""
+    from model_zoo.lifting.tracking import _costs
+
+    cfg = TrackerConfig()
+    last, pred = np.array([[0.0, 0.0], [0.0, 0.0]]), np.array([[10.0, 0.0], [0.0, 0.0]])  # track 0 moves along +x
+    z = np.array([[13.0, 0.0], [7.0, 0.0]])  # 3 px ahead of the prediction, 3 px behind it
+    args = (np.ones(2, bool), np.zeros(2), pred, last, np.ones(2))
+    cost = _costs(z, *args, cfg)
+    assert cost[1, 0] == pytest.approx(cost[0, 0])  # both 9 px^2 / S and both along +x from the last position
+    cost = _costs(np.array([[13.0, 0.0], [10.0, 3.0]]), *args, cfg)  # ahead, and 3 px to the side
+    side = 1 - 10 / np.hypot(10, 3)
+    assert cost[1, 0] - cost[0, 0] == pytest.approx(cfg.direction_weight * side)
+    assert _costs(np.array([[13.0, 0.0], [10.0, 3.0]]), *args, position_only(cfg)).tolist()[0][0] == pytest.approx(9)
+    still = _costs(np.array([[3.0, 0.0], [-3.0, 0.0]]), np.ones(2, bool), np.zeros(2), last, last, np.ones(2), cfg)
+    assert still[0, 1] == pytest.approx(still[1, 1]) == pytest.approx(9)  # no motion, no direction term
+
+
+def test_position_only_is_the_same_tracker_without_the_direction_term():
+    cfg = TrackerConfig(jerk=99.0)
+    assert position_only(cfg) == TrackerConfig(jerk=99.0, direction_weight=0.0)
+
+
+def test_a_swap_whose_tracks_do_not_fit_their_new_detections_is_undone():
+    """Both joints' detections jump toward each other (each nearer the other's track than its own): the Hungarian
+    step would swap them, but neither track fits the detection it would get, so the cycle is undone."""
+    from model_zoo.lifting.tracking import _consistent_cycles
+
+    xy = _still_joints()
+    xy[30, 0], xy[30, 1] = [60.0, 0.0], [40.0, 0.0]
+    tracked = track(xy, None, 30.0, TrackerConfig(smooth=False))
+    assert tracked.swaps == 0 and (tracked.assignment == np.arange(3)).all()
+    assert tracked.outliers[30, :2].all()  # both jumps are refused by the gate instead
+    assert np.allclose(tracked.xy[30, :2], [[0.0, 0.0], [100.0, 0.0]], atol=1.0)
+    perm = np.array([1, 0, 3, 4, 2])  # a swap and a 3-cycle
+    assert _consistent_cycles(perm, np.array([True, False, True, True, True])).tolist() == [0, 1, 3, 4, 2]
+    assert _consistent_cycles(perm, np.ones(5, bool)).tolist() == perm.tolist()
+
+
+def test_a_track_restarts_where_the_detector_insists():
+    """A confident detection refused ``reacquire`` frames in a row restarts the track from it (the track, not the
+    detector, was wrong); one refusal alone is an outlier bridged by the prediction."""
+    xy = _still_joints()
+    xy[20, 0] = [40.0, 40.0]  # one wild detection
+    xy[30:, 0] = [60.0, 30.0]  # the joint really is elsewhere from frame 30
+    cfg = TrackerConfig(smooth=False)
+    tracked = track(xy, None, 30.0, cfg)
+    assert tracked.outliers[20, 0] and np.allclose(tracked.xy[20, 0], [0.0, 0.0], atol=1.0)
+    assert (
+        tracked.outliers[30 : 30 + cfg.reacquire - 1, 0].all() and not tracked.outliers[30 + cfg.reacquire :, 0].any()
+    )
+    assert np.allclose(tracked.xy[30 + cfg.reacquire :, 0], [60.0, 30.0], atol=1.0)
+    held = track(xy, None, 30.0, TrackerConfig(smooth=False, reacquire=10_000))
+    # without it the bridged track takes the jump late, with the velocity it has gathered, and overshoots
+    assert np.abs(held.xy[32:37, 0] - [60.0, 30.0]).max() > 20.0
+
+
+def test_fill_missing_interpolates_in_time_then_copies_along_the_skeleton():
+    from hub.errors import InputError
+    from model_zoo.lifting.inference import fill_missing
+
+    dog = video_dog()
+    t = np.arange(5, dtype=np.float64)
+    xy = np.arange(16, dtype=np.float64)[None, :, None] + 10.0 * t[:, None, None] + np.zeros((5, 16, 2))  # moving
+    xy[1:4, 3] = np.nan  # a gap in time: interpolated along the motion
+    never = dog.paws[0]
+    xy[:, never] = np.nan  # never seen: its skeleton neighbour's track
+    filled, present = fill_missing(xy)
+    assert np.allclose(filled[:, 3, 0], 3.0 + 10.0 * t) and not present[never] and present.sum() == 15
+    neighbours = np.nonzero(dog.adjacency()[never])[0]
+    assert any(np.allclose(filled[:, never], xy[:, k]) for k in neighbours)
+    assert np.isfinite(filled).all() and np.isnan(xy[:, never]).all()  # the input is not changed
+    with pytest.raises(InputError, match="no keypoint is seen"):
+        fill_missing(np.full((4, 16, 2), np.nan))
+
+
+def test_the_ground_fit_puts_a_dog_seen_from_a_pitched_camera_back_on_the_ground():
+    """A dog walking on the ground, seen by a camera 1.2 m up pitched 25 degrees down: ``camera_to_world`` finds the
+    ground and the pitch, and gives the joints' heights back with the paws at z = 0."""
+    from model_zoo.lifting.inference import camera_to_world
+
+    rng = np.random.default_rng(0)
+    dog, frames = video_dog(), 120
+    world = np.zeros((frames, 16, 3))
+    world[..., 0] = 3.0 + np.linspace(0, 1.5, frames)[:, None] + rng.uniform(-0.3, 0.3, 16)  # ahead of the camera
+    world[..., 1] = rng.uniform(-0.4, 0.4, 16)[None] + np.sin(np.linspace(0, 3, frames))[:, None] * 0.3
+    world[..., 2] = rng.uniform(0.1, 0.6, 16)[None]
+    paws = list(dog.paws)
+    world[:, paws, 2] = np.where(rng.random((frames, len(paws))) < 0.3, 0.05, 0.0)  # lifted now and then
+    pitch, height = np.radians(25.0), 1.2
+    forward = np.array([np.cos(pitch), 0.0, -np.sin(pitch)])
+    right = np.array([0.0, -1.0, 0.0])
+    down = np.cross(forward, right)
+    camera = np.stack([right, down, forward])  # rows: the camera's axes (x right, y down, z forward) in the world
+    points = (world - [0.0, 0.0, height]) @ camera.T
+    back, info = camera_to_world(points)
+    assert info["camera_pitch_down_deg"] == pytest.approx(25.0, abs=0.5)
+    assert np.allclose(info["ground_normal_camera"], camera @ [0.0, 0.0, 1.0], atol=0.01)
+    assert np.abs(back[..., 2] - world[..., 2]).max() < 0.02  # heights above the ground
+    assert np.abs(back[..., :2] - world[..., :2]).max() < 0.05  # forward and left of the camera
+
+
 def test_hungarian_association_undoes_injected_swaps(dog_clips):
     """Left/right swaps of a projected real dog clip, with confident detections, are put back."""
     view = _view(dog_clips)
@@ -179,15 +295,50 @@ def test_presets_receptive_field_and_parameter_count(variant):
     assert 15.5e6 < sum(p.numel() for p in Lifter(preset("paper", "stgnet").to_dict()).parameters()) < 16.0e6
 
 
-def test_strided_training_form_equals_the_dilated_one_and_the_graph_folding_is_exact():
+def _random_heads(model: Lifter) -> Lifter:
+    """The heads start at zero (every output 0); random ones make the outputs depend on the body."""
+    for head in (model.pose_head, model.root_head):
+        torch.nn.init.normal_(head.weight)
+        torch.nn.init.normal_(head.bias)
+    return model
+
+
+@pytest.mark.parametrize("variant, size", [("stgnet", {"joint_features": 4}), ("videopose3d", {"channels": 32})])
+def test_strided_training_form_equals_the_dilated_one(variant, size):
     torch.manual_seed(0)
-    model = Lifter(preset("budget", "stgnet", joint_features=4).to_dict()).eval()
+    model = _random_heads(Lifter(preset("budget", variant, **size).to_dict())).eval()
     x = torch.randn(2, model.receptive_field + 6, 16, 2)
     dense_pose, dense_root = model(x, dense=True)
+    assert dense_pose.abs().max() > 0.1
     for k in range(7):
         pose, root = model(x[:, k : k + model.receptive_field])
         torch.testing.assert_close(pose[:, 0], dense_pose[:, k], atol=1e-5, rtol=1e-4)
         torch.testing.assert_close(root[:, 0], dense_root[:, k], atol=1e-5, rtol=1e-4)
+
+
+def test_videopose3d_blocks_are_residual():
+    """Each block of VideoPose3D adds its two convolutions to the cropped input (Pavllo et al., fig. 2): with the
+    blocks' last convolutions zeroed, a block is its input cropped, and the model is the input layer and the heads."""
+    from model_zoo.lifting.modeling import _crop
+
+    torch.manual_seed(0)
+    model = _random_heads(Lifter(preset("budget", "videopose3d", channels=32).to_dict())).eval()
+    for conv in model.pointwise:
+        torch.nn.init.zeros_(conv.weight)  # BN of 0 in eval mode (running mean 0, bias 0) and ReLU: the block adds 0
+    x = torch.randn(1, model.receptive_field + 4, 16, 2)
+    pose, root = model(x, dense=True)
+    h = model.features(x).permute(0, 2, 3, 1).reshape(1, -1, x.shape[1])
+    h = model.act(model.bn_in(model._conv(None, h, 1, True)))
+    for d in model.dilations:
+        h = _crop(h, d, True)
+    expected = model.pose_head(h).view(1, 16, 3, -1).permute(0, 3, 1, 2)
+    torch.testing.assert_close(pose, expected - expected[:, :, model.root : model.root + 1], atol=1e-5, rtol=1e-4)
+    torch.testing.assert_close(root, model.root_head(h).permute(0, 2, 1), atol=1e-5, rtol=1e-4)
+
+
+def test_the_graph_folding_is_exact():
+    torch.manual_seed(0)
+    model = Lifter(preset("budget", "stgnet", joint_features=4).to_dict()).eval()
     # eq. 15 then eq. 16 in sequence = the folded convolution
     h = torch.randn(2, 16 * 4, 20)
     graph = torch.einsum("ij,bjct->bict", model.adjacency, h.view(2, 16, 4, 20))
@@ -306,7 +457,7 @@ def lifting_store(real_store, tmp_path_factory):
         "stgnet",
         {"steps": 3, "batch_size": 16, "joint_features": 4, "test_clips": ("D1_049_KAN01_001",), "test_cameras": 1},
     )
-    m.train(store, cfg, "budget")
+    train_into_store(m, store, "stgnet", cfg, "budget")
     return store
 
 
@@ -402,7 +553,7 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
         "videopose3d",
         {"steps": 3, "batch_size": 16, "channels": 32, "test_clips": ("D1_049_KAN01_001",), "test_cameras": 1},
     )
-    m.train(lifting_store, cfg, "budget")
+    train_into_store(m, lifting_store, "videopose3d", cfg, "budget")
     result = lifting_suite(lifting_store)
     tracking = result.results["tracking"]
     for name in ("projected_held_out", "badja_rs_dog"):

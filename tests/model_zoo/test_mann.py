@@ -59,6 +59,37 @@ def test_features_are_those_of_the_local_frame_whatever_the_heading():
     ].shape == (0, 137)
 
 
+def test_a_sideways_walk_to_the_left_is_positive_local_y():
+    """The local frame's y is the robot's left (DESIGN.md: X forward, Y left): a base stepping to the world's left
+    while facing +x has its velocities, and its future positions, on +y."""
+    n, speed = 200, 0.3
+    t = np.arange(n) * 0.02
+    positions = np.column_stack([np.zeros(n), t * speed, np.full(n, 0.6)])
+    forward = np.tile([1.0, 0.0], (n, 1))
+    x, y, _ = episode_xy(EpisodeFrames(np.zeros((n, 32)), positions, forward, forward))
+    assert np.allclose(x[0, X_SLICES["future_velocities"]], np.tile([0.0, speed], 6))
+    assert np.allclose(y[:, Y_SLICES["base_velocity"]], [0.0, speed])
+    future = x[0, X_SLICES["future_positions"]].reshape(6, 2)
+    assert np.allclose(future[:, 0], 0.0) and (np.diff(future[:, 1]) > 0).all()
+
+
+def test_the_gating_softmax_blends_every_expert_in_torch_and_numpy():
+    """omega is the softmax of the gating network's logits (a mixture, not a choice of one expert), in the torch
+    forward and in the numpy step alike; every expert has a share."""
+    from model_zoo.mann.inference import NumpyMANN
+
+    torch.manual_seed(3)
+    model = MANN(preset("budget", **TINY).to_dict()).eval()
+    model.set_normalisation(torch.randn(137), torch.rand(137) + 0.5, torch.randn(103), torch.rand(103) + 0.5)
+    x = torch.randn(64, 137) * model.x_std + model.x_mean
+    with torch.no_grad():
+        expected = torch.softmax(model.gating(model.normalise_x(x)), dim=-1).numpy()
+        _, omega = model.predict(x)
+    assert np.allclose(omega.numpy(), expected, atol=1e-6)
+    assert np.allclose(np.stack([NumpyMANN(model).predict(row)[1] for row in x.numpy()]), expected, atol=1e-6)
+    assert (expected > 1e-3).all() and expected.max(axis=1).mean() < 0.9
+
+
 def test_a_blended_layer_is_the_explicit_mixture_of_its_experts():
     torch.manual_seed(0)
     layer = ExpertLayer(4, 7, 5)
@@ -256,13 +287,13 @@ def test_the_numpy_and_onnx_steps_match_torch(tmp_path, residual):
 
 def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     """``motionhub models train mann`` (tiny) into a copy of the store, then ``eval run mann``: its figures' structure."""
-    from eval.suites.mann import JOINT_GROUPS, mann_suite
-    from model_zoo.registry import method
+    from eval.suites.mann_recorded import JOINT_GROUPS, mann_suite
+    from model_zoo.registry import method, refresh_card, train_into_store
     from tests.conftest import copy_store
 
     store = copy_store(real_store, tmp_path / "hub")
     m = method("mann")
-    trained = m.train(store, m.config("budget", "episodes", TINY), "test")
+    trained = train_into_store(m, store, "episodes", m.config("budget", "episodes", TINY), "test")
     assert trained.repo_id == "motionhub/mann-icub" and (trained.path / "model.safetensors").exists()
     assert "cc-by-nc-4.0" in (trained.path / "README.md").read_text()
     result = mann_suite(store)
@@ -285,7 +316,7 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     report = write_report(result, tmp_path / "report", command="motionhub eval run mann")
     robots = {d["path"]: (d["urdf"], d["package_path"]) for d in result.skeletons}
     assert layout_problems(report["rrd"], robots) == []
-    from eval.suites.generate import COURSE, generate_suite
+    from eval.suites.mann_joypad import COURSE, generate_suite
 
     walked = generate_suite(store)  # the joypad course on the same checkpoint: its figures and report, not its walking
     figures = walked.results
@@ -319,7 +350,7 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     ]
     done = subprocess.run(export, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and "ONNX Runtime against torch" in done.stdout, done.stderr
-    m.write_card(trained.path, result.evaluations["motionhub/mann-icub"])
+    refresh_card(m, trained.path, result.evaluations["motionhub/mann-icub"])
     assert "model-index" in (trained.path / "README.md").read_text()
     assert (
         json.loads((trained.path / "evaluation.json").read_text())["rmse_deg"]["all"]

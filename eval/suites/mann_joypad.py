@@ -31,7 +31,7 @@ import numpy as np
 
 from eval.metrics import foot_skating
 from eval.registry import SuiteResult, register_suite
-from eval.suites.mann import SKATE_HEIGHT_M, SKATE_SPEED_MPS, lowest_foot_vertices
+from eval.suites.mann_recorded import SKATE_HEIGHT_M, SKATE_SPEED_MPS, lowest_foot_vertices
 from hub.constants import DATASET_REPO_IDS
 from hub.datasets.icub_retargets import world_vertices
 from hub.rerun_views import Plot

@@ -1,8 +1,8 @@
 """``motionhub/video-lifted-animal``: real 2D animal keypoints tracked, lifted to 3D by the store's STGNet and
 retargeted onto AlienGo; projected held-out dog mocap beside them as a benchmark with ground truth.
 
-A dataset kind of the lifting method (it needs the trained checkpoint ``motionhub/lifting-stgnet``), registered
-from ``method.py`` with ``hub.datasets.register_dataset_kind``. 30 fps (the rate of the real videos we have; the
+A dataset kind of the lifting method (it needs the trained checkpoint ``motionhub/lifting-stgnet``), declared in
+``method.py`` (``Method.dataset_kinds``). 30 fps (the rate of the real videos we have; the
 15 fps horse tracks are lifted at 15 fps and interpolated to 30, the 60 fps mocap is taken every other frame).
 
 Episodes (``../shared/data/video2d/SOURCES.md``):
@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.checks import BuiltDataset, ValidationReport
+from hub.datasets.kind_checks import BuiltDataset, ValidationReport
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.spec import DatasetKind, DatasetSpec, Source
 from hub.errors import InputError

@@ -142,43 +142,71 @@ def mann_suite(store: HubStore) -> SuiteResult:
     model, revision = load_checkpoint(store, repo_id("episodes"))
     cfg = MannConfig.from_dict(model.config)
     episodes = load_episodes(root)
+    revisions = {DATASET_REPO_IDS["icub-retargets"]: content_revision(root), repo_id("episodes"): revision}
+    results = {**one_step_figures(model, episodes, cfg), "test_clips": sorted(cfg.test_clips)}
+    for variant, key in (("tail", "rmse_deg_tail_split"), ("residual", "rmse_deg_residual")):
+        results[key] = _other_variant(store, variant, episodes, revisions)
+    robot = ICub(root / URDF_FILE)
+    results["rollouts"], drawn, series, plots = rollouts(robot, NumpyMANN(model), episodes, cfg)
+    best = min(v["all"] for v in (results["rmse_deg"], results["rmse_deg_residual"]) if v)
+    checks = {"held-out one-step RMSE <= 3.09 deg (the paper's), by one of the networks": best <= 3.09}
+    return SuiteResult(
+        "mann",
+        results,
+        _one_step_rows(results) + _rollout_rows(results["rollouts"]),
+        drawn,
+        series,
+        int(round(1 / DT)),
+        revisions,
+        checks,
+        _evaluations(results),
+        plots=plots,
+    )
+
+
+def one_step_figures(model, episodes: list, cfg: MannConfig) -> dict:
+    """The one-step RMSE of ``model`` on its test samples, beside the two predictors without a network."""
     _, test = split_samples(episodes, cfg)
-    results: dict = {
+    previous, target = test.x[:, X_SLICES["joints"]], test.y[:, Y_SLICES["joints"]]
+    moved_on = previous + DT * test.x[:, X_SLICES["joint_velocities"]]
+    return {
         "rmse_deg": one_step_rmse(model, test),
         "test_samples": len(test),
-        "test_clips": sorted(cfg.test_clips),
+        "rmse_deg_without_network": {
+            "previous_frame": joint_rmse_deg(previous, target),
+            "previous_frame_plus_velocity": joint_rmse_deg(moved_on, target),
+        },
     }
-    previous, target = test.x[:, X_SLICES["joints"]], test.y[:, Y_SLICES["joints"]]
-    results["rmse_deg_without_network"] = {
-        "previous_frame": joint_rmse_deg(previous, target),
-        "previous_frame_plus_velocity": joint_rmse_deg(previous + DT * test.x[:, X_SLICES["joint_velocities"]], target),
-    }
-    revisions = {DATASET_REPO_IDS["icub-retargets"]: content_revision(root), repo_id("episodes"): revision}
-    for variant, key in (("tail", "rmse_deg_tail_split"), ("residual", "rmse_deg_residual")):
-        try:
-            other, other_revision = load_checkpoint(store, repo_id(variant))
-        except RepoNotFoundError as exc:
-            log.info("%s", exc)
-            results[key] = None
-            continue
-        _, samples = split_samples(episodes, MannConfig.from_dict(other.config))
-        results[key] = {**one_step_rmse(other, samples), "test_samples": len(samples)}
-        revisions[repo_id(variant)] = other_revision
-    robot, net = ICub(root / URDF_FILE), NumpyMANN(model)
-    results["rollouts"], drawn, series, plots = {}, [], {}, []
+
+
+def _other_variant(store: HubStore, variant: str, episodes: list, revisions: dict) -> dict | None:
+    """The one-step RMSE of the ``variant`` checkpoint on its own split's test samples, None where not trained."""
+    try:
+        other, other_revision = load_checkpoint(store, repo_id(variant))
+    except RepoNotFoundError as exc:
+        log.info("%s", exc)
+        return None
+    _, samples = split_samples(episodes, MannConfig.from_dict(other.config))
+    revisions[repo_id(variant)] = other_revision
+    return {**one_step_rmse(other, samples), "test_samples": len(samples)}
+
+
+def rollouts(robot: ICub, net: NumpyMANN, episodes: list, cfg: MannConfig) -> tuple[dict, list, dict, list]:
+    """A rollout of each held-out clip's first original episode: its figures, the robots drawn (the first clip's),
+    the expert weights as series and their plots."""
+    figures, drawn, series, plots = {}, [], {}, []
     for k, clip in enumerate(sorted(cfg.test_clips)):
         episode = next(e for e in episodes if e.clip == clip and not e.mirrored)
-        figures, draw = _rollout_figures(robot, net, episode)
-        results["rollouts"][clip] = figures
-        for j, w in enumerate(draw["omega"].T):
-            series[f"experts/{clip.rsplit('/', 1)[-1]}/expert_{j}"] = w
-        plots.append(
-            Plot(
-                f"experts/{clip.rsplit('/', 1)[-1]}", f"gating weights, {clip}", "share", "which expert drives the step"
-            )
-        )
+        figures[clip], draw = _rollout_figures(robot, net, episode)
+        short = clip.rsplit("/", 1)[-1]
+        series.update({f"experts/{short}/expert_{j}": w for j, w in enumerate(draw["omega"].T)})
+        plots.append(Plot(f"experts/{short}", f"gating weights, {clip}", "share", "which expert drives the step"))
         if k == 0:
             drawn += _robots(robot, draw, episode)
+    return figures, drawn, series, plots
+
+
+def _one_step_rows(results: dict) -> list[tuple]:
     rows = [
         (f"one-step joint RMSE, {g} (held-out episodes)", round(v, 3), "deg") for g, v in results["rmse_deg"].items()
     ]
@@ -196,24 +224,33 @@ def mann_suite(store: HubStore) -> SuiteResult:
             for g, v in results["rmse_deg_residual"].items()
             if g != "test_samples"
         ]
-    for clip, f in results["rollouts"].items():
+    return rows
+
+
+def _rollout_rows(rollouts: dict) -> list[tuple]:
+    rows = []
+    for clip, f in rollouts.items():
+        skating, changes = f["foot_skating"], f["support_foot_changes_per_s"]
         rows += [
             (f"rollout {clip}: joint RMSE over {f['seconds']:.1f} s", round(f["joint_rmse_deg"]["all"], 2), "deg"),
             (f"rollout {clip}: base drift at the end", round(f["base_drift_m"]["final"], 3), "m"),
             (
                 f"rollout {clip}: foot skating generated / retarget",
-                f"{f['foot_skating']['generated']:.3f} / {f['foot_skating']['retarget']:.3f}",
+                f"{skating['generated']:.3f} / {skating['retarget']:.3f}",
                 "fraction",
             ),
             (
                 f"rollout {clip}: support-foot changes generated / retarget",
-                f"{f['support_foot_changes_per_s']['generated']:.2f} / {f['support_foot_changes_per_s']['retarget']:.2f}",
+                f"{changes['generated']:.2f} / {changes['retarget']:.2f}",
                 "per s",
             ),
         ]
-    best = min(v["all"] for v in (results["rmse_deg"], results["rmse_deg_residual"]) if v)
-    checks = {"held-out one-step RMSE <= 3.09 deg (the paper's), by one of the networks": best <= 3.09}
-    evaluations = {
+    return rows
+
+
+def _evaluations(results: dict) -> dict:
+    """What each scored checkpoint's card gets (``eval run --write-cards``)."""
+    return {
         repo_id(variant): {
             "rmse_deg": {g: v for g, v in figures.items() if g != "test_samples"},
             "test_clips": results["test_clips"],
@@ -222,9 +259,6 @@ def mann_suite(store: HubStore) -> SuiteResult:
         for variant, figures in (("episodes", results["rmse_deg"]), ("residual", results["rmse_deg_residual"]))
         if figures
     }
-    return SuiteResult(
-        "mann", results, rows, drawn, series, int(round(1 / DT)), revisions, checks, evaluations, plots=plots
-    )
 
 
 def _robots(robot: ICub, draw: dict, episode) -> list[dict]:
