@@ -70,6 +70,9 @@ def test_a_deeplabcut_csv_with_a_users_map_and_json_keypoints(server, rs_dog_poi
     assert r.json()["robot"] is None and r.json()["frames"] == 40
 
 
+NAMES = list(video_dog().names)
+
+
 @pytest.mark.parametrize(
     "change, reason",
     [
@@ -82,6 +85,11 @@ def test_a_deeplabcut_csv_with_a_users_map_and_json_keypoints(server, rs_dog_poi
         ({"robot": "spot"}, "robot"),
         ({"keypoint_map": {"nose": "no_such_part"}}, "no_such_part"),
         ({"file_text": None, "names": ["nose"], "keypoints": [[[1, 2, 1]]] * 5}, "16 video-dog names"),
+        # keypoints of the wrong shape: 2 numbers a point, 15 points, ragged frames, too few frames
+        ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2]] * 16] * 20}, "got (20, 16, 2)"),
+        ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 15] * 20}, "got (20, 15, 3)"),
+        ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 16, [[1, 2, 1]] * 15]}, "frames x 16"),
+        ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 16]}, "got (1, 16, 3)"),
     ],
 )
 def test_bad_lift_requests_are_422_with_the_field(server, change, reason):

@@ -131,7 +131,7 @@ def test_a_human_bvh_maps_onto_icub_with_its_csv(server):
         headers={"content-type": "text/plain"},
         timeout=60,
     )
-    assert dog.status_code in (415, 422)  # a gzip BVH body is no text; a dog skeleton is no human
+    assert dog.status_code == 422 and "none of the human skeletons" in dog.text  # the dog's BVH (gzip) is no human
     assert httpx.post(f"{server}/v1/map/human-to-humanoid", json={}, timeout=60).status_code == 415
 
 

@@ -8,9 +8,9 @@ from hub.datasets.pose_features import pose_vector
 from hub.demo import DEMO_DOG_CLIPS, demo_dog
 from hub.errors import MotionValueError
 from hub.formats import write_bvh
+from hub.input_checks import Limits
 from hub.root_frame import to_root_centric
 from hub.store import HubStore
-from hub.validation import Limits
 
 
 def test_the_morphology_of_an_upload_decides_its_scores(tmp_path):
@@ -53,7 +53,9 @@ def test_reports_are_rendered_once_shared_and_evicted(tmp_path):
     assert other_worker.report(first) == paths[0] and other_worker.reports.renders == 0
     assert not [p for p in (tmp_path / "reports" / first).iterdir() if p.name.startswith(".render")]
     second, _ = scorer.score("dog", poses, dog.fps, None)
-    scorer.report(first)  # first is now the more recently used
+    scorer.report(first)  # first is now the more recently used, however close in time (the order is exact)
+    used = [(tmp_path / "reports" / r).stat().st_mtime_ns for r in (second, first)]
+    assert used[0] < used[1]
     third, _ = scorer.score("dog", poses, dog.fps, None)
     assert scorer.report(second) is None and scorer.report(first) and scorer.report(third)
     assert scorer.report("0" * 32) is None

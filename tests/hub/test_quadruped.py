@@ -77,6 +77,23 @@ def test_a_held_out_walk_on_aliengo_stays_in_limits_on_the_ground_and_tracks_its
     assert foot_skating(result.toes_world, dog.fps) <= 2 * foot_skating(dog.toes, dog.fps) + 0.01
 
 
+def test_each_robot_leg_follows_the_same_paw_of_the_skeleton(walk):
+    """Leg by leg against the skeleton itself (not the keypoints the retargeter read): AlienGo's FL, FR, RL and RR
+    toes go where the dog's left fore, right fore, left hind and right hind paws go (scaled by lambda), and stand on
+    the side of the body they belong to."""
+    dog, result = walk
+    motion = read_bvh(shared_path(f"quadruped/ai4animation_mann_dog_bvh/{WALK}.bvh.gz"))
+    names = ("LeftHand_end", "RightHand_end", "LeftFoot_end", "RightFoot_end")  # FL, FR, RL, RR
+    paws = motion.positions()[420:720][:, [motion.skeleton.names.index(n) for n in names]] * result.scale
+    apart = np.linalg.norm(result.toes_world[:, :, None, :2] - paws[:, None, :, :2], axis=-1)  # (T, robot, paw)
+    assert ((apart.argmin(axis=2) == np.arange(4)).mean(axis=0) > 0.9).all()
+    own, mirrored = np.median(apart[:, range(4), range(4)], axis=0), np.median(apart[:, range(4), [1, 0, 3, 2]], axis=0)
+    assert (own < 0.6 * mirrored).all(), (own, mirrored)
+    left = dog.left / np.linalg.norm(dog.left, axis=1, keepdims=True)
+    side = np.median(np.einsum("tkj,tj->tk", result.toes_world - result.motion.root_positions[:, None], left), axis=0)
+    assert side[0] > 0.05 and side[2] > 0.05 and side[1] < -0.05 and side[3] < -0.05, side
+
+
 def test_the_result_does_not_depend_on_where_the_clip_starts(aliengo):
     dog = _dog(SIT_STAND, 0, 240)
     full = aliengo.retarget(dog).motion.joint_angles

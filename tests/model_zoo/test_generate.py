@@ -285,3 +285,51 @@ def test_live_batched_steps_equal_single_steps(walker):
             g.apply(yi, wi)
     for a, b in zip(alone, together):
         assert np.allclose(a.joints, b.joints, atol=1e-2) and np.allclose(a.base_position, b.base_position, atol=1e-2)
+
+
+def _footstep(foot: str, x: float, y: float, start: float = 0.0, end: float | None = None):
+    from model_zoo.mann.footsteps import Footstep
+
+    return Footstep(foot, start, end, np.array([x, y, 0.0]), np.eye(3))
+
+
+def test_the_support_polygon_and_the_zmp_distance_outside_it():
+    """Two feet side by side: the hull of their boxes; a point inside is 0 m out, one beyond an edge its distance."""
+    from hub.robots.icub import foot_vertices
+    from model_zoo.mann.postural import _outside_distance, support_polygon
+
+    steps = [_footstep("left", 0.0, 0.1), _footstep("right", 0.0, -0.1, end=1.0)]
+    corners = foot_vertices()[:, :2]
+    front, back = corners[:, 0].max(), corners[:, 0].min()
+    polygon = support_polygon(steps, 0.5)
+    assert len(polygon) >= 4 and np.isclose(polygon[:, 0].max(), front) and np.isclose(polygon[:, 0].min(), back)
+    assert _outside_distance(np.array([0.5 * (front + back), 0.0]), polygon) == 0.0
+    assert _outside_distance(np.array([front + 0.07, 0.0]), polygon) == pytest.approx(0.07)
+    assert _outside_distance(np.array([0.5 * (front + back), 0.1 + corners[:, 1].max() + 0.03]), polygon) == (
+        pytest.approx(0.03)
+    )
+    alone = support_polygon(steps, 1.5)  # the right foot has lifted: the left foot's box alone
+    assert np.isclose(alone[:, 1].min(), 0.1 + corners[:, 1].min())
+    assert _outside_distance(np.zeros(2), np.zeros((0, 2))) == float("inf")  # no support: in the air
+
+
+def test_zmp_check_of_a_still_and_an_accelerating_com():
+    """A CoM at rest over the feet has its ZMP under it; one accelerating forward at a has it a * h / g behind."""
+    from model_zoo.mann.postural import GRAVITY, Postural, zmp_check
+
+    fps, n, h = 100, 200, 0.55
+    steps = [_footstep("left", 0.0, 0.1), _footstep("right", 0.0, -0.1)]
+    still = np.tile([0.0, 0.0, h], (n, 1))
+
+    def check(com):
+        return zmp_check(Postural(fps, np.zeros((n, 32)), com, np.zeros((n, 4)), {}, com), steps)
+
+    assert check(still)["fraction_inside"] == 1.0 and check(still)["worst_excursion_cm"] == 0.0
+    aside = check(still + [0.0, 0.5, 0.0])  # 0.5 m to the left of the centre: out by 0.5 - the left box's edge
+    assert aside["fraction_inside"] == 0.0 and np.allclose(aside["outside_m"], aside["outside_m"][0])
+    assert 0.3 < aside["outside_m"][0] < 0.45
+    a, t = 3.0, np.arange(n) / fps
+    pushed = check(np.column_stack([0.5 * a * t**2, np.zeros(n), np.full(n, h)]))
+    inner = slice(5, n - 5)  # the ends have no second difference
+    assert np.allclose(pushed["zmp"][inner, 0], 0.5 * a * t[inner] ** 2 - h / GRAVITY * a, atol=1e-6)
+    assert pushed["outside_m"][inner].max() > 0.1  # the CoM runs off the feet
