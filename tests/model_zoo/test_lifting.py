@@ -15,10 +15,11 @@ from hub.constants import DATASET_REPO_IDS
 from hub.errors import ConfigError
 from hub.formats import read_badja, read_dlc, read_stanford_extra, read_tleap_csv
 from hub.formats.keypoints2d import STANFORD_EXTRA_NAMES
+from hub.metrics import mpjpe
 from hub.skeleton import Skeleton
 from model_zoo.lifting.cameras import Cameras
 from model_zoo.lifting.configuration import preset
-from model_zoo.lifting.data import held_out_views, load_clips, sample_batch
+from model_zoo.lifting.data import held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.detections import DetectorNoise, corrupt
 from model_zoo.lifting.keypoints import load_map, shipped_maps, to_video_dog, video_dog
 from model_zoo.lifting.modeling import Lifter
@@ -481,8 +482,18 @@ def test_lift_cli_writes_tracked_2d_3d_and_confidence(lifting_store, dog_clips, 
     size = [str(int(view.size[0])), str(int(view.size[1]))]
     assert cli(["lift", str(dlc), "--image-size", *size, "--out", str(out), "--truth", str(truth), *home]) == 0
     printed = capsys.readouterr().out
-    assert "MPJPE" in printed and "bone-length CV" in printed
+    assert "bone-length CV" in printed
     doc = json.loads(out.read_text())
+    # the printed MPJPE is the one of the lifted joints against the truth, and no better than it can be: a few-step
+    # lifter sits between a perfect one (0) and one that puts every joint at the root
+    r = video_dog().root
+    lifted, true = (
+        np.array(doc["joints_3d_camera"], dtype=float),
+        np.array(json.loads(truth.read_text())["joints_3d_camera"]),
+    )
+    printed_mm = float(printed.split("MPJPE ")[1].split(" mm")[0])
+    assert printed_mm == pytest.approx(1000 * mpjpe(lifted, true, root=r), abs=0.051)
+    assert 5.0 < printed_mm < 1000 * mpjpe(np.repeat(true[:, [r]], 16, axis=1), true, root=None) * 1.1
     T = len(view.pixels[::2])
     assert doc["names"] == list(video_dog().names) and doc["fps"] == 30.0
     assert np.array(doc["keypoints_2d_tracked"], dtype=float).shape == (T, 16, 2)
@@ -572,7 +583,16 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
         "p_mpjpe_mm",
         "mpjve",
     }
-    assert result.results["end_to_end"]["projected_dlc_csv"]["frames"] > 0
+    end_to_end = result.results["end_to_end"]["projected_dlc_csv"]
+    assert end_to_end["frames"] > 0
+    # few-step lifters: above a perfect lifter's 0 and below putting every joint at the root of the held-out views
+    views = held_out_views(split(load_clips(lifting_store.dataset_dir(DATASET_REPO_IDS["dog-mocap"])), cfg)[1], cfg)
+    r = video_dog().root
+    at_root = 1000 * np.mean(
+        [mpjpe(np.repeat(v.camera_points[:, [r]], 16, 1), v.camera_points, root=None) for v in views]
+    )
+    for name, figures in {**result.results["baseline"], "end to end": end_to_end}.items():
+        assert 5.0 < figures["mpjpe_mm"] < 1.1 * at_root, (name, figures["mpjpe_mm"], at_root)
     assert set(result.evaluations) == {"motionhub/lifting-stgnet", "motionhub/lifting-videopose3d"}
     paths = write_report(result, tmp_path, command="motionhub eval run lifting")
     entities = RrdReader(str(paths["rrd"])).store().schema().entity_paths()
