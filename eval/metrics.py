@@ -16,15 +16,15 @@ from dataclasses import dataclass
 import hub.metrics
 from eval.gmm import DOG_GMMS, PoseGMM
 from hub.errors import UnknownNameError
-from hub.metrics import (
-    foot_skating,
-    jitter,
-    joint_rmse_deg,
-    mpjpe,
-    mpjve,
-    n_mpjpe,
-    p_mpjpe,
-)
+from hub.metrics import check_pair as check_pair  # re-exported, so that a user finds every metric here
+from hub.metrics import foot_skating as foot_skating
+from hub.metrics import jitter as jitter
+from hub.metrics import joint_rmse_deg as joint_rmse_deg
+from hub.metrics import mpjpe as mpjpe
+from hub.metrics import mpjve as mpjve
+from hub.metrics import n_mpjpe as n_mpjpe
+from hub.metrics import p_mpjpe as p_mpjpe
+from hub.metrics import per_joint_mpjpe as per_joint_mpjpe
 
 __all__ = ["Metric", "METRICS", "metric", "upload_metrics", *hub.metrics.__all__]
 
