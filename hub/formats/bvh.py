@@ -33,7 +33,9 @@ from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
 
-__all__ = ["read_bvh", "read_bvh_bytes", "write_bvh"]
+__all__ = ["read_bvh", "read_bvh_bytes", "write_bvh", "MAX_UPLOAD_JOINTS"]
+
+MAX_UPLOAD_JOINTS = 256  # joints and end sites of an uploaded BVH: the skeletons motionhub maps have under 100
 
 _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 _ROT = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
@@ -87,12 +89,21 @@ class _Tokens:
         return arr
 
 
-def _parse_hierarchy(tokens: _Tokens) -> list[_Joint]:
+def _parse_hierarchy(tokens: _Tokens, max_joints: int | None = None) -> list[_Joint]:
+    """The joints and end sites of the HIERARCHY, in file order; more than ``max_joints`` of them is refused at the
+    line that exceeds it (before anything else is read)."""
     joints: list[_Joint] = []
     stack: list[int] = []
     tokens.expect("HIERARCHY")
     while True:
         tok, line = tokens.next("ROOT, JOINT, End Site, '}' or MOTION")
+        if max_joints is not None and tok in ("ROOT", "JOINT", "End") and len(joints) >= max_joints:
+            raise SourceFormatError(
+                f"the hierarchy has more than {max_joints} joints and end sites (the skeletons motionhub maps have "
+                "under 100)",
+                path=tokens.path,
+                line=line,
+            )
         if tok in ("ROOT", "JOINT"):
             if (tok == "ROOT") != (not stack):
                 raise SourceFormatError(
@@ -231,6 +242,7 @@ def read_bvh(
     units: str | float | None = None,
     up: Literal["y", "z"] = "y",
     root_offset: Literal["ignore", "add"] = "ignore",
+    max_joints: int | None = None,
 ) -> Motion:
     """Read a BVH file (plain or gzip) into a Motion in the DESIGN.md frame.
 
@@ -240,6 +252,7 @@ def read_bvh(
             None detects it from the skeleton's size and records the reason in ``meta``.
         up: the file's up axis.
         root_offset: "ignore" (position channels replace the ROOT OFFSET) or "add".
+        max_joints: refuse a hierarchy of more joints and end sites than this (None: any).
 
     Raises:
         SourceFormatError: naming the file and line for a malformed hierarchy, a wrong channel
@@ -253,7 +266,7 @@ def read_bvh(
         raise SourceFormatError(
             "no MOTION section; is this a BVH file, or is it truncated?", path=path, line=len(lines)
         ) from None
-    joints = _parse_hierarchy(_Tokens(lines[: motion_at + 1], path))
+    joints = _parse_hierarchy(_Tokens(lines[: motion_at + 1], path), max_joints)
     orders = {j.name: _rotation_order(j, path) for j in joints if not j.end_site}
     n_channels = sum(len(j.channels) for j in joints)
     data, frame_time = _parse_motion(lines, motion_at + 1, n_channels, path)
@@ -390,14 +403,16 @@ def write_bvh(
 BVH_MEDIA_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")  # how a BVH request body is sent
 
 
-def read_bvh_bytes(data: bytes, name: str = "uploaded BVH") -> Motion:
-    """A BVH given as bytes (a request body); its errors name ``name`` and the line, not a temporary file."""
+def read_bvh_bytes(data: bytes, name: str = "uploaded BVH", max_joints: int = MAX_UPLOAD_JOINTS) -> Motion:
+    """A BVH given as bytes (a request body); its errors name ``name`` and the line, not a temporary file. A hierarchy
+    of more than ``max_joints`` joints and end sites is refused before its motion is read (an upload of thousands of
+    joints would hold a work thread for seconds)."""
     import tempfile
 
     with tempfile.NamedTemporaryFile(suffix=".bvh") as f:
         f.write(data)
         f.flush()
         try:
-            return read_bvh(f.name)
+            return read_bvh(f.name, max_joints=max_joints)
         except SourceFormatError as exc:
             raise SourceFormatError(str(exc).replace(f.name, name).replace(Path(f.name).name, name)) from None

@@ -127,6 +127,16 @@ def test_answers_and_bodies_are_bounded_before_the_work(server):
     assert r.status_code == 413 and "max_frames" in r.text and time.perf_counter() - t0 < 2.0
     r = httpx.post(f"{server}{SCORE}?metrics=" + ",".join(["jitter"] * 30), json={"motion": {"poses": [POSE] * 8}})
     assert r.status_code == 200 and list(r.json()["scores"]) == ["jitter"]  # a set: each metric once
+    joints = 5000  # a BVH hierarchy of 5,000 joints (it took 17 s of a work thread to parse, then a 422)
+    chain = "".join(f"JOINT j{k}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n" for k in range(joints))
+    bvh = _bvh(1, "0.033", ["0 " * (6 + 3 * joints)]).decode()
+    wide = bvh.replace("End Site\n", chain + "End Site\n", 1).replace(
+        "}\n}\nMOTION", "}\n" + "}\n" * joints + "}\nMOTION"
+    )
+    for route in (SCORE, MAP):
+        t0 = time.perf_counter()
+        r = httpx.post(server + route, content=wide, headers={"content-type": "text/plain"}, timeout=60)
+        assert r.status_code == 422 and "more than 256 joints" in r.text and time.perf_counter() - t0 < 1.0, r.text
 
 
 @HYPOTHESIS
