@@ -75,10 +75,10 @@ def register_suite(name: str):
 
 
 def suites() -> dict[str, Callable[..., SuiteResult]]:
-    """Every suite, by name."""
+    """Every suite, by name, in the order of ``SUITE_MODULES`` (not of imports: a suite may use another's figures)."""
     for module in SUITE_MODULES:
         importlib.import_module(module)
-    return dict(_SUITES)
+    return dict(sorted(_SUITES.items(), key=lambda item: SUITE_MODULES.index(item[1].__module__)))
 
 
 def suite(name: str) -> Callable[..., SuiteResult]:
