@@ -1,9 +1,12 @@
 """The methods of the hub, each registered once: the CLI, the service and the suites find them here, never by name.
 
-A method is a folder of ``model_zoo/`` whose ``method.py`` defines ``METHOD``, a ``Method``: its name, variants and
-their repo ids, its typed config and presets, how to train a variant into the store, how to load a checkpoint, how
-to rewrite its card with evaluation figures, and optionally what it serves (``MethodService``: HTTP routes and live
-sessions). Registering a method is one line of ``METHODS`` below; its module is imported when first asked for.
+A method is a folder of ``model_zoo/`` whose ``method.py`` defines ``METHOD``, a ``Method``: what it declares (its
+name, variants and their repo ids, typed config and presets, the datasets it trains on, how to train, load and write
+its card, and optionally what it serves: ``MethodService``, HTTP routes, live sessions and a demo call). What every
+method needs done the same way is done here once: ``train_into_store`` (staging, ``training.json``, the card),
+``refresh_card``, ``open_checkpoint`` / ``load_checkpoint``, ``parse_overrides``, ``dataset_kinds``. Heavy code is
+named with ``lazy("module:function")`` and imported when used. Registering a method is one line of ``METHODS`` below;
+its module is imported when first asked for.
 """
 
 from __future__ import annotations
