@@ -48,7 +48,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.blas_limit = threadpool_limits(1)
         import torch
 
-        torch.set_num_threads(1)  # the same for torch's own pool (Dog Code's online updates included)
+        torch.set_num_threads(1)  # the same for torch's own pool (the methods' live updates included)
         # A work thread in Python code hands the interpreter lock to the event loop after 1 ms rather than 5: /health
         # and the live sessions' updates wait less behind scoring and mapping (benchmarks/README.md, the crowd run).
         sys.setswitchinterval(SWITCH_INTERVAL_S)

@@ -12,7 +12,7 @@ __all__ = ["TrainingProgress"]
 
 
 class TrainingProgress:
-    """``with TrainingProgress("training motionhub/dogcode") as progress: ...(progress)``; ``progress(done, total,
+    """``with TrainingProgress("training REPO") as progress: ...(progress)``; ``progress(done, total,
     loss)`` takes the running count of steps done (not an increment), so a method may call it every step or less
     often. ``done`` is the last count reported."""
 
