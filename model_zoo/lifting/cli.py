@@ -1,4 +1,7 @@
-"""``motionhub lift FILE --image-size W H --out OUT.json|OUT.csv``: a video's 2D keypoints tracked and lifted to 3D.
+"""``motionhub lift FILE --image-size W H --out OUT.json|OUT.csv``: a video's 2D keypoints tracked and lifted to 3D;
+``motionhub lift DIR_OR_GLOB --image-size W H --out-dir OUT [--robot aliengo|a1|go1]``: every keypoint file of a
+folder, one OUT/<name>.json each (``model_zoo.lifting.batch``: the checkpoint loaded once, a rerun skips what is
+done, a bad file is reported in OUT/summary.json and the others go on; exit status 1 when any failed).
 
 FILE is a DeepLabCut CSV / H5, a BADJA JSON or a T-LEAP CSV. The body parts are mapped onto the 16-point video-dog
 set by the shipped map that covers most of them, or by ``--keypoint-map`` (a shipped map's name, or your JSON file
@@ -26,7 +29,9 @@ __all__ = ["COMMANDS"]
 
 
 def _add_arguments(cmd: argparse.ArgumentParser) -> None:
-    cmd.add_argument("file", type=Path, help="DeepLabCut .csv/.h5, BADJA .json or T-LEAP .csv")
+    cmd.add_argument(
+        "file", help="DeepLabCut .csv/.h5, BADJA .json or T-LEAP .csv; with --out-dir, a folder or a glob of them"
+    )
     cmd.add_argument(
         "--image-size", type=float, nargs=2, metavar=("W", "H"), help="video frame size in pixels (required)"
     )
@@ -35,7 +40,11 @@ def _add_arguments(cmd: argparse.ArgumentParser) -> None:
         "--keypoint-map", help="a shipped map name or a JSON map file (default: guessed from the body parts)"
     )
     cmd.add_argument("--model", default="motionhub/lifting-stgnet", help="lifting checkpoint in the store")
-    cmd.add_argument("--out", type=Path, required=True, help="OUT.json (everything) or OUT.csv (world joints)")
+    cmd.add_argument("--out", type=Path, help="OUT.json (everything) or OUT.csv (world joints)")
+    cmd.add_argument("--out-dir", type=Path, help="a folder: lift every input FILE names, one OUT-DIR/<name>.json each")
+    cmd.add_argument(
+        "--robot", choices=("aliengo", "a1", "go1", "none"), default="none", help="with --out-dir: retarget onto it"
+    )
     cmd.add_argument("--truth", type=Path, help="a JSON with the clip's true joints_3d_camera: print the MPJPE")
     cmd.add_argument("--home", type=Path, help="hub store folder")
 
@@ -80,10 +89,17 @@ def run(args: argparse.Namespace) -> int:
     from model_zoo.lifting.tracking import TrackerConfig
     from model_zoo.registry import load_checkpoint
 
+    if (args.out is None) == (args.out_dir is None):
+        raise InputError("give --out OUT.json|OUT.csv for one file or --out-dir DIR for a folder or a glob")
+    size = tuple(args.image_size) if args.image_size else None
+    if args.out_dir is not None:
+        return _run_batch(args, size)
     if args.out.suffix.lower() not in (".json", ".csv"):
         raise InputError(f"--out must end in .json or .csv, got {args.out.name}")
-    size = tuple(args.image_size) if args.image_size else None
-    xy, likelihood, source = read_mapped(args.file, size, args.fps, args.keypoint_map)
+    if args.robot != "none":
+        raise InputError("--robot goes with --out-dir (one file onto a robot: motionhub retarget, or POST /v1/lift)")
+    path = Path(args.file)
+    xy, likelihood, source = read_mapped(path, size, args.fps, args.keypoint_map)
     model, _ = load_checkpoint(HubStore(args.home), args.model)
     lifted = lift_keypoints(model, xy, likelihood, size, args.fps, TrackerConfig())
     lifted.summary["source"] = source
@@ -93,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         _write_csv(lifted, args.out)
     s = lifted.summary
     print(
-        f"lifted {len(lifted.raw)} frames of {args.file.name} (map {s['source']['keypoint_map']}): "
+        f"lifted {len(lifted.raw)} frames of {path.name} (map {s['source']['keypoint_map']}): "
         f"{s['tracking']['swapped_frames']} frames with swaps undone, {s['tracking']['bridged_points']} points bridged, "
         f"bone-length CV {s['bone_length_cv_mean']:.3f}, paw contact heights std {s['ground']['paw_contact_height_std_cm']:.1f} cm "
         f"-> {args.out}"
@@ -101,6 +117,25 @@ def run(args: argparse.Namespace) -> int:
     if args.truth:
         print(_truth_error(lifted, args.truth))
     return 0
+
+
+def _run_batch(args: argparse.Namespace, size) -> int:
+    from tqdm import tqdm
+
+    from model_zoo.lifting.batch import LiftOptions, LiftWorker, plan_jobs, run_batch, write_summary
+
+    jobs = plan_jobs(args.file, args.out_dir)
+    options = LiftOptions(size, args.fps, args.keypoint_map, None if args.robot == "none" else args.robot)
+    summary = run_batch(
+        jobs,
+        lambda: LiftWorker(args.home, args.model, options),
+        lambda todo: tqdm(todo, desc="lifting", unit="file", disable=None),
+    )
+    path = write_summary(args.out_dir, summary)
+    print(f"{summary.line()} -> {args.out_dir} ({path.name})")
+    for failure in summary.failed:
+        print(f"failed: {failure['file']}: {failure['error']}")
+    return 1 if summary.failed else 0
 
 
 COMMANDS = (

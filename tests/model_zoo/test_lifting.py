@@ -542,6 +542,47 @@ def test_lift_cli_bad_input(lifting_store, dog_clips, tmp_path, capsys):
     assert "file not found" in error(str(tmp_path / "missing.csv"), "--image-size", "640", "480")
 
 
+def test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported(lifting_store, dog_clips, tmp_path, capsys):
+    """``motionhub lift DIR --out-dir OUT``: real BADJA, T-LEAP and DeepLabCut files and a corrupt one; the good ones
+    lifted (onto AlienGo as well), the bad one named with its reason in the summary, exit 1; a rerun skips what is
+    done and redoes an input that changed; nothing half-written is left."""
+    import os
+    import shutil
+
+    inputs = tmp_path / "videos"
+    inputs.mkdir()
+    shutil.copy(shared_path(f"{VIDEO}/badja/joint_annotations/rs_dog.json"), inputs / "rs_dog.json")
+    shutil.copy(shared_path(f"{VIDEO}/cow_tleap_lameness/03_2023_keypoints/001.csv"), inputs / "cow.csv")
+    _write_projected_dlc(dog_clips, inputs / "projected.csv")
+    (inputs / "truth.json").unlink()  # not a keypoint file: it would be one more failure
+    (inputs / "broken.csv").write_text("scorer,x\nnot,a keypoint file\n")
+    (inputs / "notes.txt").write_text("not a keypoint suffix: not an input")
+    out = tmp_path / "out"
+    args = ["lift", str(inputs), "--out-dir", str(out), "--image-size", "1920", "1080", "--robot", "aliengo"]
+    home = ["--home", str(lifting_store.root)]
+    assert cli([*args, *home]) == 1
+    printed = capsys.readouterr().out
+    assert "4 inputs: 3 lifted, 0 already done, 1 failed" in printed and "failed: " in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert [Path(f["file"]).name for f in summary["failed"]] == ["broken.csv"] and summary["failed"][0]["error"]
+    assert sorted(p.name for p in out.iterdir()) == ["cow.json", "projected.json", "rs_dog.json", "summary.json"]
+    doc = json.loads((out / "rs_dog.json").read_text())
+    assert np.array(doc["joints_3d_camera"], dtype=float).shape == (201, 16, 3) and doc["robot"]["robot"] == "aliengo"
+    written = {name: (out / name).stat().st_mtime_ns for name in ("cow.json", "projected.json", "rs_dog.json")}
+    later = written["cow.json"] + 1  # the cow's input changed after its output was written (by a nanosecond)
+    os.utime(inputs / "cow.csv", ns=(later, later))
+    assert cli([*args, *home]) == 1
+    assert "4 inputs: 1 lifted, 2 already done, 1 failed" in capsys.readouterr().out
+    assert (out / "rs_dog.json").stat().st_mtime_ns == written["rs_dog.json"]
+    assert (out / "cow.json").stat().st_mtime_ns > written["cow.json"]
+    (inputs / "broken.csv").unlink()
+    assert cli([*args, *home]) == 0 and "3 inputs: 0 lifted, 3 already done, 0 failed" in capsys.readouterr().out
+    assert cli([*args, "--out", str(out / "x.json"), *home]) == 1
+    assert "for one file or --out-dir" in capsys.readouterr().err
+    assert cli(["lift", str(tmp_path / "none*.csv"), "--out-dir", str(out), "--image-size", "9", "9", *home]) == 1
+    assert "no keypoint file" in capsys.readouterr().err
+
+
 def test_lifting_checkpoint_loads_strict_with_card(lifting_store):
     path = lifting_store.model_dir("motionhub/lifting-stgnet")
     card = (path / "README.md").read_text()
