@@ -145,6 +145,27 @@ MUTATIONS = [
         "tests/api/test_hostile.py::test_answers_and_bodies_are_bounded_before_the_work",
     ),
     (
+        "batch lift: every input lifted again on a rerun",
+        "model_zoo/lifting/batch.py",
+        "        return self.out.is_file() and self.out.stat().st_mtime_ns >= self.source.stat().st_mtime_ns",
+        "        return False",
+        "tests/model_zoo/test_lifting.py::test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported",
+    ),
+    (
+        "batch lift: a changed input not lifted again",
+        "model_zoo/lifting/batch.py",
+        "        return self.out.is_file() and self.out.stat().st_mtime_ns >= self.source.stat().st_mtime_ns",
+        "        return self.out.is_file()",
+        "tests/model_zoo/test_lifting.py::test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported",
+    ),
+    (
+        "scoring reports' use order from the kernel's coarse clock (the old flaky order)",
+        "eval/scoring.py",
+        "        os.utime(folder, ns=(now, now))",
+        "        os.utime(folder)",
+        "tests/eval/test_scoring.py::test_reports_are_rendered_once_shared_and_evicted",
+    ),
+    (
         "a method's repo named in api/",
         "api/cli/demo.py",
         'log = logging.getLogger("motionhub.demo")',
