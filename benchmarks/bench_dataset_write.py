@@ -52,7 +52,8 @@ def main() -> None:
     datasets.disable_progress_bars()  # the plain path's per-row map would print a bar per episode
     clips = [r["clip"] for r in read_clips_csv(args.source)][: args.clips]
     spec = dog_mocap_spec(args.source, clips=clips)
-    episodes = list(spec.episodes)
+    make = spec.make_episodes()
+    episodes = [episode for unit in spec.units for _, episode in make(unit)]
     frames = sum(e.length for e in episodes)
     width = sum(ft["shape"][0] for ft in spec.features.values())
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")

@@ -146,14 +146,14 @@ MUTATIONS = [
     ),
     (
         "batch lift: every input lifted again on a rerun",
-        "model_zoo/lifting/batch.py",
+        "hub/batch.py",
         "        return self.out.is_file() and self.out.stat().st_mtime_ns >= self.source.stat().st_mtime_ns",
         "        return False",
         "tests/model_zoo/test_lifting.py::test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported",
     ),
     (
         "batch lift: a changed input not lifted again",
-        "model_zoo/lifting/batch.py",
+        "hub/batch.py",
         "        return self.out.is_file() and self.out.stat().st_mtime_ns >= self.source.stat().st_mtime_ns",
         "        return self.out.is_file()",
         "tests/model_zoo/test_lifting.py::test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported",

@@ -149,3 +149,13 @@ def test_api_code_names_no_method():
         if method.search(text)
     ]
     assert not found, "; ".join(found)
+
+
+def test_ray_is_imported_only_when_asked_for():
+    """Ray is an optional extra: the CLI (every command registered) and the service load without importing it."""
+    import subprocess
+    import sys
+
+    code = "import sys, api.cli.main, api.main; api.cli.main.build_parser(); print('ray' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=120)
+    assert out.stdout.strip() == "False"

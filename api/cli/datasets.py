@@ -4,6 +4,8 @@ Examples:
     motionhub datasets build dog-mocap --source ../shared/data/quadruped/ai4animation_mann_dog_bvh
     motionhub datasets build human-vr-tracks --source ../shared/data/human
     motionhub datasets build icub-retargets --source ../shared/data/human
+    motionhub datasets build icub-retargets --ray              # the clips retargeted on a local Ray, all CPUs
+    motionhub datasets build icub-retargets --ray HEAD:6379    # ... on a Ray cluster (see the README)
     motionhub datasets list
     motionhub datasets info dog-mocap
     motionhub datasets validate ~/.cache/motionhub/datasets/motionhub/dog-mocap
@@ -23,6 +25,7 @@ from hub.constants import MOTIONHUB_META_FILE
 from hub.datasets import dataset_kind, dataset_names, dataset_spec, repo_id_of
 from hub.datasets.build import build_dataset
 from hub.datasets.validate import validate_dataset
+from hub.distributed import add_runner_arguments, runner_from_args
 from hub.store import HubStore
 from model_zoo.registry import dataset_kinds
 
@@ -54,6 +57,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default="fast",
         help="episode writer (both write with lerobot; default fast)",
     )
+    add_runner_arguments(build)
     build.set_defaults(handler=run_build)
 
     lst = verbs.add_parser("list", help="list the datasets in the hub store")
@@ -75,6 +79,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run_build(args: argparse.Namespace) -> int:
+    runner = runner_from_args(args)
     store = HubStore(args.out)
     kinds = dataset_kinds()
     options = {"store": store} if "store" in dataset_kind(args.name, kinds).options else {}
@@ -82,7 +87,7 @@ def run_build(args: argparse.Namespace) -> int:
     spec = dataset_spec(
         args.name, args.source, clips=clips, kinds=kinds, with_unpublishable=args.with_unpublishable, **options
     )
-    path = build_dataset(spec, store, mode=args.writer, kinds=kinds)
+    path = build_dataset(spec, store, mode=args.writer, kinds=kinds, runner=runner)
     print(
         f"built {spec.repo_id} ({len(spec.episode_info)} episodes, {sum(e['frames'] for e in spec.episode_info)} frames) at {path}"
     )

@@ -9,6 +9,10 @@ Output tree (``$MOTIONHUB_HOME/datasets/motionhub/<name>/``)::
     README.md               the dataset card (datasets_cards/<name>.md + a generated build summary)
 
 Everything is written into ``$MOTIONHUB_HOME/tmp/`` first, validated, then renamed into place.
+
+The per-clip work (retargeting, lifting, feature extraction: the spec's ``make_episodes``) runs on a
+``hub.distributed.Runner``: in this process, or fanned out over Ray with ``--ray``; the episodes come back in the
+units' order and are written here, by the one LeRobot writer, so a Ray build is byte for byte the serial one.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import logging
 import shutil
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import asdict
 from pathlib import Path
 
@@ -26,9 +30,10 @@ import numpy as np
 from tqdm import tqdm
 
 from hub.constants import CARD_FILE, MOTIONHUB_META_FILE, SKELETON_FILE
-from hub.datasets.lerobot_io import write_episodes
+from hub.datasets.lerobot_io import Episode, write_episodes
 from hub.datasets.spec import DatasetSpec
 from hub.datasets.validate import validate_dataset
+from hub.distributed import IN_PROCESS, Runner, ordered_map
 from hub.errors import BuildError, MotionhubError
 from hub.paths import REPO_ROOT
 from hub.store import HubStore
@@ -76,18 +81,34 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _episodes(spec: DatasetSpec, runner: Runner, bar: tqdm) -> Iterator[Episode]:
+    """The spec's episodes in the units' order, each unit's work done on ``runner``; ``episode_info`` filled."""
+    for made in ordered_map(spec.make_episodes, spec.units, runner, lambda *_: bar.update()):
+        for info, episode in made:
+            spec.episode_info.append(info)
+            yield episode
+
+
 def build_dataset(
-    spec: DatasetSpec, store: HubStore, *, mode: str = "fast", kinds: Mapping[str, str] | None = None
+    spec: DatasetSpec,
+    store: HubStore,
+    *,
+    mode: str = "fast",
+    kinds: Mapping[str, str] | None = None,
+    runner: Runner = IN_PROCESS,
 ) -> Path:
     """Write ``spec`` into the store and return the dataset folder, validated as its kind among ``kinds``
-    (``hub.datasets.dataset_kind``). Replaces an earlier build."""
+    (``hub.datasets.dataset_kind``), the clips' work done on ``runner``. Replaces an earlier build."""
 
     final = store.dataset_dir(spec.repo_id)
     start = time.perf_counter()
     card = card_path(spec.name)
     try:
-        with store.staging(final) as tmp:
-            episodes = tqdm(spec.episodes, desc=f"building {spec.name}", unit="episode", disable=None)
+        with (
+            store.staging(final) as tmp,
+            tqdm(total=len(spec.units), desc=f"building {spec.name}", unit="clip", disable=None) as bar,
+        ):
+            episodes = _episodes(spec, runner, bar)
             write_episodes(tmp, spec.repo_id, spec.fps, spec.features, episodes, robot_type=spec.robot_type, mode=mode)
             spec.skeleton.to_json(tmp / SKELETON_FILE)
             for name, path in spec.extra_files.items():

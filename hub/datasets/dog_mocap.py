@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import re
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +34,7 @@ from hub.datasets.pose_features import (
     position_names,
     root_trajectory,
 )
-from hub.datasets.spec import DatasetKind, DatasetSpec, Source
+from hub.datasets.spec import DatasetKind, DatasetSpec, Source, same_maker
 from hub.demo import DEMO_DOG_CLIPS, demo_dog, dog_skeleton
 from hub.dog import PAW_TIPS
 from hub.errors import SourceFormatError
@@ -140,6 +139,32 @@ def features(skeleton) -> dict:
     }
 
 
+def clip_episodes(skeleton, first: str, item: tuple) -> list[tuple[dict, Episode]]:
+    """A clip of the dog mocap (``(clip, load, info, source task)``) and its mirror, the behaviour measured on each."""
+    clip, load, info, source_task = item
+    motion = load()
+    if motion.fps != FPS:
+        raise SourceFormatError(f"clip {clip} is at {motion.fps} fps; the dog mocap is 60 fps", path=info["file"])
+    if motion.skeleton.names != skeleton.names:
+        raise SourceFormatError(f"clip {clip} has a different hierarchy than {first}", path=info["file"])
+    made = []
+    for mirrored, m in ((False, motion), (True, mirror(motion))):
+        frames = episode_frames(m, mirrored)
+        task, fractions = _dominant(episode_behaviours(frames, m.skeleton))
+        licence = (DEMO if info["source"] == "demo" else MANN).licence
+        info_m = {
+            **info,
+            "task": task,
+            "source_task": source_task,
+            "behaviours": fractions,
+            "mirrored": mirrored,
+            "frames": m.num_frames,
+            "licence": licence,
+        }
+        made.append((info_m, Episode(task=task, frames=frames)))
+    return made
+
+
 def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> DatasetSpec:
     """The dataset from the BVH folder ``source`` (all clips of clips.csv, or ``clips``), or the demo motions."""
     if source is None:
@@ -183,7 +208,8 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
         fps=FPS,
         features=features(skeleton),
         skeleton=skeleton,
-        episodes=iter(()),
+        units=items,
+        make_episodes=same_maker(clip_episodes, skeleton, items[0][0]),
         sources={"demo": DEMO} if source is None else {MANN.key: MANN},
         from_demo=source is None,
         extra_meta={
@@ -193,32 +219,6 @@ def dog_mocap_spec(source: Path | None, *, clips: list[str] | None = None) -> Da
         },
     )
 
-    def episodes() -> Iterator[Episode]:
-        for clip, load, info, source_task in items:
-            motion = load()
-            if motion.fps != FPS:
-                raise SourceFormatError(
-                    f"clip {clip} is at {motion.fps} fps; the dog mocap is 60 fps", path=info["file"]
-                )
-            if motion.skeleton.names != skeleton.names:
-                raise SourceFormatError(f"clip {clip} has a different hierarchy than {items[0][0]}", path=info["file"])
-            for mirrored, m in ((False, motion), (True, mirror(motion))):
-                frames = episode_frames(m, mirrored)
-                task, fractions = _dominant(episode_behaviours(frames, m.skeleton))
-                spec.episode_info.append(
-                    {
-                        **info,
-                        "task": task,
-                        "source_task": source_task,
-                        "behaviours": fractions,
-                        "mirrored": mirrored,
-                        "frames": m.num_frames,
-                        "licence": spec.sources[info["source"]].licence,
-                    }
-                )
-                yield Episode(task=task, frames=frames)
-
-    spec.episodes = episodes()
     return spec
 
 

@@ -21,7 +21,6 @@ Choice: 30 fps (Bandai Namco's native rate, the largest source; Dog Code's 20 Hz
 from __future__ import annotations
 
 import fnmatch
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +30,7 @@ from hub.datasets.human_sources import SOURCES, Clip, source_clips
 from hub.datasets.kind_checks import BuiltDataset, ValidationReport, check_kinematics
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import pose_names, position_names
-from hub.datasets.spec import DatasetKind, DatasetSpec
+from hub.datasets.spec import DatasetKind, DatasetSpec, same_maker
 from hub.demo import DEMO_HUMAN_CLIPS, demo_human
 from hub.errors import SourceFormatError
 from hub.formats.vr_csv import VrTracks
@@ -116,6 +115,35 @@ def features(skeleton) -> dict:
     }
 
 
+def clip_episodes(skeleton, clip: Clip) -> list[tuple[dict, Episode]]:
+    """A human clip as one episode: a VR recording's trackers, or a body motion on ``skeleton`` and its trackers."""
+    data = clip.load()
+    info = {
+        "clip": clip.id,
+        "source": clip.source,
+        "task": clip.task,
+        "licence": SOURCES[clip.source].licence,
+        "publishable": SOURCES[clip.source].publishable,
+        **clip.info,
+    }
+    if isinstance(data, VrTracks):
+        frames = vr_frames(data, skeleton)
+        info.update(source_rate_hz=round(data.median_rate(), 2), source_duration_s=float(data.times[-1]), vr_only=True)
+    else:
+        body = data if clip.mapping is None else retarget_to_canonical(data, SOURCE_MAPS[clip.mapping])
+        body = resample(body, FPS) if body.fps != FPS else body
+        frames = body_frames(body)
+        info.update(
+            source_fps=data.fps,
+            source_frames=data.num_frames,
+            source_duration_s=data.duration,
+            retarget_scale=body.meta.get("retarget_scale"),
+            vr_only=False,
+        )
+    info["frames"] = len(frames["reference.mask"])
+    return [(info, Episode(task=clip.task, frames=frames))]
+
+
 def human_vr_spec(source: Path | None, *, clips: list[str] | None = None) -> DatasetSpec:
     """The dataset from the human folder ``source`` (all clips, or those matching ``clips`` patterns), or the demo motions."""
     skeleton = canonical_human()
@@ -139,7 +167,8 @@ def human_vr_spec(source: Path | None, *, clips: list[str] | None = None) -> Dat
         fps=FPS,
         features=features(skeleton),
         skeleton=skeleton,
-        episodes=iter(()),
+        units=items,
+        make_episodes=same_maker(clip_episodes, skeleton),
         sources={k: SOURCES[k] for k in SOURCES if k in used},
         from_demo=source is None,
         extra_meta={
@@ -150,38 +179,6 @@ def human_vr_spec(source: Path | None, *, clips: list[str] | None = None) -> Dat
         },
     )
 
-    def episodes() -> Iterator[Episode]:
-        for clip in items:
-            data = clip.load()
-            info = {
-                "clip": clip.id,
-                "source": clip.source,
-                "task": clip.task,
-                "licence": SOURCES[clip.source].licence,
-                "publishable": SOURCES[clip.source].publishable,
-                **clip.info,
-            }
-            if isinstance(data, VrTracks):
-                frames = vr_frames(data, skeleton)
-                info.update(
-                    source_rate_hz=round(data.median_rate(), 2), source_duration_s=float(data.times[-1]), vr_only=True
-                )
-            else:
-                body = data if clip.mapping is None else retarget_to_canonical(data, SOURCE_MAPS[clip.mapping])
-                body = resample(body, FPS) if body.fps != FPS else body
-                frames = body_frames(body)
-                info.update(
-                    source_fps=data.fps,
-                    source_frames=data.num_frames,
-                    source_duration_s=data.duration,
-                    retarget_scale=body.meta.get("retarget_scale"),
-                    vr_only=False,
-                )
-            info["frames"] = len(frames["reference.mask"])
-            spec.episode_info.append(info)
-            yield Episode(task=clip.task, frames=frames)
-
-    spec.episodes = episodes()
     return spec
 
 

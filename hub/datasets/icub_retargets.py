@@ -29,7 +29,7 @@ takes the mirrored type. ``meta/icub.urdf`` is the URDF it was retargeted to.
 from __future__ import annotations
 
 import fnmatch
-from collections.abc import Iterator
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,7 @@ from hub.datasets.human_sources import SOURCES as HUMAN_SOURCES
 from hub.datasets.kind_checks import BuiltDataset, ValidationReport
 from hub.datasets.lerobot_io import Episode, state_feature
 from hub.datasets.pose_features import position_names
-from hub.datasets.spec import DatasetKind, DatasetSpec
+from hub.datasets.spec import DatasetKind, DatasetSpec, EpisodeMaker
 from hub.demo import demo_human
 from hub.errors import MotionhubError, SourceFormatError
 from hub.human_body import SOURCE_MAPS, canonical_human, retarget_to_canonical
@@ -198,8 +198,6 @@ def icub_retargets_spec(
 ) -> DatasetSpec:
     """The dataset from the human folder ``source`` (all walking clips, or those matching ``clips``), or the demo walk."""
     urdf = Path(urdf) if urdf else adherent_urdf()
-    robot = ICub(urdf)
-    wbgr = WBGR(robot, CONFIG)
     if source is None:
         items = [Clip("demo/walk", "demo", "forward", lambda: demo_human("walk"), None, file="hub/demo.py")]
     else:
@@ -213,7 +211,8 @@ def icub_retargets_spec(
         fps=CONFIG.fps,
         features=features(),
         skeleton=canonical_human(),
-        episodes=iter(()),
+        units=items,
+        make_episodes=partial(clip_retargeter, urdf),
         sources={k: HUMAN_SOURCES[k] for k in HUMAN_SOURCES if k in used},
         from_demo=source is None,
         extra_meta={
@@ -230,43 +229,49 @@ def icub_retargets_spec(
         extra_files={URDF_FILE: urdf},
     )
 
-    def episodes() -> Iterator[Episode]:
-        for clip in items:
-            try:
-                body = canonical_walk(clip.load(), clip.mapping)
-            except MotionhubError as exc:
-                raise SourceFormatError(
-                    f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)
-                ) from None
-            stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
-            for start, stop in stretches:
-                part = body.slice(start, stop)
-                for mirrored in (False, True):
-                    human = mirror(part) if mirrored else part
-                    result = wbgr.retarget(human)
-                    source_task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
-                    moved = travel(result.base_position, result.base_quaternion, result.fps)
-                    task = measured_task(moved, len(result.joints), result.fps)
-                    info = {
-                        "clip": clip.id,
-                        "source": clip.source,
-                        "task": task,
-                        "source_task": source_task,
-                        "travel_s": moved["seconds"],
-                        "still_s": moved["still_s"],
-                        "heading_change_deg": moved["heading_change_deg"],
-                        "mirrored": mirrored,
-                        "licence": HUMAN_SOURCES[clip.source].licence,
-                        "frames": len(result.joints),
-                        "clip_frames_50hz": [start, stop],
-                        **clip.info,
-                        **quality(result, human),
-                    }
-                    spec.episode_info.append(info)
-                    yield Episode(task=task, frames=icub_frames(result, human))
-
-    spec.episodes = episodes()
     return spec
+
+
+def clip_retargeter(urdf: Path) -> EpisodeMaker:
+    """What each worker of a build makes once: WBGR on the robot of ``urdf``, turning a clip into its episodes."""
+    return partial(clip_episodes, WBGR(ICub(urdf), CONFIG))
+
+
+def clip_episodes(wbgr: WBGR, clip: Clip) -> list[tuple[dict, Episode]]:
+    """A walking clip (CMU 14: each upright stretch) and its mirror retargeted, the task measured on the result."""
+    try:
+        body = canonical_walk(clip.load(), clip.mapping)
+    except MotionhubError as exc:
+        raise SourceFormatError(
+            f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)
+        ) from None
+    stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
+    made = []
+    for start, stop in stretches:
+        part = body.slice(start, stop)
+        for mirrored in (False, True):
+            human = mirror(part) if mirrored else part
+            result = wbgr.retarget(human)
+            source_task = MIRRORED.get(clip.task, clip.task) if mirrored else clip.task
+            moved = travel(result.base_position, result.base_quaternion, result.fps)
+            task = measured_task(moved, len(result.joints), result.fps)
+            info = {
+                "clip": clip.id,
+                "source": clip.source,
+                "task": task,
+                "source_task": source_task,
+                "travel_s": moved["seconds"],
+                "still_s": moved["still_s"],
+                "heading_change_deg": moved["heading_change_deg"],
+                "mirrored": mirrored,
+                "licence": HUMAN_SOURCES[clip.source].licence,
+                "frames": len(result.joints),
+                "clip_frames_50hz": [start, stop],
+                **clip.info,
+                **quality(result, human),
+            }
+            made.append((info, Episode(task=task, frames=icub_frames(result, human))))
+    return made
 
 
 def check_icub(report: ValidationReport, dataset: BuiltDataset) -> None:

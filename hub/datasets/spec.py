@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 from hub.datasets.lerobot_io import Episode
 from hub.skeleton import Skeleton
 
-__all__ = ["DatasetKind", "DatasetSpec", "Source"]
+__all__ = ["DatasetKind", "DatasetSpec", "EpisodeMaker", "Source", "same_maker"]
+
+# what one unit of a build (a source clip) becomes: its episodes (a clip and its mirror, say), each with its info
+EpisodeMaker = Callable[[Any], list[tuple[dict, Episode]]]
+
+
+def same_maker(function: Callable[..., list[tuple[dict, Episode]]], *args: Any) -> Callable[[], EpisodeMaker]:
+    """A spec's ``make_episodes`` for a builder with nothing heavy to build per worker: ``function(*args, unit)``."""
+    return partial(partial, function, *args)
 
 
 @dataclass(frozen=True)
@@ -31,8 +40,11 @@ class DatasetSpec:
     Attributes:
         name: e.g. ``dog-mocap``; repo_id ``motionhub/<name>``.
         kind: the ``DatasetKind`` it is validated and viewed as (``dog-mocap``, ``human-vr-tracks``, ...).
-        episodes: a generator of episodes; ``episode_info`` gets one dict per episode as it runs
-            (clip, source key, file, mirrored, ...).
+        units: the build's work, one item per source clip, in episode order.
+        make_episodes: ``() -> EpisodeMaker``, called once per worker (in this process, or in each Ray actor: it is
+            what travels to them, so it builds its heavy state itself, and holds no reference to the spec); the
+            maker turns a unit into its episodes, each with its info (clip, source key, file, mirrored, ...).
+        episode_info: one dict per episode, filled as the build writes them.
         from_demo: True when built from the procedural demo motions, not captured data.
         extra_files: files copied into the dataset (path inside the dataset -> source file).
     """
@@ -44,7 +56,8 @@ class DatasetSpec:
     fps: int
     features: dict
     skeleton: Skeleton
-    episodes: Iterator[Episode]
+    units: list
+    make_episodes: Callable[[], EpisodeMaker]
     sources: dict[str, Source]
     from_demo: bool
     episode_info: list[dict] = field(default_factory=list)

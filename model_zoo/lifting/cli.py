@@ -22,6 +22,7 @@ import argparse
 import json
 from pathlib import Path
 
+from hub.distributed import add_runner_arguments
 from hub.metrics import mpjpe
 from model_zoo.registry import Command
 
@@ -47,6 +48,7 @@ def _add_arguments(cmd: argparse.ArgumentParser) -> None:
     )
     cmd.add_argument("--truth", type=Path, help="a JSON with the clip's true joints_3d_camera: print the MPJPE")
     cmd.add_argument("--home", type=Path, help="hub store folder")
+    add_runner_arguments(cmd)  # with --out-dir
 
 
 def _write_csv(lifted, path: Path) -> None:
@@ -120,19 +122,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_batch(args: argparse.Namespace, size) -> int:
-    from tqdm import tqdm
+    from hub.batch import run_batch, write_summary
+    from hub.distributed import runner_from_args
+    from model_zoo.lifting.batch import LiftOptions, lift_jobs, lift_worker
 
-    from model_zoo.lifting.batch import LiftOptions, LiftWorker, plan_jobs, run_batch, write_summary
-
-    jobs = plan_jobs(args.file, args.out_dir)
+    runner = runner_from_args(args)
+    jobs = lift_jobs(args.file, args.out_dir)
     options = LiftOptions(size, args.fps, args.keypoint_map, None if args.robot == "none" else args.robot)
-    summary = run_batch(
-        jobs,
-        lambda: LiftWorker(args.home, args.model, options),
-        lambda todo: tqdm(todo, desc="lifting", unit="file", disable=None),
-    )
+    summary = run_batch(jobs, lift_worker(args.home, args.model, options), runner, desc="lifting")
     path = write_summary(args.out_dir, summary)
-    print(f"{summary.line()} -> {args.out_dir} ({path.name})")
+    print(f"{summary.line('lifted')} -> {args.out_dir} ({path.name})")
     for failure in summary.failed:
         print(f"failed: {failure['file']}: {failure['error']}")
     return 1 if summary.failed else 0

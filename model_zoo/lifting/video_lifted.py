@@ -27,8 +27,9 @@ in the camera and the ground frames, the ground truth in the camera frame where 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -301,6 +302,22 @@ def video_dog_skeleton(bones: np.ndarray) -> Skeleton:
     )
 
 
+def clip_lifter(home: Path) -> Callable[[Clip2D], list[tuple[dict, Episode]]]:
+    """What each worker of a build makes once: the store's STGNet, lifting a clip into its episode."""
+    from hub.store import HubStore
+    from model_zoo.lifting.method import repo_id
+    from model_zoo.registry import load_checkpoint
+
+    model, _ = load_checkpoint(HubStore(home), repo_id("stgnet"))
+    return partial(clip_episode, model)
+
+
+def clip_episode(model, clip: Clip2D) -> list[tuple[dict, Episode]]:
+    """A 2D clip tracked, lifted and retargeted: its one episode."""
+    frames, info = episode_frames(clip, model)
+    return [(info, Episode(task=info["task"], frames=frames))]
+
+
 def video_lifted_spec(
     source: Path | None, *, clips: list[str] | None = None, store=None, with_unpublishable: bool = False
 ) -> DatasetSpec:
@@ -337,7 +354,8 @@ def video_lifted_spec(
         fps=FPS,
         features=features(),
         skeleton=video_dog_skeleton(standing_bones(np.concatenate([c.points for c in load_clips(dog_mocap)]))),
-        episodes=iter(()),
+        units=items,
+        make_episodes=partial(clip_lifter, store.root),
         sources={k: SOURCES[k] for k in dict.fromkeys(c.source for c in items)},
         from_demo=False,
         extra_meta={
@@ -350,13 +368,6 @@ def video_lifted_spec(
         },
     )
 
-    def episodes() -> Iterator[Episode]:
-        for clip in items:
-            frames, info = episode_frames(clip, model)
-            spec.episode_info.append(info)
-            yield Episode(task=info["task"], frames=frames)
-
-    spec.episodes = episodes()
     return spec
 
 

@@ -583,6 +583,32 @@ def test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported(lifting
     assert "no keypoint file" in capsys.readouterr().err
 
 
+def test_lift_a_folder_on_ray_writes_what_the_serial_run_writes(lifting_store, dog_clips, tmp_path, capsys):
+    """``motionhub lift DIR --out-dir OUT --ray --workers 2``: real BADJA, T-LEAP and DeepLabCut files and a corrupt
+    one, on a local Ray: the same bytes as the in-process batch, the corrupt file reported with its reason."""
+    import shutil
+
+    pytest.importorskip("ray", reason='Ray is not installed (pip install -e ".[ray]"): the Ray test is skipped')
+    inputs = tmp_path / "videos"
+    inputs.mkdir()
+    shutil.copy(shared_path(f"{VIDEO}/badja/joint_annotations/rs_dog.json"), inputs / "rs_dog.json")
+    shutil.copy(shared_path(f"{VIDEO}/badja/joint_annotations/dog-agility.json"), inputs / "agility.json")
+    shutil.copy(shared_path(f"{VIDEO}/cow_tleap_lameness/03_2023_keypoints/001.csv"), inputs / "cow.csv")
+    _write_projected_dlc(dog_clips, inputs / "projected.csv")
+    (inputs / "truth.json").unlink()
+    (inputs / "broken.csv").write_text("scorer,x\nnot,a keypoint file\n")
+    args = ["lift", str(inputs), "--image-size", "1920", "1080", "--robot", "go1", "--home", str(lifting_store.root)]
+    assert cli([*args, "--out-dir", str(tmp_path / "serial")]) == 1
+    capsys.readouterr()
+    assert cli([*args, "--out-dir", str(tmp_path / "ray"), "--ray", "--workers", "2"]) == 1
+    assert "5 inputs: 4 lifted, 0 already done, 1 failed" in capsys.readouterr().out
+    written = [{p.name: p.read_bytes() for p in sorted((tmp_path / d).glob("[!s]*.json"))} for d in ("serial", "ray")]
+    assert sorted(written[1]) == ["agility.json", "cow.json", "projected.json", "rs_dog.json"]
+    assert written[0] == written[1]
+    summary = json.loads((tmp_path / "ray" / "summary.json").read_text())
+    assert [Path(f["file"]).name for f in summary["failed"]] == ["broken.csv"] and len(summary["workers"]) == 2
+
+
 def test_lifting_checkpoint_loads_strict_with_card(lifting_store):
     path = lifting_store.model_dir("motionhub/lifting-stgnet")
     card = (path / "README.md").read_text()
