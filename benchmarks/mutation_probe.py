@@ -159,6 +159,20 @@ MUTATIONS = [
         "tests/model_zoo/test_lifting.py::test_lift_a_folder_one_output_each_resumable_and_a_bad_file_reported",
     ),
     (
+        "Ray map: every result filed as the first item's (order lost)",
+        "hub/distributed.py",
+        "            pending[to.call.remote(items[k])] = (k, to)",
+        "            pending[to.call.remote(items[k])] = (0, to)",
+        "tests/api/test_ray.py::test_an_icub_build_on_ray_is_the_serial_build_byte_for_byte",
+    ),
+    (
+        "batch lift: torch's thread count left to the worker (Ray and in-process bytes differ)",
+        "model_zoo/lifting/batch.py",
+        "    torch.set_num_threads(1)",
+        "    torch.set_num_threads(before)",
+        "tests/model_zoo/test_lifting.py::test_lift_a_folder_on_ray_writes_what_the_serial_run_writes",
+    ),
+    (
         "scoring reports' use order from the kernel's coarse clock (the old flaky order)",
         "eval/scoring.py",
         "        os.utime(folder, ns=(now, now))",

@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import os
 from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -146,39 +146,48 @@ class _Worker:
 
 
 def _ray_map(make_worker, items, runner: Runner, on_done: Done) -> Iterator[Any]:
-    with ray_connection(runner) as ray:
+    """Ray connected, the actors started and the first items sent now (the actors boot while the caller goes on:
+    a build imports its writer meanwhile); the results as they are drawn from the iterator returned, which leaves
+    Ray when it ends."""
+    stack = ExitStack()
+    ray = stack.enter_context(ray_connection(runner))
+    try:
         count = runner.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         actor = ray.remote(num_cpus=1, max_restarts=RESTARTS, max_task_retries=RESTARTS)(_Worker)
         actors = [actor.remote(make_worker) for _ in range(min(count, len(items)))]
-        pending, results, sent, emitted = {}, {}, 0, 0
+        pending: dict = {}
+        for k in range(min(len(items), IN_FLIGHT * len(actors))):
+            to = actors[k % len(actors)]
+            pending[to.call.remote(items[k])] = (k, to)
+    except BaseException:
+        stack.close()
+        raise
+    return _ray_results(ray, stack, actors, pending, items, on_done)
 
-        def send(to) -> None:
-            nonlocal sent
-            pending[to.call.remote(items[sent])] = (sent, to)
-            sent += 1
 
-        for _ in range(IN_FLIGHT):
-            for a in actors:
-                if sent < len(items):
-                    send(a)
-        try:
-            while pending:
-                (ref,), _ = ray.wait(list(pending), num_returns=1)
-                index, by = pending.pop(ref)
-                try:
-                    result, info = ray.get(ref)
-                except ray.exceptions.RayTaskError as exc:
-                    raise exc.cause from None
-                on_done(index, result, info)
-                results[index] = result
-                if sent < len(items):
-                    send(by)
-                while emitted in results:
-                    yield results.pop(emitted)
-                    emitted += 1
-        finally:
-            for a in actors:
-                ray.kill(a)
+def _ray_results(ray, stack: ExitStack, actors, pending: dict, items, on_done: Done) -> Iterator[Any]:
+    """Each finished item's result, in the items' order; a freed actor gets the next item."""
+    results, sent, emitted = {}, len(pending), 0
+    try:
+        while pending:
+            (ref,), _ = ray.wait(list(pending), num_returns=1)
+            index, by = pending.pop(ref)
+            try:
+                result, info = ray.get(ref)
+            except ray.exceptions.RayTaskError as exc:
+                raise exc.cause from None
+            on_done(index, result, info)
+            results[index] = result
+            if sent < len(items):
+                pending[by.call.remote(items[sent])] = (sent, by)
+                sent += 1
+            while emitted in results:
+                yield results.pop(emitted)
+                emitted += 1
+    finally:
+        for a in actors:
+            ray.kill(a)
+        stack.close()
 
 
 def add_runner_arguments(parser: argparse.ArgumentParser) -> None:

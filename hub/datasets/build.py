@@ -81,10 +81,10 @@ def _summary(spec: DatasetSpec, seconds: float) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _episodes(spec: DatasetSpec, runner: Runner, bar: tqdm) -> Iterator[Episode]:
-    """The spec's episodes in the units' order, each unit's work done on ``runner``; ``episode_info`` filled."""
-    for made in ordered_map(spec.make_episodes, spec.units, runner, lambda *_: bar.update()):
-        for info, episode in made:
+def _episodes(spec: DatasetSpec, made: Iterator[list[tuple[dict, Episode]]]) -> Iterator[Episode]:
+    """The episodes of each unit's work, in the units' order; ``episode_info`` filled."""
+    for pairs in made:
+        for info, episode in pairs:
             spec.episode_info.append(info)
             yield episode
 
@@ -108,7 +108,9 @@ def build_dataset(
             store.staging(final) as tmp,
             tqdm(total=len(spec.units), desc=f"building {spec.name}", unit="clip", disable=None) as bar,
         ):
-            episodes = _episodes(spec, runner, bar)
+            # started before the writer is imported and created: Ray's workers boot meanwhile
+            made = ordered_map(spec.make_episodes, spec.units, runner, lambda *_: bar.update())
+            episodes = _episodes(spec, made)
             write_episodes(tmp, spec.repo_id, spec.fps, spec.features, episodes, robot_type=spec.robot_type, mode=mode)
             spec.skeleton.to_json(tmp / SKELETON_FILE)
             for name, path in spec.extra_files.items():

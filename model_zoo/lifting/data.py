@@ -154,15 +154,16 @@ def sample_batch(clips: list[DogClip], rng: np.random.Generator, cfg: LiftingCon
 
 
 def held_out_views(
-    clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234, held_out_cameras: bool = True
+    clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234, held_out_cameras: bool = True, segment: int = SEGMENT
 ) -> list[View]:
     """Held-out clips under held-out cameras (module docstring), the same for every model and run; with
-    ``held_out_cameras=False`` under cameras of the training sectors (a validation set of training clips)."""
+    ``held_out_cameras=False`` under cameras of the training sectors (a validation set of training clips); each view
+    ``segment`` frames of a clip at most."""
     rng = np.random.default_rng(seed)
     views = []
     for c in clips:
-        for start in range(0, len(c.points), SEGMENT):
-            seg = c.points[start : start + SEGMENT]
+        for start in range(0, len(c.points), segment):
+            seg = c.points[start : start + segment]
             if len(seg) < 30:
                 continue
             n = cfg.test_cameras
