@@ -19,7 +19,10 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/motionhub demo
 
+# The browser tests drive Debian's Chromium (installed here when missing and apt-get can; skipped with the reason if not).
 test: $(STAMP)
+	@command -v chromium >/dev/null || apt-get install -y --no-install-recommends chromium >/dev/null 2>&1 || \
+		echo "chromium could not be installed: the browser tests will be skipped"
 	$(VENV)/bin/python -m pytest -q
 
 lint: $(STAMP)
@@ -37,7 +40,7 @@ bench: $(STAMP)
 	$(VENV)/bin/python benchmarks/bench_mann.py
 	$(VENV)/bin/python benchmarks/bench_lifting.py
 
-# The README's pictures: each dataset view and the reports under out/eval, rendered by the headless Rerun viewer
+# The README's pictures: each dataset view and the reports under the store's eval/, rendered by the headless Rerun viewer
 # (Debian's xvfb and mesa-vulkan-drivers, installed here when missing). Not part of `make test`.
 screenshots: $(STAMP)
 	@command -v xvfb-run >/dev/null && test -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json || \

@@ -21,6 +21,7 @@ from fastapi.responses import JSONResponse
 
 from api.errors import install_error_handlers
 from api.live import LiveUpdates
+from api.pages import routes as pages
 from api.repos import RepoIndex
 from api.routes import catalogue, hf_compat, robots, scoring
 from api.routes.methods import methods_router
@@ -108,6 +109,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(robots.router)
     app.include_router(methods_router(models))
     app.include_router(hf_compat.router)
+    app.include_router(pages.router)
     return app
 
 

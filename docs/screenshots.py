@@ -5,7 +5,7 @@ Each recording is opened by the Rerun viewer of the installed rerun-sdk (``rerun
 Debian's ``xvfb`` and ``mesa-vulkan-drivers``), exactly as a user's viewer opens it: the default
 blueprint, no click. The PNGs go to ``docs/img/``, 1200 px wide, 256 colours. Which recordings: the dataset views
 (``motionhub datasets view``, episode 0 of each built dataset) and the reports of the suites whose
-``report.rrd`` is found under ``--reports`` (``motionhub eval run SUITE`` writes ``out/eval/SUITE``).
+``report.rrd`` is found under ``--reports`` (``motionhub eval run SUITE`` writes the store's ``eval/SUITE``).
 
 Not part of ``make test``: it needs the built datasets of ``$MOTIONHUB_HOME`` and the two Debian packages.
 """
@@ -57,7 +57,9 @@ def screenshot(rrd: Path, png: Path) -> Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--reports", type=Path, default=Path("out/eval"), help="where `motionhub eval run SUITE` wrote")
+    parser.add_argument(
+        "--reports", type=Path, default=HubStore().root / "eval", help="where `motionhub eval run SUITE` wrote"
+    )
     parser.add_argument("--out", type=Path, default=Path(__file__).parent / "img")
     parser.add_argument("--only", nargs="*", help="names of the pictures to make (default: all)")
     args = parser.parse_args()

@@ -2,8 +2,9 @@
 
 Examples:
     motionhub eval list
-    motionhub eval run datasets --out out/eval/datasets
-    motionhub eval view out/eval/datasets/report.rrd
+    motionhub eval run datasets                  # into the store: $MOTIONHUB_HOME/eval/datasets (the web page lists it)
+    motionhub eval run datasets --out elsewhere/
+    motionhub eval view ~/.cache/motionhub/eval/datasets/report.rrd
 """
 
 from __future__ import annotations
@@ -29,7 +30,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     lst.set_defaults(handler=run_list)
     run = verbs.add_parser("run", help="run a suite: writes results.json, results.md and report.rrd")
     run.add_argument("suite", help="suite name (see: motionhub eval list)")
-    run.add_argument("--out", type=Path, help="output folder (default out/eval/SUITE)")
+    run.add_argument(
+        "--out", type=Path, help="output folder (default: the store's eval/SUITE, where the web page finds it)"
+    )
     run.add_argument("--home", type=Path, help="hub store folder (default: $MOTIONHUB_HOME or ~/.cache/motionhub)")
     run.add_argument(
         "--write-cards", action="store_true", help="write the figures into the evaluated models' cards (model-index)"
@@ -61,7 +64,7 @@ def run_suite(args: argparse.Namespace) -> int:
             refresh_card(method_of_repo(repo), store.model_dir(repo), evaluation)
             result.revisions[repo] = content_revision(store.model_dir(repo))
             print(f"wrote the evaluation into the card of {repo}")
-    paths = write_report(result, args.out or Path("out/eval") / args.suite)
+    paths = write_report(result, args.out or store.root / "eval" / args.suite)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0 if all(result.checks.values()) else 1

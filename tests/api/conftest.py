@@ -108,3 +108,29 @@ def server(served_store):
 def dog_poses(served_store) -> np.ndarray:
     frames = read_frames(served_store.dataset_dir("motionhub/dog-mocap"))
     return frames["observation.state"][frames["episode_index"] == 0]
+
+
+# what a card may hold that a page must show as text
+HOSTILE = "<script>document.title='pwned'</script> <img src=x onerror=alert(1)>"
+
+
+@pytest.fixture(scope="session")
+def page_store(served_store, tmp_path_factory):
+    """The served store, its dog-mocap card carrying HTML a page must show as text, and a suite's report."""
+    from eval.registry import SuiteResult
+    from eval.reports import write_report
+
+    store = copy_store(served_store, tmp_path_factory.mktemp("pages") / "hub")
+    card = store.dataset_dir("motionhub/dog-mocap") / "README.md"
+    card.write_text(card.read_text() + f"\n\n## Notes\n\n{HOSTILE}\n\n| a | b |\n|---|---|\n| 1 | 2 |\n")
+    result = SuiteResult("datasets", {"episodes": 3}, [("episodes", 3, "")], checks={"built": True})
+    write_report(result, store.root / "eval" / "datasets", command="motionhub eval run datasets")
+    return store
+
+
+@pytest.fixture(scope="session")
+def site(page_store):
+    proc, url = start_server(page_store)
+    yield url
+    proc.terminate()
+    proc.wait(timeout=20)
