@@ -191,3 +191,12 @@ def demo_human(clip: str, *, seconds: float = 4.0, fps: int = DEMO_FPS) -> Motio
         up = _ramp(t, 0.7, 1.6) - _ramp(t, 2.6, 3.5)
         pose.roll("RightArm", -2.8 * up)  # the right arm goes up over the head
     return pose.motion(fps, forward, ["LeftToe_end", "RightToe_end", "LeftFoot", "RightFoot"], clip, "human")
+
+
+def demo_bvh(creature: str, clip: str, seconds: float = 0.5) -> str:
+    """A short procedural demo motion (``creature`` "dog" or "human") as BVH text: a request example that works as it
+    is, with no data beside the checkout."""
+    from hub.formats.bvh import bvh_text
+
+    motion = demo_dog(clip, seconds=seconds) if creature == "dog" else demo_human(clip, seconds=seconds)
+    return bvh_text(motion)

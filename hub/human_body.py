@@ -22,7 +22,7 @@ joint, in that joint's frame (T-pose: X forward, Y left, Z up), with the joint's
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -390,7 +390,14 @@ def source_map_for(motion: Motion) -> str:
 
 
 def to_canonical(motion: Motion) -> Motion:
-    """A full-body human motion (any skeleton of ``SOURCE_MAPS``, or the canonical one) on the canonical human."""
-    if motion.skeleton == canonical_human():
+    """A full-body human motion (any skeleton of ``SOURCE_MAPS``, or the canonical one: also as read back from a BVH
+    motionhub wrote, which keeps its joints, parents and offsets but not its left/right pairing) on the canonical
+    human."""
+    canonical = canonical_human()
+    if motion.skeleton == canonical:
         return motion
+    s = motion.skeleton
+    if s.names == canonical.names and list(s.parents) == list(canonical.parents):
+        if np.allclose(s.offsets, canonical.offsets, atol=1e-5):
+            return replace(motion, skeleton=canonical)
     return retarget_to_canonical(motion, SOURCE_MAPS[source_map_for(motion)])

@@ -17,6 +17,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from api.errors import unprocessable
 from api.schemas import errors
+from hub.demo import demo_bvh
 from hub.formats import BVH_MEDIA_TYPES, read_bvh_bytes
 from hub.input_checks import FPS_RANGE, Limits, count_numbers, float_array
 from hub.robots.icub_retarget import icub_csv_text, icub_motion_document, retarget_human
@@ -79,11 +80,23 @@ def map_to_robot(body: bytes, media: str, limits: Limits, robot: str, leg_order:
     return RobotMotionResponse.model_construct(**document).model_dump_json()
 
 
+def _dog_positions_example() -> dict:
+    """Half a second of the procedural demo dog's walk as joint positions (works as it is, no data needed)."""
+    from hub.demo import demo_dog
+
+    walk = demo_dog("walk", seconds=0.5)
+    return {"names": walk.skeleton.names, "fps": walk.fps, "positions": walk.positions().round(4).tolist()}
+
+
 BODY_DOC = {
     "requestBody": {
         "content": {
-            "application/json": {"schema": json_body_schema(DogPositions)},
-            "text/plain": {"schema": {"type": "string"}, "description": "a BVH of the MANN dog skeleton"},
+            "application/json": {"schema": json_body_schema(DogPositions), "example": _dog_positions_example()},
+            "text/plain": {
+                "schema": {"type": "string"},
+                "description": "a BVH of the MANN dog skeleton",
+                "example": demo_bvh("dog", "walk"),
+            },
         },
         "required": True,
     }
@@ -143,7 +156,13 @@ def map_to_humanoid(body: bytes, limits: Limits, csv: bool) -> str:
     response_model=HumanoidMotionResponse,
     openapi_extra={
         "requestBody": {
-            "content": {"text/plain": {"schema": {"type": "string"}, "description": "a full-body human BVH"}},
+            "content": {
+                "text/plain": {
+                    "schema": {"type": "string"},
+                    "description": "a full-body human BVH",
+                    "example": demo_bvh("human", "walk"),
+                }
+            },
             "required": True,
         }
     },

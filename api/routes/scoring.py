@@ -16,6 +16,7 @@ from api.deps import ScorerDep
 from api.errors import unprocessable
 from api.schemas import ScoreRequest, ScoreResponse, errors
 from eval.scoring import METRICS, Scorer
+from hub.demo import demo_bvh
 from hub.formats import BVH_MEDIA_TYPES
 from hub.input_checks import Limits, count_numbers
 from model_zoo.registry import json_body_schema
@@ -23,11 +24,26 @@ from model_zoo.registry import json_body_schema
 router = APIRouter(prefix="/v1", tags=["scoring"])
 PARQUET_TYPES = ("application/vnd.apache.parquet", "application/x-parquet", "application/octet-stream")
 
+
+def _dog_poses_example() -> dict:
+    """Half a second of the procedural demo dog's walk as dog-mocap poses (works as it is, no data needed)."""
+    from hub.datasets.dog_mocap import episode_frames
+    from hub.demo import demo_dog
+
+    walk = demo_dog("walk", seconds=0.5)
+    poses = episode_frames(walk, False)["observation.state"]
+    return {"motion": {"fps": walk.fps, "poses": poses.round(5).tolist()}}
+
+
 BODY_DOC = {
     "requestBody": {
         "content": {
-            "application/json": {"schema": json_body_schema(ScoreRequest)},
-            "text/plain": {"schema": {"type": "string"}, "description": "a BVH of the MANN dog skeleton"},
+            "application/json": {"schema": json_body_schema(ScoreRequest), "example": _dog_poses_example()},
+            "text/plain": {
+                "schema": {"type": "string"},
+                "description": "a BVH of the MANN dog skeleton",
+                "example": demo_bvh("dog", "walk"),
+            },
             "application/vnd.apache.parquet": {
                 "schema": {"type": "string", "format": "binary"},
                 "description": "a LeRobot-style parquet with observation.state",

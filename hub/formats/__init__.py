@@ -12,7 +12,7 @@ from pathlib import Path
 from hub.errors import SourceFormatError
 from hub.formats.amp_json import RobotMotion, read_amp_json, write_amp_json
 from hub.formats.asf_amc import read_asf_amc
-from hub.formats.bvh import BVH_MEDIA_TYPES, read_bvh, read_bvh_bytes, write_bvh
+from hub.formats.bvh import BVH_MEDIA_TYPES, bvh_text, read_bvh, read_bvh_bytes, write_bvh
 from hub.formats.deepmimic import read_deepmimic
 from hub.formats.dlc import Keypoints2D, read_dlc, read_dlc_csv, read_dlc_h5
 from hub.formats.h36m import read_h36m_expmap
@@ -29,6 +29,7 @@ __all__ = [
     "read_bvh_bytes",
     "BVH_MEDIA_TYPES",
     "write_bvh",
+    "bvh_text",
     "read_asf_amc",
     "read_deepmimic",
     "read_h36m_expmap",

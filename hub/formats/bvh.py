@@ -33,7 +33,7 @@ from hub.motion import Motion
 from hub.rotations import check_euler_order, euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_to_matrix
 from hub.skeleton import Skeleton, infer_left_right
 
-__all__ = ["read_bvh", "read_bvh_bytes", "write_bvh", "MAX_UPLOAD_JOINTS"]
+__all__ = ["read_bvh", "read_bvh_bytes", "write_bvh", "bvh_text", "MAX_UPLOAD_JOINTS"]
 
 MAX_UPLOAD_JOINTS = 256  # joints and end sites of an uploaded BVH: the skeletons motionhub maps have under 100
 
@@ -342,13 +342,19 @@ def write_bvh(
     up: Literal["y", "z"] = "y",
     default_order: str = "ZXY",
 ) -> None:
-    """Write ``motion`` as BVH, converting back to ``up`` and ``units``.
+    """Write ``motion`` as BVH (``bvh_text``), atomically: a failure leaves nothing behind."""
+    atomic_write_text(path, bvh_text(motion, units=units, up=up, default_order=default_order))
+
+
+def bvh_text(
+    motion: Motion, *, units: str | float = "cm", up: Literal["y", "z"] = "y", default_order: str = "ZXY"
+) -> str:
+    """``motion`` as BVH text, converting back to ``up`` and ``units``.
 
     The root gets 6 channels (position then rotation) and a zero OFFSET (so both root-offset
     conventions read it back the same); other joints 3 rotation channels, or 6 when the motion has
     per-frame ``local_translations``. Rotation orders come from ``meta["rotation_orders"]`` where a
     joint has one, else ``default_order``. Values are written with 6 decimals (1e-8 m in cm).
-    The file is written atomically: a failure leaves nothing behind.
     """
     check_euler_order(default_order)
     sk = motion.skeleton
@@ -397,7 +403,7 @@ def write_bvh(
     data = np.concatenate(columns, axis=1)
     out += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {1.0 / motion.fps:.7f}"]
     out += [_fmt(row) for row in data]
-    atomic_write_text(path, "\n".join(out) + "\n")
+    return "\n".join(out) + "\n"
 
 
 BVH_MEDIA_TYPES = ("text/plain", "application/x-bvh", "text/x-bvh")  # how a BVH request body is sent

@@ -11,6 +11,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hub.constants import DATASET_REPO_IDS
+from hub.demo import demo_bvh
 from hub.errors import MotionValueError
 from hub.formats import BVH_MEDIA_TYPES
 from hub.input_checks import FPS_RANGE, Limits, check_time
@@ -122,12 +123,25 @@ def update_live(sessions: list[LiveMapping]) -> None:
     update_sessions([s.online for s in sessions])
 
 
+def trackers_example() -> dict:
+    """One second of the procedural demo human's walk as its six trackers at 30 fps (works as it is, no data)."""
+    from hub.datasets.human_vr import body_frames
+    from hub.demo import demo_human
+    from hub.rotations import matrix_to_quat, rot6d_to_matrix
+    from hub.transforms import resample
+
+    tracks = body_frames(resample(demo_human("walk", seconds=1.0), 30))["observation.trackers"].reshape(-1, 6, 9)
+    trackers = np.concatenate([tracks[..., :3], matrix_to_quat(rot6d_to_matrix(tracks[..., 3:]))], axis=-1)
+    return {"fps": 30, "trackers": trackers.round(5).tolist()}
+
+
 BODY_DOC = {
     "content": {
-        "application/json": {"schema": json_body_schema(TrackerSequence)},
+        "application/json": {"schema": json_body_schema(TrackerSequence), "example": trackers_example()},
         "text/plain": {
             "schema": {"type": "string"},
             "description": "a full-body human BVH (a skeleton motionhub maps)",
+            "example": demo_bvh("human", "walk"),
         },
     },
     "required": True,

@@ -129,6 +129,26 @@ def lift(served: Served, body: bytes, media_type: str, limits: Limits) -> LiftRe
     return LiftResponse.model_construct(**{k: v for k, v in document.items() if k in known}, summary=summary)
 
 
+def keypoints_example() -> dict:
+    """One second of the procedural demo dog's walk seen from its side by a 1280 x 720 camera 4 m away, as the 16
+    video-dog keypoints in pixels (works as it is, no data needed)."""
+    from hub.demo import demo_dog
+    from model_zoo.lifting.cameras import Cameras, look_at, project, to_camera
+    from model_zoo.lifting.data import mann_to_video_dog
+    from model_zoo.lifting.keypoints import video_dog
+
+    walk = demo_dog("walk", seconds=1.0)
+    points = walk.positions()[:, mann_to_video_dog(walk.skeleton)]
+    target = points[:, 0].mean(axis=0)
+    centre = target + np.array([0.0, -4.0, 0.3])
+    K = np.array([[[1000.0, 0.0, 640.0], [0.0, 1000.0, 360.0], [0.0, 0.0, 1.0]]])
+    camera = Cameras(K, look_at(centre[None], target[None], np.zeros(1)), centre[None], np.array([[1280.0, 720.0]]))
+    pixels = project(to_camera(points[None], camera), camera)[0]
+    keypoints = np.concatenate([pixels, np.full((*pixels.shape[:2], 1), 0.9)], axis=-1)
+    return {"image_size": [1280, 720], "fps": walk.fps, "names": list(video_dog().names),
+            "keypoints": keypoints.round(2).tolist()}  # fmt: skip
+
+
 SERVICE = MethodService(
     repo_id="motionhub/lifting-stgnet",
     load=load_model,
@@ -139,7 +159,12 @@ SERVICE = MethodService(
             "to 3D with STGNet, and retarget them onto a robot (AlienGo by default).",
             LiftResponse,
             lift,
-            {"content": {"application/json": {"schema": json_body_schema(LiftRequest)}}, "required": True},
+            {
+                "content": {
+                    "application/json": {"schema": json_body_schema(LiftRequest), "example": keypoints_example()}
+                },
+                "required": True,
+            },
             ("application/json",),
         ),
     ),

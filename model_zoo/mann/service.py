@@ -58,6 +58,10 @@ class WalkRequest(BaseModel):
     stop_rule: bool = Field(True, description="zero the yaw rate when the input stops changing (the paper's rule)")
 
 
+# forward at full stick for 3 s, then the stick released: the walk stops (the joypad's y is down: -1 is forward)
+WALK_EXAMPLE = {"commands": [{"t": 0, "motion": [0, -1], "facing": [0, -1]}, {"t": 3, "motion": [0, 0]}], "seconds": 5}
+
+
 class WalkResponse(BaseModel):
     model: str
     revision: str | None
@@ -173,7 +177,10 @@ SERVICE = MethodService(
             "postural and CoM at 100 Hz, the ZMP check and the DCM plan inputs.",
             WalkResponse,
             generate_walk,
-            {"content": {"application/json": {"schema": json_body_schema(WalkRequest)}}, "required": True},
+            {
+                "content": {"application/json": {"schema": json_body_schema(WalkRequest), "example": WALK_EXAMPLE}},
+                "required": True,
+            },
             ("application/json",),
         ),
     ),
