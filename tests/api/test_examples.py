@@ -38,7 +38,11 @@ def test_every_post_route_has_an_example_that_works_as_it_is(server):
             assert "example" in doc, f"POST {path} ({media}) has no request example"
             body = json.dumps(doc["example"]) if media == "application/json" else doc["example"]
             reply = httpx.post(
-                f"{server}{path}", content=body, params=_query(operation, spec), headers={"content-type": media}, timeout=300
+                f"{server}{path}",
+                content=body,
+                params=_query(operation, spec),
+                headers={"content-type": media},
+                timeout=300,
             )
             assert reply.status_code == 200, (path, media, reply.status_code, reply.text[:300])
             sent.append((path, media))
