@@ -126,7 +126,13 @@ class HttpRoute:
     and returns the response (an instance of ``response_model``); it raises ``hub.errors`` for the client's mistakes,
     and checks the ``hub.input_checks.Limits`` of what it answers (frames out) before building it. The service answers
     415 itself for a media type not in ``media_types``, and 413 for a body over the limits of size and numbers, so a
-    handler sees only those."""
+    handler sees only those.
+
+    For the web page's "try it" form (``api.pages``): ``draw(served, response JSON) -> [drawing]`` says what a
+    response looks like, as the drawings of ``eval.registry.SuiteResult.skeletons`` (a skeleton's positions, a robot's
+    URDF and angles); the form starts from the JSON example of ``request_body``; a file the user picks is sent as it is
+    where the route takes ``text/plain``, else as ``file_name`` and ``file_text`` in that JSON, with the fields of
+    ``upload_replaces`` left out."""
 
     path: str
     summary: str
@@ -134,6 +140,8 @@ class HttpRoute:
     handle: Callable[[Served, bytes, str, Limits], Any]
     request_body: dict  # the OpenAPI requestBody (media types and schemas)
     media_types: tuple[str, ...]  # accepted; others get 415
+    draw: Callable[[Served, dict], list[dict]] | None = None
+    upload_replaces: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -46,7 +46,9 @@ def link(href: str, text: object) -> Html:
 
 def page(title: str, *parts: Html, script: bool = False) -> str:
     """A whole page: the header's links, the title, the parts; ``script``: the page's small local script."""
-    nav = "".join(link(h, t) for h, t in (("/", "motionhub"), ("/reports", "reports"), ("/docs", "API")))
+    nav = "".join(
+        link(h, t) for h, t in (("/", "motionhub"), ("/reports", "reports"), ("/try", "try it"), ("/docs", "API"))
+    )
     js = '<script src="/static/motionhub.js" defer></script>' if script else ""
     return (
         f'<!doctype html><html lang="en"><head><meta charset="utf-8"><title>{escape(title)} - motionhub</title>'

@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 from pathlib import Path
 
 from fastapi import APIRouter, HTTPException, Request
+from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse, HTMLResponse
 
 from api.deps import IndexDep, ScorerDep
@@ -216,6 +218,81 @@ async def viewer_file(name: str, request: Request) -> FileResponse:
     folder = await request.app.state.work.run(viewer_dir, _store_root(request))
     media = {".wasm": "application/wasm", ".js": "text/javascript", ".html": "text/html"}.get(Path(name).suffix)
     return FileResponse(folder / name, media_type=media)
+
+
+TRIED_KEPT = 32  # try-it recordings kept in the store's cache, the oldest dropped
+
+
+def _drawable(request: Request) -> list[tuple[str, object]]:
+    """(method name, HttpRoute) of every served route that says how its answer looks (``HttpRoute.draw``)."""
+    found = []
+    for name, (_, service) in request.app.state.models.methods.items():
+        found += [(name, route) for route in service.http if route.draw is not None]
+    return found
+
+
+def _form(route) -> Html:
+    content = route.request_body["content"]
+    example = json.dumps(content.get("application/json", {}).get("example", {}), indent=1)
+    takes_text = any(m.startswith("text/") for m in route.media_types)
+    upload = "a BVH file, sent as it is" if takes_text else "a keypoint file (sent in the JSON as file_name, file_text)"
+    return Html(
+        f'<form class="try" data-path="{escape(route.path)}" data-text="{int(takes_text)}" '
+        f'data-replaces="{escape(",".join(route.upload_replaces))}"><h2>POST {escape(route.path)}</h2>'
+        f'<p>{escape(route.summary)}</p><p>Upload {escape(upload)}: <input type="file"></p>'
+        f'<p>or send this request (edit it):</p><textarea rows="8">{escape(example)}</textarea>'
+        '<p><button type="submit">send and view</button></p><div class="result"></div></form>'
+    )
+
+
+@router.get("/try", response_class=HTMLResponse)
+def try_page(request: Request) -> str:
+    forms = [_form(route) for _, route in _drawable(request)]
+    intro = Html("<p>Each form calls the method's own route, then opens what it answered in Rerun's web viewer.</p>")
+    return page("Try it", intro, *forms, script=True)
+
+
+def _record(root: Path, route, served, answer: dict) -> str:
+    """The drawing of ``answer`` as a recording in the store's cache; its id."""
+    import uuid
+
+    from eval.registry import SuiteResult
+    from eval.reports import write_report
+
+    folder = root / "cache" / "try"
+    made = folder / uuid.uuid4().hex
+    result = SuiteResult(f"try {route.path}", {}, [], skeletons=route.draw(served, answer))
+    write_report(result, made, command=f"POST {route.path}")
+    for old in sorted(folder.iterdir(), key=lambda p: p.stat().st_mtime_ns)[:-TRIED_KEPT]:
+        shutil.rmtree(old, ignore_errors=True)
+    return made.name
+
+
+@router.post("/try/record/{path:path}")
+async def record_answer(path: str, request: Request) -> dict:
+    """A served route's answer (JSON) drawn into a recording; where the viewer opens it."""
+    found = {route.path: (name, route) for name, route in _drawable(request)}
+    if f"/{path}" not in found:
+        raise HTTPException(404, detail=f"no route /{path} draws its answers; see /try")
+    name, route = found[f"/{path}"]
+    try:
+        answer = json.loads(await request.body())
+    except ValueError as exc:
+        raise HTTPException(422, detail=f"the body is not the JSON the route answered ({exc})") from None
+    served = await run_in_threadpool(request.app.state.models.require, name)
+    try:
+        made = await request.app.state.work.run(_record, _store_root(request), route, served, answer)
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise HTTPException(422, detail=f"not an answer of /{path}: {type(exc).__name__}: {exc}") from None
+    return {"viewer": viewer_url(f"{_endpoint(request)}/rrd/try/{made}.rrd"), "recording": f"/rrd/try/{made}.rrd"}
+
+
+@router.get("/rrd/try/{made}.rrd")
+def tried_recording(made: str, request: Request) -> FileResponse:
+    path = _store_root(request) / "cache" / "try" / made / "report.rrd"
+    if not (NAME.match(made) and path.is_file()):
+        raise HTTPException(404, detail=f"no recording {made!r} (the last {TRIED_KEPT} are kept)")
+    return FileResponse(path, media_type=RRD)
 
 
 @router.get("/favicon.ico", status_code=204)

@@ -123,6 +123,19 @@ def update_live(sessions: list[LiveMapping]) -> None:
     update_sessions([s.online for s in sessions])
 
 
+def draw_dog(served: Served, reply: dict) -> list[dict]:
+    """The mapped dog (the try-it form's recording): its skeleton moved by the answered joint positions."""
+    return [
+        {
+            "path": "world/dog",
+            "label": "the dog, mapped from the human by Dog Code",
+            "skeleton": served.model.retargeter.skeleton,
+            "positions": np.asarray(reply["joint_positions"], dtype=np.float64),
+            "fps": reply["fps"],
+        }
+    ]
+
+
 def trackers_example() -> dict:
     """One second of the procedural demo human's walk as its six trackers at 30 fps (works as it is, no data)."""
     from hub.datasets.human_vr import body_frames
@@ -181,6 +194,7 @@ SERVICE = MethodService(
             map_human_to_quadruped,
             BODY_DOC,
             ("application/json", *BVH_MEDIA_TYPES),
+            draw=draw_dog,
         ),
     ),
     live=(

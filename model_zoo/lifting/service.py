@@ -129,6 +129,28 @@ def lift(served: Served, body: bytes, media_type: str, limits: Limits) -> LiftRe
     return LiftResponse.model_construct(**{k: v for k, v in document.items() if k in known}, summary=summary)
 
 
+def draw_lifted(served: Served, reply: dict) -> list[dict]:
+    """The lifted dog (the video-dog skeleton in the world frame) and, where retargeted, the robot 1 m beside it."""
+    from hub.paths import shared_data_dir
+    from model_zoo.lifting.keypoints import video_dog
+
+    skeleton, order = video_dog().tree()
+    points = np.asarray(reply["joints_3d_world"], dtype=np.float64)[:, order]
+    drawn = [{"path": "world/dog", "label": "the dog, lifted from the video", "skeleton": skeleton,
+              "positions": points, "fps": reply["fps"]}]  # fmt: skip
+    robot, data = reply.get("robot"), shared_data_dir()
+    if robot and data is not None:
+        spec = ROBOTS[robot["robot"]]
+        drawn.append({
+            "path": f"world/{robot['robot']}", "label": f"{robot['robot']}, retargeted (1 m to the side)",
+            "urdf": data / spec.urdf, "package_path": data / spec.package_path, "joints": robot["joint_names"],
+            "angles": np.asarray(robot["joints"]), "fps": robot["fps"],
+            "base_positions": np.asarray(robot["base_position"]) + np.array([0.0, -1.0, 0.0]),
+            "base_rotations": np.asarray(robot["base_quaternion"]),
+        })  # fmt: skip
+    return drawn
+
+
 def keypoints_example() -> dict:
     """One second of the procedural demo dog's walk seen from its side by a 1280 x 720 camera 4 m away, as the 16
     video-dog keypoints in pixels (works as it is, no data needed)."""
@@ -166,6 +188,8 @@ SERVICE = MethodService(
                 "required": True,
             },
             ("application/json",),
+            draw=draw_lifted,
+            upload_replaces=("names", "keypoints"),
         ),
     ),
 )

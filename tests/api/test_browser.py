@@ -78,3 +78,15 @@ def test_a_scoring_report_opens_in_the_viewer_from_the_reports_page(tab, site, d
         tab.click(f"a[href*='{quote(report_id)}']")
     tab.wait_for_selector("canvas", timeout=60_000)
     assert not tab.problems, tab.problems
+
+
+def test_a_try_it_form_round_trips_into_the_viewer(tab, site):
+    """The walking form as it opens (the route's own example): POST to the method's route, the answer drawn, the
+    viewer opened on the recording."""
+    tab.goto(f"{site}/try")
+    form = tab.locator("form.try[data-path='/v1/generate/humanoid-walk']")
+    with tab.expect_request(lambda r: "/rrd/try/" in r.url, timeout=180_000):
+        form.locator("button").click()
+    tab.wait_for_selector("canvas", timeout=60_000)
+    assert tab.url.startswith(f"{site}/viewer/?url=")
+    assert not tab.problems, tab.problems

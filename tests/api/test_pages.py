@@ -97,3 +97,20 @@ def test_the_web_viewer_is_served_from_the_wheel(site):
     assert wasm.headers["content-type"] == "application/wasm" and wasm.content[:4] == b"\0asm"
     assert httpx.get(f"{site}/viewer/../../etc/passwd").status_code == 404
     assert httpx.get(f"{site}/viewer/secret.txt").status_code == 404
+
+
+def test_the_try_it_forms_start_from_the_routes_examples_and_their_answers_are_drawn(site):
+    html = _get(f"{site}/try").text
+    paths = re.findall(r'data-path="([^"]+)"', html)
+    assert sorted(paths) == ["/v1/generate/humanoid-walk", "/v1/lift", "/v1/map/human-to-quadruped"]
+    spec = _get(f"{site}/openapi.json").json()
+    walk_example = spec["paths"]["/v1/generate/humanoid-walk"]["post"]["requestBody"]["content"]["application/json"]
+    answer = httpx.post(f"{site}/v1/generate/humanoid-walk", json=walk_example["example"], timeout=120).json()
+    made = httpx.post(f"{site}/try/record/v1/generate/humanoid-walk", json=answer, timeout=120)
+    assert made.status_code == 200, made.text
+    recording = _get(f"{site}{made.json()['recording']}").content
+    assert recording[:4] == b"RRF2" and made.json()["viewer"].startswith("/viewer/?url=")
+    assert httpx.post(f"{site}/try/record/v1/nothing", json={}).status_code == 404
+    assert httpx.post(f"{site}/try/record/v1/generate/humanoid-walk", content=b"{not json").status_code == 422
+    assert httpx.post(f"{site}/try/record/v1/generate/humanoid-walk", json={"joints": 3}).status_code == 422
+    assert httpx.get(f"{site}/rrd/try/0123abc.rrd").status_code == 404
