@@ -169,12 +169,14 @@ class Command:
 @dataclass(frozen=True)
 class DemoCall:
     """A request that shows what a method serves (``motionhub demo`` sends it): ``POST path`` with the JSON ``body``
-    (``about`` says what it is, in a few words); ``describe(status, response JSON)`` says in one line what came back."""
+    (``about`` says what it is, in a few words); ``describe(status, response JSON)`` says in one line what came back;
+    ``write(response JSON, folder) -> [paths]`` writes what a user would keep of it (an AMP file, a BVH), or None."""
 
     path: str
     body: dict
     about: str
     describe: Callable[[int, dict], str]
+    write: Callable[[dict, Path], list[Path]] | None = None
 
 
 @dataclass(frozen=True)
@@ -224,8 +226,8 @@ class Method:
         commands: ``() -> tuple[Command, ...]``: the method's own command line verbs (``motionhub lift``), or None.
         dataset_kinds: the dataset kinds it builds (name -> the module whose ``KIND`` is its ``DatasetKind``), read
             by ``dataset_kinds()``: a kind that needs the method's checkpoint (``video-lifted-animal``).
-        demo: whether ``motionhub demo`` trains its main checkpoint when the store lacks it (the one its service
-            calls use).
+        demo_preset: the preset ``motionhub demo`` trains its main checkpoint with when the store lacks it (the one its
+            service calls use), or None where the demo trains none.
     """
 
     name: str
@@ -243,7 +245,7 @@ class Method:
     service: Callable[[], MethodService] | None = None
     commands: Callable[[], tuple[Command, ...]] | None = None
     dataset_kinds: dict[str, str] = field(default_factory=dict)
-    demo: bool = False
+    demo_preset: str | None = None
 
     def repo_ids(self) -> list[str]:
         return [self.repo_id(v) for v in self.variants]

@@ -57,5 +57,5 @@ METHOD = Method(
     card=lazy("model_zoo.dogcode.card:model_card"),
     map_file=_map_file,
     service=lazy_value("model_zoo.dogcode.service:SERVICE"),
-    demo=True,
+    demo_preset="budget",
 )

@@ -25,6 +25,13 @@ def _model_index(name: str, evaluation: dict | None) -> str:
     )
 
 
+DEMO_NOTE = (
+    "\n\nThis is the **demo** preset: the budget preset's network and schedule stopped after 600 of its 3,000 steps, so"
+    " that `motionhub demo` stays within minutes. The held-out MPJPE above is what that costs; compare the budget's in"
+    " the README (Table I) and train it with `motionhub models train lifting`."
+)
+
+
 def model_card(config: dict, training: dict, evaluation: dict | None = None) -> str:
     """The card from the checkpoint's config.json, its ``training.json`` and, once scored, its ``evaluation.json``."""
     from model_zoo.lifting.configuration import LiftingConfig
@@ -76,7 +83,7 @@ the dog's facing. {training["train_frames"]} training frames at 60 fps.
 ## Training
 
 Preset `{training["preset"]}` on {training["machine"]}: {training["seconds"]:.0f} s, {training["samples_per_second"]} supervised frames/s;
-loss {training["loss"][0][1]:.5f} -> {training["loss"][-1][1]:.5f}; held-out MPJPE at the end {training.get("test_mpjpe_mm", "n/a")} mm.
+loss {training["loss"][0][1]:.5f} -> {training["loss"][-1][1]:.5f}; held-out MPJPE at the end {training.get("test_mpjpe_mm", "n/a")} mm.{DEMO_NOTE if training["preset"] == "demo" else ""}
 
 ## Evaluation
 

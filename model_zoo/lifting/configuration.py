@@ -23,7 +23,7 @@ Presets:
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from hub.errors import ConfigError, UnknownNameError
 from model_zoo.configs import config_from_dict, from_preset
@@ -101,19 +101,24 @@ class LiftingConfig:
         return config_from_dict(cls, config, method="lifting")
 
 
+BUDGET = LiftingConfig(
+    joint_features=16,
+    fps=30,
+    channels=256,
+    dropout=0.0,
+    steps=3000,
+    batch_size=16,
+    outputs=128,
+    lr_decay=0.77,
+    weights=(1.0, 0.1, 1.0),
+)
 PRESETS = {
     "paper": LiftingConfig(),
-    "budget": LiftingConfig(
-        joint_features=16,
-        fps=30,
-        channels=256,
-        dropout=0.0,
-        steps=3000,
-        batch_size=16,
-        outputs=128,
-        lr_decay=0.77,
-        weights=(1.0, 0.1, 1.0),
-    ),
+    "budget": BUDGET,
+    # what ``motionhub demo`` trains when the store has no STGNet: the budget's network and schedule for its first 600
+    # of 3,000 steps (1.5 minutes here), so that the demo stays within minutes; its card gives its held-out MPJPE and
+    # says how to train the budget (model_zoo/lifting/card.py)
+    "demo": replace(BUDGET, steps=600),
 }
 
 

@@ -25,7 +25,7 @@ from hub.input_checks import FPS_RANGE, Limits
 from hub.robots.quadruped import ROBOTS
 from hub.robots.quadruped_retarget import DogKeypoints, retargeter, robot_motion_document
 from model_zoo.lifting.modeling import load_model
-from model_zoo.registry import HttpRoute, MethodService, Served, json_body_schema
+from model_zoo.registry import DemoCall, HttpRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "LiftRequest", "LiftResponse", "lift"]
 
@@ -171,6 +171,36 @@ def keypoints_example() -> dict:
             "keypoints": keypoints.round(2).tolist()}  # fmt: skip
 
 
+def demo_call(store) -> DemoCall | None:
+    """BADJA's ``rs_dog`` keypoints lifted to 3D and retargeted onto AlienGo, its AMP file written (``motionhub
+    demo``); None without the shared data."""
+    from hub.paths import shared_data_dir
+
+    data = shared_data_dir()
+    clip = None if data is None else data / "video2d/badja/joint_annotations/rs_dog.json"
+    if clip is None or not clip.is_file():
+        return None
+    body = {"image_size": [1280, 720], "fps": 30, "file_name": clip.name, "file_text": clip.read_text(),
+            "robot": "aliengo", "amp": True}  # fmt: skip
+
+    def describe(status: int, reply: dict) -> str:
+        if status != 200:
+            return f"{status} {reply}"[:200]
+        return (
+            f"{reply['frames']} frames lifted to 3D (bone-length CV {reply['summary']['bone_length_cv_mean']:.3f}), "
+            f"onto AlienGo: {reply['robot']['summary']}"[:300]
+        )
+
+    def write(reply: dict, folder: Path) -> list[Path]:
+        from hub.io import atomic_write_text
+
+        atomic_write_text(folder / "rs_dog_lifted.json", json.dumps(reply) + "\n")
+        atomic_write_text(folder / "rs_dog_aliengo_amp.json", json.dumps(reply["robot"]["amp"], indent=1) + "\n")
+        return [folder / "rs_dog_lifted.json", folder / "rs_dog_aliengo_amp.json"]
+
+    return DemoCall("/v1/lift", body, "BADJA rs_dog's 2D keypoints, onto AlienGo", describe, write)
+
+
 SERVICE = MethodService(
     repo_id="motionhub/lifting-stgnet",
     load=load_model,
@@ -192,4 +222,5 @@ SERVICE = MethodService(
             upload_replaces=("names", "keypoints"),
         ),
     ),
+    demo=demo_call,
 )

@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from hub.store import HubStore
     from model_zoo.mann.commands import MAX_SECONDS, read_script
     from model_zoo.mann.inference import NumpyMANN
-    from model_zoo.mann.walk import generate, walk_document
+    from model_zoo.mann.walk import finite_walk, generate, walk_document
     from model_zoo.registry import load_checkpoint
 
     if args.out.suffix.lower() != ".json":
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     script = read_script(args.commands)
     model, revision = load_checkpoint(HubStore(args.home), args.model)
     robot = ICub(adherent_urdf())
-    walk = generate(NumpyMANN(model), robot, script, args.seconds, stop_rule=not args.no_stop_rule)
+    walk = finite_walk(generate(NumpyMANN(model), robot, script, args.seconds, stop_rule=not args.no_stop_rule))
     document = walk_document(robot, walk, model=args.model, revision=revision)
     atomic_write_text(args.out, json.dumps(document) + "\n")
     if args.bvh:

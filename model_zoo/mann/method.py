@@ -27,6 +27,7 @@ METHOD = Method(
     config_class=MannConfig,
     variants=VARIANTS,
     presets=("budget", "paper"),
+    demo_preset="budget",  # 10 epochs: about 2 minutes here
     repo_id=repo_id,
     config=_config,
     trains_on=("icub-retargets",),

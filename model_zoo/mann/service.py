@@ -9,6 +9,7 @@ sessions of one checkpoint run together, one network call (``NumpyMANN.predict_b
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,7 +24,7 @@ from model_zoo.mann.features import DT
 from model_zoo.mann.generator import WalkGenerator, yaw_quaternion
 from model_zoo.mann.inference import NumpyMANN
 from model_zoo.mann.postural import CONTROLLER_HZ
-from model_zoo.registry import HttpRoute, LiveRoute, MethodService, Served, json_body_schema
+from model_zoo.registry import DemoCall, HttpRoute, LiveRoute, MethodService, Served, json_body_schema
 
 __all__ = ["SERVICE", "WalkModel", "WalkRequest", "WalkResponse", "LiveWalk", "load_walk_model"]
 
@@ -85,13 +86,13 @@ class WalkResponse(BaseModel):
 
 def generate_walk(served: Served, body: bytes, media_type: str, limits: Limits) -> WalkResponse:
     """A command script (JSON) -> the walk document (``model_zoo.mann.walk``)."""
-    from model_zoo.mann.walk import generate, walk_document
+    from model_zoo.mann.walk import finite_walk, generate, walk_document
 
     req = WalkRequest.model_validate_json(body or b"null")  # a ValidationError is the service's 422
     script = CommandScript.model_validate({"commands": [c.model_dump(exclude_none=True) for c in req.commands]})
     steps = int(round(req.seconds / DT))
     limits.check_frames_out(int(round(req.seconds * CONTROLLER_HZ)) + 1, "the walk's postural at 100 Hz")
-    walk = generate(served.model.net, served.model.robot, script, steps * DT, stop_rule=req.stop_rule)
+    walk = finite_walk(generate(served.model.net, served.model.robot, script, steps * DT, stop_rule=req.stop_rule))
     document = walk_document(served.model.robot, walk, model=served.repo_id, revision=served.revision)
     return WalkResponse.model_construct(**document)
 
@@ -189,6 +190,38 @@ def draw_walk(served: Served, reply: dict) -> list[dict]:
     ]
 
 
+def demo_call(store) -> DemoCall:
+    """A joypad script (forward, a turn to the left while walking, the stick released) turned into an iCub walk,
+    written as JSON and as BVH (``motionhub demo``)."""
+    script = {
+        "commands": [
+            {"t": 0, "motion": [0, -1]},
+            {"t": 4, "motion": [0, -1], "facing": [-1, 0]},
+            {"t": 7, "motion": [0, 0]},
+        ],
+        "seconds": 10,
+    }
+
+    def describe(status: int, reply: dict) -> str:
+        if status != 200:
+            return f"{status} {reply}"[:200]
+        travel = np.linalg.norm(np.subtract(reply["base_position"][-1], reply["base_position"][0])[:2])
+        return f"{reply['frames']} frames at {reply['fps']} Hz, the base {travel:.2f} m from where it started"
+
+    def write(reply: dict, folder: Path) -> list[Path]:
+        from hub.io import atomic_write_text
+        from hub.robots.icub import ICub, adherent_urdf
+        from hub.robots.icub_bvh import write_icub_bvh
+
+        joints, base = (np.asarray(reply[k], dtype=np.float64) for k in ("joints", "base_position"))
+        quats = np.asarray(reply["base_quaternion"], dtype=np.float64)
+        bvh = write_icub_bvh(ICub(adherent_urdf()), joints, base, quats, reply["fps"], folder / "icub_walk.bvh")
+        atomic_write_text(folder / "icub_walk.json", json.dumps(reply) + "\n")
+        return [folder / "icub_walk.json", bvh]
+
+    return DemoCall("/v1/generate/humanoid-walk", script, "a 10 s joypad script", describe, write)
+
+
 SERVICE = MethodService(
     repo_id="motionhub/mann-icub",
     load=load_walk_model,
@@ -207,6 +240,7 @@ SERVICE = MethodService(
             draw=draw_walk,
         ),
     ),
+    demo=demo_call,
     live=(
         LiveRoute(
             "/v1/generate/stream",

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hub.errors import InputError
+from hub.errors import CheckpointError, InputError
 from hub.robots.icub import ADHERENT_JOINTS, ICub
 from model_zoo.mann.commands import CommandScript, commands_at
 from model_zoo.mann.features import DT
@@ -47,6 +47,18 @@ class GeneratedWalk:
     @property
     def times(self) -> np.ndarray:
         return np.arange(len(self.joints)) * DT
+
+
+def finite_walk(walk: GeneratedWalk) -> GeneratedWalk:
+    """``walk``, or ``CheckpointError`` where it left the finite numbers (a MANN trained on too little data diverges:
+    what the service and the CLI answer then, instead of failing on its NaN quaternions)."""
+    bad = ~(np.isfinite(walk.joints).all(axis=1) & np.isfinite(walk.base_position).all(axis=1))
+    if bad.any():
+        raise CheckpointError(
+            f"the checkpoint's walk diverged after {np.argmax(bad) * DT:.2f} s (its joints left the finite numbers): a "
+            "MANN trained on too little data (the procedural demo walk?); retrain it with: motionhub models train mann"
+        )
+    return walk
 
 
 def generate(

@@ -138,7 +138,7 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
     )
     assert result.returncode == 0, result.stderr
     assert "procedural demo motions" in result.stderr
-    assert len(list((tmp_path / "demo").glob("*.bvh"))) == 7
+    assert len(list((tmp_path / "demo").glob("demo_*.bvh"))) == 7
     assert "motionhub/dog-mocap" in result.stderr and "validate OK" in result.stderr
     assert sorted(p.name for p in (tmp_path / "hub/datasets/motionhub").iterdir()) == [
         "dog-mocap",
@@ -154,6 +154,13 @@ def test_demo_runs_on_procedural_motions_without_shared_data(tmp_path):
         and "/v1/map/human-to-quadruped (" in result.stderr
         and "dog poses at 20 fps" in result.stderr
     )
+    for trained in ("motionhub/lifting-stgnet", "motionhub/mann-icub"):
+        assert f"{trained}: trained" in result.stderr
+    # MANN trained on the 4 s procedural walk diverges: the answer says so (409 and the remedy), never a 500
+    assert "/v1/generate/humanoid-walk (a 10 s joypad script) -> " in result.stderr
+    assert "internal error" not in result.stderr
+    assert "video-lifted-animal: not built" in result.stderr and "the hub's web page: http://" in result.stderr
+    assert "(HF_ENDPOINT" not in result.stderr and (tmp_path / "demo" / "huggingface" / "hub").is_dir()
 
 
 def test_models_train_and_map_a_bvh_to_a_dog_bvh(served_store, tmp_path):
