@@ -46,6 +46,8 @@ screenshots: $(STAMP)
 	@command -v xvfb-run >/dev/null && test -e /usr/share/vulkan/icd.d/lvp_icd.x86_64.json || \
 		apt-get install -y --no-install-recommends xvfb mesa-vulkan-drivers
 	$(VENV)/bin/python docs/screenshots.py
+	@command -v chromium >/dev/null || apt-get install -y --no-install-recommends chromium
+	$(VENV)/bin/python docs/page_screenshots.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

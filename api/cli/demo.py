@@ -167,15 +167,18 @@ def _models(store: HubStore, steps: int | None) -> None:
 
 
 def _download(url: str, cache: Path) -> None:
-    """A dataset and a checkpoint with the unchanged ``snapshot_download``, into the demo's own cache."""
+    """A dataset and a checkpoint (the first method's main one) with the unchanged ``snapshot_download``, into the
+    demo's own cache."""
     import os
     import subprocess
     import sys
 
-    script = (
-        "from huggingface_hub import snapshot_download; "
-        "print(snapshot_download('motionhub/dog-mocap', repo_type='dataset')); "
-        "print(snapshot_download('motionhub/dogcode'))"
+    from model_zoo.registry import methods
+
+    first = next(m for m in methods() if m.demo_preset)
+    repos = [("motionhub/dog-mocap", "dataset"), (first.repo_id(first.variants[0]), "model")]
+    script = "from huggingface_hub import snapshot_download\n" + "".join(
+        f"print(snapshot_download({repo!r}, repo_type={kind!r}))\n" for repo, kind in repos
     )
     env = {**os.environ, "HF_ENDPOINT": url, "HF_HUB_DISABLE_PROGRESS_BARS": "1", "HF_HOME": str(cache.resolve())}
     env.pop("HF_HUB_OFFLINE", None)
@@ -183,9 +186,8 @@ def _download(url: str, cache: Path) -> None:
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=600)
     if done.returncode != 0:
         raise MotionhubError(f"snapshot_download from the service failed: {done.stderr[-500:]}")
-    dataset, model = done.stdout.strip().splitlines()[-2:]
-    log.info("snapshot_download('motionhub/dog-mocap', repo_type='dataset') with HF_ENDPOINT=%s -> %s", url, dataset)
-    log.info("snapshot_download('motionhub/dogcode') -> %s", model)
+    for (repo, kind), path in zip(repos, done.stdout.strip().splitlines()[-2:]):
+        log.info("snapshot_download(%r, repo_type=%r) with HF_ENDPOINT=%s -> %s", repo, kind, url, path)
 
 
 def _calls(url: str, store: HubStore, out: Path) -> None:

@@ -89,8 +89,9 @@ def dataset_page(org: str, name: str, request: Request) -> str:
     repo = _find(request, "datasets", org, name)
     base = _endpoint(request)
     episodes = [
-        (e["episode_index"], e.get("task", ""), e.get("frames", ""), e.get("clip", ""), e.get("source", ""),
-         e.get("licence", ""), link(viewer_url(f"{base}/rrd/datasets/{repo.repo_id}/{e['episode_index']}.rrd"), "view"))
+        (e["episode_index"], e.get("task", ""), e.get("frames", ""), e.get("clip", ""),
+         "yes" if e.get("mirrored") else "", e.get("source", ""), e.get("licence", ""),
+         link(viewer_url(f"{base}/rrd/datasets/{repo.repo_id}/{e['episode_index']}.rrd"), "view"))
         for e in _meta(repo).get("episodes", [])
     ]  # fmt: skip
     lines = (
@@ -100,18 +101,16 @@ def dataset_page(org: str, name: str, request: Request) -> str:
         "from lerobot.datasets.lerobot_dataset import LeRobotDataset\n"
         f'dataset = LeRobotDataset("{repo.repo_id}")'
     )
-    return page(
-        repo.repo_id,
-        Html(f'<p>Licence: <span class="licence">{escape(_licences(repo))}</span> &middot; revision {escape(repo.sha[:12])}</p>'),
-        code_block(lines),
-        Html("<h2>Episodes</h2>"),
-        table(("episode", "task", "frames", "clip", "source", "licence", ""), episodes),
-        Html("<h2>Card</h2>"),
-        card_html(repo.card()),
-        Html("<h2>Files</h2>"),
-        _files(repo),
-        script=True,
-    )  # fmt: skip
+    table_ = table(("episode", "task", "frames", "clip", "mirrored", "source", "licence", ""), episodes)
+    return _repo_page(repo, lines, Html("<h2>Episodes</h2>"), table_)
+
+
+def _repo_page(repo: Repo, lines: str, *middle: Html) -> str:
+    """A repository's page: licence and revision, the lines to copy, ``middle``, the card, the files."""
+    licence = Html(f'<p>Licence: <span class="licence">{escape(_licences(repo))}</span> &middot; revision '
+                   f"{escape(repo.sha[:12])}</p>")  # fmt: skip
+    files = (Html("<h2>Card</h2>"), card_html(repo.card()), Html("<h2>Files</h2>"), _files(repo))
+    return page(repo.repo_id, licence, code_block(lines), *middle, *files, script=True)
 
 
 @router.get("/models/{org}/{name}", response_class=HTMLResponse)
@@ -124,16 +123,7 @@ def model_page(org: str, name: str, request: Request) -> str:
         "from model_zoo.registry import method_of_repo  # the method that reads it (from_pretrained, strict)\n"
         f'model = method_of_repo("{repo.repo_id}").load(path)'
     )
-    return page(
-        repo.repo_id,
-        Html(f'<p>Licence: <span class="licence">{escape(_licences(repo))}</span> &middot; revision {escape(repo.sha[:12])}</p>'),
-        code_block(lines),
-        Html("<h2>Card</h2>"),
-        card_html(repo.card()),
-        Html("<h2>Files</h2>"),
-        _files(repo),
-        script=True,
-    )  # fmt: skip
+    return _repo_page(repo, lines)
 
 
 def suite_reports(root: Path) -> list[Path]:

@@ -81,9 +81,11 @@ SAME_ORIGIN_ONLY = """<script>
 
 
 def _offline(index: bytes) -> bytes:
-    """``index.html`` without its links to external hosts (Google Fonts' preconnect and stylesheet), and ``fetch``
-    kept to this origin before anything else runs."""
-    text = EXTERNAL_LINK.sub("", index.decode())
+    """``index.html`` without its links to external hosts (Google Fonts' preconnect and stylesheet), with ``fetch``
+    kept to this origin before anything else runs, and with streaming Wasm compilation left on: the page deletes
+    ``WebAssembly.instantiateStreaming`` for ``file://`` use; served over HTTP with ``application/wasm`` the browser
+    compiles the 40 MB module while it downloads and keeps the compiled code for the next visit."""
+    text = EXTERNAL_LINK.sub("", index.decode()).replace("delete WebAssembly.instantiateStreaming;", "")
     return text.replace("<head>", "<head>\n    " + SAME_ORIGIN_ONLY, 1).encode()
 
 
