@@ -12,6 +12,7 @@ timeouts (``api.server``).
 
 from __future__ import annotations
 
+import asyncio
 import gc
 import sys
 from contextlib import asynccontextmanager
@@ -82,6 +83,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.work = WorkPool(settings.work_threads, settings.work_queue)
 
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AnswerAtShutdown)  # outermost: it sees what every layer below left unanswered
     install_error_handlers(app)
 
     @app.get("/health", response_model=Health, tags=["health"])
@@ -115,6 +117,36 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
 class _BodyTooLarge(Exception):
     pass
+
+
+class AnswerAtShutdown:
+    """A request still waiting or running when the service stops (uvicorn cancels it after the shutdown grace) is
+    answered 503 with ``Retry-After``, not uvicorn's 500 and a CancelledError traceback: the client did nothing wrong
+    and may retry on another worker or after the restart. A plain ASGI middleware, as ``BodyLimit``."""
+
+    def __init__(self, app) -> None:
+        self.app = app
+
+    async def __call__(self, scope, receive, send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        started = False
+
+        async def tracked_send(message) -> None:
+            nonlocal started
+            started = started or message["type"] == "http.response.start"
+            await send(message)
+
+        try:
+            await self.app(scope, receive, tracked_send)
+        except asyncio.CancelledError:
+            if started:
+                raise
+            body = b'{"detail":"the service is shutting down; retry"}'
+            headers = [(b"content-type", b"application/json"), (b"retry-after", b"1"),
+                       (b"content-length", str(len(body)).encode()), (b"connection", b"close")]  # fmt: skip
+            await send({"type": "http.response.start", "status": 503, "headers": headers})
+            await send({"type": "http.response.body", "body": body})
 
 
 class BodyLimit:

@@ -173,6 +173,13 @@ MUTATIONS = [
         "tests/model_zoo/test_lifting.py::test_lift_a_folder_on_ray_writes_what_the_serial_run_writes",
     ),
     (
+        "shutdown: work still queued at SIGTERM left to uvicorn's 500",
+        "api/main.py",
+        "    app.add_middleware(AnswerAtShutdown)",
+        "    pass",
+        "tests/api/test_hostile.py::test_sigterm_with_work_queued_exits_within_its_grace_and_answers_the_rest_503",
+    ),
+    (
         "scoring reports' use order from the kernel's coarse clock (the old flaky order)",
         "eval/scoring.py",
         "        os.utime(folder, ns=(now, now))",

@@ -349,3 +349,38 @@ def test_a_killed_service_leaves_no_rendering_child(served_store):
     assert not [
         p for p in children if os.path.exists(f"/proc/{p}") and "spawn_main" in open(f"/proc/{p}/cmdline").read()
     ]
+
+
+def test_sigterm_with_work_queued_exits_within_its_grace_and_answers_the_rest_503(served_store):
+    """``motionhub serve`` sent SIGTERM while more walks are queued than its one work thread can finish in the
+    shutdown grace: the process exits within the grace (plus start-up slack), every client gets an answer, and what
+    was not done is a 503 with Retry-After, never a 500."""
+    import signal
+    import threading
+
+    from api.server import SHUTDOWN_GRACE_S
+
+    proc, url = start_server(served_store)
+    body = {"commands": [{"t": 0, "motion": [0, -1]}], "seconds": 60}
+    answers: list = []
+
+    def walk() -> None:
+        try:
+            reply = httpx.post(f"{url}/v1/generate/humanoid-walk", json=body, timeout=120)
+            answers.append((reply.status_code, reply.headers.get("retry-after")))
+        except httpx.HTTPError as exc:
+            answers.append((type(exc).__name__, None))
+
+    clients = [threading.Thread(target=walk) for _ in range(12)]
+    for c in clients:
+        c.start()
+    time.sleep(2)  # all sent, the first ones running
+    start = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=120)
+    stopped = time.monotonic() - start
+    for c in clients:
+        c.join(timeout=60)
+    assert stopped < SHUTDOWN_GRACE_S + 15, stopped
+    assert len(answers) == 12 and all(status in (200, 503) for status, _ in answers), answers
+    assert any(status == 503 for status, _ in answers) and all(r == "1" for s, r in answers if s == 503), answers
