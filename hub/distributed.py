@@ -30,7 +30,16 @@ from typing import Any
 
 from hub.errors import InputError
 
-__all__ = ["IN_PROCESS", "Done", "Runner", "WorkerInfo", "ordered_map", "add_runner_arguments", "runner_from_args"]
+__all__ = [
+    "IN_PROCESS",
+    "Done",
+    "Runner",
+    "WorkerInfo",
+    "ordered_map",
+    "ray_connection",
+    "add_runner_arguments",
+    "runner_from_args",
+]
 
 IN_FLIGHT = 2  # items queued on each actor
 RESTARTS = 3  # Ray restarts of a dead actor, and retries of the items it held

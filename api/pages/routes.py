@@ -2,7 +2,9 @@
 the lines that download them, a dataset's episodes), ``/reports`` (the suites' and the scoring calls' reports), and
 what opens a recording in Rerun's web viewer (``/viewer/``, ``api.pages.viewer``): ``/rrd/...`` serves an episode's
 recording (``datasets view --save``'s, made once per dataset revision and kept in the store's cache) or a suite's
-report. Read-only like the rest of the service; the recordings are made in its worker pool, under its limits.
+report; ``/try`` (a form per method route that says how its answer looks, ``HttpRoute.draw``: the page's script
+calls the route, then ``POST /try/record/<route>`` draws the answer into a recording). Read-only like the rest of the
+service (what it writes is cache: recordings); the recordings are made in its worker pool, under its limits.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import FileResponse, HTMLResponse
 
 from api.deps import IndexDep, ScorerDep
-from api.pages.html import Html, card_html, code_block, escape, link, page, size_text, table
+from api.pages.html import Html, card_html, code_block, escape, front_matter, link, page, size_text, table
 from api.pages.viewer import VIEWER_FILES, viewer_dir, viewer_url
 from api.repos import Repo
 from api.routes.scoring import read_report
@@ -43,8 +45,6 @@ def _meta(repo: Repo) -> dict:
 def _licences(repo: Repo) -> str:
     if repo.kind == "datasets":
         return ", ".join(sorted({s["licence"] for s in _meta(repo).get("sources", {}).values()}))
-    from api.pages.html import front_matter
-
     return front_matter(repo.card())[0].get("license", "")
 
 

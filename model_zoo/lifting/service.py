@@ -51,7 +51,7 @@ class LiftRequest(BaseModel):
     )
     robot: Literal[tuple(sorted(ROBOTS))] | None = Field("aliengo", description="retarget onto this robot, or null")  # type: ignore[valid-type]
     leg_order: Literal["FL_FR_RL_RR", "FR_FL_RR_RL"] = "FL_FR_RL_RR"
-    amp: bool = Field(False, description="add the robot motion's AMP_for_hardware JSON")
+    amp: bool = Field(False, strict=True, description="add the robot motion's AMP_for_hardware JSON")
 
 
 class LiftResponse(BaseModel):

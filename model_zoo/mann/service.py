@@ -56,7 +56,9 @@ class WalkRequest(BaseModel):
         description=f"how long to walk (at most {MAX_HTTP_SECONDS:g} s a request: longer walks by the live stream or "
         "motionhub generate walk)",
     )
-    stop_rule: bool = Field(True, description="zero the yaw rate when the input stops changing (the paper's rule)")
+    stop_rule: bool = Field(
+        True, strict=True, description="zero the yaw rate when the input stops changing (the paper's rule)"
+    )
 
 
 # forward at full stick for 3 s, then the stick released: the walk stops (the joypad's y is down: -1 is forward)
