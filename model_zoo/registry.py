@@ -38,6 +38,9 @@ __all__ = [
     "LiveSession",
     "Served",
     "Trained",
+    "TrainingRun",
+    "check_device",
+    "training_state",
     "TrainingLog",
     "Progress",
     "Mapped",
@@ -61,6 +64,42 @@ METHODS: dict[str, str] = {
     "mann": "model_zoo.mann.method",
     "lifting": "model_zoo.lifting.method",
 }
+
+
+@dataclass(frozen=True)
+class TrainingRun:
+    """How a resumable method (``Method.resumable``) trains: on ``device``, its whole state (weights, optimiser,
+    schedule, random generators, log) written to ``state`` every ``save_every_s`` and at its end, and with ``resume``
+    continued from that state (the same steps as a run never stopped, and further where ``steps`` is larger)."""
+
+    state: Path
+    resume: bool = False
+    device: str = "cpu"
+    save_every_s: float = 180.0
+
+
+def check_device(device: str) -> str:
+    """``device`` if torch can train on it here: ``cpu``, or ``cuda`` / ``cuda:N`` with such a GPU.
+
+    Raises:
+        ConfigError: another name, or CUDA asked for where torch sees no GPU (the message says what to do).
+    """
+    import torch
+
+    if device == "cpu":
+        return device
+    if not (device == "cuda" or (device.startswith("cuda:") and device[5:].isdigit())):
+        raise ConfigError(f"--device {device!r}: use cpu, cuda or cuda:N")
+    count = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    index = int(device[5:]) if ":" in device else 0
+    if index >= count:
+        raise ConfigError(
+            f"--device {device}: torch sees {count} CUDA GPU{'s' if count != 1 else ''} here "
+            "(torch.cuda.is_available() is False); train on the CPU: leave out --device"
+            if count == 0
+            else f"--device {device}: torch sees {count} CUDA GPUs here (cuda:0 to cuda:{count - 1})"
+        )
+    return device
 
 
 @dataclass(frozen=True)
@@ -228,6 +267,8 @@ class Method:
             by ``dataset_kinds()``: a kind that needs the method's checkpoint (``video-lifted-animal``).
         demo_preset: the preset ``motionhub demo`` trains its main checkpoint with when the store lacks it (the one its
             service calls use), or None where the demo trains none.
+        resumable: whether ``train`` takes a fourth argument, a ``TrainingRun`` (a device, and a state to write and
+            resume from: ``motionhub models train NAME --resume --device cuda``).
     """
 
     name: str
@@ -246,6 +287,7 @@ class Method:
     commands: Callable[[], tuple[Command, ...]] | None = None
     dataset_kinds: dict[str, str] = field(default_factory=dict)
     demo_preset: str | None = None
+    resumable: bool = False
 
     def repo_ids(self) -> list[str]:
         return [self.repo_id(v) for v in self.variants]
@@ -317,13 +359,38 @@ def dataset_kinds() -> dict[str, str]:
     return kinds
 
 
+def training_state(store: HubStore, repo_id: str) -> Path:
+    """Where a resumable method's last run of ``repo_id`` keeps its state (``TrainingRun.state``)."""
+    return store.root / "training" / f"{repo_id}.state.pt"
+
+
 def train_into_store(
-    m: Method, store: HubStore, variant: str, cfg: Any, preset: str, progress: Progress | None = None
+    m: Method,
+    store: HubStore,
+    variant: str,
+    cfg: Any,
+    preset: str,
+    progress: Progress | None = None,
+    *,
+    resume: bool = False,
+    device: str = "cpu",
 ) -> Trained:
     """Train ``cfg`` on the store's datasets of ``m.trains_on`` and write the checkpoint of ``variant`` into the store
-    in one rename (``HubStore.staging``): the weights, ``training.json`` (with the datasets' revisions) and the card."""
+    in one rename (``HubStore.staging``): the weights, ``training.json`` (with the datasets' revisions) and the card.
+    A resumable method trains on ``device`` and keeps its state under ``training_state``, also once done (``resume``
+    continues it: a stopped run, or a finished one given more steps).
+
+    Raises:
+        ConfigError: ``resume`` or another device than the CPU for a method that is not resumable, or a bad device.
+    """
+    if not m.resumable and (resume or device != "cpu"):
+        raise ConfigError(f"{m.name} trains on the CPU from the start only (no --resume, no --device)")
     roots = {name: store.existing_dataset_dir(DATASET_REPO_IDS[name]) for name in m.trains_on}
-    model, log, info = m.train(cfg, roots, progress)
+    if m.resumable:
+        run = TrainingRun(training_state(store, m.repo_id(variant)), resume, check_device(device))
+        model, log, info = m.train(cfg, roots, progress, run)
+    else:
+        model, log, info = m.train(cfg, roots, progress)
     final = store.model_dir(m.repo_id(variant))
     revisions = {DATASET_REPO_IDS[name]: content_revision(root) for name, root in roots.items()}
     with store.staging(final) as tmp:

@@ -43,6 +43,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     train.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a config field")
     train.add_argument("--seed", type=int, help="random seed (overrides the preset's)")
     train.add_argument("--home", type=Path, help="hub store folder")
+    train.add_argument(
+        "--resume", action="store_true", help="continue the stopped run of the same settings (a resumable method)"
+    )
+    train.add_argument("--device", default="cpu", help="cpu (default), cuda or cuda:N (a resumable method)")
     train.set_defaults(handler=run_train)
     export = verbs.add_parser("export", help="export a checkpoint of the store (ONNX), checked against torch")
     export.add_argument("model", choices=list(METHODS), help="the method")
@@ -71,7 +75,7 @@ def run_train(args: argparse.Namespace) -> int:
     for variant in variants:
         cfg = m.config(preset, variant, overrides)
         with TrainingProgress(f"training {m.repo_id(variant)}") as progress:
-            trained = train_into_store(m, store, variant, cfg, preset, progress)
+            trained = train_into_store(m, store, variant, cfg, preset, progress, resume=args.resume, device=args.device)
         print(f"trained {trained.repo_id} ({preset}) in {trained.seconds:.0f} s -> {trained.path}")
     return 0
 

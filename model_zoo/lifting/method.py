@@ -20,10 +20,10 @@ def _config(preset_name: str, variant: str, overrides: dict) -> LiftingConfig:
     return preset(preset_name, variant=variant, **overrides)
 
 
-def _train(cfg: LiftingConfig, roots: dict[str, Path], progress=None):
+def _train(cfg: LiftingConfig, roots: dict[str, Path], progress=None, run=None):
     from model_zoo.lifting.training import train
 
-    return train(cfg, roots["dog-mocap"], progress)
+    return train(cfg, roots["dog-mocap"], progress, run)
 
 
 METHOD = Method(
@@ -31,7 +31,8 @@ METHOD = Method(
     config_class=LiftingConfig,
     variants=VARIANTS,
     presets=("budget", "paper", "demo"),
-    demo_preset="demo",  # the budget takes some 8 minutes here; the demo preset 1.5 (its card says what it costs)
+    demo_preset="demo",
+    resumable=True,  # --resume, --device cuda (model_zoo/lifting/training.py)  # the budget takes some 8 minutes here; the demo preset 1.5 (its card says what it costs)
     repo_id=repo_id,
     config=_config,
     trains_on=("dog-mocap",),

@@ -112,16 +112,34 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _stop_cluster(temp_dir: str, port: int) -> None:
+    """End the processes of the cluster the test started (those naming its temp dir or its port, and theirs), not
+    every Ray of the machine as ``ray stop`` would (a user's own cluster, another test run)."""
+    import psutil
+
+    def ours(p) -> bool:
+        return any(temp_dir in c or f":{port}" in c or f"={port}" in c for c in p.info["cmdline"] or ())
+
+    started = [p for p in psutil.process_iter(["cmdline"]) if ours(p)]
+    for process in {q.pid: q for p in started for q in (p, *p.children(recursive=True))}.values():
+        try:
+            process.kill()
+        except psutil.NoSuchProcess:
+            pass
+
+
 def test_a_two_node_cluster_on_this_machine_gets_the_work(tmp_path, capsys):
     """``ray start --head`` and a second ``ray start --address`` (one CPU each), the batch sent with ``--ray
-    HOST:PORT``: files done on both nodes; the cluster stopped at the end whatever happens (``ray stop`` ends every
-    Ray of this machine: the tests run one at a time)."""
+    HOST:PORT``: files done on both nodes; the cluster's processes ended at the end whatever happens."""
+    import tempfile
+
     folder = _dog_folder(tmp_path, 4, corrupt=False)
-    address = f"127.0.0.1:{_free_port()}"
+    port = _free_port()
+    address, temp_dir = f"127.0.0.1:{port}", tempfile.mkdtemp(prefix="mh-ray-", dir="/tmp")  # short: Ray's sockets
     node = ["--num-cpus", "1", "--node-ip-address", "127.0.0.1", "--disable-usage-stats"]
+    head = ["--head", "--port", str(port), "--include-dashboard", "false", "--temp-dir", temp_dir]
     try:
-        subprocess.run([RAY, "start", "--head", "--port", address.split(":")[1], "--include-dashboard", "false", *node],
-                       check=True, capture_output=True, timeout=120)  # fmt: skip
+        subprocess.run([RAY, "start", *head, *node], check=True, capture_output=True, timeout=120)
         subprocess.run([RAY, "start", "--address", address, *node], check=True, capture_output=True, timeout=120)
         out = tmp_path / "out"
         args = ["retarget", str(folder), "--robot", "a1", "--out-dir", str(out), "--ray", address, "--workers", "2"]
@@ -131,7 +149,8 @@ def test_a_two_node_cluster_on_this_machine_gets_the_work(tmp_path, capsys):
         nodes = {w.split(":")[0] for w in summary["workers"]}
         assert len(summary["written"]) == 4 and len(nodes) == 2, summary["workers"]
     finally:
-        subprocess.run([RAY, "stop", "--force"], capture_output=True, timeout=120)
+        _stop_cluster(temp_dir, port)
+        shutil.rmtree(temp_dir, ignore_errors=True)
 
 
 def test_runner_options_are_checked(tmp_path, capsys):

@@ -673,3 +673,62 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
     ):
         assert path in entities, path
     assert layout_problems(paths["rrd"]) == []
+
+
+# ---- resumable training, devices ----
+
+
+def test_a_stopped_run_resumes_to_the_weights_of_a_run_never_stopped(real_store, tmp_path):
+    """Stopped after step 3 of 6 (its state written every step here), resumed: the weights, the batch-norm statistics
+    and the loss log are those of the run never stopped; a finished 3-step run resumed with 6 steps gets the 6-step
+    weights; a resume with other settings, of nothing, or to fewer steps than done is refused."""
+    from model_zoo.lifting.training import train
+    from model_zoo.registry import TrainingRun
+
+    root = real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    cfg = preset("budget", steps=6, batch_size=8, joint_features=4, channels=32, test_clips=())
+    whole, whole_log, _ = train(cfg, root)
+
+    def stop_after_three(step, total, loss):
+        if step == 3:
+            raise KeyboardInterrupt
+
+    state = tmp_path / "stgnet.state.pt"
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, root, stop_after_three, TrainingRun(state, save_every_s=0))
+    resumed, resumed_log, _ = train(cfg, root, None, TrainingRun(state, resume=True, save_every_s=0))
+    a, b = whole.state_dict(), resumed.state_dict()
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a), [
+        k for k in a if not torch.equal(a[k], b[k])
+    ]
+    assert resumed_log.steps == whole_log.steps and resumed_log.loss == whole_log.loss
+    with pytest.raises(ConfigError, match="other settings.*learning_rate"):
+        train(preset("budget", steps=6, batch_size=8, joint_features=4, channels=32, test_clips=(), learning_rate=1e-2),
+              root, None, TrainingRun(state, resume=True))  # fmt: skip
+    with pytest.raises(ConfigError, match="no stopped run"):
+        train(cfg, root, None, TrainingRun(tmp_path / "none.pt", resume=True))
+    # a finished run of 3 steps, resumed with 6: the weights of the 6-step run
+    three = tmp_path / "three.pt"
+    train(preset("budget", steps=3, batch_size=8, joint_features=4, channels=32, test_clips=()), root, None,
+          TrainingRun(three, save_every_s=1e9))  # fmt: skip
+    longer, _, _ = train(cfg, root, None, TrainingRun(three, resume=True, save_every_s=1e9))
+    assert all(torch.equal(a[k], longer.state_dict()[k]) for k in a)
+    with pytest.raises(ConfigError, match="past --steps 2"):
+        train(preset("budget", steps=2, batch_size=8, joint_features=4, channels=32, test_clips=()), root, None,
+              TrainingRun(three, resume=True))  # fmt: skip
+
+
+def test_training_devices_and_resume_are_checked(lifting_store, capsys):
+    """``--device cuda`` where torch sees no GPU, an unknown device, and ``--resume`` of a method that cannot: each a
+    clear error before any training."""
+    home = ["--home", str(lifting_store.root)]
+    if not torch.cuda.is_available():
+        assert cli(["models", "train", "lifting", "--steps", "2", "--device", "cuda", *home]) == 1
+        assert "torch sees 0 CUDA GPUs here" in capsys.readouterr().err
+    assert cli(["models", "train", "lifting", "--steps", "2", "--device", "tpu", *home]) == 1
+    assert "use cpu, cuda or cuda:N" in capsys.readouterr().err
+    assert cli(["models", "train", "dogcode", "--steps", "2", "--resume", *home]) == 1
+    assert "dogcode trains on the CPU from the start only" in capsys.readouterr().err
+    # the store's STGNet was trained a few steps with other settings: its kept state is not continued with these
+    assert cli(["models", "train", "lifting", "--steps", "2", "--resume", *home]) == 1
+    assert "the stopped run had other settings (joint_features" in capsys.readouterr().err
