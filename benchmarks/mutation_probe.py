@@ -180,6 +180,13 @@ MUTATIONS = [
         "tests/api/test_hostile.py::test_sigterm_with_work_queued_exits_within_its_grace_and_answers_the_rest_503",
     ),
     (
+        "lifting --resume without the optimiser's state (Adam restarts)",
+        "model_zoo/lifting/training.py",
+        '    opt.load_state_dict(state["optimiser"])',
+        "    pass",
+        "tests/model_zoo/test_lifting.py::test_a_stopped_run_resumes_to_the_weights_of_a_run_never_stopped",
+    ),
+    (
         "scoring reports' use order from the kernel's coarse clock (the old flaky order)",
         "eval/scoring.py",
         "        os.utime(folder, ns=(now, now))",
