@@ -187,6 +187,20 @@ MUTATIONS = [
         "tests/model_zoo/test_lifting.py::test_a_stopped_run_resumes_to_the_weights_of_a_run_never_stopped",
     ),
     (
+        "web page: a card's raw HTML passed through",
+        "api/pages/html.py",
+        '    rendered = MarkdownIt("commonmark", {"html": False}).enable("table").render(text)',
+        '    rendered = MarkdownIt("commonmark", {"html": True}).enable("table").render(text)',
+        "tests/api/test_pages.py::test_what_a_card_holds_is_shown_as_text",
+    ),
+    (
+        "web viewer copy keeps its Google Fonts links (not offline)",
+        "api/pages/viewer.py",
+        '    text = EXTERNAL_LINK.sub("", index.decode())',
+        "    text = index.decode()",
+        "tests/api/test_pages.py::test_no_page_links_outside_the_service",
+    ),
+    (
         "scoring reports' use order from the kernel's coarse clock (the old flaky order)",
         "eval/scoring.py",
         "        os.utime(folder, ns=(now, now))",

@@ -24,7 +24,7 @@ from hub.distributed import IN_PROCESS, Done, Runner, ordered_map
 from hub.errors import InputError
 from hub.io import atomic_write_text
 
-__all__ = ["FileJob", "BatchSummary", "plan_jobs", "run_batch", "write_summary", "SUMMARY_FILE"]
+__all__ = ["FileJob", "BatchSummary", "plan_jobs", "run_batch", "write_summary", "report", "SUMMARY_FILE"]
 
 SUMMARY_FILE = "summary.json"
 
@@ -153,3 +153,12 @@ def write_summary(out_dir: Path, summary: BatchSummary) -> Path:
     path = out_dir / SUMMARY_FILE
     atomic_write_text(path, json.dumps(asdict(summary), indent=1) + "\n")
     return path
+
+
+def report(out_dir: Path, summary: BatchSummary, verb: str) -> int:
+    """``OUT/summary.json`` written, the summary and each failure printed; the command's exit status (1: any failed)."""
+    path = write_summary(out_dir, summary)
+    print(f"{summary.line(verb)} -> {out_dir} ({path.name})")
+    for failure in summary.failed:
+        print(f"failed: {failure['file']}: {failure['error']}")
+    return 1 if summary.failed else 0

@@ -21,7 +21,7 @@ A folder (or a glob) of motions, one ``OUT-DIR/<name>.<format>`` each, in this p
 atomic outputs, a rerun skips what is done, a bad file reported in ``OUT-DIR/summary.json`` and the others go on,
 exit status 1 when any failed):
 
-    motionhub retarget ../shared/data/human/bandai_namco_motions/dataset-1/data --robot icub --out-dir icub/ --ray
+    motionhub retarget ../shared/data/human/bandai_namco/dataset-1 --robot icub --out-dir icub/ --ray
     motionhub retarget lifted/ --robot aliengo --out-dir amp/ --out-format npz --ray HEAD:6379 --workers 64
 """
 
@@ -135,7 +135,7 @@ def run_retarget(args: argparse.Namespace) -> int:
 
 
 def _run_batch(args: argparse.Namespace, tool: Retarget) -> int:
-    from hub.batch import plan_jobs, run_batch, write_summary
+    from hub.batch import plan_jobs, report, run_batch
     from hub.distributed import runner_from_args
     from hub.errors import InputError
 
@@ -146,8 +146,4 @@ def _run_batch(args: argparse.Namespace, tool: Retarget) -> int:
     runner = runner_from_args(args)
     jobs = plan_jobs(args.file, args.out_dir, INPUTS[kind], f".{out_format}", "motion file")
     summary = run_batch(jobs, lambda: tool, runner, desc=f"retargeting onto {args.robot}")
-    path = write_summary(args.out_dir, summary)
-    print(f"{summary.line('retargeted')} -> {args.out_dir} ({path.name})")
-    for failure in summary.failed:
-        print(f"failed: {failure['file']}: {failure['error']}")
-    return 1 if summary.failed else 0
+    return report(args.out_dir, summary, "retargeted")

@@ -122,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_batch(args: argparse.Namespace, size) -> int:
-    from hub.batch import run_batch, write_summary
+    from hub.batch import report, run_batch
     from hub.distributed import runner_from_args
     from model_zoo.lifting.batch import LiftOptions, lift_jobs, lift_worker
 
@@ -130,11 +130,7 @@ def _run_batch(args: argparse.Namespace, size) -> int:
     jobs = lift_jobs(args.file, args.out_dir)
     options = LiftOptions(size, args.fps, args.keypoint_map, None if args.robot == "none" else args.robot)
     summary = run_batch(jobs, lift_worker(args.home, args.model, options), runner, desc="lifting")
-    path = write_summary(args.out_dir, summary)
-    print(f"{summary.line('lifted')} -> {args.out_dir} ({path.name})")
-    for failure in summary.failed:
-        print(f"failed: {failure['file']}: {failure['error']}")
-    return 1 if summary.failed else 0
+    return report(args.out_dir, summary, "lifted")
 
 
 COMMANDS = (
