@@ -17,6 +17,7 @@ from pathlib import Path
 
 from hub.batch import FileJob, plan_jobs
 from hub.io import atomic_write_text
+from model_zoo.lifting.cameras import UserCamera
 
 __all__ = ["KEYPOINT_SUFFIXES", "LiftOptions", "LiftWorker", "lift_jobs", "lift_worker"]
 
@@ -25,13 +26,15 @@ KEYPOINT_SUFFIXES = (".csv", ".json", ".h5", ".hdf5")  # DeepLabCut CSV / H5, BA
 
 @dataclass(frozen=True)
 class LiftOptions:
-    """What every file of a batch shares: the video's frame size and rate, the keypoint map, the robot (None: none)."""
+    """What every file of a batch shares: the video's frame size and rate, the keypoint map, the robot (None: none),
+    the camera (None: the default guess)."""
 
     image_size: tuple[float, float] | None
     fps: float = 30.0
     keypoint_map: str | None = None
     robot: str | None = None
     leg_order: str = "FL_FR_RL_RR"
+    camera: UserCamera | None = None
 
 
 def lift_jobs(inputs: str | Path, out_dir: Path) -> list[FileJob]:
@@ -61,7 +64,7 @@ class LiftWorker:
 
         o = self.options
         with one_thread():
-            lifted = lift_file(self.model, job.source, o.image_size, o.fps, o.keypoint_map)
+            lifted = lift_file(self.model, job.source, o.image_size, o.fps, o.keypoint_map, camera=o.camera)
         document = lifted.document()
         if o.robot is not None:
             dog = DogKeypoints.from_positions(lifted.names, lifted.joints_world, lifted.fps)

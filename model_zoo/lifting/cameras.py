@@ -7,6 +7,13 @@ facing at the window's middle frame (0 = in front of the dog looking back at it,
 small roll. Intrinsics: square pixels, a horizontal field of view, the principal point near the image centre,
 image sizes of real animal videos. The camera is static for a window (a panning camera is not modelled).
 
+What the network reads of a camera (``ray_inputs``): the normalised camera ray ``K^-1 [u, v, 1]`` of each point,
+with the intrinsics the user gives (``--focal-px`` / ``--fov-deg``, the principal point default the image centre) or,
+when none is given, a focal length of ``DEFAULT_FOV_DEG`` and a flag saying that it is a guess (``user_camera``).
+In rays the off-axis geometry is explicit (a dog at the image's edge is seen from the side of its ray, not from the
+front) and the 2D body size is the body's size over its depth, so the same checkpoint reads a 35 degree and a 100
+degree lens alike.
+
 Held out for testing: the azimuth sectors ``HELD_OUT_AZIMUTH`` (front-left and its mirror, front-right, oblique
 views) are never sampled for training; the test cameras are drawn only from them. Because mirrored clips are in the
 training set, both sides of the sector are held out together.
@@ -18,12 +25,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CameraRanges", "Cameras", "HELD_OUT_AZIMUTH", "IMAGE_SIZES", "sample_cameras", "project", "normalise"]
+__all__ = [
+    "CameraRanges",
+    "Cameras",
+    "UserCamera",
+    "DEFAULT_FOV_DEG",
+    "HELD_OUT_AZIMUTH",
+    "IMAGE_SIZES",
+    "sample_cameras",
+    "turned",
+    "project",
+    "normalise",
+    "focal_of_fov",
+    "user_camera",
+    "ray_inputs",
+    "off_axis_deg",
+]
 
 # (width, height) of the animal videos we have (SOURCES.md): DAVIS / T-LEAP 1920x1080, BADJA extra videos 1280x720,
 # the Auburn horses' ZED 2208x1242, DeepLabCut's golden mouse 1500x1350, and 854x480 (DAVIS 480p)
 IMAGE_SIZES = np.array([[1920, 1080], [1280, 720], [2208, 1242], [1500, 1350], [854, 480]], dtype=np.float64)
 HELD_OUT_AZIMUTH = (np.deg2rad(30.0), np.deg2rad(60.0))  # and its mirror image (-60, -30) degrees
+# the horizontal field of view assumed when the user gives no intrinsics: the middle of what phones and camcorders
+# film with (about 50-75 degrees in landscape); what the guess costs is in model_zoo/lifting/README.md
+DEFAULT_FOV_DEG = 60.0
+FOV_LIMITS = (1.0, 175.0)  # degrees: what a lens the user gives may span
 
 
 @dataclass(frozen=True)
@@ -109,6 +135,20 @@ def to_camera(points: np.ndarray, cameras: Cameras) -> np.ndarray:
     return np.matmul(flat, cameras.R.transpose(0, 2, 1)).reshape(shape)
 
 
+def turned(cameras: Cameras, yaw: np.ndarray) -> Cameras:
+    """The cameras turned about the world's vertical by ``yaw`` (N,) rad where they stand (positive: to the left), so
+    the dog they were aimed at is seen that far off the image's centre."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    rz = np.zeros((len(yaw), 3, 3))
+    rz[:, 0, 0], rz[:, 0, 1], rz[:, 1, 0], rz[:, 1, 1], rz[:, 2, 2] = c, -s, s, c, 1.0
+    return Cameras(cameras.K, cameras.R @ rz.transpose(0, 2, 1), cameras.centre, cameras.size)
+
+
+def half_fov(cameras: Cameras) -> np.ndarray:
+    """(N,) half the horizontal field of view, rad."""
+    return np.arctan(cameras.size[:, 0] / 2 / cameras.K[:, 0, 0])
+
+
 def project(points_camera: np.ndarray, cameras: Cameras) -> np.ndarray:
     """Camera-frame points (N, ..., 3) to pixels (N, ..., 2) (eq. 19); points behind the camera give NaN."""
     shape = points_camera.shape
@@ -126,3 +166,95 @@ def normalise(pixels: np.ndarray, size: np.ndarray) -> np.ndarray:
     w = size[..., 0:1]
     h = size[..., 1:2]
     return pixels / w * 2 - np.concatenate([np.ones_like(w), h / w], axis=-1)
+
+
+def focal_of_fov(width: float | np.ndarray, fov_deg: float | np.ndarray) -> np.ndarray:
+    """The focal length (px) of a horizontal field of view over an image ``width`` px wide."""
+    return np.asarray(width) / (2 * np.tan(np.deg2rad(fov_deg) / 2))
+
+
+@dataclass(frozen=True)
+class UserCamera:
+    """A video's camera as the user knows it: the image size, a focal length (px, square pixels), the principal
+    point (px), and whether the focal length was given (False: ``DEFAULT_FOV_DEG``'s)."""
+
+    size: tuple[float, float]
+    focal: float
+    principal: tuple[float, float]
+    focal_given: bool
+
+    def summary(self) -> dict:
+        fov = float(np.degrees(2 * np.arctan(self.size[0] / 2 / self.focal)))
+        return {
+            "focal_px": round(self.focal, 2),
+            "horizontal_fov_deg": round(fov, 2),
+            "principal_point_px": [round(v, 2) for v in self.principal],
+            "focal_given": self.focal_given,
+        }
+
+
+def _positive(value: float | None, name: str, upper: float) -> float | None:
+    from hub.errors import InputError
+
+    if value is None:
+        return None
+    if not (isinstance(value, (int, float)) and np.isfinite(value) and 0 < value < upper):
+        raise InputError(f"{name} must be a finite number in (0, {upper:g}), got {value}")
+    return float(value)
+
+
+def user_camera(
+    size: tuple[float, float],
+    focal_px: float | None = None,
+    fov_deg: float | None = None,
+    principal: tuple[float, float] | None = None,
+) -> UserCamera:
+    """The camera from what the user gives: ``focal_px`` or ``fov_deg`` (horizontal, not both; neither: the
+    default's guess) and the ``principal`` point (default: the image centre).
+
+    Raises:
+        InputError: a non-positive or non-finite value, both a focal length and a field of view, a lens outside
+            ``FOV_LIMITS``, a principal point that is not two numbers inside the image; the message names the option.
+    """
+    from hub.errors import InputError
+
+    focal_px = _positive(focal_px, "--focal-px (focal_px)", 1e6)
+    fov_deg = _positive(fov_deg, "--fov-deg (fov_deg)", 180.0)
+    if focal_px is not None and fov_deg is not None:
+        raise InputError("give --focal-px (focal_px) or --fov-deg (fov_deg), not both")
+    if len(size) != 2 or not all(np.isfinite(v) and v > 0 for v in size):
+        raise InputError(f"--image-size must be two positive numbers W H, got {tuple(size)}")
+    w, h = float(size[0]), float(size[1])
+    if principal is None:
+        principal = (w / 2, h / 2)
+    elif len(principal) != 2 or not all(np.isfinite(v) and 0 <= v <= lim for v, lim in zip(principal, (w, h))):
+        raise InputError(
+            f"--principal-point (principal_point) must be two numbers CX CY inside the image, got {principal}"
+        )
+    given = focal_px is not None or fov_deg is not None
+    focal = focal_px if focal_px is not None else float(focal_of_fov(w, fov_deg if fov_deg else DEFAULT_FOV_DEG))
+    fov = float(np.degrees(2 * np.arctan(w / 2 / focal)))
+    if not FOV_LIMITS[0] <= fov <= FOV_LIMITS[1]:
+        name = "--focal-px (focal_px)" if focal_px is not None else "--fov-deg (fov_deg)"
+        raise InputError(
+            f"{name} gives a horizontal field of view of {fov:.3g} degrees over the {w:g} px wide image; a lens "
+            f"between {FOV_LIMITS[0]:g} and {FOV_LIMITS[1]:g} degrees is needed"
+        )
+    return UserCamera((w, h), focal, (float(principal[0]), float(principal[1])), given)
+
+
+def ray_inputs(
+    pixels: np.ndarray, visible: np.ndarray, focal: np.ndarray, principal: np.ndarray, focal_given: np.ndarray
+) -> np.ndarray:
+    """The network's input (..., J, 4): each point's ray ``K^-1 [u, v, 1]`` (x, y), whether it was seen, whether the
+    focal length was given. ``pixels`` (..., J, 2) without NaN; ``focal``, ``focal_given`` (...) and ``principal``
+    (..., 2) broadcast over its leading axes."""
+    focal, given = np.asarray(focal, dtype=np.float64), np.asarray(focal_given, dtype=np.float64)
+    rays = (pixels - np.asarray(principal)[..., None, :]) / focal[..., None, None]
+    flags = np.broadcast_to(given[..., None], visible.shape)
+    return np.concatenate([rays, visible[..., None], flags[..., None]], axis=-1).astype(np.float32)
+
+
+def off_axis_deg(points_camera: np.ndarray) -> np.ndarray:
+    """The angle (deg) between the optical axis and each camera-frame point's direction."""
+    return np.degrees(np.arccos(points_camera[..., 2] / np.linalg.norm(points_camera, axis=-1)))

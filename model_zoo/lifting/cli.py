@@ -7,13 +7,20 @@ FILE is a DeepLabCut CSV / H5, a BADJA JSON or a T-LEAP CSV. The body parts are 
 set by the shipped map that covers most of them, or by ``--keypoint-map`` (a shipped map's name, or your JSON file
 ``{"map": {"front_left_paw": "<your body part>", ...}}``; names in model_zoo/lifting/keypoints/video_dog.json).
 
+The camera: ``--focal-px F`` (from a calibration, e.g. a DeepLabCut project's) or ``--fov-deg A`` (the horizontal
+field of view, e.g. a phone's spec sheet), ``--principal-point CX CY`` (default the image centre). Without them the
+lifter assumes a 60 degree field of view and knows that it is a guess; the depth and the root are then less sure
+(model_zoo/lifting/README.md says by how much).
+
 OUT.json holds names, fps, keypoints_2d_raw and keypoints_2d_tracked (T, J, 2) px, joints_3d_camera (T, J, 3) m
 (OpenCV camera frame), root_camera (T, 3) m, joints_3d_world (Z up, the ground estimated from the paws),
-confidence (T, J), and the tracking, bone-length and ground figures. OUT.csv holds the world joints
+confidence (T, J), frame_confidence (T,: low where a frame rests on few keypoints), the camera used, and the
+tracking, bone-length and ground figures. OUT.csv holds the world joints
 (frame,time_s,<name>_x,_y,_z). With ``--truth T.json`` (joints_3d_camera of the same clip) the MPJPE is printed.
 
 Example:
     motionhub lift ../shared/data/video2d/badja/joint_annotations/rs_dog.json --image-size 1280 720 --out dog.json
+    motionhub lift dog_DLC.csv --image-size 1920 1080 --fov-deg 69 --fps 60 --out dog.json
 """
 
 from __future__ import annotations
@@ -37,6 +44,12 @@ def _add_arguments(cmd: argparse.ArgumentParser) -> None:
         "--image-size", type=float, nargs=2, metavar=("W", "H"), help="video frame size in pixels (required)"
     )
     cmd.add_argument("--fps", type=float, default=30.0, help="the video's frame rate (default 30)")
+    camera = cmd.add_mutually_exclusive_group()
+    camera.add_argument("--focal-px", type=float, metavar="F", help="the camera's focal length in pixels")
+    camera.add_argument("--fov-deg", type=float, metavar="A", help="the camera's horizontal field of view, degrees")
+    cmd.add_argument(
+        "--principal-point", type=float, nargs=2, metavar=("CX", "CY"), help="in pixels (default: the image centre)"
+    )
     cmd.add_argument(
         "--keypoint-map", help="a shipped map name or a JSON map file (default: guessed from the body parts)"
     )
@@ -87,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
     from hub.errors import InputError
     from hub.io import atomic_write_text
     from hub.store import HubStore
+    from model_zoo.lifting.cameras import user_camera
     from model_zoo.lifting.pipeline import lift_keypoints, read_mapped
     from model_zoo.lifting.tracking import TrackerConfig
     from model_zoo.registry import load_checkpoint
@@ -94,8 +108,11 @@ def run(args: argparse.Namespace) -> int:
     if (args.out is None) == (args.out_dir is None):
         raise InputError("give --out OUT.json|OUT.csv for one file or --out-dir DIR for a folder or a glob")
     size = tuple(args.image_size) if args.image_size else None
+    camera = None
+    if size is not None:  # without one read_mapped says what is missing
+        camera = user_camera(size, args.focal_px, args.fov_deg, args.principal_point)
     if args.out_dir is not None:
-        return _run_batch(args, size)
+        return _run_batch(args, size, camera)
     if args.out.suffix.lower() not in (".json", ".csv"):
         raise InputError(f"--out must end in .json or .csv, got {args.out.name}")
     if args.robot != "none":
@@ -103,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     path = Path(args.file)
     xy, likelihood, source = read_mapped(path, size, args.fps, args.keypoint_map)
     model, _ = load_checkpoint(HubStore(args.home), args.model)
-    lifted = lift_keypoints(model, xy, likelihood, size, args.fps, TrackerConfig())
+    lifted = lift_keypoints(model, xy, likelihood, size, args.fps, TrackerConfig(), camera)
     lifted.summary["source"] = source
     if args.out.suffix.lower() == ".json":
         atomic_write_text(args.out, json.dumps(lifted.document()) + "\n")
@@ -113,22 +130,25 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"lifted {len(lifted.raw)} frames of {path.name} (map {s['source']['keypoint_map']}): "
         f"{s['tracking']['swapped_frames']} frames with swaps undone, {s['tracking']['bridged_points']} points bridged, "
-        f"bone-length CV {s['bone_length_cv_mean']:.3f}, paw contact heights std {s['ground']['paw_contact_height_std_cm']:.1f} cm "
-        f"-> {args.out}"
+        f"bone-length CV {s['bone_length_cv_mean']:.3f}, paw contact heights std {s['ground']['paw_contact_height_std_cm']:.1f} cm, "
+        f"{s['frames_with_confidence_below_half']} frames of confidence < 0.5, field of view "
+        f"{s['camera']['horizontal_fov_deg']:.0f} deg{'' if s['camera']['focal_given'] else ' (assumed)'} -> {args.out}"
     )
     if args.truth:
         print(_truth_error(lifted, args.truth))
     return 0
 
 
-def _run_batch(args: argparse.Namespace, size) -> int:
+def _run_batch(args: argparse.Namespace, size, camera) -> int:
     from hub.batch import report, run_batch
     from hub.distributed import runner_from_args
     from model_zoo.lifting.batch import LiftOptions, lift_jobs, lift_worker
 
     runner = runner_from_args(args)
     jobs = lift_jobs(args.file, args.out_dir)
-    options = LiftOptions(size, args.fps, args.keypoint_map, None if args.robot == "none" else args.robot)
+    options = LiftOptions(
+        size, args.fps, args.keypoint_map, None if args.robot == "none" else args.robot, camera=camera
+    )
     summary = run_batch(jobs, lift_worker(args.home, args.model, options), runner, desc="lifting")
     return report(args.out_dir, summary, "lifted")
 

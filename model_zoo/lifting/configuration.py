@@ -5,8 +5,9 @@ ablation ``stgnet-n1`` .. ``stgnet-n3`` (Table I: N modules, receptive field 3^(
 al. 2019: 4 residual blocks of dilated temporal convolutions, the same receptive field, keypoints, data and budget).
 
 Presets:
-- ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.8 M parameters at N = 4; the paper's
-  Table I gives 15.6 M, its exact widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
+- ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.9 M parameters at N = 4 with
+  the camera rays' 6 input features a joint, 15.8 M with the screen's 5; the paper's Table I gives 15.6 M, its exact
+  widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
   17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay; the model at the mocap's 60 fps.
 - ``budget``: the model at 30 fps (the rate of the real animal videos we have; the 243 frames cover 8 s), 16
   features per joint (256 channels; about 1 M parameters each), no dropout, and windows of
@@ -19,6 +20,11 @@ Presets:
   supervised frame against 121 for a strided one), 83 mm with lambda_t = 0.1 (the root trajectory on the shared
   trunk took capacity from the pose); then along 2,000 steps of one thread each (``--steps``), 63.1 mm at 30 fps
   against 73.7 at 60 fps (a step sees twice the motion at the same cost).
+- ``cpu-long``: the budget eight times as long (24,000 steps, under 90 minutes here), for a user without a GPU.
+- ``demo``: the budget stopped at 600 steps, what ``motionhub demo`` trains.
+
+Every preset reads camera rays (``camera_input``; the paper's network read screen coordinates) and trains with
+points lost as video loses them; the README says what each cost and gained on the validation split.
 """
 
 from __future__ import annotations
@@ -50,6 +56,16 @@ class LiftingConfig:
     test_cameras: virtual cameras per held-out clip (from the held-out azimuth sectors, ``cameras.py``).
     test_flip: inference averages the prediction with that of the mirrored input (VideoPose3D's test-time
         augmentation; ``inference.lift_pixels``).
+    camera_input: ``rays`` (each point's camera ray K^-1 [u, v, 1] with the user's or the default intrinsics, and
+        whether each point was seen; ``cameras.ray_inputs``) or ``screen`` (VideoPose3D's screen normalisation, the
+        checkpoints before the camera-aware input: a config.json without this key).
+    fov_range_deg: the horizontal fields of view the training cameras are drawn from.
+    focal_unknown_rate: the share of training windows whose rays use the default focal length, flagged as a guess,
+        so that one checkpoint serves known and unknown cameras.
+    missing_rate: per window, the chance of each point being lost for a stretch (occluded, undetected), and a
+        quarter of it per point and frame (a low likelihood); points out of the image are lost as well.
+    aim_offset: training cameras are turned by up to this share of their half field of view (the dog seen off
+        the image's centre and, near the edge, partly out of it).
     """
 
     model: str = "stgnet"
@@ -76,12 +92,23 @@ class LiftingConfig:
     )
     test_cameras: int = 4
     test_flip: bool = True
+    camera_input: str = "rays"
+    fov_range_deg: tuple[float, float] = (35.0, 100.0)
+    focal_unknown_rate: float = 0.25
+    missing_rate: float = 0.1
+    aim_offset: float = 0.3
 
     def __post_init__(self) -> None:
         if self.model not in ("stgnet", "videopose3d"):
             raise UnknownNameError(f"model must be stgnet or videopose3d, got {self.model!r}")
         if min(self.modules, self.steps, self.batch_size, self.outputs) < 1 or not 0 <= self.dropout < 1:
             raise ConfigError(f"modules, steps, batch_size and outputs must be >= 1 and dropout in [0, 1): {self}")
+        if self.camera_input not in ("rays", "screen"):
+            raise ConfigError(f"camera_input must be rays or screen, got {self.camera_input!r}")
+        if not 0 < self.fov_range_deg[0] <= self.fov_range_deg[1] < 180:
+            raise ConfigError(f"fov_range_deg must be (low, high) degrees in (0, 180), got {self.fov_range_deg}")
+        if not all(0 <= v <= 1 for v in (self.focal_unknown_rate, self.missing_rate, self.aim_offset)):
+            raise ConfigError("focal_unknown_rate, missing_rate and aim_offset must be in [0, 1]")
 
     @property
     def receptive_field(self) -> int:
@@ -98,7 +125,18 @@ class LiftingConfig:
 
     @classmethod
     def from_dict(cls, config: dict) -> LiftingConfig:
-        return config_from_dict(cls, config, method="lifting")
+        """A checkpoint's config; one written before the camera-aware input is what it was trained as (``LEGACY``)."""
+        return config_from_dict(cls, {**LEGACY, **config}, method="lifting")
+
+
+# what a config.json written before the camera-aware input leaves out: screen coordinates, the cameras of then
+LEGACY = {
+    "camera_input": "screen",
+    "fov_range_deg": (40.0, 75.0),
+    "focal_unknown_rate": 0.0,
+    "missing_rate": 0.0,
+    "aim_offset": 0.0,
+}
 
 
 BUDGET = LiftingConfig(
@@ -119,6 +157,10 @@ PRESETS = {
     # of 3,000 steps (1.5 minutes here), so that the demo stays within minutes; its card gives its held-out MPJPE and
     # says how to train the budget (model_zoo/lifting/card.py)
     "demo": replace(BUDGET, steps=600),
+    # what a user without a GPU trains in one sitting (<= 90 minutes on the 2-core machine): the budget's network
+    # eight times as long, the learning rate annealed to about 8 % by the end (the budget's ends at 46 %); not yet
+    # trained or tuned here (model_zoo/lifting/README.md)
+    "cpu-long": replace(BUDGET, steps=24_000, lr_decay=0.9),
 }
 
 

@@ -2,9 +2,14 @@
 
 Training samples are drawn on the fly: an episode (in proportion to its length), a centre frame, the receptive
 field's window around it (clamped at the clip's ends, i.e. edge padding as at inference), one random camera
-(``cameras.sample_cameras``, outside the held-out azimuth sectors), the window projected into pixels with Gaussian
-jitter (``jitter`` body scales; the tracker's residual), screen-normalised. Targets: the centre frame's joints in
-the camera frame relative to the root, and the root's position in the camera frame.
+(``cameras.sample_cameras``, outside the held-out azimuth sectors, fields of view ``fov_range_deg``, turned by up to
+``aim_offset`` of its half field of view), the window projected into pixels with Gaussian jitter (``jitter`` body
+scales; the tracker's residual). With rays (``camera_input``) points are then lost the way video loses them
+(``lose_points``: out of the image, a stretch of frames per point with ``missing_rate``, single frames with a quarter
+of it), filled as inference fills them (``inference.fill_missing``, per window) and flagged as not seen; the rays
+use the image centre as principal point (what a user who gives a focal length and no principal point gets) and,
+in ``focal_unknown_rate`` of the windows, the default focal length, flagged as a guess. Targets: the supervised
+frames' joints in the camera frame relative to the root, and the root's position in the camera frame.
 
 Test views: each held-out clip (and its mirror) cut into ``SEGMENT``-frame pieces, each seen by ``test_cameras``
 static cameras from the held-out sectors with a fixed seed; nothing of these clips or camera poses is used in
@@ -25,13 +30,44 @@ from hub.datasets.dog_mocap import world_positions
 from hub.datasets.frames import read_frames
 from hub.errors import BuildError, ConfigError
 from hub.skeleton import Skeleton
-from model_zoo.lifting.cameras import Cameras, normalise, project, sample_cameras, to_camera
+from model_zoo.lifting.cameras import (
+    DEFAULT_FOV_DEG,
+    CameraRanges,
+    Cameras,
+    UserCamera,
+    focal_of_fov,
+    half_fov,
+    normalise,
+    project,
+    ray_inputs,
+    sample_cameras,
+    to_camera,
+    turned,
+)
 from model_zoo.lifting.configuration import LiftingConfig
+from model_zoo.lifting.inference import fill_missing
 from model_zoo.lifting.keypoints import load_map, video_dog
 
-__all__ = ["DogClip", "Batch", "View", "load_clips", "split", "at_rate", "sample_batch", "held_out_views", "SEGMENT"]
+__all__ = [
+    "DogClip",
+    "Batch",
+    "View",
+    "load_clips",
+    "split",
+    "at_rate",
+    "sample_batch",
+    "lose_points",
+    "in_image",
+    "held_out_views",
+    "leaving_views",
+    "SEGMENT",
+    "LEAVING_SHARE",
+]
 
 SEGMENT = 300  # frames (5 s at 60 fps) per test camera
+LOST_STRETCH = 30  # frames (1 s at the budget's 30 fps)
+TEST_RANGES = CameraRanges()  # the test cameras: 40-75 degree lenses, 2.5-8 m away
+LEAVING_SHARE = 1 / 3  # of the frames of a ``leaving_views`` view with part of the dog out of the image
 
 
 @dataclass(frozen=True)
@@ -45,7 +81,7 @@ class DogClip:
 
 @dataclass(frozen=True)
 class Batch:
-    inputs: np.ndarray  # (B, RF + L - 1, 16, 2) screen-normalised
+    inputs: np.ndarray  # (B, RF + L - 1, 16, 4) rays (cameras.ray_inputs) or (..., 2) screen-normalised
     pose: np.ndarray  # (B, L, 16, 3) root-relative, camera frame, m
     root: np.ndarray  # (B, L, 3) camera frame, m
 
@@ -60,6 +96,12 @@ class View:
     camera_points: np.ndarray
     size: np.ndarray
     cameras: Cameras
+
+    def user_camera(self, focal_given: bool = True) -> UserCamera:
+        """The camera as a user would give it: its focal length (or none), the principal point at the image centre."""
+        from model_zoo.lifting.cameras import user_camera
+
+        return user_camera(tuple(self.size), float(self.cameras.K[0, 0, 0]) if focal_given else None)
 
 
 def mann_to_video_dog(skeleton: Skeleton) -> np.ndarray:
@@ -125,6 +167,44 @@ def _jitter(pixels: np.ndarray, rng: np.random.Generator, amount: float) -> np.n
     return pixels + rng.normal(0.0, 1.0, pixels.shape) * (amount * scale)[:, None, None, None]
 
 
+def in_image(pixels: np.ndarray, size: np.ndarray) -> np.ndarray:
+    """(...) whether each (..., 2) pixel lies inside its image of ``size`` (..., 2) (False for NaN)."""
+    with np.errstate(invalid="ignore"):
+        return ((pixels >= 0) & (pixels < size)).all(-1)
+
+
+def lose_points(pixels: np.ndarray, size: np.ndarray, rng: np.random.Generator, rate: float) -> np.ndarray:
+    """(B, T, J) which points of (B, T, J, 2) windows a video keeps: inside the image (``size`` (B, 2)), not in a
+    lost stretch (each point with chance ``rate`` per window: a stretch of up to ``LOST_STRETCH`` frames, an occluded
+    leg's), not dropped alone (chance ``rate`` / 4 per point and frame)."""
+    b, t, j, _ = pixels.shape
+    seen = in_image(pixels, size[:, None, None, :])
+    lost = rng.random((b, j)) < rate
+    start = rng.integers(0, t, (b, j))
+    length = rng.integers(1, LOST_STRETCH + 1, (b, j))
+    frame = np.arange(t)[None, :, None]
+    stretch = lost[:, None] & (frame >= start[:, None]) & (frame < (start + length)[:, None])
+    return seen & ~stretch & (rng.random((b, t, j)) >= rate / 4)
+
+
+def _filled(pixels: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """Each window's lost points filled as inference fills a clip's; a window with nothing seen keeps its pixels."""
+    out = pixels.copy()
+    for k in range(len(pixels)):
+        if seen[k].any():
+            out[k] = fill_missing(np.where(seen[k][..., None], pixels[k], np.nan))[0]
+    return out
+
+
+def _ray_batch(pixels: np.ndarray, cameras: Cameras, rng: np.random.Generator, cfg: LiftingConfig) -> np.ndarray:
+    """Rays of (B, T, J, 2) windows as a user's video gives them (module docstring)."""
+    seen = lose_points(pixels, cameras.size, rng, cfg.missing_rate)
+    given = rng.random(len(pixels)) >= cfg.focal_unknown_rate
+    focal = np.where(given, cameras.K[:, 0, 0], focal_of_fov(cameras.size[:, 0], DEFAULT_FOV_DEG))
+    filled = _filled(pixels, seen)
+    return ray_inputs(filled, seen, focal[:, None], cameras.size[:, None] / 2, given[:, None])
+
+
 def sample_batch(clips: list[DogClip], rng: np.random.Generator, cfg: LiftingConfig, size: int) -> Batch:
     """``size`` windows of ``receptive_field + outputs - 1`` frames, each seen by one training camera; targets for
     their ``outputs`` middle frames (the frames a dense pass over the window gives)."""
@@ -141,24 +221,37 @@ def sample_batch(clips: list[DogClip], rng: np.random.Generator, cfg: LiftingCon
     )
     target = windows[:, :, video_dog().root].mean(1)
     target[:, 2] = 0.3
-    cameras = sample_cameras(rng, target, facing, min_distance=_reach(windows, target))
+    ranges = CameraRanges(fov_deg=cfg.fov_range_deg)
+    cameras = sample_cameras(rng, target, facing, ranges, min_distance=_reach(windows, target))
+    if cfg.aim_offset > 0:
+        cameras = turned(cameras, rng.uniform(-1.0, 1.0, size) * cfg.aim_offset * half_fov(cameras))
     cam, pixels = _view(windows, cameras)
     pixels = _jitter(pixels, rng, cfg.jitter)
     mid = cam[:, rf // 2 : rf // 2 + n_out]
     root = mid[:, :, video_dog().root]
+    if cfg.camera_input == "rays":
+        inputs = _ray_batch(pixels, cameras, rng, cfg)
+    else:
+        inputs = normalise(pixels, cameras.size[:, None, None, :]).astype(np.float32)
     return Batch(
-        normalise(pixels, cameras.size[:, None, None, :]).astype(np.float32),
+        inputs,
         (mid - root[:, :, None]).astype(np.float32),
         root.astype(np.float32),
     )
 
 
 def held_out_views(
-    clips: list[DogClip], cfg: LiftingConfig, seed: int = 1234, held_out_cameras: bool = True, segment: int = SEGMENT
+    clips: list[DogClip],
+    cfg: LiftingConfig,
+    seed: int = 1234,
+    held_out_cameras: bool = True,
+    segment: int = SEGMENT,
+    ranges: CameraRanges = TEST_RANGES,
 ) -> list[View]:
     """Held-out clips under held-out cameras (module docstring), the same for every model and run; with
-    ``held_out_cameras=False`` under cameras of the training sectors (a validation set of training clips); each view
-    ``segment`` frames of a clip at most."""
+    ``held_out_cameras=False`` under cameras of the training sectors (a validation set of training clips, or the
+    paper's protocol on the test clips); each view ``segment`` frames of a clip at most, its cameras from ``ranges``
+    (the default: 40-75 degree lenses, 2.5-8 m away)."""
     rng = np.random.default_rng(seed)
     views = []
     for c in clips:
@@ -171,7 +264,7 @@ def held_out_views(
             target[:, 2] = 0.3
             facing = np.full(n, c.facing[start + len(seg) // 2])
             cameras = sample_cameras(
-                rng, target, facing, held_out=held_out_cameras, min_distance=_reach(seg[None], target[:1])
+                rng, target, facing, ranges, held_out=held_out_cameras, min_distance=_reach(seg[None], target[:1])
             )
             cam, pixels = _view(np.repeat(seg[None], n, axis=0), cameras)
             for k in range(n):
@@ -180,3 +273,36 @@ def held_out_views(
                 )
                 views.append(View(c.clip, c.mirrored, pixels[k], cam[k], cameras.size[k], one))
     return views
+
+
+def _leaving(view: View, share: float) -> View | None:
+    """``view``'s camera turned (2 degree steps, either way) until at least ``share`` of the frames have a point
+    out of the image, those points NaN; None if no turn within the field of view does it."""
+    for degrees in np.arange(2.0, np.degrees(half_fov(view.cameras)[0]) * 2, 2.0):
+        for sign in (1.0, -1.0):
+            cameras = turned(view.cameras, np.array([sign * np.deg2rad(degrees)]))
+            cam, pixels = _view(view.camera_points[None] @ view.cameras.R[0] + view.cameras.centre[0], cameras)
+            inside = in_image(pixels[0], view.size)
+            if (~inside).any(1).mean() >= share and inside.all(1).any():
+                return View(
+                    view.clip, view.mirrored, np.where(inside[..., None], pixels[0], np.nan), cam[0], view.size, cameras
+                )
+    return None
+
+
+def leaving_views(
+    clips: list[DogClip], cfg: LiftingConfig, seed: int = 4321, share: float = LEAVING_SHARE
+) -> tuple[list[View], list[View]]:
+    """A dog that leaves the frame: the held-out clips filmed from 3-7 m by cameras of the held-out sectors, each
+    turned until part of the dog is out of the image in ``share`` of the frames (those points left empty, as
+    DeepLabCut leaves undetected parts); and the same cameras unturned, the views that stay in view all along (the
+    reference). Nothing here was seen in training: the clips, the camera sectors and this seed."""
+    ranges = CameraRanges(distance=(3.0, 7.0))
+    leaving, staying = [], []
+    for view in held_out_views(clips, cfg, seed, ranges=ranges):
+        if in_image(view.pixels, view.size).all():
+            staying.append(view)
+        turned_view = _leaving(view, share)
+        if turned_view is not None:
+            leaving.append(turned_view)
+    return leaving, staying

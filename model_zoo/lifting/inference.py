@@ -1,9 +1,13 @@
 """Lifting a clip: 2D pixels -> 3D joints in the camera frame, and into the hub's Z-up world by the ground contacts.
 
 ``lift_pixels``: missing points are interpolated in time (a joint never seen takes its nearest seen neighbour in the
-skeleton graph, confidence 0); the clip is resampled to the model's rate (60 fps) by linear interpolation, padded
-at both ends by repeating its first and last frames (so a clip shorter than the receptive field is lifted, not
-refused), screen-normalised, run through the dilated model in one pass, and resampled back to the input's frames.
+skeleton graph, confidence 0) and, for a camera-aware lifter, flagged as not seen; the clip is resampled to the
+model's rate by linear interpolation, padded at both ends by repeating its first and last frames (so a clip shorter
+than the receptive field is lifted, not refused), turned into camera rays with the user's camera (``UserCamera``;
+none given: the default field of view, flagged) or screen-normalised for a checkpoint from before the rays, run
+through the dilated model in one pass, and resampled back to the input's frames. No point is answered behind the
+camera: a joint the network puts nearer than ``MIN_DEPTH`` is put at that depth in the direction it has from the
+camera (x / |z|, y / |z|: one behind the camera mirrored to the front), and counted (``in_front``).
 With the config's ``test_flip`` (VideoPose3D's test-time augmentation) the clip mirrored left to right (x negated
 on the normalised screen, left and right joints swapped) goes through in the same pass, and its prediction,
 mirrored back, is averaged with the plain one (measured on the budget STGNet, every 12th training clip under
@@ -22,14 +26,15 @@ import torch
 
 from hub.datasets.dog_mocap import FPS as MOCAP_FPS
 from hub.errors import InputError
-from model_zoo.lifting.cameras import normalise
+from model_zoo.lifting.cameras import UserCamera, normalise, ray_inputs, user_camera
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
 
-__all__ = ["fill_missing", "lift_pixels", "lift_views", "camera_to_world", "CONTACT_QUANTILE"]
+__all__ = ["fill_missing", "lift_pixels", "lift_views", "in_front", "camera_to_world", "CONTACT_QUANTILE", "MIN_DEPTH"]
 
 CONTACT_QUANTILE = 0.2
+MIN_DEPTH = 0.1  # m
 
 
 def _resample(values: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
@@ -83,20 +88,52 @@ def _predict(model: Lifter, x: torch.Tensor, flip: bool) -> tuple[torch.Tensor, 
     return (pose[0] + _mirrored(pose[1], perm)) / 2, (root[0] + root[1] * torch.tensor([-1.0, 1.0, 1.0])) / 2
 
 
+def _network_input(model: Lifter, pixels: np.ndarray, seen: np.ndarray, camera: UserCamera) -> np.ndarray:
+    """(T, J, 4) rays for a camera-aware lifter, (T, J, 2) screen coordinates for one from before."""
+    if model.rays:
+        return ray_inputs(pixels, seen, np.float64(camera.focal), np.array(camera.principal), camera.focal_given)
+    return normalise(pixels, np.asarray(camera.size, dtype=np.float64)[None, None, :]).astype(np.float32)
+
+
+def in_front(pose: np.ndarray, root: np.ndarray) -> tuple[np.ndarray, int]:
+    """Root-relative ``pose`` (T, J, 3) with every joint at least ``MIN_DEPTH`` in front of the camera (a nearer one
+    put at that depth in its direction from the camera, module docstring), and how many were moved."""
+    joints = pose + root[:, None]
+    near = joints[..., 2] < MIN_DEPTH
+    if near.any():
+        z = joints[..., 2:3]
+        ray = joints[..., :2] / np.where(np.abs(z) > 1e-6, np.abs(z), 1e-6)  # the direction the pixel sees
+        joints = np.where(near[..., None], np.concatenate([ray * MIN_DEPTH, np.full_like(z, MIN_DEPTH)], -1), joints)
+    return joints - root[:, None], int(near.sum())
+
+
 def lift_pixels(
-    model: Lifter, xy: np.ndarray, size: tuple[float, float], fps: float, flip: bool | None = None
+    model: Lifter,
+    xy: np.ndarray,
+    size: tuple[float, float],
+    fps: float,
+    flip: bool | None = None,
+    camera: UserCamera | None = None,
+    seen: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(T, 16, 2) pixels of a clip at ``fps`` -> root-relative joints (T, 16, 3) and root (T, 3), camera frame, m;
-    ``flip`` (default: the config's ``test_flip``) averages with the mirrored clip."""
-    xy, _ = fill_missing(np.asarray(xy, dtype=np.float64))
+    ``flip`` (default: the config's ``test_flip``) averages with the mirrored clip; ``camera`` (default: the image
+    centre and the default field of view); ``seen`` (T, 16): the points detected (default: those not NaN)."""
+    xy = np.asarray(xy, dtype=np.float64)
+    seen = np.isfinite(xy[..., 0]) if seen is None else seen & np.isfinite(xy[..., 0])
+    xy, _ = fill_missing(xy)
+    camera = camera or user_camera(size)
     T = len(xy)
     rate = model.config["fps"]
     t_in = np.arange(T) / fps
     t_model = np.arange(int(np.floor(t_in[-1] * rate + 1e-9)) + 1) / rate
-    pixels = _resample(xy, t_in, t_model) if abs(fps - rate) > 1e-9 else xy
+    if abs(fps - rate) > 1e-9:  # a point counts as seen at a model frame if it is seen at the nearer input frame
+        pixels, seen = _resample(xy, t_in, t_model), seen[np.rint(t_model * fps).astype(int).clip(0, T - 1)]
+    else:
+        pixels = xy
     pad = model.receptive_field // 2
-    padded = np.concatenate([np.repeat(pixels[:1], pad, 0), pixels, np.repeat(pixels[-1:], pad, 0)])
-    x = normalise(padded, np.asarray(size, dtype=np.float64)[None, None, :]).astype(np.float32)
+    x = _network_input(model, pixels, seen.astype(np.float64), camera)
+    x = np.concatenate([np.repeat(x[:1], pad, 0), x, np.repeat(x[-1:], pad, 0)])
     flip = model.config.get("test_flip", LiftingConfig.test_flip) if flip is None else flip
     pose, root = _predict(model, torch.from_numpy(x), flip)
     pose, root = pose.double().numpy(), root.double().numpy()
@@ -105,9 +142,12 @@ def lift_pixels(
     return pose, root
 
 
-def lift_views(model: Lifter, views: list, flip: bool | None = None) -> list[np.ndarray]:
-    """Root-relative predictions (T, 16, 3) for test views (``data.View``, at the dog mocap's rate)."""
-    return [lift_pixels(model, v.pixels, tuple(v.size), MOCAP_FPS, flip)[0] for v in views]
+def lift_views(
+    model: Lifter, views: list, flip: bool | None = None, focal_given: bool = True
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(root-relative joints (T, 16, 3), root (T, 3)) for test views (``data.View``, at the dog mocap's rate), with
+    their focal length given or not (a checkpoint from before the rays reads neither)."""
+    return [lift_pixels(model, v.pixels, tuple(v.size), MOCAP_FPS, flip, v.user_camera(focal_given)) for v in views]
 
 
 def _plane(points: np.ndarray) -> tuple[np.ndarray, float]:

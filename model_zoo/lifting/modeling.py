@@ -1,30 +1,23 @@
 """STGNet (Imitation from Videos, eqs. 14-18) and the VideoPose3D baseline (Pavllo et al. 2019), one trunk shape.
 
-Both read a window of 2D keypoints (B, T, J, 2), screen-normalised (``cameras.normalise``), and give for the
-frames their receptive field covers the root-relative joints (B, T', J, 3) and the root (B, T', 3), metres in the
-camera frame. The first thing each does is ``features``: every joint relative to the root in units of the 2D body
-size, plus the root's screen position and that size (our choice: the pose needs the shape, the trajectory the
-position and size; against raw screen coordinates, 250 budget steps gave 137 instead of 151 mm held-out MPJPE).
-The two heads start at zero (measured: with PyTorch's default initialisation the first predictions were 2.4 m off
-and STGNet fitted one batch of 256 windows to 122 mm in 150 steps; from zero, to 25 mm). Receptive field 3^(N+1):
-an input layer of kernel 3, then N residual modules with kernel 3 and dilations 3, 9, 27, 81.
+Both read a window of 2D keypoints and give for the frames their receptive field covers the root-relative joints
+(B, T', J, 3) and the root (B, T', 3), metres in the camera frame. The keypoints are the camera rays of
+``cameras.ray_inputs`` (B, T, J, 4: ray x, y, seen, focal given; ``camera_input="rays"``) or, for checkpoints from
+before it, screen-normalised pixels (B, T, J, 2, ``cameras.normalise``). The first thing each does is ``features``:
+every joint relative to the root in units of the 2D body size, plus the root's position and that size (our choice:
+the pose needs the shape, the trajectory the position and size; against raw screen coordinates, 250 budget steps
+gave 137 instead of 151 mm held-out MPJPE); from rays the same in the virtual cameras below, without the root's
+position (it is the virtual camera's centre), with the log of the size (the depth is the body's size over it),
+whether the joint was seen and whether the focal length was given.
 
-**STGNet**: features per joint (B, J, c, T). The input layer is VideoPose3D's (a temporal convolution of the 5 J
-input features to J x c channels); each STG module is
-``F_GCN = Lambda^-1/2 (A + I) Lambda^-1/2 F W`` (eq. 15, A the keypoint skeleton's adjacency, W: c x c shared by the
-joints), ``F_TCN = Conv(F_GCN)`` (eq. 16, a dilated temporal convolution over the J x c channels, so joints far
-apart in the graph meet too) and ``STG(F) = SELU(BN(F_TCN)) + slice(F)`` (eq. 18; slice = the residual cropped to
-the frames the convolution keeps). Two 1x1 heads: pose and root. (With a graph convolution in the input layer as
-well, information went through the smoothing A_hat without a residual path around it, and one batch fitted to 94
-instead of 80 mm in 150 steps: the input layer is left without one.)
-
-**VideoPose3D**: the 5 J input features as channels; input Conv1d(5 J, C, 3); blocks of [Conv1d(C, C, 3, dilation d),
-BN, ReLU, dropout, Conv1d(C, C, 1), BN, ReLU, dropout] + the cropped residual. The original trains its root
-trajectory with a second, separate network; here it is a second head on the same trunk, as STGNet's, so the two
-compare at one budget (Table II).
-
-Training runs the strided form (VideoPose3D's "optimised" training: stride 3 instead of dilation, the same
-weights, one output frame per window); inference the dilated form over a whole clip (``dense=True``).
+With rays the network works in a virtual camera per frame (a perspective crop, Yu et al. 2021, "PCLs"): the
+camera turned about its centre until it looks straight at the root point, level (its x axis kept horizontal in
+the image), ``virtual_cameras``. The rays are re-projected into it, so a dog at the image's edge reaches the network
+as a dog in the middle seen along that ray, and its prediction is turned back into the real camera. The root is
+predicted along its own ray: in the virtual camera the head gives a small offset (dx, dy) and the log of a depth
+factor, ``z = exp(h_z) * DEPTH_PRIOR / size`` (a body ``DEPTH_PRIOR`` metres across that looks ``size`` wide), root
+= z (dx, dy, 1). The depth is positive by construction, and from zero weights the root starts on its ray at a
+plausible depth instead of at the camera.
 """
 
 from __future__ import annotations
@@ -37,9 +30,15 @@ from torch import nn
 
 from model_zoo.lifting.keypoints import video_dog
 
-__all__ = ["Lifter", "normalised_adjacency", "INPUT_FEATURES", "load_model"]
+__all__ = ["Lifter", "normalised_adjacency", "virtual_cameras", "INPUT_FEATURES", "load_model", "DEPTH_PRIOR"]
 
-INPUT_FEATURES = 5  # per joint: root-relative x, y in body sizes; the root's screen x, y; the body size
+# features per joint (``Lifter.features``): screen: root-relative x, y in body sizes, the root's x, y, the body size;
+# rays: root-relative x, y in body sizes (virtual camera), the size and its log, the joint seen, the focal given
+INPUT_FEATURES = {"screen": 5, "rays": 6}
+DEPTH_PRIOR = 0.8  # m: about what a dog's larger 2D bounding-box side spans
+MIN_SEEN_FOR_SIZE = 4  # points
+MIN_SIZE = 0.01  # of the focal length: a 1 m dog 100 m away
+REL_LIMIT = 4.0  # body sizes: a filled guess farther from the root than this is read as this far
 
 
 def normalised_adjacency(adjacency: np.ndarray) -> np.ndarray:
@@ -47,6 +46,16 @@ def normalised_adjacency(adjacency: np.ndarray) -> np.ndarray:
     a = adjacency + np.eye(len(adjacency))
     d = 1.0 / np.sqrt(a.sum(1))
     return a * d[:, None] * d[None, :]
+
+
+def virtual_cameras(root_ray: torch.Tensor) -> torch.Tensor:
+    """(..., 3, 3) rotations from the camera into one looking along each (..., 2) ray (x, y, 1), level: rows x', y',
+    z' with z' the ray's direction and x' perpendicular to the image's vertical."""
+    z = torch.cat([root_ray, torch.ones_like(root_ray[..., :1])], dim=-1)
+    z = z / z.norm(dim=-1, keepdim=True)
+    x = torch.stack([z[..., 2], torch.zeros_like(z[..., 0]), -z[..., 0]], dim=-1)  # (0, 1, 0) x z
+    x = x / x.norm(dim=-1, keepdim=True)
+    return torch.stack([x, torch.cross(z, x, dim=-1), z], dim=-2)
 
 
 def _crop(x: torch.Tensor, dilation: int, dense: bool) -> torch.Tensor:
@@ -63,6 +72,9 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
         kp = video_dog()
         self.joints, self.root = kp.num_joints, kp.root
         self.stgnet = config["model"] == "stgnet"
+        self.rays = config.get("camera_input", "screen") == "rays"  # absent: a checkpoint from before the rays
+        self.input_channels = 4 if self.rays else 2
+        features = INPUT_FEATURES["rays" if self.rays else "screen"]
         n, p = config["modules"], config["dropout"]
         self.dilations = [3**i for i in range(1, n + 1)]
         if self.stgnet:
@@ -70,12 +82,12 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
             width = self.joints * c
             self.register_buffer("adjacency", torch.tensor(normalised_adjacency(kp.adjacency()), dtype=torch.float32))
             self.gcn = nn.ModuleList(nn.Linear(c, c, bias=False) for _ in range(n))
-            self.conv_in = nn.Conv1d(INPUT_FEATURES * self.joints, width, 3, bias=False)
+            self.conv_in = nn.Conv1d(features * self.joints, width, 3, bias=False)
             self.convs = nn.ModuleList(nn.Conv1d(width, width, 3, bias=False) for _ in range(n))
             self.pointwise = None
         else:
             width = config["channels"]
-            self.conv_in = nn.Conv1d(INPUT_FEATURES * self.joints, width, 3, bias=False)
+            self.conv_in = nn.Conv1d(features * self.joints, width, 3, bias=False)
             self.convs = nn.ModuleList(nn.Conv1d(width, width, 3, bias=False) for _ in range(n))
             self.pointwise = nn.ModuleList(nn.Conv1d(width, width, 1, bias=False) for _ in range(n))
             self.bn_point = nn.ModuleList(nn.BatchNorm1d(width, momentum=0.1) for _ in range(n))
@@ -111,18 +123,63 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
             return F.conv1d(x, weight, conv.bias, dilation=dilation)
         return F.conv1d(x, weight, conv.bias, stride=3)
 
+    def _root_and_size(self, xy: torch.Tensor, seen: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, T, 2) the root point's coordinates and (B, T, 1) the 2D body size (the larger bounding-box side) of the
+        points ``seen`` (B, T, J) where at least ``MIN_SEEN_FOR_SIZE`` are (a filled guess must not stretch the box;
+        with fewer, every point: one or two seen points have no size), at least ``MIN_SIZE`` (rays)."""
+        rel = xy - xy[:, :, self.root : self.root + 1]
+        if seen is None:
+            return xy[:, :, self.root], (rel.amax(2) - rel.amin(2)).amax(-1, keepdim=True).clamp(min=1e-4)
+        seen = seen > 0.5
+        use = (seen | (seen.sum(2, keepdim=True) < MIN_SEEN_FOR_SIZE))[..., None]
+        hi = rel.masked_fill(~use, -torch.inf).amax(2)
+        lo = rel.masked_fill(~use, torch.inf).amin(2)
+        return xy[:, :, self.root], (hi - lo).amax(-1, keepdim=True).clamp(min=MIN_SIZE)
+
+    def _virtual(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, T, J, 2) the rays re-projected into each frame's virtual camera and (B, T, 3, 3) its rotation."""
+        R = virtual_cameras(x[:, :, self.root, :2])
+        rays = torch.cat([x[..., :2], torch.ones_like(x[..., :1])], dim=-1)
+        q = rays @ R.transpose(-1, -2)  # each ray in the virtual camera
+        return q[..., :2] / q[..., 2:].clamp(min=1e-3), R
+
     def features(self, x: torch.Tensor) -> torch.Tensor:
-        """(B, T, J, 2) screen coordinates -> (B, T, J, 5): each joint relative to the root in units of the 2D body
-        size (the larger bounding-box side), then the root's screen position and that size, repeated per joint."""
-        root = x[:, :, self.root : self.root + 1]
-        rel = x - root
-        size = (rel.amax(2) - rel.amin(2)).amax(-1, keepdim=True).clamp(min=1e-4)  # (B, T, 1)
-        glob = torch.cat([root[:, :, 0], size], dim=-1)[:, :, None].expand(-1, -1, x.shape[2], -1)
-        return torch.cat([rel / size[..., None], glob], dim=-1)
+        """(B, T, J, 2 or 4) -> (B, T, J, 5 or 6) per joint: screen coordinates give it relative to the root in
+        units of the 2D body size, the root's position and that size; rays give it relative to the root in the
+        virtual camera in body sizes, the size and its log, seen, focal given (nothing of where in the image the
+        dog is: a pan of the camera turns the answer with it, tested)."""
+        if not self.rays:
+            root, size = self._root_and_size(x)
+            glob = torch.cat([root, size], dim=-1)
+            rel = (x - root[:, :, None]) / size[..., None]
+            return torch.cat([rel, glob[:, :, None].expand(-1, -1, x.shape[2], -1)], dim=-1)
+        xy, _ = self._virtual(x)
+        _, size = self._root_and_size(xy, x[..., 2])
+        glob = torch.cat([size, size.log()], dim=-1)[:, :, None].expand(-1, -1, x.shape[2], -1)
+        rel = (xy / size[..., None]).clamp(-REL_LIMIT, REL_LIMIT)
+        return torch.cat([rel, glob, x[..., 2:]], dim=-1)
+
+    def _output_frames(self, v: torch.Tensor, frames: int, dense: bool) -> torch.Tensor:
+        """(B, T, ...) per input frame -> (B, frames, ...) at the frames the pass gives (the receptive field's
+        centres: every frame after the first rf // 2 when dense, every rf-th when strided)."""
+        off = self.receptive_field // 2
+        return v[:, off : off + frames] if dense else v[:, off :: self.receptive_field][:, :frames]
+
+    def _from_virtual(
+        self, pose: torch.Tensor, head: torch.Tensor, x: torch.Tensor, dense: bool
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The virtual cameras' pose (B, T', J, 3) and root head (B, T', 3) = (dx, dy, log depth factor) turned back
+        into the camera (module docstring)."""
+        xy, R = self._virtual(x)
+        size = self._output_frames(self._root_and_size(xy, x[..., 2])[1], head.shape[1], dense)
+        R = self._output_frames(R, head.shape[1], dense)
+        depth = head[..., 2:].exp() * DEPTH_PRIOR / size
+        root = torch.cat([depth * head[..., :2], depth], dim=-1)
+        return pose @ R, (root[..., None, :] @ R)[..., 0, :]
 
     def forward(self, x: torch.Tensor, dense: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
         b, t, j, _ = x.shape
-        h = self.features(x).permute(0, 2, 3, 1).reshape(b, INPUT_FEATURES * j, t)  # (B, J * 5, T), joint-major
+        h = self.features(x).permute(0, 2, 3, 1).reshape(b, -1, t)  # (B, J * features, T), joint-major
         h = self.drop(self.act(self.bn_in(self._conv(None, h, 1, dense))))
         for k, d in enumerate(self.dilations):
             res = _crop(h, d, dense)
@@ -133,7 +190,7 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
         pose = self.pose_head(h).view(b, j, 3, -1).permute(0, 3, 1, 2)  # (B, T', J, 3)
         pose = pose - pose[:, :, self.root : self.root + 1]
         root = self.root_head(h).permute(0, 2, 1)
-        return pose, root
+        return self._from_virtual(pose, root, x, dense) if self.rays else (pose, root)
 
 
 def load_model(path) -> Lifter:

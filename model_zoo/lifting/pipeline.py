@@ -1,7 +1,12 @@
 """A user's 2D keypoint file to 3D dog motion: read, map onto video-dog, track, lift, put on the ground.
 
 Inputs: DeepLabCut CSV / H5 (labels or tracking, with likelihoods), BADJA JSON, T-LEAP CSV. The keypoint map is
-the user's (``--keypoint-map``) or the shipped map that covers most of the file's body parts.
+the user's (``--keypoint-map``) or the shipped map that covers most of the file's body parts. The camera is the
+user's (``cameras.user_camera``: ``--focal-px`` / ``--fov-deg``, ``--principal-point``) or the default guess.
+
+Each lifted frame has a ``frame_confidence`` in [0, 1]: the mean over the 16 points of the confidence of the
+detections the tracker used in the frames the frame's 3D rests on most (a centred window of ``CONFIDENCE_WINDOW``
+frames; a bridged or missing point counts 0), so a frame lifted from few keypoints says so.
 """
 
 from __future__ import annotations
@@ -15,13 +20,25 @@ from hub.errors import InputError, SourceFormatError
 from hub.formats import read_badja, read_dlc, read_tleap_csv
 from hub.formats.dlc import Keypoints2D
 from hub.io import read_text
-from model_zoo.lifting.inference import camera_to_world, lift_pixels
+from model_zoo.lifting.cameras import UserCamera, user_camera
+from model_zoo.lifting.inference import camera_to_world, in_front, lift_pixels
 from model_zoo.lifting.keypoints import guess_map, load_map, to_video_dog, video_dog
 from model_zoo.lifting.tracking import TrackerConfig, track
 
-__all__ = ["MIN_FRAMES", "Lifted", "read_keypoints", "read_mapped", "lift_keypoints", "lift_file", "bone_length_cv"]
+__all__ = [
+    "MIN_FRAMES",
+    "CONFIDENCE_WINDOW",
+    "Lifted",
+    "read_keypoints",
+    "read_mapped",
+    "lift_keypoints",
+    "lift_file",
+    "bone_length_cv",
+    "frame_confidence",
+]
 
 MIN_FRAMES = 3
+CONFIDENCE_WINDOW = 9  # frames
 
 
 @dataclass(frozen=True)
@@ -34,6 +51,7 @@ class Lifted:
     root_camera: np.ndarray  # (T, 3) m
     joints_world: np.ndarray  # (T, J, 3) m, Z up, ground z = 0
     confidence: np.ndarray  # (T, J)
+    frame_confidence: np.ndarray  # (T,)
     summary: dict
 
     def document(self) -> dict:
@@ -52,6 +70,7 @@ class Lifted:
             "root_camera": rounded(self.root_camera, 5),
             "joints_3d_world": rounded(self.joints_world, 5),
             "confidence": rounded(self.confidence, 3),
+            "frame_confidence": rounded(self.frame_confidence, 3),
             "frames_note": "camera frame: x right, y down, z forward (OpenCV), metres; world: Z up, X the camera's view on the ground",
             **self.summary,
         }
@@ -93,10 +112,24 @@ def bone_length_cv(points: np.ndarray, edges: tuple[tuple[int, int], ...]) -> np
     return np.nanstd(lengths, axis=0) / np.nanmean(lengths, axis=0)
 
 
+def frame_confidence(confidence: np.ndarray) -> np.ndarray:
+    """(T,) the mean point confidence over a centred ``CONFIDENCE_WINDOW`` of (T, J) confidences (module docstring)."""
+    per_frame = confidence.mean(1)
+    kernel = np.ones(CONFIDENCE_WINDOW) / CONFIDENCE_WINDOW
+    pad = CONFIDENCE_WINDOW // 2
+    return np.convolve(np.pad(per_frame, pad, mode="edge"), kernel, mode="valid")
+
+
 def lift_keypoints(
-    model, xy: np.ndarray, likelihood: np.ndarray, image_size: tuple[float, float], fps: float, tracker: TrackerConfig
+    model,
+    xy: np.ndarray,
+    likelihood: np.ndarray,
+    image_size: tuple[float, float],
+    fps: float,
+    tracker: TrackerConfig,
+    camera: UserCamera | None = None,
 ) -> Lifted:
-    """Track and lift (T, 16, 2) video-dog pixels with (T, 16) likelihoods."""
+    """Track and lift (T, 16, 2) video-dog pixels with (T, 16) likelihoods, seen by ``camera`` (default: a guess)."""
     kp = video_dog()
     if len(xy) < MIN_FRAMES:
         raise InputError(f"the clip has {len(xy)} frames; at least {MIN_FRAMES} are needed to track and lift it")
@@ -104,11 +137,14 @@ def lift_keypoints(
     if not seen.any():
         raise InputError("every keypoint is missing or below the likelihood threshold in every frame")
     tracked = track(xy, likelihood, fps, tracker)
-    pose, root = lift_pixels(model, tracked.xy, image_size, fps)
+    camera = camera or user_camera(image_size)
+    pose, root = lift_pixels(model, tracked.xy, image_size, fps, camera=camera, seen=tracked.used)
+    pose, moved = in_front(pose, root)
     joints_camera = pose + root[:, None]
     world, ground = camera_to_world(joints_camera)
     confidence = np.where(tracked.used, np.nan_to_num(likelihood), 0.0)
     confidence[:, ~seen.any(0)] = 0.0
+    frames = frame_confidence(confidence)
     cv = bone_length_cv(joints_camera, kp.edges)
     summary = {
         "tracking": {
@@ -120,8 +156,11 @@ def lift_keypoints(
         "bone_length_cv": {f"{kp.names[a]}-{kp.names[b]}": round(float(c), 4) for (a, b), c in zip(kp.edges, cv)},
         "bone_length_cv_mean": round(float(np.mean(cv)), 4),
         "ground": ground,
+        "camera": camera.summary(),
+        "points_moved_in_front_of_the_camera": moved,
+        "frames_with_confidence_below_half": int((frames < 0.5).sum()),
     }
-    return Lifted(kp.names, fps, xy, tracked.xy, joints_camera, root, world, confidence, summary)
+    return Lifted(kp.names, fps, xy, tracked.xy, joints_camera, root, world, confidence, frames, summary)
 
 
 def read_mapped(
@@ -155,9 +194,10 @@ def lift_file(
     fps: float,
     keypoint_map: str | Path | None = None,
     tracker: TrackerConfig | None = None,
+    camera: UserCamera | None = None,
 ) -> Lifted:
     """``motionhub lift``: read ``path``, map it onto video-dog, track and lift."""
     xy, likelihood, source = read_mapped(path, image_size, fps, keypoint_map)
-    lifted = lift_keypoints(model, xy, likelihood, image_size, fps, tracker or TrackerConfig())
+    lifted = lift_keypoints(model, xy, likelihood, image_size, fps, tracker or TrackerConfig(), camera)
     lifted.summary["source"] = source
     return lifted

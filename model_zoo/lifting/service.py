@@ -37,6 +37,18 @@ class LiftRequest(BaseModel):
         description="[width, height] of the video in pixels"
     )
     fps: float = Field(ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frame rate of the video")
+    focal_px: float | None = Field(
+        None, gt=0, lt=1e6, allow_inf_nan=False, description="the camera's focal length in pixels (or fov_deg)"
+    )
+    fov_deg: float | None = Field(
+        None, gt=0, lt=180, allow_inf_nan=False, description="the camera's horizontal field of view (or focal_px)"
+    )
+    principal_point: (
+        Annotated[
+            list[Annotated[float, Field(ge=0, le=100_000, allow_inf_nan=False)]], Field(min_length=2, max_length=2)
+        ]
+        | None
+    ) = Field(None, description="[cx, cy] px (default: the image centre); neither focal_px nor fov_deg: 60 deg assumed")
     file_name: str | None = Field(
         None, max_length=255, description="the keypoint file's name: its extension says the format (.csv, .json, .h5)"
     )
@@ -64,6 +76,7 @@ class LiftResponse(BaseModel):
     root_camera: list
     joints_3d_world: list = Field(description="frames x 16 x [x, y, z] m, Z up, ground z = 0")
     confidence: list
+    frame_confidence: list = Field(description="frames: in [0, 1], low where a frame rests on few keypoints")
     summary: dict
     robot: dict | None = Field(None, description="the robot motion (as POST /v1/map/quadruped-to-robot answers it)")
 
@@ -111,14 +124,16 @@ def _points(req: LiftRequest, tmp: Path) -> tuple[np.ndarray, np.ndarray, dict]:
 
 def lift(served: Served, body: bytes, media_type: str, limits: Limits) -> LiftResponse:
     """A keypoint file or keypoints (JSON) -> tracked 2D, lifted 3D and the robot motion (module docstring)."""
+    from model_zoo.lifting.cameras import user_camera
     from model_zoo.lifting.pipeline import lift_keypoints
     from model_zoo.lifting.tracking import TrackerConfig
 
     req = LiftRequest.model_validate_json(body or b"null")  # a ValidationError is the service's 422
+    camera = user_camera(tuple(req.image_size), req.focal_px, req.fov_deg, req.principal_point)
     with tempfile.TemporaryDirectory() as tmp:
         xy, likelihood, source = _points(req, Path(tmp))
     limits.check_frames(len(xy), "the keypoints")
-    lifted = lift_keypoints(served.model, xy, likelihood, tuple(req.image_size), req.fps, TrackerConfig())
+    lifted = lift_keypoints(served.model, xy, likelihood, tuple(req.image_size), req.fps, TrackerConfig(), camera)
     lifted.summary["source"] = source
     document = lifted.document()
     if req.robot is not None:

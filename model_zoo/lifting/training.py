@@ -76,11 +76,12 @@ def weighted_loss(cfg: LiftingConfig, terms: dict[str, torch.Tensor]) -> torch.T
     return w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
 
 
-def views_mpjpe_mm(model: Lifter, views: list, flip: bool | None = None) -> float:
+def views_mpjpe_mm(model: Lifter, views: list, flip: bool | None = None, focal_given: bool = True) -> float:
     """Root-relative MPJPE (mm) of ``model`` over test or validation views (``data.View``), the mean of the views';
-    ``flip`` as ``inference.lift_pixels``."""
+    ``flip`` as ``inference.lift_pixels``, the focal length given or not."""
     r = video_dog().root
-    errors = [mpjpe(p, v.camera_points, root=r) for p, v in zip(lift_views(model, views, flip), views)]
+    lifted = lift_views(model, views, flip, focal_given)
+    errors = [mpjpe(pose, v.camera_points, root=r) for (pose, _), v in zip(lifted, views)]
     return 1000 * float(np.mean(errors))
 
 
@@ -172,5 +173,8 @@ def train(
         "parameters": sum(p.numel() for p in model.parameters()),
     }
     if test_clips:
-        info["test_mpjpe_mm"] = round(views_mpjpe_mm(model, held_out_views(test_clips, cfg)), 2)
+        views = held_out_views(test_clips, cfg)
+        info["test_mpjpe_mm"] = round(views_mpjpe_mm(model, views), 2)  # the focal length given (rays)
+        if model.rays:
+            info["test_mpjpe_focal_unknown_mm"] = round(views_mpjpe_mm(model, views, focal_given=False), 2)
     return model, log, info

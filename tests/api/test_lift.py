@@ -34,6 +34,12 @@ def test_a_badja_file_is_tracked_lifted_and_put_on_aliengo(server, tmp_path):
     assert r.status_code == 200, r.text
     doc = r.json()
     assert doc["frames"] == 201 and doc["names"] == list(video_dog().names)
+    camera = doc["summary"]["camera"]  # none given: the default field of view, said to be a guess
+    assert camera["focal_given"] is False and camera["horizontal_fov_deg"] == 60.0
+    assert np.shape(doc["frame_confidence"]) == (201,) and 0 <= min(doc["frame_confidence"]) <= 1
+    wide = _lift(server, {**body, "fov_deg": 90, "robot": None}).json()
+    assert wide["summary"]["camera"] == {**camera, "focal_px": 640.0, "horizontal_fov_deg": 90.0, "focal_given": True}
+    assert wide["joints_3d_camera"] != doc["joints_3d_camera"]  # the camera reaches the lifter
     assert np.shape(doc["joints_3d_world"]) == (201, 16, 3) and np.shape(doc["keypoints_2d_tracked"]) == (201, 16, 2)
     assert doc["summary"]["source"]["keypoint_map"] == "badja" and "tracking" in doc["summary"]
     robot = doc["robot"]
@@ -90,6 +96,14 @@ NAMES = list(video_dog().names)
         ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 15] * 20}, "got (20, 15, 3)"),
         ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 16, [[1, 2, 1]] * 15]}, "frames x 16"),
         ({"file_text": None, "names": NAMES, "keypoints": [[[1, 2, 1]] * 16]}, "got (1, 16, 3)"),
+        # the camera: a focal length or a field of view, positive and finite, not both; a principal point in the image
+        ({"focal_px": 0}, "focal_px"),
+        ({"focal_px": -900}, "focal_px"),
+        ({"focal_px": 1e-9}, "field of view of"),
+        ({"fov_deg": 180}, "fov_deg"),
+        ({"focal_px": 900, "fov_deg": 60}, "not both"),
+        ({"principal_point": [640]}, "principal_point"),
+        ({"principal_point": [2000, 300]}, "principal_point"),
     ],
 )
 def test_bad_lift_requests_are_422_with_the_field(server, change, reason):

@@ -22,7 +22,7 @@ from model_zoo.lifting.configuration import preset
 from model_zoo.lifting.data import held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.detections import DetectorNoise, corrupt
 from model_zoo.lifting.keypoints import load_map, shipped_maps, to_video_dog, video_dog
-from model_zoo.lifting.modeling import Lifter
+from model_zoo.lifting.modeling import INPUT_FEATURES, Lifter
 from model_zoo.lifting.tracking import (
     TrackerConfig,
     kalman_step,
@@ -283,32 +283,44 @@ def test_presets_receptive_field_and_parameter_count(variant):
     for name in ("budget", "paper"):
         cfg = preset(name, variant)
         model = Lifter(cfg.to_dict())
-        n, J = cfg.modules, 16
+        n, J, F = cfg.modules, 16, INPUT_FEATURES[cfg.camera_input]
         if cfg.model == "stgnet":
             w, c = J * cfg.joint_features, cfg.joint_features
-            expected = n * c * c + 3 * 5 * J * w + n * 3 * w * w + 2 * w * (n + 1)
+            expected = n * c * c + 3 * F * J * w + n * 3 * w * w + 2 * w * (n + 1)
         else:
             w = cfg.channels
-            expected = 3 * 5 * J * w + n * (3 * w * w + w * w) + 2 * w * (2 * n + 1)
+            expected = 3 * F * J * w + n * (3 * w * w + w * w) + 2 * w * (2 * n + 1)
         expected += w * 3 * J + 3 * J + w * 3 + 3  # the heads
         assert sum(p.numel() for p in model.parameters()) == expected
         assert model.receptive_field == cfg.receptive_field == 3 ** (n + 1)
-    assert 15.5e6 < sum(p.numel() for p in Lifter(preset("paper", "stgnet").to_dict()).parameters()) < 16.0e6
+    assert 15.5e6 < sum(p.numel() for p in Lifter(preset("paper", "stgnet").to_dict()).parameters()) < 16.1e6
 
 
 def _random_heads(model: Lifter) -> Lifter:
-    """The heads start at zero (every output 0); random ones make the outputs depend on the body."""
-    for head in (model.pose_head, model.root_head):
-        torch.nn.init.normal_(head.weight)
-        torch.nn.init.normal_(head.bias)
+    """The heads start at zero (every output 0); random ones make the outputs depend on the body (the root's small
+    enough for the exponential of its depth factor to stay finite)."""
+    for head, std in ((model.pose_head, 1.0), (model.root_head, 0.05)):
+        torch.nn.init.normal_(head.weight, std=std)
+        torch.nn.init.normal_(head.bias, std=std)
     return model
+
+
+def _random_input(model: Lifter, windows: int, frames: int) -> torch.Tensor:
+    """Random keypoints as the model reads them: rays of a body about 0.2 wide somewhere in the image, seen or not,
+    the focal length given or not (or screen coordinates for a model from before the rays)."""
+    xy = 0.1 * torch.randn(windows, frames, 16, 2) + 0.3 * torch.randn(windows, 1, 1, 2)
+    if not model.rays:
+        return xy
+    seen = (torch.rand(windows, frames, 16, 1) < 0.9).float()
+    given = (torch.rand(windows, 1, 1, 1) < 0.5).float().expand(-1, frames, 16, -1)
+    return torch.cat([xy, seen, given], dim=-1)
 
 
 @pytest.mark.parametrize("variant, size", [("stgnet", {"joint_features": 4}), ("videopose3d", {"channels": 32})])
 def test_strided_training_form_equals_the_dilated_one(variant, size):
     torch.manual_seed(0)
     model = _random_heads(Lifter(preset("budget", variant, **size).to_dict())).eval()
-    x = torch.randn(2, model.receptive_field + 6, 16, 2)
+    x = _random_input(model, 2, model.receptive_field + 6)
     dense_pose, dense_root = model(x, dense=True)
     assert dense_pose.abs().max() > 0.1
     for k in range(7):
@@ -326,15 +338,18 @@ def test_videopose3d_blocks_are_residual():
     model = _random_heads(Lifter(preset("budget", "videopose3d", channels=32).to_dict())).eval()
     for conv in model.pointwise:
         torch.nn.init.zeros_(conv.weight)  # BN of 0 in eval mode (running mean 0, bias 0) and ReLU: the block adds 0
-    x = torch.randn(1, model.receptive_field + 4, 16, 2)
+    x = _random_input(model, 1, model.receptive_field + 4)
     pose, root = model(x, dense=True)
     h = model.features(x).permute(0, 2, 3, 1).reshape(1, -1, x.shape[1])
     h = model.act(model.bn_in(model._conv(None, h, 1, True)))
     for d in model.dilations:
         h = _crop(h, d, True)
     expected = model.pose_head(h).view(1, 16, 3, -1).permute(0, 3, 1, 2)
-    torch.testing.assert_close(pose, expected - expected[:, :, model.root : model.root + 1], atol=1e-5, rtol=1e-4)
-    torch.testing.assert_close(root, model.root_head(h).permute(0, 2, 1), atol=1e-5, rtol=1e-4)
+    expected = expected - expected[:, :, model.root : model.root + 1]
+    # turned back from the virtual cameras, the root along its ray
+    expected_pose, expected_root = model._from_virtual(expected, model.root_head(h).permute(0, 2, 1), x, True)
+    torch.testing.assert_close(pose, expected_pose, atol=1e-5, rtol=1e-4)
+    torch.testing.assert_close(root, expected_root, atol=1e-5, rtol=1e-4)
 
 
 def test_the_graph_folding_is_exact():
@@ -382,23 +397,44 @@ def test_virtual_cameras_keep_the_dog_in_front_and_the_held_out_sector_out(dog_c
 
 
 def test_dense_batches_pair_each_supervised_frame_with_its_own_pixels(dog_clips):
-    """With no jitter, a supervised frame's targets project (pinhole, square pixels) onto exactly the window frame a
-    dense pass gives it, rf // 2 + i; the neighbouring frame does not fit."""
+    """With no jitter, a supervised frame's targets project (pinhole, square pixels) onto exactly the rays of the
+    window frame a dense pass gives it, rf // 2 + i, up to each window's focal-length ratio; the neighbouring frame
+    does not fit. Only the points flagged as seen count (the others are filled guesses)."""
     cfg = preset("budget", modules=2, outputs=8, jitter=0.0)
     batch = sample_batch(dog_clips, np.random.default_rng(3), cfg, 16)
     r, mid = video_dog().root, cfg.receptive_field // 2
-    assert batch.inputs.shape[1] == cfg.receptive_field + 7 and batch.pose.shape[1:] == (8, 16, 3)
+    assert batch.inputs.shape[1:] == (cfg.receptive_field + 7, 16, 4) and batch.pose.shape[1:] == (8, 16, 3)
     joints = (batch.pose + batch.root[:, :, None]).astype(np.float64)
     screen = joints[..., :2] / joints[..., 2:]
     d_target = screen - screen[:, :, [r]]
 
     def misfit(shift: int) -> float:
         x = batch.inputs[:, mid + shift : mid + shift + 8].astype(np.float64)
-        d_input = x - x[:, :, [r]]
-        scale = (d_input * d_target).sum((1, 2, 3)) / (d_target**2).sum((1, 2, 3))  # 2 f / w per window
-        return float(np.abs(d_input - scale[:, None, None, None] * d_target).max())
+        seen = (x[..., 2] * x[:, :, [r], 2])[..., None]  # the point and the root both seen
+        d_input = (x[..., :2] - x[:, :, [r], :2]) * seen
+        target = d_target * seen
+        den = (target**2).sum((1, 2, 3))  # 0 for a window whose root is lost over these frames: it fits trivially
+        scale = np.divide((d_input * target).sum((1, 2, 3)), den, out=np.zeros_like(den), where=den > 0)
+        return float(np.abs(d_input - scale[:, None, None, None] * target).max())
 
     assert misfit(0) < 1e-4 and misfit(1) > 20 * misfit(0)
+
+
+def test_training_loses_points_as_video_does(dog_clips):
+    """Out of the image, a stretch per point and single frames: lost and flagged; with no loss rate only the points
+    out of the image; the rays of a window without its focal length use the default one and say so."""
+    from model_zoo.lifting.data import in_image, lose_points
+
+    pixels = np.random.default_rng(0).uniform(-100, 1100, (64, 60, 16, 2))
+    size = np.full((64, 2), 1000.0)
+    inside = in_image(pixels, size[:, None, None])
+    np.testing.assert_array_equal(lose_points(pixels, size, np.random.default_rng(1), 0.0), inside)
+    kept = lose_points(pixels, size, np.random.default_rng(1), 0.5)
+    assert not (kept & ~inside).any() and 0.5 * inside.mean() < kept.mean() < 0.9 * inside.mean()
+    batch = sample_batch(dog_clips, np.random.default_rng(2), preset("budget", focal_unknown_rate=0.5), 64)
+    seen, given = batch.inputs[..., 2], batch.inputs[:, 0, 0, 3]
+    assert set(np.unique(seen)) == {0.0, 1.0} and 0.5 < seen.mean() < 0.99 and 0.2 < given.mean() < 0.8
+    assert (batch.inputs[..., 3] == given[:, None, None]).all() and np.isfinite(batch.inputs).all()
 
 
 def test_a_30_fps_lifter_trains_on_every_other_frame_and_lifts_60_fps_views(dog_clips):
@@ -416,8 +452,8 @@ def test_a_30_fps_lifter_trains_on_every_other_frame_and_lifts_60_fps_views(dog_
     model = Lifter(preset("budget", modules=1, joint_features=4, fps=30).to_dict()).eval()
     torch.nn.init.normal_(model.pose_head.weight, std=0.1)  # a head that answers something
     view = _view(dog_clips)
-    (lifted,) = lift_views(model, [view])
-    alone, _ = lift_pixels(model, view.pixels[::2], tuple(view.size), 30)
+    ((lifted, _),) = lift_views(model, [view])
+    alone, _ = lift_pixels(model, view.pixels[::2], tuple(view.size), 30, camera=view.user_camera())
     assert lifted.shape == view.camera_points.shape
     np.testing.assert_allclose(lifted[::2], alone, atol=1e-5)
 
@@ -443,6 +479,126 @@ def test_flip_averaging_makes_the_lifter_mirror_equivariant(dog_clips):
         gap = np.abs(mirror(pose_m[:, perm]) - pose).max()
         assert (gap < 1e-5) == flip, (flip, gap)
         assert np.abs(mirror(root_m) - root).max() < 1e-5 or not flip
+
+
+def test_the_focal_length_reaches_the_network_and_old_checkpoints_read_screens(dog_clips):
+    """The same pixels lifted with a wrong focal length, or none, differ from the right one's; a checkpoint from
+    before the camera rays (a config.json without ``camera_input``) reads screen coordinates and no focal length."""
+    from model_zoo.lifting.cameras import user_camera
+    from model_zoo.lifting.configuration import LEGACY, LiftingConfig
+    from model_zoo.lifting.inference import lift_pixels
+
+    torch.manual_seed(0)
+    cfg = preset("budget", modules=1, joint_features=4)
+    model = _random_heads(Lifter(cfg.to_dict())).eval()
+    view = _view(dog_clips)
+    size = tuple(view.size)
+
+    def lifted(m, camera):
+        pose, root = lift_pixels(m, view.pixels, size, 60, camera=camera)
+        return pose + root[:, None]
+
+    right = lifted(model, view.user_camera())
+    for other in (user_camera(size, focal_px=2 * view.cameras.K[0, 0, 0]), view.user_camera(focal_given=False)):
+        assert np.abs(lifted(model, other) - right).max() > 1e-3
+    old = {k: v for k, v in cfg.to_dict().items() if k not in LEGACY}
+    assert LiftingConfig.from_dict(old).camera_input == "screen"
+    legacy = _random_heads(Lifter(old)).eval()
+    assert legacy.input_channels == 2 and not legacy.rays
+    np.testing.assert_array_equal(lifted(legacy, view.user_camera()), lifted(legacy, view.user_camera(False)))
+
+
+def test_a_camera_pan_turns_the_lift_with_it(dog_clips):
+    """The network reads the rays in virtual cameras looking at the root: the same dog seen by the camera panned
+    about its vertical axis (so it sits elsewhere in the image) lifts to the same 3D turned by the pan, root
+    included; a virtual camera looks along its ray and keeps its x axis horizontal in the image."""
+    from model_zoo.lifting.cameras import project, user_camera
+    from model_zoo.lifting.inference import lift_pixels
+    from model_zoo.lifting.modeling import virtual_cameras
+
+    ray = torch.tensor([[0.4, -0.3], [0.0, 0.0]])
+    R = virtual_cameras(ray)
+    torch.testing.assert_close(R @ R.transpose(-1, -2), torch.eye(3).expand(2, 3, 3), atol=1e-6, rtol=0)
+    direction = torch.cat([ray, torch.ones(2, 1)], -1)
+    torch.testing.assert_close((R @ direction[..., None])[..., :2, 0], torch.zeros(2, 2), atol=1e-6, rtol=0)
+    assert R[:, 0, 1].abs().max() < 1e-7
+    torch.manual_seed(0)
+    model = _random_heads(Lifter(preset("budget", modules=1, joint_features=4).to_dict())).eval()
+    for head in (model.pose_head, model.root_head):
+        head.weight.data *= 0.05
+    view = _view(dog_clips)
+    a = np.deg2rad(12.0)
+    pan = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])  # about the camera's y axis
+    panned = view.camera_points @ pan.T
+    pixels = project(panned[None], view.cameras)[0]
+    K = view.cameras.K[0]
+    camera = user_camera(tuple(view.size), K[0, 0], principal=(K[0, 2], K[1, 2]))  # exactly the camera's
+    lifted = []
+    for xy in (view.pixels, pixels):
+        pose, root = lift_pixels(model, xy, tuple(view.size), 60, camera=camera)
+        lifted.append(pose + root[:, None])
+    np.testing.assert_allclose(lifted[0] @ pan.T, lifted[1], atol=1e-4)
+    assert np.abs(lifted[0] - lifted[1]).max() > 0.05
+
+
+@pytest.fixture(scope="module")
+def small_lifter(real_store):
+    """A small camera-aware STGNet (N = 2) trained 300 steps on the training clips: it has learnt to read rays."""
+    from model_zoo.lifting.training import train
+
+    cfg = preset("budget", modules=2, joint_features=8, outputs=32, steps=300, lr_decay=0.3, test_clips=())
+    model, _, _ = train(cfg, real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"]))
+    return model
+
+
+def _off_axis_wide_view(dog_clips):
+    """A held-out-sector view through a 95 degree lens turned so that the dog is two thirds of the way to the edge."""
+    from model_zoo.lifting.cameras import Cameras, focal_of_fov, half_fov, project, to_camera, turned
+    from model_zoo.lifting.data import View
+
+    view = _view(dog_clips)
+    K = view.cameras.K.copy()
+    K[:, 0, 0] = K[:, 1, 1] = focal_of_fov(view.size[0], 95.0)
+    wide = Cameras(K, view.cameras.R, view.cameras.centre, view.cameras.size)
+    wide = turned(wide, np.array([0.66 * half_fov(wide)[0]]))
+    world = view.camera_points @ view.cameras.R[0] + view.cameras.centre[0]
+    cam = to_camera(world[None], wide)
+    return View(view.clip, view.mirrored, project(cam, wide)[0], cam[0], view.size, wide)
+
+
+def test_the_right_focal_length_lifts_an_off_axis_wide_view_better(small_lifter, dog_clips):
+    """The camera-aware checkpoint lifts the off-axis view through a wide lens nearer the truth (camera frame, root
+    included) with its focal length than with the focal length left out (the default's 60 degrees)."""
+    from model_zoo.lifting.inference import lift_pixels
+
+    view = _off_axis_wide_view(dog_clips)
+    error = {}
+    for given in (True, False):
+        pose, root = lift_pixels(small_lifter, view.pixels, tuple(view.size), 60, camera=view.user_camera(given))
+        error[given] = mpjpe(pose + root[:, None], view.camera_points, root=None)
+    assert error[True] < 0.7 * error[False], error
+
+
+def test_no_point_is_answered_behind_the_camera_and_frames_say_how_much_they_rest_on(small_lifter, dog_clips):
+    """A joint the network puts behind the camera is moved out along its ray; frames whose points are missing get a
+    lower confidence than frames where every point is seen."""
+    from model_zoo.lifting.inference import MIN_DEPTH, in_front
+    from model_zoo.lifting.pipeline import lift_keypoints
+
+    pose = np.zeros((2, 16, 3))
+    pose[1, 3] = [0.5, 0.1, -3.0]
+    moved, count = in_front(pose, np.array([[0.0, 0.0, 2.0], [0.2, 0.0, 2.0]]))
+    assert count == 1 and moved[1, 3, 2] + 2.0 == pytest.approx(MIN_DEPTH)
+    np.testing.assert_allclose(moved[1, 3, :2] + [0.2, 0.0], np.array([0.7, 0.1]) / 1.0 * MIN_DEPTH)
+    np.testing.assert_array_equal(moved[0], pose[0])
+    view = _view(dog_clips)
+    pixels = view.pixels[::2].copy()
+    pixels[40:80, :10] = np.nan  # ten of the sixteen points undetected for 40 frames
+    seen = np.isfinite(pixels[..., 0]).astype(float)
+    lifted = lift_keypoints(small_lifter, pixels, seen, tuple(view.size), 30, TrackerConfig(), view.user_camera())
+    assert (lifted.joints_camera[..., 2] >= MIN_DEPTH - 1e-9).all()
+    assert lifted.frame_confidence[50:70].max() < 0.5 < lifted.frame_confidence[:30].min()
+    assert lifted.summary["frames_with_confidence_below_half"] >= 20
 
 
 # ---- motionhub lift ----
@@ -526,6 +682,13 @@ def test_lift_cli_bad_input(lifting_store, dog_clips, tmp_path, capsys):
 
     assert "--image-size" in error(str(dlc))
     assert "--image-size must be two positive" in error(str(dlc), "--image-size", "0", "720")
+    for focal in ("0", "-500", "nan", "inf"):
+        assert "--focal-px" in error(str(dlc), "--image-size", "640", "480", "--focal-px", focal)
+    assert "--fov-deg" in error(str(dlc), "--image-size", "640", "480", "--fov-deg", "180")
+    assert "--principal-point" in error(str(dlc), "--image-size", "640", "480", "--principal-point", "700", "10")
+    with pytest.raises(SystemExit):  # argparse: not allowed with
+        cli(["lift", str(dlc), "--image-size", "640", "480", "--focal-px", "500", "--fov-deg", "60", "--out", str(out)])
+    assert "not allowed with" in capsys.readouterr().err
     assert "unknown keypoint map 'zebra'" in error(str(dlc), "--image-size", "640", "480", "--keypoint-map", "zebra")
     mouse = shared_path(f"{VIDEO}/deeplabcut_examples/openfield-Pranav__m4s1__CollectedData_Pranav.csv")
     message = error(str(mouse), "--image-size", "640", "480")
@@ -645,11 +808,22 @@ def test_the_suite_writes_tracking_ablation_baseline_and_the_report(lifting_stor
         )
     assert set(result.results["ablation"]) == {"4"} and set(result.results["baseline"]) == {"stgnet", "videopose3d"}
     assert all(np.isfinite(v) for m_ in result.results["baseline"].values() for v in m_.values())
-    assert result.results["test_flip"] and result.results["stgnet_without_flip"].keys() == {
-        "mpjpe_mm",
-        "p_mpjpe_mm",
-        "mpjve",
-    }
+    figures = {"mpjpe_mm", "p_mpjpe_mm", "mpjve", "root_error_cm", "root_error_pct_of_distance"}
+    assert result.results["test_flip"] and result.results["stgnet_without_flip"].keys() == figures
+    # both protocols, with the focal length given and not; the error by off-axis angle; the dog leaving the frame
+    protocols = result.results["protocols"]["stgnet"]
+    assert set(protocols) == {f"{p}_focal_{f}" for p in ("ours", "paper") for f in ("given", "unknown")}
+    assert all(m.keys() == figures for m in protocols.values())
+    assert result.results["headline"] == "ours_focal_given"
+    assert result.results["baseline"]["stgnet"] == protocols["ours_focal_given"]
+    off_axis = result.results["off_axis"]["focal_given"]
+    assert len(off_axis["mpjpe_mm"]) == 10 and off_axis["angle_edges_deg"] == sorted(off_axis["angle_edges_deg"])
+    leaving = result.results["leaving_the_frame"]
+    assert leaving["leaving_views"] > 0 and leaving["staying_views"] > 0
+    for setting in ("focal_given", "focal_unknown"):
+        for name in ("leaving", "staying"):
+            assert leaving[setting][name]["frames_with_a_point_behind_the_camera"] == 0
+            assert np.isfinite(leaving[setting][name]["mpjpe_fully_visible_frames_mm"])
     end_to_end = result.results["end_to_end"]["projected_dlc_csv"]
     assert end_to_end["frames"] > 0
     # few-step lifters: above a perfect lifter's 0 and below putting every joint at the root of the held-out views
