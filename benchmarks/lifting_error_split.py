@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from model_zoo.lifting.cameras import off_axis_deg
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.data import held_out_views, load_clips, split
 from model_zoo.lifting.inference import lift_views
@@ -31,10 +32,10 @@ def by_axis_and_angle(model, views) -> dict:
     """Mean absolute error per camera axis (mm) and MPJPE (mm) of frames binned by the root's off-axis angle."""
     r = video_dog().root
     errors, angles = [], []
-    for p, v in zip(lift_views(model, views), views):
+    for (p, _), v in zip(lift_views(model, views), views):
         errors.append(p - (v.camera_points - v.camera_points[:, [r]]))
         root = v.camera_points[:, r]
-        angles.append(np.degrees(np.arctan2(np.linalg.norm(root[:, :2], axis=-1), root[:, 2])))
+        angles.append(off_axis_deg(root))
     error, angle = np.concatenate(errors), np.concatenate(angles)
     per_frame = np.linalg.norm(error, axis=-1).mean(-1)
     edges = np.quantile(angle, [0, 0.25, 0.5, 0.75, 0.9, 1])

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from model_zoo.lifting.configuration import preset
+from model_zoo.lifting.configuration import LEGACY, preset
 from model_zoo.lifting.data import at_rate, held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.modeling import Lifter
 from model_zoo.lifting.training import loss_terms, views_mpjpe_mm, weighted_loss
@@ -40,7 +40,9 @@ RUNS = {
     "features-32": {**AT_60, "joint_features": 32},  # four times the parameters, fewer steps in the same time
     "windows-64": {**AT_60, "batch_size": 64, "outputs": 32},  # four times the cameras a step, as many targets
     "decay-0.3": {**AT_60, "lr_decay": 0.3},  # the learning rate annealed to 3 % by the end (0.77 per 1,000: 46 %)
-    "budget": {},  # today's budget preset: dense, no dropout, lambda_t = 0.1, the model at 30 fps
+    "budget": {},  # today's budget preset: camera rays, points lost as video loses them, dense, lambda_t = 0.1, 30 fps
+    "screen": LEGACY,  # the budget before the camera rays: screen coordinates, every point seen, 40-75 degree cameras
+    "rays-all-seen": {"missing_rate": 0.0, "aim_offset": 0.0},  # the rays alone, every point seen, the dog centred
 }
 
 
@@ -74,11 +76,19 @@ def run(
 
 
 def _score(model: Lifter, views, step: int, trained: float) -> dict:
-    """The validation MPJPE of the plain prediction and of the one averaged with the mirrored input's."""
+    """The validation MPJPE of the plain prediction and of the one averaged with the mirrored input's; for a
+    camera-aware lifter the latter also with the focal length left out."""
     model.eval()
     plain, flip = (round(views_mpjpe_mm(model, views, flip), 1) for flip in (False, True))
+    unknown = {"focal_unknown_mm": round(views_mpjpe_mm(model, views, True, False), 1)} if model.rays else {}
     model.train()
-    return {"steps": step, "train_seconds": round(trained, 1), "validation_mpjpe_mm": plain, "with_flip_mm": flip}
+    return {
+        "steps": step,
+        "train_seconds": round(trained, 1),
+        "validation_mpjpe_mm": plain,
+        "with_flip_mm": flip,
+        **unknown,
+    }
 
 
 def main() -> None:

@@ -37,8 +37,9 @@ from hub.formats import read_dlc, read_tleap_csv
 from hub.paths import shared_data_dir
 from hub.rerun_views import Plot
 from hub.store import HubStore, content_revision
+from model_zoo.lifting.cameras import off_axis_deg
 from model_zoo.lifting.configuration import VARIANTS, LiftingConfig
-from model_zoo.lifting.data import View, held_out_views, load_clips, split
+from model_zoo.lifting.data import View, held_out_views, leaving_views, load_clips, split
 from model_zoo.lifting.detections import corrupt
 from model_zoo.lifting.inference import lift_views
 from model_zoo.lifting.keypoints import load_map, to_video_dog, video_dog
@@ -142,16 +143,115 @@ def write_dlc_csv(xy: np.ndarray, likelihood: np.ndarray, names: tuple[str, ...]
     path.write_text("\n".join(lines) + "\n")
 
 
-def lifting_figures(predictions: list[np.ndarray], views: list[View]) -> dict:
-    """MPJPE and P-MPJPE (mm) and MPJVE (mm per frame at 60 fps) of root-relative ``predictions`` of ``views``."""
+def lifting_figures(lifted: list[tuple[np.ndarray, np.ndarray]], views: list[View]) -> dict:
+    """MPJPE and P-MPJPE (mm) and MPJVE (mm per frame at 60 fps) of root-relative joints, and the root's error (cm
+    and % of the camera's distance to the root), of ``lifted`` (pose, root) pairs of ``views``."""
     r = video_dog().root
     truth = [v.camera_points - v.camera_points[:, r : r + 1] for v in views]
-    pred, gt = np.concatenate(predictions), np.concatenate(truth)
+    pred, gt = np.concatenate([p for p, _ in lifted]), np.concatenate(truth)
+    root_true = np.concatenate([v.camera_points[:, r] for v in views])
+    root_error = np.linalg.norm(np.concatenate([root for _, root in lifted]) - root_true, axis=-1)
     return {
         "mpjpe_mm": round(1000 * mpjpe(pred, gt, root=r), 2),
         "p_mpjpe_mm": round(1000 * p_mpjpe(pred, gt), 2),
-        "mpjve": round(1000 * float(np.mean([mpjve(p, t, 60) / 60 for p, t in zip(predictions, truth)])), 3),
+        "mpjve": round(1000 * float(np.mean([mpjve(p, t, 60) / 60 for (p, _), t in zip(lifted, truth)])), 3),
+        "root_error_cm": round(100 * float(root_error.mean()), 2),
+        "root_error_pct_of_distance": round(
+            100 * float(root_error.mean() / np.linalg.norm(root_true, axis=-1).mean()), 2
+        ),
     }
+
+
+PROTOCOLS = {
+    "ours": "held-out clips under held-out camera sectors",
+    "paper": "held-out clips under cameras of the whole training range (the paper's protocol)",
+}
+
+
+def protocol_figures(model, views: dict[str, list[View]]) -> dict:
+    """``lifting_figures`` per protocol, with the focal length given and left out (a checkpoint from before the
+    camera rays reads no focal length: only the latter)."""
+    out = {}
+    for protocol, vs in views.items():
+        for given in (True, False) if model.rays else (False,):
+            out[f"{protocol}_focal_{'given' if given else 'unknown'}"] = lifting_figures(
+                lift_views(model, vs, None, given), vs
+            )
+    return out
+
+
+def off_axis_figures(lifted: list[tuple[np.ndarray, np.ndarray]], views: list[View], bins: int = 10) -> dict:
+    """Root-relative MPJPE (mm) by how far off the optical axis the dog is (the true root's angle), in ``bins``
+    equal shares of the frames: each share's angles and error, the median share's error and the last share's."""
+    r = video_dog().root
+    angle = np.concatenate([off_axis_deg(v.camera_points[:, r]) for v in views])
+    error = np.concatenate(
+        [
+            np.linalg.norm((p - p[:, r : r + 1]) - (v.camera_points - v.camera_points[:, r : r + 1]), axis=-1).mean(1)
+            for (p, _), v in zip(lifted, views)
+        ]
+    )
+    edges = np.quantile(angle, np.linspace(0, 1, bins + 1))
+    which = np.clip(np.searchsorted(edges, angle, side="right") - 1, 0, bins - 1)
+    per_bin = [1000 * float(error[which == k].mean()) for k in range(bins)]
+    return {
+        "angle_edges_deg": np.round(edges, 1).tolist(),
+        "mpjpe_mm": np.round(per_bin, 1).tolist(),
+        "median_share_mm": round(float(np.median(per_bin)), 1),
+        "last_share_mm": round(per_bin[-1], 1),
+        "last_over_median": round(per_bin[-1] / float(np.median(per_bin)), 3),
+    }
+
+
+def _lift_as_video(model, view: View, focal_given: bool):
+    """``view`` at 30 fps through what ``motionhub lift`` does (tracking, the camera, the guard): empty points are
+    undetected (likelihood 0), the others detected (1)."""
+    pixels = view.pixels[::2]
+    seen = np.isfinite(pixels[..., 0]).astype(np.float64)
+    return lift_keypoints(
+        model, pixels, seen, tuple(view.size), VIDEO_FPS, TrackerConfig(), view.user_camera(focal_given)
+    )
+
+
+def leaving_figures(model, leaving: list[View], staying: list[View]) -> dict:
+    """The dog that leaves the frame (``data.leaving_views``), lifted as a user's video: MPJPE (mm) on the frames
+    where it is fully in view against that of the views that stay in view, the root error, and the frames with a
+    point behind the camera (in the answer: none by ``inference.in_front``; the points it moved are counted)."""
+    r = video_dog().root
+    out = {"leaving_views": len(leaving), "staying_views": len(staying)}
+    for given in (True, False) if model.rays else (False,):
+        figures = {}
+        for name, views in (("leaving", leaving), ("staying", staying)):
+            errors, roots, distance, behind, moved, frames = [], [], [], 0, 0, 0
+            for view in views:
+                lifted = _lift_as_video(model, view, given)
+                truth = view.camera_points[::2]
+                full = np.isfinite(view.pixels[::2, :, 0]).all(1)
+                errors.append(
+                    np.linalg.norm(
+                        (lifted.joints_camera - lifted.joints_camera[:, r : r + 1]) - (truth - truth[:, r : r + 1]),
+                        axis=-1,
+                    ).mean(1)[full]
+                )
+                roots.append(np.linalg.norm(lifted.root_camera - truth[:, r], axis=-1))
+                distance.append(np.linalg.norm(truth[:, r], axis=-1))
+                behind += int((lifted.joints_camera[..., 2] <= 0).any(1).sum())
+                moved += lifted.summary["points_moved_in_front_of_the_camera"]
+                frames += len(truth)
+            figures[name] = {
+                "mpjpe_fully_visible_frames_mm": round(1000 * float(np.concatenate(errors).mean()), 2),
+                "root_error_pct_of_distance": round(
+                    100 * float(np.concatenate(roots).mean() / np.concatenate(distance).mean()), 2
+                ),
+                "frames": frames,
+                "frames_with_a_point_behind_the_camera": behind,
+                "points_moved_in_front": moved,
+            }
+        figures["ratio"] = round(
+            figures["leaving"]["mpjpe_fully_visible_frames_mm"] / figures["staying"]["mpjpe_fully_visible_frames_mm"], 3
+        )
+        out[f"focal_{'given' if given else 'unknown'}"] = figures
+    return out
 
 
 def _world_of_view(points_camera: np.ndarray, view: View) -> np.ndarray:
@@ -236,33 +336,42 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     main, main_revision = load_checkpoint(store, repo_id("stgnet"))
     cfg = LiftingConfig.from_dict(main.config)
     _, test = split(load_clips(root), cfg)
-    views = held_out_views(test, cfg)
+    views = {"ours": held_out_views(test, cfg), "paper": held_out_views(test, cfg, held_out_cameras=False)}
     revisions = {DATASET_REPO_IDS["dog-mocap"]: content_revision(root), repo_id("stgnet"): main_revision}
     video = (shared_data_dir() or Path("/nonexistent")) / "video2d"
     models = {"stgnet": main, **_other_variants(store, revisions)}
-    predictions = {variant: lift_views(model, views) for variant, model in models.items()}
-    lifted = {variant: lifting_figures(p, views) for variant, p in predictions.items()}
-    view = views[0]
+    protocols = {variant: protocol_figures(model, views) for variant, model in models.items()}
+    headline = "ours_focal_given" if main.rays else "ours_focal_unknown"
+    lifted = {variant: figures.get(headline, figures["ours_focal_unknown"]) for variant, figures in protocols.items()}
+    ours = views["ours"]
+    main_lifted = {given: lift_views(main, ours, None, given) for given in ((True, False) if main.rays else (False,))}
+    view = ours[0]
     noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, np.random.default_rng(TRACKING_SEED))
     results = {
-        "tracking": tracking_figures(views, video),
+        "tracking": tracking_figures(ours, video),
         "ablation": {_modules(v): m for v, m in lifted.items() if v.startswith("stgnet")},
         "baseline": {v: lifted[v] for v in ("stgnet", "videopose3d") if v in lifted},
-        "stgnet_without_flip": lifting_figures(lift_views(main, views, flip=False), views),  # what the average adds
+        "headline": headline,
+        "protocols": protocols,
+        "protocol_meaning": PROTOCOLS,
+        "off_axis": {f"focal_{'given' if g else 'unknown'}": off_axis_figures(p, ours) for g, p in main_lifted.items()},
+        "leaving_the_frame": leaving_figures(main, *leaving_views(test, cfg)),
+        "stgnet_without_flip": lifting_figures(lift_views(main, ours, False, main.rays), ours),  # what the average adds
         "test_flip": cfg.test_flip,
         "end_to_end": end_to_end_figures(main, view, noisy, video),
         "test_clips": sorted(cfg.test_clips),
-        "held_out_views": len(views),
-        "test_frames": int(sum(len(v.pixels) for v in views)),
+        "held_out_views": len(ours),
+        "test_frames": int(sum(len(v.pixels) for v in ours)),
         "paper": {"stgnet": {"mpjpe_mm": 23.948, "mpjve": 3.247}, "videopose3d": {"mpjpe_mm": 22.275, "mpjve": 4.395}},
         "mpjve_unit": "mm per frame at 60 fps (VideoPose3D's mean_velocity_error)",
     }
-    drawn, series = _drawn(view, predictions["stgnet"][0], noisy.xy, track(noisy.xy, noisy.confidence, VIDEO_FPS).xy)
+    first = main_lifted[main.rays][0][0]
+    drawn, series = _drawn(view, first, noisy.xy, track(noisy.xy, noisy.confidence, VIDEO_FPS).xy)
     date = datetime.date.today().isoformat()
     evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
     plots = [Plot("metrics/joint_error", "STGNet mean joint error per leg, root-relative", "mm", "lower is better")]
     rows = _tracking_rows(results["tracking"]) + _lifting_rows(results) + _end_to_end_rows(results["end_to_end"])
-    checks = _checks(results["tracking"], lifted)
+    checks = _checks(results["tracking"], lifted, results)
     return SuiteResult("lifting", results, rows, drawn, series, 60, revisions, checks, evaluations, plots=plots)
 
 
@@ -306,7 +415,7 @@ def end_to_end_figures(model, view: View, noisy, video: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         csv_path = Path(tmp) / "projected_held_out_view.csv"
         write_dlc_csv(noisy.xy, noisy.confidence, video_dog().names, csv_path)
-        result = lift_file(model, csv_path, tuple(view.size), VIDEO_FPS)
+        result = lift_file(model, csv_path, tuple(view.size), VIDEO_FPS, camera=view.user_camera(True))
     truth = view.camera_points[::2]
     out["projected_dlc_csv"] = {
         "clip": view.clip,
@@ -356,14 +465,42 @@ def _tracking_rows(tracking: dict) -> list[tuple]:
 def _lifting_rows(results: dict) -> list[tuple]:
     named = {f"STGNet N={n}": m for n, m in sorted(results["ablation"].items())}
     named |= {**results["baseline"], "stgnet without the mirrored-input average": results["stgnet_without_flip"]}
-    return [
+    rows = [
         (
-            f"{name}: MPJPE / P-MPJPE / MPJVE",
+            f"{name}: MPJPE / P-MPJPE / MPJVE ({results['headline'].replace('_', ' ')})",
             f"{m['mpjpe_mm']:.1f} / {m['p_mpjpe_mm']:.1f} / {m['mpjve']:.2f}",
             "mm, mm, mm/frame",
         )
         for name, m in named.items()
     ]
+    for variant, figures in results["protocols"].items():
+        rows += [
+            (
+                f"{variant} {setting.replace('_', ' ')}: MPJPE / MPJVE / root error",
+                f"{m['mpjpe_mm']:.1f} / {m['mpjve']:.2f} / {m['root_error_pct_of_distance']:.1f}",
+                "mm, mm/frame, % of distance",
+            )
+            for setting, m in figures.items()
+        ]
+    for setting, m in results["off_axis"].items():
+        rows.append(
+            (
+                f"stgnet off-axis, {setting.replace('_', ' ')}: MPJPE median tenth / last tenth (> {m['angle_edges_deg'][-2]} deg)",
+                f"{m['median_share_mm']:.1f} / {m['last_share_mm']:.1f}",
+                "mm",
+            )
+        )
+    for setting, m in results["leaving_the_frame"].items():
+        if isinstance(m, dict):
+            rows.append(
+                (
+                    f"stgnet leaving the frame, {setting.replace('_', ' ')}: MPJPE fully visible frames, leaving / staying; frames with a point behind",
+                    f"{m['leaving']['mpjpe_fully_visible_frames_mm']:.1f} / {m['staying']['mpjpe_fully_visible_frames_mm']:.1f}; "
+                    f"{m['leaving']['frames_with_a_point_behind_the_camera']}",
+                    "mm; frames",
+                )
+            )
+    return rows
 
 
 def _end_to_end_rows(end_to_end: dict) -> list[tuple]:
@@ -375,14 +512,36 @@ def _end_to_end_rows(end_to_end: dict) -> list[tuple]:
     ]
 
 
-def _checks(tracking: dict, lifted: dict) -> dict[str, bool]:
+def _checks(tracking: dict, lifted: dict, results: dict) -> dict[str, bool]:
+    """The issue's goals (the cpu-long preset's figures; a budget checkpoint is held to the budget's 45 mm)."""
     held = tracking["projected_held_out"]
     checks = {
         "tracking: refined < raw (held-out views)": held["smoothed_position_direction"] < held["raw"],
         "tracking: position + direction < position only (held-out views, smoothed)": held["smoothed_position_direction"]
         < held["smoothed_position_only"],
-        "lifting: STGNet MPJPE <= 30 mm (budget goal)": lifted["stgnet"]["mpjpe_mm"] <= 30.0,
     }
+    main = results["protocols"]["stgnet"]
+    if "ours_focal_given" in main:
+        checks["lifting: STGNet MPJPE, focal given <= 30 mm (cpu-long goal)"] = (
+            main["ours_focal_given"]["mpjpe_mm"] <= 30
+        )
+        checks["lifting: STGNet MPJPE, focal given <= 45 mm (budget goal)"] = main["ours_focal_given"]["mpjpe_mm"] <= 45
+        checks["lifting: STGNet root error, focal given <= 10 % of the distance"] = (
+            main["ours_focal_given"]["root_error_pct_of_distance"] <= 10
+        )
+    checks["lifting: STGNet MPJPE, focal unknown <= 40 mm (cpu-long goal)"] = (
+        main["ours_focal_unknown"]["mpjpe_mm"] <= 40
+    )
+    off_axis = next(iter(results["off_axis"].values()))
+    checks["lifting: off-axis last tenth <= 1.5 x the median tenth"] = off_axis["last_over_median"] <= 1.5
+    leaving = next(v for v in results["leaving_the_frame"].values() if isinstance(v, dict))
+    checks["lifting: leaving the frame, fully visible frames within 1.3 x staying"] = leaving["ratio"] <= 1.3
+    checks["lifting: no frame with a point behind the camera"] = all(
+        v[k]["frames_with_a_point_behind_the_camera"] == 0
+        for v in results["leaving_the_frame"].values()
+        if isinstance(v, dict)
+        for k in ("leaving", "staying")
+    )
     if "videopose3d" in lifted:
         checks["lifting: STGNet MPJVE below VideoPose3D's"] = lifted["stgnet"]["mpjve"] < lifted["videopose3d"]["mpjve"]
     return checks
