@@ -5,9 +5,9 @@ ablation ``stgnet-n1`` .. ``stgnet-n3`` (Table I: N modules, receptive field 3^(
 al. 2019: 4 residual blocks of dilated temporal convolutions, the same receptive field, keypoints, data and budget).
 
 Presets:
-- ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 15.9 M parameters at N = 4 with
-  the camera rays' 6 input features a joint, 15.8 M with the screen's 5; the paper's Table I gives 15.6 M, its exact
-  widths are not stated) and VideoPose3D with 1,024 channels (17.1 M, as Table II's
+- ``paper``: STGNet with 71 features per joint (16 x 71 = 1,136 channels, 16.0 M parameters at N = 4 with
+  the camera rays' 8 input features a joint, 15.8 M with the screen's 5; the paper's Table I gives 15.6 M, its exact
+  widths are not stated) and VideoPose3D with 1,024 channels (17.2 M with rays, 17.1 M with screens; Table II's
   17.0 M); 60,000 steps of batch 1,024, Adam with VideoPose3D's exponential decay; the model at the mocap's 60 fps.
 - ``budget``: the model at 30 fps (the rate of the real animal videos we have; the 243 frames cover 8 s), 16
   features per joint (256 channels; about 1 M parameters each), no dropout, and windows of

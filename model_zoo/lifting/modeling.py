@@ -6,9 +6,12 @@ Both read a window of 2D keypoints and give for the frames their receptive field
 before it, screen-normalised pixels (B, T, J, 2, ``cameras.normalise``). The first thing each does is ``features``:
 every joint relative to the root in units of the 2D body size, plus the root's position and that size (our choice:
 the pose needs the shape, the trajectory the position and size; against raw screen coordinates, 250 budget steps
-gave 137 instead of 151 mm held-out MPJPE); from rays the same in the virtual cameras below, without the root's
-position (it is the virtual camera's centre), with the log of the size (the depth is the body's size over it),
-whether the joint was seen and whether the focal length was given.
+gave 137 instead of 151 mm held-out MPJPE); from rays the same in the virtual cameras below, with the root's
+motion there in place of its position (which is the virtual camera's centre: without its motion the network lost
+the direction of travel, 72.9 mm on the validation split at 2,000 steps against 63.1 for screen coordinates), the
+log of the size (the depth is the body's size over it), whether the joint was seen and whether the focal length
+was given. The motion is a central difference over the window, its ends repeated, so a strided pass over a window
+equals the dilated pass over that window (tested), not over a longer clip at the window's edge frames.
 
 With rays the network works in a virtual camera per frame (a perspective crop, Yu et al. 2021, "PCLs"): the
 camera turned about its centre until it looks straight at the root point, level (its x axis kept horizontal in
@@ -33,8 +36,9 @@ from model_zoo.lifting.keypoints import video_dog
 __all__ = ["Lifter", "normalised_adjacency", "virtual_cameras", "INPUT_FEATURES", "load_model", "DEPTH_PRIOR"]
 
 # features per joint (``Lifter.features``): screen: root-relative x, y in body sizes, the root's x, y, the body size;
-# rays: root-relative x, y in body sizes (virtual camera), the size and its log, the joint seen, the focal given
-INPUT_FEATURES = {"screen": 5, "rays": 6}
+# rays: root-relative x, y and the root's motion in body sizes (virtual camera), the size and its log, the joint
+# seen, the focal given
+INPUT_FEATURES = {"screen": 5, "rays": 8}
 DEPTH_PRIOR = 0.8  # m: about what a dog's larger 2D bounding-box side spans
 MIN_SEEN_FOR_SIZE = 4  # points
 MIN_SIZE = 0.01  # of the focal length: a 1 m dog 100 m away
@@ -136,26 +140,35 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
         lo = rel.masked_fill(~use, torch.inf).amin(2)
         return xy[:, :, self.root], (hi - lo).amax(-1, keepdim=True).clamp(min=MIN_SIZE)
 
-    def _virtual(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(B, T, J, 2) the rays re-projected into each frame's virtual camera and (B, T, 3, 3) its rotation."""
+    def _virtual(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(B, T, J, 2) the rays re-projected into each frame's virtual camera, (B, T, 2) the root's motion there (its
+        rays a frame after less a frame before, both in the frame's virtual camera; the window's ends repeated) and
+        (B, T, 3, 3) the rotations."""
         R = virtual_cameras(x[:, :, self.root, :2])
         rays = torch.cat([x[..., :2], torch.ones_like(x[..., :1])], dim=-1)
         q = rays @ R.transpose(-1, -2)  # each ray in the virtual camera
-        return q[..., :2] / q[..., 2:].clamp(min=1e-3), R
+        root = rays[:, :, self.root]
+        nearby = torch.stack(
+            [torch.cat([root[:, 1:], root[:, -1:]], 1), torch.cat([root[:, :1], root[:, :-1]], 1)], dim=2
+        )  # (B, T, 2, 3): after, before
+        n = nearby @ R.transpose(-1, -2)
+        n = n[..., :2] / n[..., 2:].clamp(min=1e-3)
+        return q[..., :2] / q[..., 2:].clamp(min=1e-3), n[:, :, 0] - n[:, :, 1], R
 
     def features(self, x: torch.Tensor) -> torch.Tensor:
-        """(B, T, J, 2 or 4) -> (B, T, J, 5 or 6) per joint: screen coordinates give it relative to the root in
+        """(B, T, J, 2 or 4) -> (B, T, J, 5 or 8) per joint: screen coordinates give it relative to the root in
         units of the 2D body size, the root's position and that size; rays give it relative to the root in the
-        virtual camera in body sizes, the size and its log, seen, focal given (nothing of where in the image the
-        dog is: a pan of the camera turns the answer with it, tested)."""
+        virtual camera in body sizes, the root's motion there in body sizes, the size and its log, seen, focal
+        given (nothing of where in the image the dog is: a pan of the camera turns the answer with it, tested)."""
         if not self.rays:
             root, size = self._root_and_size(x)
             glob = torch.cat([root, size], dim=-1)
             rel = (x - root[:, :, None]) / size[..., None]
             return torch.cat([rel, glob[:, :, None].expand(-1, -1, x.shape[2], -1)], dim=-1)
-        xy, _ = self._virtual(x)
+        xy, motion, _ = self._virtual(x)
         _, size = self._root_and_size(xy, x[..., 2])
-        glob = torch.cat([size, size.log()], dim=-1)[:, :, None].expand(-1, -1, x.shape[2], -1)
+        motion = (motion / size).clamp(-REL_LIMIT, REL_LIMIT)
+        glob = torch.cat([motion, size, size.log()], dim=-1)[:, :, None].expand(-1, -1, x.shape[2], -1)
         rel = (xy / size[..., None]).clamp(-REL_LIMIT, REL_LIMIT)
         return torch.cat([rel, glob, x[..., 2:]], dim=-1)
 
@@ -170,7 +183,7 @@ class Lifter(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["l
     ) -> tuple[torch.Tensor, torch.Tensor]:
         """The virtual cameras' pose (B, T', J, 3) and root head (B, T', 3) = (dx, dy, log depth factor) turned back
         into the camera (module docstring)."""
-        xy, R = self._virtual(x)
+        xy, _, R = self._virtual(x)
         size = self._output_frames(self._root_and_size(xy, x[..., 2])[1], head.shape[1], dense)
         R = self._output_frames(R, head.shape[1], dense)
         depth = head[..., 2:].exp() * DEPTH_PRIOR / size

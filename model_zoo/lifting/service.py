@@ -33,19 +33,30 @@ KEYPOINT_FILES = (".csv", ".json", ".h5", ".hdf5")
 
 
 class LiftRequest(BaseModel):
-    image_size: Annotated[list[Annotated[float, Field(gt=0, le=100_000)]], Field(min_length=2, max_length=2)] = Field(
-        description="[width, height] of the video in pixels"
-    )
+    image_size: Annotated[
+        list[Annotated[float, Field(gt=0, le=100_000, strict=True)]], Field(min_length=2, max_length=2)
+    ] = Field(description="[width, height] of the video in pixels")
     fps: float = Field(ge=FPS_RANGE[0], le=FPS_RANGE[1], description="frame rate of the video")
     focal_px: float | None = Field(
-        None, gt=0, lt=1e6, allow_inf_nan=False, description="the camera's focal length in pixels (or fov_deg)"
+        None,
+        gt=0,
+        lt=1e6,
+        strict=True,
+        allow_inf_nan=False,
+        description="the camera's focal length in pixels (or fov_deg)",
     )
     fov_deg: float | None = Field(
-        None, gt=0, lt=180, allow_inf_nan=False, description="the camera's horizontal field of view (or focal_px)"
+        None,
+        gt=0,
+        lt=180,
+        strict=True,
+        allow_inf_nan=False,
+        description="the camera's horizontal field of view (or focal_px)",
     )
     principal_point: (
         Annotated[
-            list[Annotated[float, Field(ge=0, le=100_000, allow_inf_nan=False)]], Field(min_length=2, max_length=2)
+            list[Annotated[float, Field(ge=0, le=100_000, strict=True, allow_inf_nan=False)]],
+            Field(min_length=2, max_length=2),
         ]
         | None
     ) = Field(None, description="[cx, cy] px (default: the image centre); neither focal_px nor fov_deg: 60 deg assumed")
@@ -167,8 +178,8 @@ def draw_lifted(served: Served, reply: dict) -> list[dict]:
 
 
 def keypoints_example() -> dict:
-    """One second of the procedural demo dog's walk seen from its side by a 1280 x 720 camera 4 m away, as the 16
-    video-dog keypoints in pixels (works as it is, no data needed)."""
+    """One second of the procedural demo dog's walk seen from its side by a 1280 x 720 camera 4 m away (focal length
+    1,000 px, given), as the 16 video-dog keypoints in pixels (works as it is, no data needed)."""
     from hub.demo import demo_dog
     from model_zoo.lifting.cameras import Cameras, look_at, project, to_camera
     from model_zoo.lifting.data import mann_to_video_dog
@@ -182,7 +193,7 @@ def keypoints_example() -> dict:
     camera = Cameras(K, look_at(centre[None], target[None], np.zeros(1)), centre[None], np.array([[1280.0, 720.0]]))
     pixels = project(to_camera(points[None], camera), camera)[0]
     keypoints = np.concatenate([pixels, np.full((*pixels.shape[:2], 1), 0.9)], axis=-1)
-    return {"image_size": [1280, 720], "fps": walk.fps, "names": list(video_dog().names),
+    return {"image_size": [1280, 720], "fps": walk.fps, "focal_px": 1000.0, "names": list(video_dog().names),
             "keypoints": keypoints.round(2).tolist()}  # fmt: skip
 
 

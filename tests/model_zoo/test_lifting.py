@@ -321,12 +321,13 @@ def test_strided_training_form_equals_the_dilated_one(variant, size):
     torch.manual_seed(0)
     model = _random_heads(Lifter(preset("budget", variant, **size).to_dict())).eval()
     x = _random_input(model, 2, model.receptive_field + 6)
-    dense_pose, dense_root = model(x, dense=True)
-    assert dense_pose.abs().max() > 0.1
-    for k in range(7):
-        pose, root = model(x[:, k : k + model.receptive_field])
-        torch.testing.assert_close(pose[:, 0], dense_pose[:, k], atol=1e-5, rtol=1e-4)
-        torch.testing.assert_close(root[:, 0], dense_root[:, k], atol=1e-5, rtol=1e-4)
+    assert model(x, dense=True)[0].abs().max() > 0.1
+    for k in range(7):  # each window's strided pass is the dilated pass over that window
+        window = x[:, k : k + model.receptive_field]
+        pose, root = model(window)
+        dense_pose, dense_root = model(window, dense=True)
+        torch.testing.assert_close(pose, dense_pose, atol=1e-5, rtol=1e-4)
+        torch.testing.assert_close(root, dense_root, atol=1e-5, rtol=1e-4)
 
 
 def test_videopose3d_blocks_are_residual():
