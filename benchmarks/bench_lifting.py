@@ -85,7 +85,9 @@ def main() -> None:
             model = Lifter(preset(name, variant).to_dict()).eval()
             pad = model.receptive_field - 1
             for batch in (1, 8):
-                x = torch.randn(batch, 3600 + pad, 16, 2)
+                x = 0.1 * torch.randn(batch, 3600 + pad, 16, 2)  # a body 0.2 wide (rays) or of the screen
+                if model.rays:  # every point seen, the focal length given
+                    x = torch.cat([x, torch.ones(batch, 3600 + pad, 16, 2)], dim=-1)
                 with torch.no_grad():
                     s = median_s(lambda: model(x, dense=True), n=3)
                 print(f"lifting {name:6s} {variant:11s} batch {batch}: {batch * 3600 / s:9.0f} frames/s")

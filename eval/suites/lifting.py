@@ -368,7 +368,10 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     first = main_lifted[main.rays][0][0]
     drawn, series = _drawn(view, first, noisy.xy, track(noisy.xy, noisy.confidence, VIDEO_FPS).xy)
     date = datetime.date.today().isoformat()
-    evaluations = {repo_id(v): {**m, "test_clips": results["test_clips"], "date": date} for v, m in lifted.items()}
+    evaluations = {
+        repo_id(v): {**m, "setting": headline, "test_clips": results["test_clips"], "date": date}
+        for v, m in lifted.items()
+    }
     plots = [Plot("metrics/joint_error", "STGNet mean joint error per leg, root-relative", "mm", "lower is better")]
     rows = _tracking_rows(results["tracking"]) + _lifting_rows(results) + _end_to_end_rows(results["end_to_end"])
     checks = _checks(results["tracking"], lifted, results)

@@ -20,7 +20,7 @@ Presets:
   supervised frame against 121 for a strided one), 83 mm with lambda_t = 0.1 (the root trajectory on the shared
   trunk took capacity from the pose); then along 2,000 steps of one thread each (``--steps``), 63.1 mm at 30 fps
   against 73.7 at 60 fps (a step sees twice the motion at the same cost).
-- ``cpu-long``: the budget eight times as long (24,000 steps, under 90 minutes here), for a user without a GPU.
+- ``cpu-long``: the budget's network for 20,000 steps (about 80 minutes here), for a user without a GPU.
 - ``demo``: the budget stopped at 600 steps, what ``motionhub demo`` trains.
 
 Every preset reads camera rays (``camera_input``; the paper's network read screen coordinates) and trains with
@@ -157,10 +157,10 @@ PRESETS = {
     # of 3,000 steps (1.5 minutes here), so that the demo stays within minutes; its card gives its held-out MPJPE and
     # says how to train the budget (model_zoo/lifting/card.py)
     "demo": replace(BUDGET, steps=600),
-    # what a user without a GPU trains in one sitting (<= 90 minutes on the 2-core machine): the budget's network
-    # eight times as long, the learning rate annealed to about 8 % by the end (the budget's ends at 46 %); not yet
-    # trained or tuned here (model_zoo/lifting/README.md)
-    "cpu-long": replace(BUDGET, steps=24_000, lr_decay=0.9),
+    # what a user without a GPU trains in one sitting (<= 90 minutes on the 2-core machine: 20,000 steps at the 0.24 s
+    # a step measured for the budget): the budget's network, the learning rate annealed to about 8 % by the end (the
+    # budget's ends at 46 %); not yet trained or tuned here (model_zoo/lifting/README.md)
+    "cpu-long": replace(BUDGET, steps=20_000, lr_decay=0.88),
 }
 
 
