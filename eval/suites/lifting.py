@@ -162,6 +162,11 @@ def lifting_figures(lifted: list[tuple[np.ndarray, np.ndarray]], views: list[Vie
     }
 
 
+def _focal_settings(model) -> tuple[bool, ...]:
+    """Whether the focal length is given: both for a camera-aware lifter, only not for one from before the rays."""
+    return (True, False) if model.rays else (False,)
+
+
 PROTOCOLS = {
     "ours": "held-out clips under held-out camera sectors",
     "paper": "held-out clips under cameras of the whole training range (the paper's protocol)",
@@ -173,7 +178,7 @@ def protocol_figures(model, views: dict[str, list[View]]) -> dict:
     camera rays reads no focal length: only the latter)."""
     out = {}
     for protocol, vs in views.items():
-        for given in (True, False) if model.rays else (False,):
+        for given in _focal_settings(model):
             out[f"{protocol}_focal_{'given' if given else 'unknown'}"] = lifting_figures(
                 lift_views(model, vs, None, given), vs
             )
@@ -219,7 +224,7 @@ def leaving_figures(model, leaving: list[View], staying: list[View]) -> dict:
     point behind the camera (in the answer: none by ``inference.in_front``; the points it moved are counted)."""
     r = video_dog().root
     out = {"leaving_views": len(leaving), "staying_views": len(staying)}
-    for given in (True, False) if model.rays else (False,):
+    for given in _focal_settings(model):
         figures = {}
         for name, views in (("leaving", leaving), ("staying", staying)):
             errors, roots, distance, behind, moved, frames = [], [], [], 0, 0, 0
@@ -344,7 +349,7 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     headline = "ours_focal_given" if main.rays else "ours_focal_unknown"
     lifted = {variant: figures.get(headline, figures["ours_focal_unknown"]) for variant, figures in protocols.items()}
     ours = views["ours"]
-    main_lifted = {given: lift_views(main, ours, None, given) for given in ((True, False) if main.rays else (False,))}
+    main_lifted = {given: lift_views(main, ours, None, given) for given in _focal_settings(main)}
     view = ours[0]
     noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, np.random.default_rng(TRACKING_SEED))
     results = {

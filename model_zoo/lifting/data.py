@@ -43,6 +43,7 @@ from model_zoo.lifting.cameras import (
     sample_cameras,
     to_camera,
     turned,
+    user_camera,
 )
 from model_zoo.lifting.configuration import LiftingConfig
 from model_zoo.lifting.inference import fill_missing
@@ -99,8 +100,6 @@ class View:
 
     def user_camera(self, focal_given: bool = True) -> UserCamera:
         """The camera as a user would give it: its focal length (or none), the principal point at the image centre."""
-        from model_zoo.lifting.cameras import user_camera
-
         return user_camera(tuple(self.size), float(self.cameras.K[0, 0, 0]) if focal_given else None)
 
 

@@ -7,9 +7,9 @@ before it, screen-normalised pixels (B, T, J, 2, ``cameras.normalise``). The fir
 every joint relative to the root in units of the 2D body size, plus the root's position and that size (our choice:
 the pose needs the shape, the trajectory the position and size; against raw screen coordinates, 250 budget steps
 gave 137 instead of 151 mm held-out MPJPE); from rays the same in the virtual cameras below, with the root's
-motion there in place of its position (which is the virtual camera's centre: without its motion the network lost
-the direction of travel, 72.9 mm on the validation split at 2,000 steps against 63.1 for screen coordinates), the
-log of the size (the depth is the body's size over it), whether the joint was seen and whether the focal length
+motion there in place of its position (the position is the virtual camera's centre; the motion gives the network
+the direction of travel: on the validation split it changed nothing at 2,000 steps, 73.2 against 72.8 mm, and the
+held-out figure went from 71.4 to 59.6, one seed each, model_zoo/lifting/README.md), the log of the size (the depth is the body's size over it), whether the joint was seen and whether the focal length
 was given. The motion is a central difference over the window, its ends repeated, so a strided pass over a window
 equals the dilated pass over that window (tested), not over a longer clip at the window's edge frames.
 
