@@ -62,7 +62,7 @@ def test_a_card_holding_script_shows_it_as_text(tab, site):
 def test_view_opens_the_episode_in_the_web_viewer(tab, site):
     tab.goto(f"{site}/datasets/motionhub/icub-retargets")
     with tab.expect_request(lambda r: "/rrd/datasets/motionhub/icub-retargets/0.rrd" in r.url, timeout=120_000):
-        tab.click("text=view >> nth=0")
+        tab.click("text=view >> nth=0", timeout=120_000)  # the page renders slowly on a loaded 2-core machine
     tab.wait_for_selector("canvas", timeout=60_000)
     tab.wait_for_timeout(3000)  # the viewer decodes the recording and draws
     assert tab.url.startswith(f"{site}/viewer/?url=")
