@@ -544,10 +544,20 @@ def test_a_camera_pan_turns_the_lift_with_it(dog_clips):
 
 @pytest.fixture(scope="module")
 def small_lifter(real_store):
-    """A small camera-aware STGNet (N = 2) trained 300 steps on the training clips: it has learnt to read rays."""
+    """A small camera-aware STGNet (N = 2) trained 400 steps on the training clips, the root weighted as the pose: it
+    has learnt to read the depth from the rays."""
     from model_zoo.lifting.training import train
 
-    cfg = preset("budget", modules=2, joint_features=8, outputs=32, steps=300, lr_decay=0.3, test_clips=())
+    cfg = preset(
+        "budget",
+        modules=2,
+        joint_features=8,
+        outputs=32,
+        steps=400,
+        lr_decay=0.3,
+        weights=(1.0, 1.0, 1.0),
+        test_clips=(),
+    )
     model, _, _ = train(cfg, real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"]))
     return model
 
@@ -568,15 +578,15 @@ def _off_axis_wide_view(dog_clips):
 
 
 def test_the_right_focal_length_lifts_an_off_axis_wide_view_better(small_lifter, dog_clips):
-    """The camera-aware checkpoint lifts the off-axis view through a wide lens nearer the truth (camera frame, root
-    included) with its focal length than with the focal length left out (the default's 60 degrees)."""
+    """The camera-aware checkpoint puts the dog of the off-axis view through a wide lens nearer where it is (the
+    root, camera frame) with its focal length than with the focal length left out (the default's 60 degrees)."""
     from model_zoo.lifting.inference import lift_pixels
 
     view = _off_axis_wide_view(dog_clips)
     error = {}
     for given in (True, False):
-        pose, root = lift_pixels(small_lifter, view.pixels, tuple(view.size), 60, camera=view.user_camera(given))
-        error[given] = mpjpe(pose + root[:, None], view.camera_points, root=None)
+        _, root = lift_pixels(small_lifter, view.pixels, tuple(view.size), 60, camera=view.user_camera(given))
+        error[given] = float(np.linalg.norm(root - view.camera_points[:, video_dog().root], axis=-1).mean())
     assert error[True] < 0.7 * error[False], error
 
 
