@@ -42,6 +42,16 @@ def test_overrides_are_typed_from_the_config_fields():
         parse_overrides(cfg, ["test_clips=a"])
 
 
+@pytest.mark.parametrize("name", ["dogcode", "lifting", "mann"])
+def test_every_preset_a_config_defines_can_be_trained(name):
+    import importlib
+
+    m = method(name)
+    defined = importlib.import_module(m.config_class.__module__).PRESETS
+    assert set(m.presets) == set(defined)  # lifting's cpu-long was defined but refused by `models train`
+    assert m.presets[0] == "budget"
+
+
 def test_progress_without_a_terminal_prints_a_line_every_few_per_cent():
     out = io.StringIO()  # not a tty: a log, CI, nohup
     with TrainingProgress("training x", stream=out, every_percent=10) as progress:
