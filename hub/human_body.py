@@ -187,6 +187,22 @@ SOURCE_MAPS: dict[str, dict[str, PointSpec]] = {
             ["RightUpLeg", "RightLeg", "RightFoot", "RightToeBase", "RightToeBase_end"],
         ),
     },
+    # an Xsens MVN export (Ponton's takes): four chest segments, Chest3 at the canonical chest's height; the end sites
+    # are extended from their bones (one take has them at zero offset)
+    "xsens": {
+        "Hips": "Hips",
+        "Spine": "Chest",
+        "Chest": "Chest3",
+        "Neck": "Neck",
+        "Head": "Head",
+        "Head_end": ("extend", "Neck", "Head", 0.18),
+        **_limbs(
+            ["LeftCollar", "LeftShoulder", "LeftElbow", "LeftWrist", ("extend", "LeftElbow", "LeftWrist", 0.08)],
+            ["RightCollar", "RightShoulder", "RightElbow", "RightWrist", ("extend", "RightElbow", "RightWrist", 0.08)],
+            ["LeftHip", "LeftKnee", "LeftAnkle", "LeftToe", ("extend", "LeftAnkle", "LeftToe", 0.05)],
+            ["RightHip", "RightKnee", "RightAnkle", "RightToe", ("extend", "RightAnkle", "RightToe", 0.05)],
+        ),
+    },
     "reactidle": {
         "Hips": "pelvis",
         "Spine": "spine",

@@ -55,11 +55,15 @@ def human_dir() -> Path:
     return shared_path("human")
 
 
-# MANN's held-out clips (a forward walk, a turn, a start-stop) and two walks to train on
+# MANN's held-out clips (a forward walk, a turn, a start-stop, a backward and a diagonal walk, Ponton's side-stepping
+# take: its bouts are clips of their own) and two walks to train on
 ICUB_CLIPS = (
     "bandai_namco/dataset-2/dataset-2_walk_normal_001",
     "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
     "cmu_subject131/131_02",
+    "bandai_namco/dataset-1-takes/dataset-1_walk-back_happy_001",
+    "bandai_namco/dataset-1-takes/dataset-1_walk-left_not-confident_001",
+    "ponton_xsens_vr/locomotion_squat_vr_mid",
     "bandai_namco/dataset-2/dataset-2_walk_active_001",
     "bandai_namco/dataset-2/dataset-2_walk-turn-right_normal_001",
 )

@@ -15,7 +15,7 @@ from hub.formats import read_asf_amc, read_bvh, read_deepmimic, read_h36m_expmap
 from hub.formats.vr_csv import VrTracks
 from hub.motion import Motion
 
-__all__ = ["Clip", "SOURCES", "source_clips", "BANDAI_FOLDERS"]
+__all__ = ["Clip", "SOURCES", "source_clips", "ponton_clips", "BANDAI_FOLDERS"]
 
 CMU_TERMS = (
     "CMU Graphics Lab Motion Capture Database terms: free to use and include in products; the data may not be resold"
@@ -74,6 +74,12 @@ SOURCES: dict[str, Source] = {
             "XR motion samples of the Kinematic Maze (cschell/kinematic-maze @ edefb66)",
             "CC BY-NC-SA 4.0 (collection); each excerpt also carries its source dataset's terms",
             "Schell, Nair, Schach, Foschum, Roth, Latoschik. Navigating the Kinematic Maze: Analyzing, Standardizing and Unifying XR Motion Datasets. IEEE VR 2024 workshops.",
+        ),
+        Source(
+            "ponton",
+            "J. L. Ponton's VR-locomotion takes (UPC-ViRVIG/AvatarGoVR @ a615f77; ReiyaItatani/MotionMatchingWithCollisionAvoidance @ 1dfa60e)",
+            "CC BY-NC-SA 4.0 (share-alike: what is built from it carries this licence)",
+            "Ponton, Yun, Andujar, Pelechano. Combining Motion Matching and Orientation Prediction to Animate Avatars for Consumer-Grade VR Devices. Computer Graphics Forum 41(8), 2022 (SCA).",
         ),
         Source("demo", "motionhub procedural demo motions (not captured motion)", "CC0-1.0", "motionhub hub/demo.py"),
     )
@@ -228,3 +234,16 @@ def source_clips(source: Path, bandai_folders: tuple[str, ...] = BANDAI_FOLDERS)
             )
         )
     return clips
+
+
+PONTON_TASKS = {"locomotion_squat_vr_mid": "locomotion", "JL_mm_run": "run-stop"}
+
+
+def ponton_clips(source: Path) -> list[Clip]:
+    """Ponton's two VR-locomotion takes (``SOURCES.md`` section 11: side-steps, backward walking, starts and stops
+    with bent knees; running with stops), used by icub-retargets alone (human-vr-tracks stays as Dog Code trained)."""
+    return [
+        Clip(f"ponton_xsens_vr/{stem}", "ponton", task, lambda p=path: read_bvh(p), "xsens", file=str(path))
+        for stem, task in PONTON_TASKS.items()
+        if (path := source / "ponton_xsens_vr" / f"{stem}.bvh.gz").is_file()
+    ]

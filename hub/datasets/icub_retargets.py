@@ -2,8 +2,10 @@
 
 Every walking clip of ``../shared/data/human`` (Bandai Namco walks in all styles with their extra
 takes, turns left and right, backward and sideways walks; CMU 131 start-walk-stop; the upright
-walking stretches of CMU 14 between its sitting phases; the DeepMimic walk; and the standing of ReActIdle's two
-genuine idle clips, 101 s, MIT, the stillness a walking generator stops into), each also mirrored
+walking stretches of CMU 14 between its sitting phases; the DeepMimic walk; the standing of ReActIdle's two
+genuine idle clips, 101 s, MIT, the stillness a walking generator stops into; and the walking bouts of Ponton's two
+VR-locomotion takes, CC BY-NC-SA 4.0, with the only sustained side-stepping, slow backward walking, turns on the
+spot and starts and stops from standing, each bout a clip of its own: ``walking_bouts``), each also mirrored
 (left and right swapped, the base orientation mirrored), retargeted by ``hub.robots.icub_retarget``
 (WBGR + kinematically feasible base) onto ``iCubGazeboSimpleCollisionsV2_5_xsens.urdf``.
 Runs, jogs, hops and dashes are left out: their flight phases break the one-contact assumption
@@ -35,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from hub.constants import DATASET_REPO_IDS
-from hub.datasets.human_sources import BANDAI_FOLDERS, Clip, source_clips
+from hub.datasets.human_sources import BANDAI_FOLDERS, Clip, ponton_clips, source_clips
 from hub.datasets.human_sources import SOURCES as HUMAN_SOURCES
 from hub.datasets.kind_checks import BuiltDataset, ValidationReport
 from hub.datasets.lerobot_io import Episode, state_feature
@@ -67,7 +69,10 @@ WALKING = {
     ("cmu-14", "sit"): "walk-about",
     ("deepmimic", "walk"): "forward",
     ("reactidle", "idle"): "standing",
+    ("ponton", "locomotion"): "start-walk-stop",
+    ("ponton", "run-stop"): "start-walk-stop",
 }
+# Ponton's takes are minutes of mixed locomotion: cut into bouts (``walking_bouts``), each its own clip id
 MIRRORED = {
     "turn-left": "turn-right",
     "turn-right": "turn-left",
@@ -82,13 +87,19 @@ UPRIGHT = 0.9  # CMU 14: upright = hips above 90 % of the clip's standing height
 # frames are still, a turn when its heading changes by TURN_DEG or more, else the direction most of its moving frames
 # have.
 SMOOTH_S, STILL_MPS, MOVING_S, START_STOP, TURN_DEG = 0.5, 0.15, 1.0, 0.2, 45.0
+# walking_bouts: a take is cut in the middle of each still run of at least BOUT_CUT_S (hips speed, smoothed as above);
+# a bout faster than RUN_MPS anywhere (running: its flight phases break the feasible-base step) or shorter than
+# BOUT_MIN_S is left out
+BOUT_CUT_S, RUN_MPS, BOUT_MIN_S = 1.0, 1.5, 2.0
+BOUTS = ("ponton",)
 DIRECTION_BINS = ((22.5, "forward"), (67.5, "diagonal"), (112.5, "sideways"), (157.5, "diagonal"), (180.1, "backward"))
 MIN_STRETCH_S = 1.0
 
 
 def walking_clips(source: Path, patterns: list[str] | None = None) -> list[Clip]:
     """The walking clips of the human folder ``source`` (optionally those matching ``patterns``), task = walking type."""
-    clips = [c for c in source_clips(source, (*BANDAI_FOLDERS, "dataset-1-takes")) if (c.source, c.task) in WALKING]
+    every = source_clips(source, (*BANDAI_FOLDERS, "dataset-1-takes")) + ponton_clips(source)
+    clips = [c for c in every if (c.source, c.task) in WALKING]
     for c in clips:
         c.task = WALKING[(c.source, c.task)]
     if patterns:
@@ -108,19 +119,45 @@ def upright_stretches(human: Motion) -> list[tuple[int, int]]:
     return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2]) if b - a >= MIN_STRETCH_S * human.fps]
 
 
-def travel(base_positions: np.ndarray, base_quaternions: np.ndarray, fps: float) -> dict:
-    """Seconds of each travel direction, still seconds and the heading change (deg) of a base trajectory."""
+def _ground_velocity(positions: np.ndarray, fps: float) -> np.ndarray:
+    """(T, 2) ground velocity of ``positions`` (T, 3) by central differences, box-smoothed over ``SMOOTH_S``."""
+    velocity = np.gradient(np.asarray(positions, dtype=np.float64)[:, :2], 1.0 / fps, axis=0)
+    width = max(1, int(round(SMOOTH_S * fps)))
+    kernel = np.ones(width) / width
+    return np.column_stack([np.convolve(velocity[:, k], kernel, mode="same") for k in (0, 1)])
+
+
+def walking_bouts(human: Motion) -> list[tuple[int, int]]:
+    """[start, stop) frame ranges of a long take's walking bouts: cut in the middle of its still runs, runs left out
+    (``BOUT_CUT_S``, ``RUN_MPS``, ``BOUT_MIN_S``); so each bout starts and ends standing where the take does."""
+    speed = np.linalg.norm(_ground_velocity(human.root_positions, human.fps), axis=1)
+    still = np.r_[False, speed < STILL_MPS, False]
+    edges = np.flatnonzero(np.diff(still.astype(int)))
+    cuts = [(a + b) // 2 for a, b in zip(edges[::2], edges[1::2]) if b - a >= BOUT_CUT_S * human.fps]
+    bounds = sorted({0, *cuts, human.num_frames})
+    return [
+        (int(a), int(b))
+        for a, b in zip(bounds[:-1], bounds[1:])
+        if b - a >= BOUT_MIN_S * human.fps and speed[a:b].max() < RUN_MPS and speed[a:b].max() >= STILL_MPS
+    ]
+
+
+def travel_labels(base_positions: np.ndarray, base_quaternions: np.ndarray, fps: float) -> tuple[np.ndarray, ...]:
+    """Per frame of a base trajectory: whether it moves (the smoothed speed at least ``STILL_MPS``), its travel
+    direction against the robot's facing (a ``DIRECTION_BINS`` name) and the heading (rad, unwrapped)."""
     from hub.rotations import quat_to_matrix
 
     forward = -quat_to_matrix(np.asarray(base_quaternions, dtype=np.float64))[:, :2, 0]
-    velocity = np.gradient(np.asarray(base_positions, dtype=np.float64)[:, :2], 1.0 / fps, axis=0)
-    width = max(1, int(round(SMOOTH_S * fps)))
-    kernel = np.ones(width) / width
-    velocity = np.column_stack([np.convolve(velocity[:, k], kernel, mode="same") for k in (0, 1)])
+    velocity = _ground_velocity(base_positions, fps)
     moving = np.linalg.norm(velocity, axis=1) >= STILL_MPS
     angle = np.degrees(np.abs(np.arctan2(np.cross(forward, velocity), (forward * velocity).sum(axis=1))))
     labels = np.array([next(name for edge, name in DIRECTION_BINS if a < edge) for a in angle])
-    heading = np.unwrap(np.arctan2(forward[:, 1], forward[:, 0]))
+    return moving, labels, np.unwrap(np.arctan2(forward[:, 1], forward[:, 0]))
+
+
+def travel(base_positions: np.ndarray, base_quaternions: np.ndarray, fps: float) -> dict:
+    """Seconds of each travel direction, still seconds and the heading change (deg) of a base trajectory."""
+    moving, labels, heading = travel_labels(base_positions, base_quaternions, fps)
     seconds = {name: float(np.count_nonzero(moving & (labels == name)) / fps) for _, name in DIRECTION_BINS}
     return {
         "seconds": seconds,
@@ -245,10 +282,16 @@ def clip_episodes(wbgr: WBGR, clip: Clip) -> list[tuple[dict, Episode]]:
         raise SourceFormatError(
             f"cannot retarget this clip onto the canonical human: {exc}", path=clip.info.get("file", clip.id)
         ) from None
-    stretches = upright_stretches(body) if clip.source == "cmu-14" else [(0, body.num_frames)]
+    if clip.source == "cmu-14":
+        stretches = upright_stretches(body)
+    elif clip.source in BOUTS:
+        stretches = walking_bouts(body)
+    else:
+        stretches = [(0, body.num_frames)]
     made = []
     for start, stop in stretches:
         part = body.slice(start, stop)
+        clip_id = f"{clip.id}/{start / body.fps:05.1f}-{stop / body.fps:05.1f}s" if clip.source in BOUTS else clip.id
         for mirrored in (False, True):
             human = mirror(part) if mirrored else part
             result = wbgr.retarget(human)
@@ -256,7 +299,7 @@ def clip_episodes(wbgr: WBGR, clip: Clip) -> list[tuple[dict, Episode]]:
             moved = travel(result.base_position, result.base_quaternion, result.fps)
             task = measured_task(moved, len(result.joints), result.fps)
             info = {
-                "clip": clip.id,
+                "clip": clip_id,
                 "source": clip.source,
                 "task": task,
                 "source_task": source_task,

@@ -14,7 +14,7 @@ import pytest
 from hub.datasets import dataset_spec
 from hub.datasets.build import build_dataset
 from hub.datasets.frames import read_frames
-from hub.datasets.icub_retargets import URDF_FILE, canonical_walk, support_motion, world_vertices
+from hub.datasets.icub_retargets import URDF_FILE, canonical_walk, support_motion, walking_bouts, world_vertices
 from hub.datasets.validate import validate_dataset
 from hub.datasets.view import record_episode
 from hub.errors import MotionValueError, SourceFormatError
@@ -27,6 +27,7 @@ from hub.transforms import mirror
 from tests.conftest import ICUB_CLIPS, shared_path
 
 WALK = "bandai_namco/dataset-2/dataset-2_walk_normal_001"
+PONTON = "ponton_xsens_vr/locomotion_squat_vr_mid"
 TURN = "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001"
 
 
@@ -206,7 +207,8 @@ def test_dataset_builds_loads_and_validates(icub_root):
     report = validate_dataset(icub_root)
     assert report.ok, report.text()
     dataset = LeRobotDataset("motionhub/icub-retargets", root=icub_root)
-    assert dataset.meta.total_episodes == 2 * len(ICUB_CLIPS) and dataset.fps == 50
+    bouts = len(walking_bouts(canonical_walk(read_bvh(shared_path(f"human/{PONTON}.bvh.gz")), "xsens")))
+    assert dataset.meta.total_episodes == 2 * (len(ICUB_CLIPS) - 1 + bouts) and dataset.fps == 50
     assert dataset.meta.features["observation.state"]["names"] == list(ADHERENT_JOINTS)
     episodes = {
         (e["clip"], e["mirrored"]): e for e in json.loads((icub_root / "meta/motionhub.json").read_text())["episodes"]
@@ -217,6 +219,13 @@ def test_dataset_builds_loads_and_validates(icub_root):
     assert episodes[(TURN, False)]["task"] == episodes[(TURN, True)]["task"] == "turn"
     assert episodes[(TURN, False)]["heading_change_deg"] > 45 > -45 > episodes[(TURN, True)]["heading_change_deg"]
     assert episodes[("cmu_subject131/131_02", False)]["task"] == "start-stop"
+    bout = episodes[(f"{PONTON}/065.5-071.0s", False)]  # a bout of Ponton's take is a clip of its own, with its licence
+    assert (
+        bout["source"] == "ponton"
+        and bout["licence"].startswith("CC BY-NC-SA 4.0")
+        and bout["travel_s"]["sideways"] > 1
+    )
+    assert "CC BY-NC-SA 4.0" in (icub_root / "README.md").read_text()
     assert set(dataset.meta.tasks.index) <= {
         "forward",
         "diagonal",
@@ -308,3 +317,29 @@ def test_the_walking_clips_include_standing_idle_to_stop_into(human_dir):
     assert [c.id for c in idle] == ["reactidle/002_genuine", "reactidle/003_genuine"]
     assert {c.task for c in idle} == {"standing"} and "standing" not in {c.task for c in clips if c not in idle}
     assert {c.task for c in clips} >= {"forward", "turn-left", "backward", "start-walk-stop"}
+
+
+def test_pontons_takes_are_cut_into_walking_bouts_and_step_sideways_both_ways(wbgr):
+    from hub.datasets.human_sources import ponton_clips
+    from hub.datasets.icub_retargets import RUN_MPS, travel, walking_bouts
+
+    clips = {c.id: c for c in ponton_clips(shared_path("human"))}
+    assert set(clips) == {"ponton_xsens_vr/locomotion_squat_vr_mid", "ponton_xsens_vr/JL_mm_run"}
+    squat = canonical_walk(clips["ponton_xsens_vr/locomotion_squat_vr_mid"].load(), "xsens")
+    bouts = walking_bouts(squat)
+    assert bouts[0][0] == 0 and all(a[1] == b[0] for a, b in zip(bouts, bouts[1:]))  # cut at still runs, no gap
+    # SOURCES.md section 11: side-steps to the actor's right at 60.9-64.5 s and to the left at 66.6-70.3 s
+    left = next((a, b) for a, b in bouts if a <= 66.6 * 50 and b >= 70.3 * 50)
+    run = canonical_walk(clips["ponton_xsens_vr/JL_mm_run"].load(), "xsens")
+    speeds = [
+        np.linalg.norm(np.diff(run.root_positions[a:b, :2], axis=0), axis=1).max() * 50 for a, b in walking_bouts(run)
+    ]
+    assert 0 < len(speeds) and max(speeds) < 2 * RUN_MPS  # the run's sprints are left out (frame-to-frame, unsmoothed)
+    part = squat.slice(*left)
+    for mirrored, side in ((False, 1.0), (True, -1.0)):
+        result = wbgr.retarget(mirror(part) if mirrored else part)
+        moved = travel(result.base_position, result.base_quaternion, result.fps)["seconds"]
+        assert moved["sideways"] > 1.0 and moved["forward"] < 0.2 and moved["backward"] < 0.2
+        forward = -quat_to_matrix(result.base_quaternion[0])[:2, 0]
+        shift = result.base_position[-1, :2] - result.base_position[0, :2]
+        assert side * (forward[0] * shift[1] - forward[1] * shift[0]) > 0.3  # to the robot's left, mirrored right
