@@ -35,12 +35,31 @@ def _departures(config: dict) -> str:
     )
 
 
+def _scenario(figures: dict | None) -> str:
+    return "-" if figures is None else f"{figures['speed']:.2f}, {figures['yaw_rate']:+.1f}"  # "-": not run then
+
+
+SHARE_ALIKE = "CC BY-NC-SA"
+# the sources of icub-retargets before its sources were recorded in training.json
+EARLIER_SOURCES = (
+    "Bandai Namco CC BY-NC 4.0; CMU mocap, free use without resale; DeepMimic MIT; ReActIdle's standing idle MIT"
+)
+
+
+def _licence(training: dict) -> tuple[str, str]:
+    """(the card's licence tag, the data sentence): share-alike when a source is (Ponton's VR takes), else CC BY-NC."""
+    sources = training.get("sources")
+    listed = "; ".join(f"{name} {licence}" for name, licence in sources.items()) if sources else EARLIER_SOURCES
+    share_alike = any(licence.startswith(SHARE_ALIKE) for licence in (sources or {}).values())
+    return ("cc-by-nc-sa-4.0", "CC BY-NC-SA 4.0") if share_alike else ("cc-by-nc-4.0", "CC BY-NC 4.0"), listed
+
+
 def _candidates(training: dict) -> str:
     if "candidates" not in training:
         return ""
     rows = "".join(
         f"| {c['seed']} | {c['closed_loop_score']:.3f} | "
-        + " | ".join(f"{c['closed_loop'][k]['speed']:.2f}, {c['closed_loop'][k]['yaw_rate']:+.1f}" for k in SCORED)
+        + " | ".join(_scenario(c["closed_loop"].get(k)) for k in SCORED)
         + " |\n"
         for c in training["candidates"]
     )
@@ -70,8 +89,9 @@ def model_card(config: dict, training: dict, evaluation: dict | None = None) -> 
         + ", ".join(f"{g} {v:.2f}" for g, v in evaluation["rmse_deg"].items())
         + f" (`motionhub eval run mann`, {evaluation['date']}; the paper: 3.09 deg).\n"
     )
+    (tag, licence), sources = _licence(training)
     return f"""---
-license: cc-by-nc-4.0
+license: {tag}
 library_name: motionhub
 tags:
 - mann
@@ -97,9 +117,8 @@ Use: `motionhub generate walk --commands script.json --seconds S --out walk.json
 
 ## Data and licence
 
-Trained on `motionhub/icub-retargets` (human walking retargeted onto iCub: Bandai Namco CC BY-NC 4.0; CMU mocap,
-free use without resale; DeepMimic MIT; ReActIdle's standing idle MIT; the iCub model BSD-3-Clause), so the checkpoint is **CC BY-NC 4.0, for
-non-commercial use**. Dataset revisions: {", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
+Trained on `motionhub/icub-retargets` (human walking retargeted onto iCub: {sources}; the iCub model
+BSD-3-Clause), so the checkpoint is **{licence}, for non-commercial use**{" (share-alike: what is built from it carries the same licence)" if tag.endswith("-sa-4.0") else ""}. Dataset revisions: {", ".join(f"{k} {v[:12]}" for k, v in training["dataset_revisions"].items())}.
 Split: {split}; {training["train_samples"]} training and {training["test_samples"]} test samples at 50 Hz.
 
 ## Training

@@ -65,6 +65,10 @@ class MannConfig:
     input_dropout: on the input x alone, where it differs from ``dropout`` (None: the same).
     joint_noise_deg: the std (deg) of Gaussian noise on x's previous-frame joints in training (the target stays the
         recorded frame), so that the network learns to pull a drifting joint back rather than carry it on.
+    type_balance: how training batches weigh the walking types of ``data.sample_types`` (standing, turning in place,
+        forward, diagonal, sideways, backward): each sample is drawn with probability proportional to its type's
+        count to the power ``-type_balance``; 0 (the paper) draws every sample alike, 1 every type alike (a
+        departure, ours: sideways walking is under 2 % of the samples).
     residual: blocks of y predicted as a change from x's previous frame (``modeling.RESIDUALS``): ``none`` (the
         paper), ``positions`` (joint positions), ``positions+velocities`` (and joint velocities).
     candidates: networks trained from the seeds ``seed``, ``seed + 1``, ...; the one whose generator scores best on
@@ -74,7 +78,9 @@ class MannConfig:
     weight_decay: AdamWR's normalised weight decay (scaled by sqrt(1 / (batches per epoch x T_i))).
     restart_epochs: T_e, the first period (epochs); restart_mult: T_mult.
     batch_size, epochs, seed: the training run.
-    test_clips: held-out clips (with their mirrors) for ``split="episodes"``.
+    test_clips: held-out clips (with their mirrors) for ``split="episodes"``: a forward walk, a turn, a start-stop,
+        a backward walk, a diagonal one and Ponton's left side-step bout (its mirror steps right; the right bout and
+        its mirror stay in training, the only other sustained side-stepping there is).
     tail_fraction: the test share for ``split="tail"``.
     """
 
@@ -86,6 +92,7 @@ class MannConfig:
     input_dropout: float | None = None
     residual: str = "none"
     joint_noise_deg: float = 0.0
+    type_balance: float = 0.0
     candidates: int = 1
     learning_rate: float = 1e-4
     weight_decay: float = 2.5e-3
@@ -98,6 +105,9 @@ class MannConfig:
         "bandai_namco/dataset-2/dataset-2_walk_normal_001",
         "bandai_namco/dataset-2/dataset-2_walk-turn-left_normal_001",
         "cmu_subject131/131_02",
+        "bandai_namco/dataset-1-takes/dataset-1_walk-back_happy_001",
+        "bandai_namco/dataset-1-takes/dataset-1_walk-left_not-confident_001",
+        "ponton_xsens_vr/locomotion_squat_vr_mid/065.5-071.0s",
     )
     tail_fraction: float = 0.02
 
@@ -106,6 +116,8 @@ class MannConfig:
             raise UnknownNameError(f"split must be one of {SPLITS}, got {self.split!r}")
         if self.residual not in RESIDUALS:
             raise UnknownNameError(f"residual must be one of {tuple(RESIDUALS)}, got {self.residual!r}")
+        if not 0.0 <= self.type_balance <= 1.0:
+            raise ConfigError(f"type_balance must be in [0, 1], got {self.type_balance}")
         if self.candidates < 1:
             raise ConfigError(f"candidates must be >= 1, got {self.candidates}")
         if self.experts < 1 or self.epochs < 1 or self.batch_size < 1 or not 0 <= self.dropout < 1:

@@ -15,15 +15,19 @@ import numpy as np
 
 from hub.constants import MOTIONHUB_META_FILE
 from hub.datasets.frames import episode_frames, read_frames
+from hub.datasets.icub_retargets import DIRECTION_BINS, STILL_MPS
 from hub.errors import MotionhubError
 from hub.robots.icub import ICub
 from hub.rotations import quat_to_matrix
 from model_zoo.mann.configuration import MannConfig
-from model_zoo.mann.features import EpisodeFrames, episode_xy, ground_direction
+from model_zoo.mann.features import WINDOW, X_SLICES, EpisodeFrames, episode_xy, ground_direction
 
-__all__ = ["Episode", "load_episodes", "split_samples", "Samples"]
+__all__ = ["Episode", "load_episodes", "split_samples", "Samples", "sample_types", "balanced_weights", "WALKING_TYPES"]
 
 URDF_FILE = "meta/icub.urdf"
+HORIZON_S = WINDOW[-1] * 0.02  # the window's last future knot, 1.2 s ahead
+TURN_IN_PLACE_DEG = 15.0  # a still sample whose facing turns more than this over the horizon turns in place
+WALKING_TYPES = ("standing", "turn-in-place", *dict.fromkeys(name for _, name in DIRECTION_BINS))
 CHEST_FRAME = "chest"
 
 
@@ -88,6 +92,30 @@ def load_episodes(root: Path) -> list[Episode]:
             )
         )
     return out
+
+
+def sample_types(x: np.ndarray) -> np.ndarray:
+    """(N,) the walking type of each sample (``WALKING_TYPES``) from where its window goes: still (the base under
+    ``STILL_MPS`` on average to the last future knot) is standing or, when the facing turns by more than
+    ``TURN_IN_PLACE_DEG`` over the horizon, turning in place; else the direction of travel against the facing,
+    binned as the dataset's tasks (``hub.datasets.icub_retargets.DIRECTION_BINS``)."""
+    end = x[:, X_SLICES["future_positions"]][:, -2:]
+    facing = x[:, X_SLICES["future_facings"]][:, -2:]
+    moving = np.linalg.norm(end, axis=1) / HORIZON_S >= STILL_MPS
+    turn = np.degrees(np.abs(np.arctan2(facing[:, 1], facing[:, 0])))
+    angle = np.degrees(np.abs(np.arctan2(end[:, 1], end[:, 0])))
+    edges = np.array([edge for edge, _ in DIRECTION_BINS])
+    names = np.array([name for _, name in DIRECTION_BINS])
+    still = np.where(turn > TURN_IN_PLACE_DEG, "turn-in-place", "standing")
+    return np.where(moving, names[np.searchsorted(edges, angle, side="right")], still)
+
+
+def balanced_weights(types: np.ndarray, balance: float) -> np.ndarray:
+    """Sampling probabilities (N,) that weigh each walking type by its count to the power ``-balance``: 0 draws every
+    sample alike, 1 every type alike."""
+    _, inverse, counts = np.unique(types, return_inverse=True, return_counts=True)
+    w = counts[inverse].astype(np.float64) ** -balance
+    return w / w.sum()
 
 
 def _stack(episodes: list[Episode]) -> Samples:

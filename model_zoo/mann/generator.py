@@ -11,16 +11,21 @@ Each step (``WalkGenerator``):
    of this step is forced to zero (no spurious rotation on the spot); the start rule (ours, a departure from the
    released code): when the motion stick leaves idle while the robot stands still (the same test at the step
    before), the previous joint velocities the network reads are the checkpoint's start velocities, those of a
-   person about to walk off (``training.start_state``); the joint positions stay as they are;
+   person about to walk off (``training.start_state``); the joint positions stay as they are; the idle rule (ours):
+   while both sticks are idle the yaw rate is zero too, from the start state as well (an idle joypad asks for no
+   rotation; the stop rule alone lets the robot turn while it settles, about 30 deg at the start);
 3. the network's y: the joints, the yaw integrated (yaw += y[102] dt), the base position by the support-vertex leg
    odometry on the feet boxes (``hub.robots.icub_retarget.LegOdometry``), the facing recomputed from the base and
    the chest (pinocchio FK of the new joints), the newest history velocity from y[100:102] turned by the yaw.
 
 ``prepare`` (1-2) and ``apply`` (3) are separate so that live sessions run one network call for all of them.
 
-Choices: the walk starts from the checkpoint's standing state (``training.start_state``: the joints and joint
-velocities of a standing training sample; it needs no dataset), with a still history at the start position, facing
-its start yaw; at the first step, with no previous prediction, the future is the command's alone. The robot's forward is root_link's -x, so its yaw is the heading of
+Choices: the walk starts from the checkpoint's standing state (``training.choose_start``: the joints and joint
+velocities of a training sample about to walk off; it needs no dataset), with a still history at the start position,
+facing its start yaw, standing: its joint velocities zero until the sticks leave idle, when the start rule gives it the
+start's (with the start's velocities from the first step, a robot held idle walked off at 0.33 m/s); without the start
+rule it has the start's velocities from the first step. At the first step, with no previous prediction, the future
+is the command's alone. The robot's forward is root_link's -x, so its yaw is the heading of
 that axis (the released code's initial base yaw pi is root_link's own).
 """
 
@@ -93,21 +98,28 @@ class WalkGenerator:
         start_yaw: float = 0.0,
         stop_rule: bool = True,
         start_rule: bool = True,
+        idle_rule: bool = True,
     ) -> None:
         self.net, self.robot, self.stop_rule, self.start_rule = net, robot, stop_rule, start_rule
+        self.idle_rule = idle_rule
         self._frames = [robot.model.getFrameId(CHEST_FRAME), robot.foot_ids["left"], robot.foot_ids["right"]]
         self._corners = foot_vertices()
         root = robot.placements(np.zeros(32), [robot.base_id])[0]
         self._root_rotation, self._root_translation = root.rotation.copy(), root.translation.copy()
         self.joints = np.asarray(net.start_joints, dtype=np.float64).copy()
-        self.joint_velocities = np.asarray(net.start_joint_velocities, dtype=np.float64).copy()
+        self.joint_velocities = (
+            np.zeros_like(self.joints)
+            if start_rule
+            else np.asarray(net.start_joint_velocities, dtype=np.float64).copy()
+        )
         self.yaw = float(start_yaw)
         self.odometry = LegOdometry(np.asarray(start_xy, dtype=np.float64))
         self.footsteps = FootstepExtractor()
         self.steps = 0
         self._prediction: np.ndarray | None = None
         self._previous_xn: np.ndarray | None = None
-        self._stopped = self._still = False
+        self._stopped = self._walked = False
+        self._still = start_rule  # the start stands: the start rule gives it the start's velocities when it leaves
         self._type = "idle"
         self.base_position, self.facing, support, feet = self._place()
         self.footsteps.update(0.0, support, feet)
@@ -164,6 +176,7 @@ class WalkGenerator:
         if self.start_rule and self._still and self._type == "idle" and desired.walking_type != "idle":
             self.joint_velocities = np.asarray(self.net.start_joint_velocities, dtype=np.float64).copy()
         self._type = desired.walking_type
+        self._walked = self._walked or self._type != "idle"
         if self._prediction is None:
             future = desired.stacked[:, 1:]
         else:
@@ -178,7 +191,7 @@ class WalkGenerator:
         x[X_SLICES["joint_velocities"]] = self.joint_velocities
         xn = (x - self.net.x_mean) / self.net.x_std
         self._still = self._previous_xn is not None and np.linalg.norm(xn - self._previous_xn) < STOP_NORM
-        self._stopped = self.stop_rule and self._still
+        self._stopped = (self.stop_rule and self._still) or (self.idle_rule and not self._walked)
         self._previous_xn = xn
         return x
 

@@ -13,8 +13,11 @@ horizon; the joypad's own "plot" frame (+x right, +y forward) only appears in th
   the previous value").
 - The **facing stick** gives the commanded facing, clamped to a cone about forward whose half-angle depends on the
   walking type (forward 20 deg, backward 6, sideways 15 with the sticks' x of opposite signs, 10 with the same);
-  the 7 facings go linearly in angle from straight ahead to it. An idle facing stick means straight ahead; an idle
-  motion stick forces the facing forward (the robot never turns on the spot).
+  the 7 facings go linearly in angle from straight ahead to it. An idle facing stick means straight ahead.
+- **Turning in place** (ours; the released code forces the facing forward under an idle motion stick, so its robot
+  never turns on the spot): an idle motion stick with a facing stick is ``turn-in-place``, all knots at the origin
+  with zero velocity and the facings turning to the stick's angle clamped to ``TURN_IN_PLACE_CAP`` (20 deg over the
+  1.2 s horizon, 16.7 deg/s: people turn on the spot at 10-18 deg/s in Ponton's takes, ``SOURCES.md`` section 11).
 - **Idle** (choice: a motion stick shorter than ``DEADZONE``): the "stand still, face forward" trajectory, all
   knots at the origin with zero velocity, which the released code sends when no message comes.
 - **Blending** (PFNN's eq. 9 as ADHERENT uses it): b_i = (1 - t_i^tau) network_i + t_i^tau user_i, tau 1.5 for
@@ -64,6 +67,7 @@ FACING_CAPS = {  # half-angles of the facing cone (rad) per walking type
     "sideways_opposite": math.pi / 12,
     "sideways_same": math.pi / 18,
 }
+TURN_IN_PLACE_CAP = math.pi / 9
 
 
 @dataclass(frozen=True)
@@ -85,7 +89,7 @@ class DesiredTrajectory:
     positions: np.ndarray  # (7, 2)
     facings: np.ndarray  # (7, 2)
     velocities: np.ndarray  # (7, 2)
-    walking_type: str  # forward, backward, sideways or idle
+    walking_type: str  # forward, backward, sideways, turn-in-place or idle
     stacked: np.ndarray = field(init=False, repr=False)  # (3, 7, 2): positions, facings, velocities
 
     def __post_init__(self) -> None:
@@ -93,9 +97,10 @@ class DesiredTrajectory:
 
 
 def walking_type(command: WalkCommand) -> str:
-    """idle, backward (stick y > 0.2), sideways (y <= 0.2 and |x| > 0.2) or forward, on the normalised motion stick."""
+    """idle, turn-in-place (an idle motion stick, the facing stick pushed), backward (stick y > 0.2), sideways
+    (y <= 0.2 and |x| > 0.2) or forward, on the normalised motion stick."""
     if command.idle:
-        return "idle"
+        return "idle" if math.hypot(*command.facing) < DEADZONE else "turn-in-place"
     x, y = np.asarray(command.motion, dtype=np.float64) / math.hypot(*command.motion)
     if y > 0.2:
         return "backward"
@@ -130,9 +135,11 @@ def desired_trajectory(command: WalkCommand) -> DesiredTrajectory:
     """The joypad's desired future trajectory of ``command`` (module docstring); cached per command (a held stick
     asks the same every step), so its arrays are read-only."""
     kind = walking_type(command)
-    if kind == "idle":
+    if kind in ("idle", "turn-in-place"):
         zeros = np.zeros((7, 2))
-        return _frozen(DesiredTrajectory(zeros, np.tile([1.0, 0.0], (7, 1)), zeros.copy(), kind))
+        angle = np.clip(_stick_angle(command.facing), -TURN_IN_PLACE_CAP, TURN_IN_PLACE_CAP) * KNOTS
+        facings = np.stack([np.cos(angle), np.sin(angle)], axis=1)
+        return _frozen(DesiredTrajectory(zeros, facings, zeros.copy(), kind))
     x, y = np.asarray(command.motion, dtype=np.float64) / math.hypot(*command.motion)
     backward = y > 0
     a = BEHIND if backward else AHEAD
@@ -141,12 +148,16 @@ def desired_trajectory(command: WalkCommand) -> DesiredTrajectory:
     p1 = np.array([SPEED * c, 0.0])
     p2 = np.array([-a * SPEED * y, -SIDEWAYS * SPEED * x])
     positions = _bezier(p1, p2)
-    fx, fy = command.facing
-    angle = 0.0 if math.hypot(fx, fy) < DEADZONE else math.atan2(-fx, -fy)  # the stick's facing in the feature frame
     cap = _facing_cap(kind, command)
-    angle = float(np.clip(angle, -cap, cap)) * KNOTS
+    angle = float(np.clip(_stick_angle(command.facing), -cap, cap)) * KNOTS
     facings = np.stack([np.cos(angle), np.sin(angle)], axis=1)
     return _frozen(DesiredTrajectory(positions, facings, _knot_velocities(positions), kind))
+
+
+def _stick_angle(facing: tuple[float, float]) -> float:
+    """The facing stick's angle in the feature frame (rad, to the left), 0 when idle."""
+    fx, fy = facing
+    return 0.0 if math.hypot(fx, fy) < DEADZONE else math.atan2(-fx, -fy)
 
 
 def _frozen(d: DesiredTrajectory) -> DesiredTrajectory:

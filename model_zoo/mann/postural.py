@@ -9,6 +9,11 @@
   footsteps active at each instant (the convex hull of their foot boxes on the ground): the fraction of time it is
   inside, the worst excursion (cm) outside and its 95th percentile over time. A ZMP outside the polygon means the reference cannot be tracked with
   the feet flat, whatever the controller.
+- **The controller-side figure** (``smooth_s``): the same check on the CoM a DCM planner would take, the postural's
+  CoM through a zero-phase Gaussian low-pass of ``CONTROLLER_COM_SIGMA_S`` (0.08 s: -3 dB at 1.7 Hz, the lateral
+  sway of walking at 0.8-1 Hz keeps 88-92 % of its amplitude); on the LIP the ZMP the DCM dynamics imply,
+  xi - xi' / omega, is the same c - c'' / omega^2. The raw figure judges the reference as generated, where the leg
+  odometry's millimetre re-anchoring of the base when the support vertex changes becomes metres of c''.
 - **DCM plan inputs**: the footsteps (foot, 2-D position, yaw, activation and deactivation times) and the CoM with its
   divergent component of motion xi = c + c' / omega, omega = sqrt(g / c_z mean), as a DCM planner reads them.
 """
@@ -23,11 +28,21 @@ from hub.robots.icub import ICub, foot_vertices
 from hub.rotations import matrix_to_quat
 from hub.transforms import slerp
 
-__all__ = ["CONTROLLER_HZ", "LINKS", "GRAVITY", "Postural", "postural", "support_polygon", "zmp_check"]
+__all__ = [
+    "CONTROLLER_HZ",
+    "CONTROLLER_COM_SIGMA_S",
+    "LINKS",
+    "GRAVITY",
+    "Postural",
+    "postural",
+    "support_polygon",
+    "zmp_check",
+]
 
 CONTROLLER_HZ = 100
 GENERATOR_HZ = 50
 GRAVITY = 9.81
+CONTROLLER_COM_SIGMA_S = 0.08
 LINKS = ("root_link", "chest", "head", "l_foot", "r_foot")
 
 
@@ -131,26 +146,46 @@ def _outside_distance(point: np.ndarray, polygon: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(rel - s[:, None] * edges, axis=1)))
 
 
+def _lip_zmp(c: np.ndarray, fps: int) -> np.ndarray:
+    """(T, 2) the LIP ZMP c_xy - (c_z / g) c''_xy of a CoM at ``fps`` (c'' over the generator's samples)."""
+    acc = np.zeros_like(c)
+    h = max(1, int(round(fps / GENERATOR_HZ)))  # the generator's samples apart: the interpolation has no c''
+    acc[h:-h] = (c[2 * h :] - 2 * c[h:-h] + c[: -2 * h]) * (fps / h) ** 2
+    return c[:, :2] - c[:, 2:3] / GRAVITY * acc[:, :2]
+
+
+def _inside_figures(outside: np.ndarray, dt: float) -> dict:
+    finite = np.isfinite(outside)
+    return {
+        "fraction_inside": float(np.mean(outside == 0.0)),
+        "worst_excursion_cm": float(100 * outside[finite].max()) if finite.any() else None,
+        "p95_excursion_cm": float(100 * np.percentile(outside[finite], 95)) if finite.any() else None,
+        "without_support_s": float(np.count_nonzero(~finite) * dt),
+    }
+
+
 def zmp_check(post: Postural, footsteps: list) -> dict:
-    """The LIP ZMP of the postural's CoM against the footsteps' support polygon (module docstring)."""
+    """The LIP ZMP of the postural's CoM against the footsteps' support polygon, and under ``controller`` the same
+    figures for the low-passed CoM a controller would track (module docstring)."""
+    from scipy.ndimage import gaussian_filter1d
+
     dt = 1.0 / post.fps
     c = post.com
-    acc = np.zeros_like(c)
-    h = max(1, int(round(post.fps / GENERATOR_HZ)))  # the generator's samples apart: the interpolation has no c''
-    acc[h:-h] = (c[2 * h :] - 2 * c[h:-h] + c[: -2 * h]) / (h * dt) ** 2
-    zmp = c[:, :2] - c[:, 2:3] / GRAVITY * acc[:, :2]
-    times = np.arange(len(c)) * dt
-    outside = np.array([_outside_distance(z, support_polygon(footsteps, t)) for z, t in zip(zmp, times)])
-    finite = np.isfinite(outside)
+    smooth = gaussian_filter1d(c, CONTROLLER_COM_SIGMA_S * post.fps, axis=0, mode="nearest")
+    zmp, tracked = _lip_zmp(c, post.fps), _lip_zmp(smooth, post.fps)
+    polygons = [support_polygon(footsteps, t) for t in np.arange(len(c)) * dt]
+    outside = np.array([_outside_distance(z, p) for z, p in zip(zmp, polygons)])
     vel = np.gradient(c, dt, axis=0)
     omega = np.sqrt(GRAVITY / c[:, 2].mean())
     return {
         "zmp": zmp,
         "outside_m": outside,
-        "fraction_inside": float(np.mean(outside == 0.0)),
-        "worst_excursion_cm": float(100 * outside[finite].max()) if finite.any() else None,
-        "p95_excursion_cm": float(100 * np.percentile(outside[finite], 95)) if finite.any() else None,
-        "without_support_s": float(np.count_nonzero(~finite) * dt),
+        **_inside_figures(outside, dt),
+        "controller": {
+            "com_sigma_s": CONTROLLER_COM_SIGMA_S,
+            **_inside_figures(np.array([_outside_distance(z, p) for z, p in zip(tracked, polygons)]), dt),
+        },
+        "controller_zmp": tracked,
         "dcm": c[:, :2] + vel[:, :2] / omega,
         "omega": float(omega),
     }

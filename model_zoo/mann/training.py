@@ -5,6 +5,11 @@ eta(t) that restarts after T_e epochs, then 2 T_e, 4 T_e, ... (T_mult = 2); the 
 lambda_i = lambda_norm * sqrt(1 / (batches per epoch * T_i)) for a period of T_i epochs. torch's AdamW decays by
 lr * weight_decay, so its weight_decay is set to lambda_i / lr_0 and its lr to lr_0 * eta(t). The statistics of the
 z-scores come from the training split alone and are stored in the checkpoint.
+
+Ours, beyond the paper: batches may weigh the walking types (``MannConfig.type_balance``, ``data.balanced_weights``);
+each trained network's standing start is chosen among a few real starts by what its generator does from them
+(``choose_start``), and with ``candidates`` > 1 the network of the best closed-loop score is kept
+(``closed_loop``). Neither choice reads recorded data: the test split touches neither.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import numpy as np
 import torch
 
 from model_zoo.mann.configuration import MannConfig
-from model_zoo.mann.data import Samples, load_episodes, split_samples
+from model_zoo.mann.data import URDF_FILE, Samples, balanced_weights, load_episodes, sample_types, split_samples
 from model_zoo.mann.features import X_SLICES
 from model_zoo.mann.modeling import MANN, MIN_STD
 
@@ -66,22 +71,62 @@ def normalisation(samples: Samples) -> tuple[np.ndarray, ...]:
 STILL_M = 0.05  # a standing sample's base stays within this of the present
 
 
-def start_state(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
-    """The generator's standing start: the joints and joint velocities of the training sample whose joints are
-    nearest the median of the first non-empty group of: the starts (the base within STILL_M over the past 1 s and
-    beyond it within the next 1.2 s: a person about to walk off), the samples still over the whole window, those
-    with a still past. A still history with the mean posture and zero joint velocities is no state the data holds
-    (standing people sway): from it the network does not start to walk; nor from an idling person's posture, where
-    idle standing is in the data (measured: 0.00 m/s under a held forward stick)."""
-    x = samples.x
+START_CANDIDATES = 4  # starts tried in closed loop (``choose_start``)
+START_SCENARIOS = ("forward", "idle", "stop", "backward", "left")  # what each is tried on (``closed_loop.SCENARIOS``)
+
+
+def _start_group(x: np.ndarray) -> np.ndarray:
+    """The samples a start is chosen from: the first non-empty group of the forward starts (the base within
+    STILL_M over the past 1 s, beyond it within the next 1.2 s and walking forward, ``data.sample_types``: a person
+    about to walk off), the starts in any direction, the samples still over the whole window, those with a still
+    past; else all."""
     past = np.abs(x[:, X_SLICES["past_positions"]]).max(axis=1) < STILL_M
     future = np.abs(x[:, X_SLICES["future_positions"]]).max(axis=1) < STILL_M
-    for group in (past & ~future, past & future, past):
-        if group.any():
-            joints = x[group][:, X_SLICES["joints"]]
-            k = int(np.argmin(np.linalg.norm(joints - np.median(joints, axis=0), axis=1)))
-            return joints[k], x[group][k, X_SLICES["joint_velocities"]]
-    return x[:, X_SLICES["joints"]].mean(axis=0), np.zeros(x[:, X_SLICES["joints"]].shape[1])
+    forward = sample_types(x) == "forward"
+    return next((g for g in (past & ~future & forward, past & ~future, past & future, past) if g.any()), past | True)
+
+
+def start_candidates(samples: Samples, count: int = START_CANDIDATES) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(joints, joint velocities) of up to ``count`` starts of ``_start_group`` from different episodes, nearest
+    the group's median posture first."""
+    x = samples.x
+    idx = np.flatnonzero(_start_group(x))
+    joints = x[idx][:, X_SLICES["joints"]]
+    order = idx[np.argsort(np.linalg.norm(joints - np.median(joints, axis=0), axis=1), kind="stable")]
+    chosen, episodes = [], set()
+    for k in order:
+        if samples.episode[k] not in episodes:
+            episodes.add(samples.episode[k])
+            chosen.append((x[k, X_SLICES["joints"]], x[k, X_SLICES["joint_velocities"]]))
+        if len(chosen) == count:
+            break
+    return chosen
+
+
+def start_state(samples: Samples) -> tuple[np.ndarray, np.ndarray]:
+    """The standing start before training: the first of ``start_candidates`` (``choose_start`` picks among them
+    once the network is trained). A still history with the mean posture and zero joint velocities is no state the
+    data holds (standing people sway): from it the network does not start to walk; nor from an idling person's
+    posture (0.00 m/s under a held forward stick)."""
+    return start_candidates(samples, 1)[0]
+
+
+def choose_start(model: MANN, samples: Samples, robot) -> dict:
+    """Set ``model``'s start to the one of ``start_candidates`` whose generator scores best on ``START_SCENARIOS``
+    (closed loop: held sticks, no recorded data); returns the scores. The median start of all directions is no
+    good once Ponton's bent-knee starts are in the data: from it one network stood under every stick (0.00 m/s
+    forward), from a Bandai Namco forward start the same network walked at 0.45-0.49 m/s."""
+    from model_zoo.mann.closed_loop import closed_loop, score
+    from model_zoo.mann.inference import NumpyMANN
+
+    net, scores = NumpyMANN(model), []
+    candidates = start_candidates(samples)
+    for joints, velocities in candidates:
+        net.start_joints, net.start_joint_velocities = joints.astype(np.float32), velocities.astype(np.float32)
+        scores.append(score(closed_loop(net, robot, START_SCENARIOS)))
+    best = int(np.argmin(scores))
+    model.set_start(*candidates[best])
+    return {"start_scores": scores, "start_chosen": best}
 
 
 def augmented(xb: torch.Tensor, cfg: MannConfig, noise: torch.Tensor) -> torch.Tensor:
@@ -120,11 +165,12 @@ def fit(
     (x, y), (tx, ty) = norm(train_set), norm(test_set)
     noise = math.radians(cfg.joint_noise_deg) / model.x_std[X_SLICES["joints"]]  # the noise's std in x's z-scores
     batches = max(1, len(x) // cfg.batch_size)
+    draw = balanced_weights(sample_types(train_set.x), cfg.type_balance) if cfg.type_balance else None
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.learning_rate, fused=True)
     log, start, seen = TrainingLog(), time.perf_counter(), 0
     model.train()
     for epoch in range(cfg.epochs):
-        order = torch.as_tensor(rng.permutation(len(x)))
+        order = torch.as_tensor(rng.permutation(len(x)) if draw is None else rng.choice(len(x), len(x), p=draw))
         losses = []
         for b in range(batches):
             eta, period = restart_schedule(epoch + b / batches, cfg.restart_epochs, cfg.restart_mult)
@@ -160,18 +206,34 @@ def train(cfg: MannConfig, root: Path, progress: Callable | None = None) -> tupl
         for k in range(cfg.candidates)
     ]
     info = {
+        "sources": _source_licences(root),
         "train_samples": len(train_set),
         "test_samples": len(test_set),
         "test_episodes": sorted({int(e) for e in test_set.episode}),
         "test_clips": sorted({e.clip for e in episodes if e.index in set(test_set.episode.tolist())}),
     }
+    from hub.robots.icub import ICub
+
+    robot = ICub(root / URDF_FILE)
+    starts = [choose_start(model, train_set, robot) for model, _ in runs]
+    info["start"] = starts[0]
     if cfg.candidates == 1:
         return *runs[0], info
-    checks = [_closed_loop_check(model, root) for model, _ in runs]
+    checks = [{**_closed_loop_check(model, robot), **start} for (model, _), start in zip(runs, starts)]
     best = int(np.argmin([c["closed_loop_score"] for c in checks]))
     info["candidates"] = [{"seed": cfg.seed + k, **c} for k, c in enumerate(checks)]
-    info["chosen_seed"] = cfg.seed + best
+    info["chosen_seed"], info["start"] = cfg.seed + best, starts[best]
     return *runs[best], info
+
+
+def _source_licences(root: Path) -> dict[str, str]:
+    """{source name: licence} of the dataset at ``root``, for the card."""
+    import json
+
+    from hub.constants import MOTIONHUB_META_FILE
+
+    meta = json.loads((root / MOTIONHUB_META_FILE).read_text())
+    return {s["key"]: s["licence"] for s in meta.get("sources", {}).values()}
 
 
 def _candidate_progress(progress: Callable | None, k: int, candidates: int) -> Callable | None:
@@ -181,11 +243,9 @@ def _candidate_progress(progress: Callable | None, k: int, candidates: int) -> C
     return lambda done, total, loss=None: progress(k * total + done, candidates * total, loss)
 
 
-def _closed_loop_check(model: MANN, root: Path) -> dict:
-    from hub.robots.icub import ICub
+def _closed_loop_check(model: MANN, robot) -> dict:
     from model_zoo.mann.closed_loop import closed_loop, score
-    from model_zoo.mann.data import URDF_FILE
     from model_zoo.mann.inference import NumpyMANN
 
-    figures = closed_loop(NumpyMANN(model), ICub(root / URDF_FILE))
+    figures = closed_loop(NumpyMANN(model), robot)
     return {"closed_loop_score": score(figures), "closed_loop": figures}

@@ -62,15 +62,22 @@ def finite_walk(walk: GeneratedWalk) -> GeneratedWalk:
 
 
 def generate(
-    net: NumpyMANN, robot: ICub, commands: CommandScript | list[WalkCommand], seconds: float, *, stop_rule: bool = True
+    net: NumpyMANN,
+    robot: ICub,
+    commands: CommandScript | list[WalkCommand],
+    seconds: float,
+    *,
+    stop_rule: bool = True,
+    idle_rule: bool = True,
 ) -> GeneratedWalk:
-    """``seconds`` of walking at 50 Hz under ``commands`` (a script, or one command per step)."""
+    """``seconds`` of walking at 50 Hz under ``commands`` (a script, or one command per step); the rules that hold
+    the yaw (``generator``) can be turned off to see what they do."""
     steps = int(round(seconds / DT))
     if steps < 1:
         raise InputError(f"seconds: walk at least one step of {DT} s, got {seconds}")
     if isinstance(commands, CommandScript):
         commands = commands_at(commands, np.arange(steps) * DT)
-    g = WalkGenerator(net, robot, stop_rule=stop_rule)
+    g = WalkGenerator(net, robot, stop_rule=stop_rule, idle_rule=idle_rule)
     rows = [(g.joints, g.base_position, g.yaw, g.facing, np.full(len(net.gating[-1][1]), np.nan), g.support_vertex)]
     kinds, stopped = ["idle"], [False]
     for command in commands[:steps]:
@@ -128,6 +135,7 @@ def walk_document(robot: ICub, walk: GeneratedWalk, *, model: str, revision: str
             else round(check["worst_excursion_cm"], 2),
             "without_support_s": check["without_support_s"],
             "zmp": r(check["zmp"]),
+            "controller": {k: v if v is None else round(v, 4) for k, v in check["controller"].items()},
         },
         "dcm_plan": {
             "footsteps": [

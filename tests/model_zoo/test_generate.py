@@ -27,9 +27,16 @@ def test_bezier_knots_and_velocities_against_hand_computed_values():
     assert np.allclose(right.velocities[-1], right.velocities[-2])  # the last repeats
     half = desired_trajectory(WalkCommand((0.0, -0.5)))  # the stick is normalised: the same curve as a full push
     assert np.allclose(half.positions, forward.positions)
-    idle = desired_trajectory(WalkCommand((0.05, 0.0), (1.0, 0.0)))
+    idle = desired_trajectory(WalkCommand((0.05, 0.0)))
     assert idle.walking_type == "idle" and not idle.positions.any() and not idle.velocities.any()
-    assert np.allclose(idle.facings, [1.0, 0.0])  # an idle motion stick never turns on the spot
+    assert np.allclose(idle.facings, [1.0, 0.0])
+    # an idle motion stick with the facing stick pushed turns on the spot, to the 20 deg cap at the horizon
+    on_the_spot = desired_trajectory(WalkCommand((0.05, 0.0), (1.0, 0.0)))
+    assert on_the_spot.walking_type == "turn-in-place" and not on_the_spot.positions.any()
+    assert not on_the_spot.velocities.any() and np.allclose(
+        on_the_spot.facings[-1], [np.cos(-np.pi / 9), np.sin(-np.pi / 9)]
+    )
+    assert np.allclose(np.arctan2(on_the_spot.facings[:, 1], on_the_spot.facings[:, 0]), -np.pi / 9 * t)
 
 
 @pytest.mark.parametrize(
@@ -160,15 +167,35 @@ def test_the_stop_rule_holds_the_yaw_when_the_input_does_not_change(walker):
     from model_zoo.mann.generator import WalkGenerator
 
     net, robot = walker
+    on_the_spot = WalkCommand((0.0, 0.0), (1.0, 0.0))  # not idle: the idle rule leaves it alone
     for rule in (True, False):
         g = WalkGenerator(net, robot, stop_rule=rule)
-        x = g.prepare(WalkCommand())
+        x = g.prepare(on_the_spot)
         assert np.allclose(x[:12], 0.0)  # a still history at the start
-        g.prepare(WalkCommand())  # the same state again: the normalised input has not moved
+        g.prepare(on_the_spot)  # the same state again: the normalised input has not moved
         y, omega = net.predict(x)
         y[Y_SLICES["yaw_rate"]] = 1.0
         r = g.apply(y, omega)
         assert r.stopped == rule and np.isclose(r.yaw, 0.0 if rule else DT)
+
+
+def test_the_idle_rule_holds_the_yaw_while_both_sticks_are_idle(walker):
+    from model_zoo.mann.features import DT, Y_SLICES
+    from model_zoo.mann.generator import WalkGenerator
+
+    net, robot = walker
+    for command, held in ((WalkCommand(), True), (WalkCommand((0.0, 0.0), (-1.0, 0.0)), False)):
+        for rule in (True, False):
+            g = WalkGenerator(net, robot, stop_rule=False, idle_rule=rule)
+            y, omega = net.predict(g.prepare(command))  # the first step: no stop rule can hold it, the input is new
+            y[Y_SLICES["yaw_rate"]] = 1.0
+            r = g.apply(y, omega)
+            assert r.stopped == (rule and held) and np.isclose(r.yaw, 0.0 if rule and held else DT)
+    g = WalkGenerator(net, robot, stop_rule=False)  # after the sticks have left idle once, the stop rule's alone
+    g.step(WalkCommand((0.0, -1.0)))
+    y, omega = net.predict(g.prepare(WalkCommand()))
+    y[Y_SLICES["yaw_rate"]] = 1.0
+    assert not g.apply(y, omega).stopped
 
 
 def test_the_input_is_the_history_in_the_local_frame_and_the_blended_future(walker):
@@ -223,6 +250,11 @@ def test_the_start_rule_gives_a_standing_robot_the_start_velocities_when_the_sti
         expected = net.start_joint_velocities if rule else np.full(32, 0.3)
         assert np.allclose(x[X_SLICES["joint_velocities"]], expected, atol=1e-6)
         assert np.allclose(x[X_SLICES["joints"]], stand[Y_SLICES["joints"]])  # the posture stays
+        # the start stands still (zero joint velocities) until the sticks leave idle, from the first step on
+        idle, first = WalkGenerator(net, robot, start_rule=rule), WalkGenerator(net, robot, start_rule=rule)
+        standing = np.zeros(32) if rule else net.start_joint_velocities
+        assert np.allclose(idle.prepare(WalkCommand())[X_SLICES["joint_velocities"]], standing, atol=1e-6)
+        assert np.allclose(first.prepare(forward)[X_SLICES["joint_velocities"]], net.start_joint_velocities, atol=1e-6)
 
 
 def test_a_generated_walk_document(walker):
@@ -333,3 +365,10 @@ def test_zmp_check_of_a_still_and_an_accelerating_com():
     inner = slice(5, n - 5)  # the ends have no second difference
     assert np.allclose(pushed["zmp"][inner, 0], 0.5 * a * t[inner] ** 2 - h / GRAVITY * a, atol=1e-6)
     assert pushed["outside_m"][inner].max() > 0.1  # the CoM runs off the feet
+    # a 5 mm step of the base (the leg odometry re-anchoring) is metres of raw c'' but nothing a controller tracks
+    jumped = still.copy()
+    jumped[n // 2 :, 0] += 0.005
+    raw = check(jumped)
+    assert raw["fraction_inside"] < 1.0 and raw["worst_excursion_cm"] > 5.0
+    assert raw["controller"]["fraction_inside"] == 1.0 and raw["controller"]["com_sigma_s"] > 0
+    assert check(still + [0.0, 0.5, 0.0])["controller"]["fraction_inside"] == 0.0  # low-passed, still beside the feet

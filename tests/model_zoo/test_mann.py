@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from hub.errors import ConfigError
 from model_zoo.mann.configuration import MannConfig, preset
 from model_zoo.mann.features import WINDOW, X_SLICES, Y_SLICES, EpisodeFrames, episode_xy, valid_frames
 from model_zoo.mann.modeling import MANN, ExpertLayer
@@ -229,14 +230,21 @@ def test_augmentation_noises_the_previous_joints_alone():
 
 
 def test_the_closed_loop_score_by_hand():
-    from model_zoo.mann.closed_loop import score
+    from model_zoo.mann.closed_loop import DIRECTED, SCENARIOS, TURN_IN_PLACE_DEG_S, score
 
-    good = {k: {"speed": 0.4, "yaw_rate": 0.0} for k in ("forward", "restart")}
+    good = {k: {"speed": 0.4, "yaw_rate": 0.0} for k in DIRECTED}
     good |= {"turn_right": {"speed": 0.4, "yaw_rate": -12.0}, "turn_left": {"speed": 0.4, "yaw_rate": 12.0}}
     good |= {k: {"speed": 0.0, "yaw_rate": 0.0} for k in ("idle", "stop")}
-    assert score(good) == 0.0
+    good |= {"turn_in_place_left": {"speed": 0.0, "yaw_rate": TURN_IN_PLACE_DEG_S}}
+    good |= {"turn_in_place_right": {"speed": 0.0, "yaw_rate": -TURN_IN_PLACE_DEG_S}}
+    assert set(good) == set(SCENARIOS) and score(good) == 0.0
+    assert score(good | {"forward": {"speed": 0.5, "yaw_rate": 0.0}}) == 0.0  # faster than asked is no shortfall
     bad = good | {"idle": {"speed": 0.3, "yaw_rate": 10.0}, "turn_left": {"speed": 0.1, "yaw_rate": -3.0}}
     assert score(bad) == pytest.approx(0.3 + 0.1 + 0.3 + 0.2)  # drift, its spin, the slow turn, the wrong way
+    # backward that stands, a left side-step to the right, a turn in place the wrong way
+    worse = good | {"backward": {"speed": 0.0, "yaw_rate": 0.0}, "left": {"speed": -0.1, "yaw_rate": 0.0}}
+    worse |= {"turn_in_place_left": {"speed": 0.05, "yaw_rate": -5.0}}
+    assert score(worse) == pytest.approx(0.4 + 0.5 + 0.05 + 0.01 * (5.0 + TURN_IN_PLACE_DEG_S), abs=1e-3)
 
 
 def test_candidates_keep_the_network_of_the_best_closed_loop_score(real_store):
@@ -247,14 +255,9 @@ def test_candidates_keep_the_network_of_the_best_closed_loop_score(real_store):
     scores = [c["closed_loop_score"] for c in info["candidates"]]
     assert [c["seed"] for c in info["candidates"]] == [cfg.seed, cfg.seed + 1]
     assert info["chosen_seed"] == cfg.seed + int(np.argmin(scores)) == model.config["seed"]
-    assert set(info["candidates"][0]["closed_loop"]) == {
-        "forward",
-        "turn_right",
-        "turn_left",
-        "idle",
-        "stop",
-        "restart",
-    }
+    from model_zoo.mann.closed_loop import SCENARIOS
+
+    assert set(info["candidates"][0]["closed_loop"]) == set(SCENARIOS)
 
 
 @pytest.mark.parametrize("residual", ["none", "positions", "positions+velocities"])
@@ -295,7 +298,10 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     m = method("mann")
     trained = train_into_store(m, store, "episodes", m.config("budget", "episodes", TINY), "test")
     assert trained.repo_id == "motionhub/mann-icub" and (trained.path / "model.safetensors").exists()
-    assert "cc-by-nc-4.0" in (trained.path / "README.md").read_text()
+    card = (trained.path / "README.md").read_text()  # Ponton's takes are share-alike: so is what is trained on them
+    assert (
+        "license: cc-by-nc-sa-4.0" in card and "ponton CC BY-NC-SA 4.0" in card and "bandai-namco CC BY-NC 4.0" in card
+    )
     result = mann_suite(store)
     assert set(result.results["rmse_deg"]) == {"all", *JOINT_GROUPS} and result.results["rmse_deg_tail_split"] is None
     assert result.results["rmse_deg_residual"] is None
@@ -320,10 +326,11 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
 
     walked = generate_suite(store)  # the joypad course on the same checkpoint: its figures and report, not its walking
     figures = walked.results
-    assert len(figures["stops"]["with_stop_rule"]) == sum(what == "stop" for _, what, _ in COURSE)
+    assert len(figures["stops"]["with_stop_rule"]) == sum(what in ("stop", "stand") for _, what, _ in COURSE)
     assert set(figures["tracking"]["per_segment"]) == {f"{t:g} s {what}" for t, what, _ in COURSE}
-    assert 0 <= figures["zmp"]["fraction_inside"] <= 1 and figures["training_minutes_by_task"]
-    assert set(figures["footsteps_held_out_retargets"]) and figures["footsteps"]
+    assert 0 <= figures["zmp"]["fraction_inside"] <= 1 and 0 <= figures["zmp"]["controller"]["fraction_inside"] <= 1
+    assert figures["training_minutes"]["by_task"] and figures["training_minutes"]["by_travel"]["sideways"] > 0
+    assert set(figures["footsteps_held_out_retargets"]) >= {"forward", "backward", "sideways"} and figures["footsteps"]
     assert {o["path"] for o in walked.overlays} >= {"world/footsteps/left", "world/footsteps/right", "world/zmp"}
     report = write_report(walked, tmp_path / "walked", command="motionhub eval run generate")
     assert (
@@ -356,3 +363,36 @@ def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
         json.loads((trained.path / "evaluation.json").read_text())["rmse_deg"]["all"]
         == result.results["rmse_deg"]["all"]
     )
+
+
+def test_walking_types_of_samples_and_their_balanced_draw():
+    from model_zoo.mann.data import balanced_weights, sample_types
+    from model_zoo.mann.features import X_SLICES
+
+    def sample(end, facing_deg=0.0):  # the window's last future knot (forward, left; m) and facing there
+        x = np.zeros(137)
+        x[X_SLICES["future_positions"].stop - 2 : X_SLICES["future_positions"].stop] = end
+        a = np.radians(facing_deg)
+        x[X_SLICES["future_facings"].stop - 2 : X_SLICES["future_facings"].stop] = [np.cos(a), np.sin(a)]
+        return x
+
+    x = np.stack(
+        [
+            sample([0.5, 0.0]),
+            sample([-0.4, 0.05]),
+            sample([0.02, -0.4]),  # to the right
+            sample([0.3, 0.3]),
+            sample([0.05, 0.0]),  # 4 cm/s: standing
+            sample([0.0, 0.0], 30.0),  # still, the facing turning: on the spot
+        ]
+    )
+    types = sample_types(x)
+    assert list(types) == ["forward", "backward", "sideways", "diagonal", "standing", "turn-in-place"]
+    many = np.array(["forward"] * 90 + ["sideways"] * 10)
+    assert np.allclose(balanced_weights(many, 0.0), 0.01)  # every sample alike
+    even = balanced_weights(many, 1.0)
+    assert np.isclose(even[:90].sum(), 0.5) and np.isclose(even[90:].sum(), 0.5)  # every type alike
+    half = balanced_weights(many, 0.5)
+    assert np.isclose(half[90:].sum() / half[:90].sum(), np.sqrt(10 / 90))
+    with pytest.raises(ConfigError, match="type_balance"):
+        preset("budget", type_balance=1.5)

@@ -90,7 +90,8 @@ def test_every_method_trains_into_the_store_with_one_progress_count(name, real_s
     assert {"config.json", "model.safetensors", "README.md"} <= {p.name for p in trained.path.iterdir()}
     m.load(trained.path)
     before = (trained.path / "README.md").read_text()
-    assert "cc-by-nc-4.0" in before and "Not scored yet" in before
+    licence = "cc-by-nc-sa-4.0" if name == "mann" else "cc-by-nc-4.0"  # icub-retargets holds Ponton's share-alike takes
+    assert f"license: {licence}" in before and "Not scored yet" in before
 
 
 def test_dataset_kinds_are_declared_by_the_methods_not_registered_by_imports():
