@@ -11,7 +11,7 @@ the checkpoint's standing state at the origin facing +x; its figures are over th
 the straight-line distance covered over the time) and the yaw rate (deg/s).
 
 ``score``: lower is better. For each directed walk (forward, backward, sideways both ways, both forward diagonals,
-the restart) its shortfall from ``SPEED``, the joypad's, along the asked direction (m/s; a walk faster than asked
+the restart, forward after a sideways walk) its shortfall from ``SPEED``, the joypad's, along the asked direction (m/s; a walk faster than asked
 is not penalised); for the turns while walking the speed error and 0.2 each when it does not turn its way by at least
 ``TURN_MIN_DEG_S``; for turning in place 0.01 per deg/s off ``TURN_IN_PLACE_DEG_S`` and its speed; for the still
 runs (idle from the start, after a stop) the speed, and 0.01 per deg/s of yaw rate where none is asked.
@@ -48,10 +48,11 @@ SCENARIOS = {  # name: segments (seconds, motion stick, facing stick)
     "diagonal_right": [(10.0, (D, -D), IDLE)],
     "turn_in_place_left": [(10.0, IDLE, LEFT_FACING)],
     "turn_in_place_right": [(10.0, IDLE, RIGHT_FACING)],
+    "left_then_forward": [(5.0, LEFT, IDLE), (7.0, FORWARD, IDLE)],  # a change of direction without a stop
 }
 SCORED = tuple(SCENARIOS)
 MEASURED_S = 4.0
-DIRECTED = ("forward", "restart", "backward", "left", "right", "diagonal_left", "diagonal_right")
+DIRECTED = ("forward", "restart", "backward", "left", "right", "diagonal_left", "diagonal_right", "left_then_forward")
 TURNS = {"turn_right": -1.0, "turn_left": 1.0}
 IN_PLACE = {"turn_in_place_right": -1.0, "turn_in_place_left": 1.0}
 STILL = ("idle", "stop")

@@ -9,9 +9,12 @@ Each step (``WalkGenerator``):
    the network gave last;
 2. the stop rule: when the normalised x differs from the previous step's by a norm under ``STOP_NORM`` the yaw rate
    of this step is forced to zero (no spurious rotation on the spot); the start rule (ours, a departure from the
-   released code): when the motion stick leaves idle while the robot stands still (the same test at the step
-   before), the previous joint velocities the network reads are the checkpoint's start velocities, those of a
-   person about to walk off (``training.start_state``); the joint positions stay as they are; the idle rule (ours):
+   released code): when the command's walking type changes (the motion stick leaves idle, or a stalled robot is
+   asked another way) while the robot stands still (the same test at the step before, or its base within
+   ``RESTING_M`` over the past 1 s, the training starts' rest), the previous joint
+   velocities the network reads are the checkpoint's start velocities, those of a person about to walk off
+   (``training.choose_start``); the joint positions stay as they are (with the idle stick alone as the trigger, a
+   robot that had stalled under a sideways stick stood through every later command, the restart included); the idle rule (ours):
    while both sticks are idle the yaw rate is zero too, from the start state as well (an idle joypad asks for no
    rotation; the stop rule alone lets the robot turn while it settles, about 30 deg at the start);
 3. the network's y: the joints, the yaw integrated (yaw += y[102] dt), the base position by the support-vertex leg
@@ -46,6 +49,7 @@ from model_zoo.mann.joypad import BLOCKS, KNOTS, TAU, WalkCommand, desired_traje
 __all__ = ["STOP_NORM", "HISTORY", "WalkGenerator", "StepResult", "yaw_quaternion"]
 
 STOP_NORM = 0.05
+RESTING_M = 0.05  # the start rule's rest: the base within this of the present over the past 1 s (training.STILL_M)
 HISTORY = -WINDOW[0] + 1  # 51 samples: 1 s at 50 Hz, the present included
 HISTORY_SPARE = 500  # rows appended before the history buffer is compacted
 PAST_ROWS = slice(0, HISTORY, 10)  # of the last HISTORY rows: the window's past samples, -1 s ... 0
@@ -173,7 +177,8 @@ class WalkGenerator:
         past[:, :2] -= past[-1, :2]
         past = (past.reshape(-1, 2) @ to_local_frame).reshape(PAST, 3, 2)  # (positions, facings, velocities) a row
         desired = desired_trajectory(command)
-        if self.start_rule and self._still and self._type == "idle" and desired.walking_type != "idle":
+        resting = self._still or np.abs(past[:, 0]).max() < RESTING_M  # as the training's starts: a still past 1 s
+        if self.start_rule and resting and desired.walking_type not in (self._type, "idle"):
             self.joint_velocities = np.asarray(self.net.start_joint_velocities, dtype=np.float64).copy()
         self._type = desired.walking_type
         self._walked = self._walked or self._type != "idle"

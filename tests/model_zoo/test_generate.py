@@ -240,7 +240,8 @@ def test_the_start_rule_gives_a_standing_robot_the_start_velocities_when_the_sti
         stand[Y_SLICES["future_facings"]] = np.tile([1.0, 0.0], 6)
         g.prepare(WalkCommand())
         g.apply(stand, np.ones(4) / 4)
-        moving = g.prepare(forward)  # not seen standing yet (its input changed): no rule
+        g._history[: g._end, 0] -= np.linspace(1.0, 0.0, g._end)  # it came 1 m in the past second: not at rest
+        moving = g.prepare(forward)  # not seen standing yet (its input changed), its base moved: no rule
         assert np.allclose(moving[X_SLICES["joint_velocities"]], 0.3)
         g = WalkGenerator(net, robot, start_rule=rule)
         for _ in range(3):
@@ -250,6 +251,15 @@ def test_the_start_rule_gives_a_standing_robot_the_start_velocities_when_the_sti
         expected = net.start_joint_velocities if rule else np.full(32, 0.3)
         assert np.allclose(x[X_SLICES["joint_velocities"]], expected, atol=1e-6)
         assert np.allclose(x[X_SLICES["joints"]], stand[Y_SLICES["joints"]])  # the posture stays
+        # a robot stalled under a sideways stick, asked forward: the walking type changes while it rests
+        g = WalkGenerator(net, robot, start_rule=rule)
+        for _ in range(3):
+            g.prepare(WalkCommand((-1.0, 0.0)))
+            g.apply(stand, np.ones(4) / 4)
+        x = g.prepare(forward)
+        assert np.allclose(x[X_SLICES["joint_velocities"]], expected, atol=1e-6)
+        g.apply(stand, np.ones(4) / 4)
+        assert np.allclose(g.prepare(forward)[X_SLICES["joint_velocities"]], 0.3)  # once per change of type
         # the start stands still (zero joint velocities) until the sticks leave idle, from the first step on
         idle, first = WalkGenerator(net, robot, start_rule=rule), WalkGenerator(net, robot, start_rule=rule)
         standing = np.zeros(32) if rule else net.start_joint_velocities
