@@ -74,7 +74,7 @@ COURSE = [  # (start s, what, command)
 ]
 COURSE_S = 102.0
 SETTLE_S = 2.0  # a segment's first seconds (the transition) are left out of its steady figures
-STAND_AFTER_S = 2.0  # after a stop the walk must be still within this
+STAND_AFTER_S, DRIFT_M, DRIFT_DEG = 2.0, 0.02, 2.0  # a stop: still within 2 s, then under 2 cm and 2 deg of drift
 SMOOTH_S = 1.0
 STILL_MPS = 0.05
 MAX_LAG_S = 2.0
@@ -324,6 +324,14 @@ def generate_suite(store: HubStore) -> SuiteResult:
     checks = {
         "the walk stands still after each stop (with the stop rule)": all(
             s["stood_still"] for s in results["stops"]["with_stop_rule"]
+        ),
+        "still within 2 s of each stop, then under 2 cm and 2 deg of drift": all(
+            s["stood_still"]
+            and s["stop_time_s"] <= STAND_AFTER_S
+            and s["drift_after_still_m"] < DRIFT_M
+            and s["rotation_after_stop_deg"] < DRIFT_DEG
+            for s in results["stops"]["with_stop_rule"]
+            if s["what"] == "stop"
         ),
         "footsteps alternate and were found": len(walk.footsteps) >= 4,
     }

@@ -20,12 +20,12 @@ from hub.errors import MotionhubError
 from hub.robots.icub import ICub
 from hub.rotations import quat_to_matrix
 from model_zoo.mann.configuration import MannConfig
-from model_zoo.mann.features import WINDOW, X_SLICES, EpisodeFrames, episode_xy, ground_direction
+from model_zoo.mann.features import DT, WINDOW, X_SLICES, EpisodeFrames, episode_xy, ground_direction
 
 __all__ = ["Episode", "load_episodes", "split_samples", "Samples", "sample_types", "balanced_weights", "WALKING_TYPES"]
 
 URDF_FILE = "meta/icub.urdf"
-HORIZON_S = WINDOW[-1] * 0.02  # the window's last future knot, 1.2 s ahead
+HORIZON_S = WINDOW[-1] * DT  # the window's last future knot, 1.2 s ahead
 TURN_IN_PLACE_DEG = 15.0  # a still sample whose facing turns more than this over the horizon turns in place
 WALKING_TYPES = ("standing", "turn-in-place", *dict.fromkeys(name for _, name in DIRECTION_BINS))
 CHEST_FRAME = "chest"

@@ -14,9 +14,11 @@ Each step (``WalkGenerator``):
    ``RESTING_M`` over the past 1 s, the training starts' rest), the previous joint
    velocities the network reads are the checkpoint's start velocities, those of a person about to walk off
    (``training.choose_start``); the joint positions stay as they are (with the idle stick alone as the trigger, a
-   robot that had stalled under a sideways stick stood through every later command, the restart included); the idle rule (ours):
-   while both sticks are idle the yaw rate is zero too, from the start state as well (an idle joypad asks for no
-   rotation; the stop rule alone lets the robot turn while it settles, about 30 deg at the start);
+   robot that had stalled under a sideways stick stood through every later command, the restart included); the
+   idle rule (ours): from the start until the sticks first leave idle the yaw rate is zero too (the stop rule alone
+   let the robot turn about 30 deg while it settled from the start); not after a stop: held at zero while the robot
+   decelerates, the network's facing no longer follows and it walks on (measured: 0.35 m/s 4 s after the release
+   against 0.00 without), so there the stop rule holds it once the input is still;
 3. the network's y: the joints, the yaw integrated (yaw += y[102] dt), the base position by the support-vertex leg
    odometry on the feet boxes (``hub.robots.icub_retarget.LegOdometry``), the facing recomputed from the base and
    the chest (pinocchio FK of the new joints), the newest history velocity from y[100:102] turned by the yaw.
