@@ -132,14 +132,14 @@ def _yaw_rate(walk: GeneratedWalk) -> np.ndarray:
     return _smooth(np.gradient(np.unwrap(walk.yaw), DT)[:, None], SMOOTH_S)[:, 0]
 
 
-def tracking_figures(walk: GeneratedWalk) -> dict:
+def tracking_figures(walk: GeneratedWalk, segments: list[tuple[float, float, str]] | None = None) -> dict:
     """RMSE and lag of the planar velocity and yaw rate over the course; per segment the commanded and achieved
     velocity and yaw rate over its steady part (after ``SETTLE_S``), the achieved velocity projected on the command
     over the commanded speed (``speed_ratio``) and, turning in place, the achieved over the commanded yaw rate."""
     v_cmd, w_cmd = commanded(walk)
     v, w = _local_velocity(walk), _yaw_rate(walk)
     per_segment = {}
-    for t, end, what in _segments():
+    for t, end, what in segments or _segments():
         steady = slice(int(round((t + SETTLE_S) / DT)) + 1, int(round(end / DT)) + 1)
         c, a = v_cmd[steady].mean(axis=0), v[steady].mean(axis=0)
         speed = float(np.linalg.norm(c))

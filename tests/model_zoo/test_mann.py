@@ -396,3 +396,28 @@ def test_walking_types_of_samples_and_their_balanced_draw():
     assert np.isclose(half[90:].sum() / half[:90].sum(), np.sqrt(10 / 90))
     with pytest.raises(ConfigError, match="type_balance"):
         preset("budget", type_balance=1.5)
+
+
+def test_the_course_figures_tell_a_backward_walk_from_a_forward_one(real_store):
+    """The generate suite's speed ratio on a recorded backward retarget (held out, so in the test store): about 1
+    when a backward stick is asked, negative when a forward one is (what a generator that walks forward under a
+    backward stick would score)."""
+    from eval.suites.mann_joypad import tracking_figures
+    from model_zoo.mann.data import load_episodes
+    from model_zoo.mann.joypad import WalkCommand
+    from model_zoo.mann.walk import GeneratedWalk
+
+    root = real_store.dataset_dir("motionhub/icub-retargets")
+    back = next(e for e in load_episodes(root) if e.clip.endswith("walk-back_happy_001") and not e.mirrored)
+    n, f = len(back.frames.joints), back.frames.base_directions
+    yaw = np.unwrap(np.arctan2(f[:, 1], f[:, 0]))
+    seconds = (n - 1) * 0.02
+
+    def ratio(stick):
+        walk = GeneratedWalk(
+            back.frames.joints, back.frames.base_positions, yaw, f, np.zeros((n, 4)), np.zeros(n, int),
+            ["backward"] * n, [WalkCommand(stick)] * n, np.zeros(n, bool), [],
+        )  # fmt: skip
+        return tracking_figures(walk, [(0.0, seconds, "walk")])["per_segment"]["0 s walk"]["speed_ratio"]
+
+    assert 0.5 < ratio((0.0, 1.0)) < 1.5 and ratio((0.0, -1.0)) < -0.3
