@@ -110,7 +110,7 @@ Whole-body Control of Humanoid Robots*, IEEE RA-L 7(2), 2022; the MANN of Zhang,
 2018): from the base trajectory around a frame (past 1 s, future 1.2 s) and the previous joint state of the 32-DoF
 iCub, the next joint positions and velocities, the next future trajectory and the base's motion. motionhub
 `model_zoo/mann/`; x 137, y 103 (the released code's layout; the paper's 101 lacks the base velocity terms).
-{"" if config.get("residual", "none") == "none" else f"Departure from the paper: the {config['residual']} of y are predicted as the change from the previous frame's that x holds (config `residual`; chosen on a validation split, `model_zoo/mann/README.md`). "}{_departures(config)}The checkpoint also holds the generator's standing start (`start_joints`, `start_joint_velocities`: a training sample whose past 1 s is still, `training.start_state`).
+{"" if config.get("residual", "none") == "none" else f"Departure from the paper: the {config['residual']} of y are predicted as the change from the previous frame's that x holds (config `residual`; chosen on a validation split, `model_zoo/mann/README.md`). "}{_departures(config)}The checkpoint also holds the generator's standing start (`start_joints`, `start_joint_velocities`: a training sample about to walk off, chosen among a few by what the generator does from them, `training.choose_start`).
 
 Use: `motionhub generate walk --commands script.json --seconds S --out walk.json`, `POST /v1/generate/humanoid-walk`,
 `WS /v1/generate/stream` (joypad-driven walking, footsteps, postural and CoM at 100 Hz, a ZMP check).

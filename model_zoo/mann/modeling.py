@@ -78,7 +78,10 @@ class MANN(nn.Module, PyTorchModelHubMixin, library_name="motionhub", tags=["man
             self.register_buffer(name, torch.zeros(dim))
         for name, dim in (("x_std", X_DIM), ("y_std", Y_DIM)):
             self.register_buffer(name, torch.ones(dim))
-        for name in ("start_joints", "start_joint_velocities"):  # the generator's standing start (training.start_state)
+        for name in (
+            "start_joints",
+            "start_joint_velocities",
+        ):  # the generator's standing start (training.choose_start)
             self.register_buffer(name, torch.zeros(Y_SLICES["joints"].stop - Y_SLICES["joints"].start))
 
     def set_normalisation(self, x_mean, x_std, y_mean, y_std) -> None:
