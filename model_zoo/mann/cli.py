@@ -30,6 +30,12 @@ def _add_arguments(cmd: argparse.ArgumentParser) -> None:
     walk.add_argument("--out", type=Path, required=True, help="OUT.json")
     walk.add_argument("--bvh", action="store_true", help="also write OUT.bvh (the iCub's joint tree) for Blender")
     walk.add_argument("--no-stop-rule", action="store_true", help="do not zero the yaw rate when the input is still")
+    walk.add_argument(
+        "--network",
+        default="numpy",
+        help="the network step: numpy (float32, the default), onnx (ONNX Runtime float32: the same walk), onnx-int8 "
+        "(ONNX Runtime with int8 weights: fastest, a slightly different walk)",
+    )
     walk.add_argument("--model", default="motionhub/mann-icub", help="MANN checkpoint in the store")
     walk.add_argument("--home", type=Path, help="hub store folder")
 
@@ -40,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     from hub.robots.icub import ICub, adherent_urdf
     from hub.store import HubStore
     from model_zoo.mann.commands import MAX_SECONDS, read_script
-    from model_zoo.mann.inference import NumpyMANN
+    from model_zoo.mann.inference import step_network
     from model_zoo.mann.walk import finite_walk, generate, walk_document
     from model_zoo.registry import load_checkpoint
 
@@ -53,7 +59,9 @@ def run(args: argparse.Namespace) -> int:
     script = read_script(args.commands)
     model, revision = load_checkpoint(HubStore(args.home), args.model)
     robot = ICub(adherent_urdf())
-    walk = finite_walk(generate(NumpyMANN(model), robot, script, args.seconds, stop_rule=not args.no_stop_rule))
+    walk = finite_walk(
+        generate(step_network(model, args.network), robot, script, args.seconds, stop_rule=not args.no_stop_rule)
+    )
     document = walk_document(robot, walk, model=args.model, revision=revision)
     atomic_write_text(args.out, json.dumps(document) + "\n")
     if args.bvh:

@@ -43,7 +43,8 @@ import numpy as np
 
 from hub.robots.icub import ICub, foot_vertices
 from hub.robots.icub_retarget import LegOdometry
-from model_zoo.mann.features import DT, PAST, WINDOW, X_DIM, X_SLICES, Y_SLICES, trajectory_length
+from model_zoo.mann import kernels
+from model_zoo.mann.features import DT, WINDOW, X_DIM, Y_SLICES
 from model_zoo.mann.footsteps import FootstepExtractor
 from model_zoo.mann.inference import NumpyMANN
 from model_zoo.mann.joypad import BLOCKS, KNOTS, TAU, WalkCommand, desired_trajectory
@@ -54,18 +55,10 @@ STOP_NORM = 0.05
 RESTING_M = 0.05  # the start rule's rest: the base within this of the present over the past 1 s (training.STILL_M)
 HISTORY = -WINDOW[0] + 1  # 51 samples: 1 s at 50 Hz, the present included
 HISTORY_SPARE = 500  # rows appended before the history buffer is compacted
-PAST_ROWS = slice(0, HISTORY, 10)  # of the last HISTORY rows: the window's past samples, -1 s ... 0
-TRAJECTORY_X = X_SLICES["future_velocities"].stop  # x[:72]: the trajectory blocks
 FUTURE_Y = slice(Y_SLICES["future_positions"].start, Y_SLICES["future_velocities"].stop)  # the 3 blocks, in order
 CHEST_FRAME = "chest"
-# the network's knot 0 (the present) of positions, facings, velocities: the released code's
-NETWORK_KNOT0 = np.array([[[0.0, 0.0]], [[1.0, 0.0]], [[0.4, 0.0]]])
-BLEND_WEIGHTS = np.stack([KNOTS ** TAU[b] for b in BLOCKS])[:, :, None]  # joypad.blend's t^tau, (3, 7, 1)
-
-
-def _rot_z(angle: float) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+BLEND_WEIGHTS = np.stack([KNOTS ** TAU[b] for b in BLOCKS])  # joypad.blend's t^tau, (3, 7)
+NO_PREDICTION, NO_PREVIOUS = np.empty((0, 6, 2)), np.empty(0)  # the first step's: the kernels' empty arrays
 
 
 def yaw_quaternion(yaw: np.ndarray) -> np.ndarray:
@@ -110,6 +103,8 @@ class WalkGenerator:
         self.idle_rule = idle_rule
         self._frames = [robot.model.getFrameId(CHEST_FRAME), robot.foot_ids["left"], robot.foot_ids["right"]]
         self._corners = foot_vertices()
+        # the kernels' work arrays: what place_feet writes, the window of x's trajectory blocks
+        self._placed, self._window = np.empty((21, 3)), np.empty((3, 12, 2))
         root = robot.placements(np.zeros(32), [robot.base_id])[0]
         self._root_rotation, self._root_translation = root.rotation.copy(), root.translation.copy()
         self.joints = np.asarray(net.start_joints, dtype=np.float64).copy()
@@ -123,7 +118,7 @@ class WalkGenerator:
         self.footsteps = FootstepExtractor()
         self.steps = 0
         self._prediction: np.ndarray | None = None
-        self._previous_xn: np.ndarray | None = None
+        self._previous_xn = NO_PREVIOUS
         self._stopped = self._walked = False
         self._still = start_rule  # the start stands: the start rule gives it the start's velocities when it leaves
         self._type = "idle"
@@ -141,63 +136,42 @@ class WalkGenerator:
         return self.steps * DT
 
     # -- kinematics -------------------------------------------------------------------------------------------------
-    def urdf_root_rotation(self) -> np.ndarray:
-        """The URDF root frame's rotation in the world for the present yaw (root_link yaw-only, forward at yaw)."""
-        return _rot_z(self.yaw + np.pi) @ self._root_rotation.T
-
     def _place(self) -> tuple[np.ndarray, np.ndarray, int, list]:
         """(root_link position, facing, support vertex, foot frames (position, rotation) in the world) of the present
         joints and yaw; the leg odometry moved on by one step."""
-        chest, left, right = self._frame_placements()
-        rot = self.urdf_root_rotation()
-        rotations = rot @ np.stack([left.rotation, right.rotation])  # the feet in world axes
-        translations = np.stack([left.translation, right.translation]) @ rot.T  # from the URDF root, world axes
-        offsets = np.einsum("kij,vj->kvi", rotations, self._corners) + translations[:, None]  # the 8 foot vertices
-        origin, support = self.odometry.step(offsets.reshape(-1, 3))
-        feet = [(origin + translations[k], rotations[k]) for k in (0, 1)]
-        cx, cy = rot[:2] @ chest.rotation[:, 2]
-        norm = math.hypot(cx, cy)
-        fx, fy = math.cos(self.yaw) + cx / norm, math.sin(self.yaw) + cy / norm
-        norm = math.hypot(fx, fy)
-        return origin + rot @ self._root_translation, np.array([fx / norm, fy / norm]), support, feet
+        placed = self._placed
+        kernels.place_feet(self.yaw, self._root_rotation, self._root_translation, *self._frame_placements(),
+                           self._corners, placed)  # fmt: skip
+        origin, support = self.odometry.step(placed[:8])
+        feet = [(origin + placed[14], placed[8:11]), (origin + placed[15], placed[11:14])]
+        return origin + placed[16], placed[17, :2].copy(), support, feet
 
-    def _frame_placements(self) -> list:
-        """The chest and foot frames in the URDF root frame at the present joints (joint FK and only these three
-        frames: the URDF has a hundred)."""
+    def _frame_placements(self) -> list[np.ndarray]:
+        """The chest and foot frames (4 x 4) in the URDF root frame at the present joints (joint FK and only these
+        three frames: the URDF has a hundred)."""
         import pinocchio as pin
 
         model, data = self.robot.model, self.robot.data
         pin.forwardKinematics(model, data, self.robot.to_q(self.joints))
-        return [pin.updateFramePlacement(model, data, f) for f in self._frames]
+        return [pin.updateFramePlacement(model, data, f).homogeneous for f in self._frames]
 
     # -- one step ---------------------------------------------------------------------------------------------------
     def prepare(self, command: WalkCommand) -> np.ndarray:
         """The network input x (137) of the next step, and the stop rule's decision for it."""
-        f0, f1 = self.facing
-        to_local_frame = np.array([[f0, -f1], [f1, f0]])  # v @ it = (v . f, v . left(f)): features.to_local
-        past = self._history[self._end - HISTORY : self._end][PAST_ROWS].copy()
-        past[:, :2] -= past[-1, :2]
-        past = (past.reshape(-1, 2) @ to_local_frame).reshape(PAST, 3, 2)  # (positions, facings, velocities) a row
+        most = kernels.local_past(self._history, self._end, self.facing, self._window)
         desired = desired_trajectory(command)
-        resting = self._still or np.abs(past[:, 0]).max() < RESTING_M  # as the training's starts: a still past 1 s
+        resting = self._still or most < RESTING_M  # as the training's starts: a still past 1 s
         if self.start_rule and resting and desired.walking_type not in (self._type, "idle"):
             self.joint_velocities = np.asarray(self.net.start_joint_velocities, dtype=np.float64).copy()
         self._type = desired.walking_type
         self._walked = self._walked or self._type != "idle"
-        if self._prediction is None:
-            future = desired.stacked[:, 1:]
-        else:
-            network = np.concatenate([NETWORK_KNOT0, self._prediction[FUTURE_Y].reshape(3, 6, 2)], axis=1)
-            future = ((1 - BLEND_WEIGHTS) * network + BLEND_WEIGHTS * desired.stacked)[:, 1:]
-            future[1] /= np.linalg.norm(future[1], axis=1, keepdims=True)
-        window = np.concatenate([past.transpose(1, 0, 2), future], axis=1)  # (3 blocks, 12 samples, 2)
-        x = np.empty(X_DIM)
-        x[:TRAJECTORY_X] = window.ravel()  # x's layout: per block its 6 past samples then its 6 future ones
-        x[X_SLICES["trajectory_length"]] = trajectory_length(window[:1])[0]
-        x[X_SLICES["joints"]] = self.joints
-        x[X_SLICES["joint_velocities"]] = self.joint_velocities
-        xn = (x - self.net.x_mean) / self.net.x_std
-        self._still = self._previous_xn is not None and np.linalg.norm(xn - self._previous_xn) < STOP_NORM
+        network = NO_PREDICTION if self._prediction is None else self._prediction[FUTURE_Y].reshape(3, 6, 2)
+        kernels.future_knots(network, desired.stacked, BLEND_WEIGHTS, self._window)
+        x, xn = np.empty(X_DIM), np.empty(X_DIM)
+        change = kernels.input_vector(
+            self._window, self.joints, self.joint_velocities, self.net.x_mean, self.net.x_std, self._previous_xn, x, xn
+        )
+        self._still = change < STOP_NORM
         self._stopped = (self.stop_rule and self._still) or (self.idle_rule and not self._walked)
         self._previous_xn = xn
         return x
@@ -212,9 +186,9 @@ class WalkGenerator:
         self.steps += 1
         self.base_position, self.facing, self.support_vertex, feet = self._place()
         new = self.footsteps.update(self.t, self.support_vertex, feet)
-        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
         forward, left = y[Y_SLICES["base_velocity"]]
-        self._append_history([*self.base_position[:2], *self.facing, c * forward - s * left, s * forward + c * left])
+        self._append_history(self.base_position, self.facing, c * forward - s * left, s * forward + c * left)
         self._prediction = y
         return StepResult(
             self.t,
@@ -229,11 +203,12 @@ class WalkGenerator:
             new,
         )
 
-    def _append_history(self, row) -> None:
+    def _append_history(self, position: np.ndarray, facing: np.ndarray, vx: float, vy: float) -> None:
         if self._end == len(self._history):
             self._history[: HISTORY - 1] = self._history[self._end - HISTORY + 1 : self._end]
             self._end = HISTORY - 1
-        self._history[self._end] = row
+        row = self._history[self._end]
+        row[:2], row[2:4], row[4], row[5] = position[:2], facing, vx, vy
         self._end += 1
 
     def step(self, command: WalkCommand) -> StepResult:

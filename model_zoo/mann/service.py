@@ -23,6 +23,7 @@ from model_zoo.mann.commands import Command, CommandScript
 from model_zoo.mann.features import DT
 from model_zoo.mann.generator import WalkGenerator, yaw_quaternion
 from model_zoo.mann.inference import NumpyMANN
+from model_zoo.mann.joypad import WalkCommand
 from model_zoo.mann.postural import CONTROLLER_HZ
 from model_zoo.registry import DemoCall, HttpRoute, LiveRoute, MethodService, Served, json_body_schema
 
@@ -41,9 +42,13 @@ class WalkModel:
 
 
 def load_walk_model(path: Path) -> WalkModel:
+    """The checkpoint and the iCub, and one step walked: the generator's compiled kernels (``kernels``) are
+    compiled, or read from numba's cache, here rather than in a client's first request."""
     from model_zoo.mann.modeling import load_model
 
-    return WalkModel(NumpyMANN(load_model(path)), ICub(adherent_urdf()))
+    model = WalkModel(NumpyMANN(load_model(path)), ICub(adherent_urdf()))
+    WalkGenerator(model.net, model.robot).step(WalkCommand())
+    return model
 
 
 class WalkRequest(BaseModel):

@@ -78,7 +78,7 @@ def generate(
     if isinstance(commands, CommandScript):
         commands = commands_at(commands, np.arange(steps) * DT)
     g = WalkGenerator(net, robot, stop_rule=stop_rule, idle_rule=idle_rule)
-    rows = [(g.joints, g.base_position, g.yaw, g.facing, np.full(len(net.gating[-1][1]), np.nan), g.support_vertex)]
+    rows = [(g.joints, g.base_position, g.yaw, g.facing, np.full(net.experts, np.nan), g.support_vertex)]
     kinds, stopped = ["idle"], [False]
     for command in commands[:steps]:
         r = g.step(command)

@@ -269,3 +269,25 @@ def test_store_verbs_list_info_view_and_eval_run(served_store, tmp_path):
     }
     assert (out / "report.rrd").stat().st_size > 0 and "dog-gmm-full-pose score" in (out / "results.md").read_text()
     assert card.read_text() == before  # no suite rewrites a model card unless asked
+
+
+def test_generate_walk_with_each_network_step_and_an_unknown_one_refused(served_store, tmp_path):
+    """``motionhub generate walk --network``: the float32 steps write the same walk, int8 one of the same length; an
+    unknown network is refused by name, with nothing written."""
+    import json
+
+    script = tmp_path / "script.json"
+    script.write_text(json.dumps({"commands": [{"t": 0, "motion": [0, -1]}, {"t": 1, "motion": [0, 0]}]}))
+    walks = {}
+    for network in ("numpy", "onnx", "onnx-int8"):
+        out = tmp_path / f"{network}.json"
+        args = ["--commands", str(script), "--seconds", "2", "--out", str(out), "--home", str(served_store.root)]
+        result = run("generate", "walk", *args, "--network", network)
+        assert result.returncode == 0, result.stderr
+        walks[network] = np.array(json.loads(out.read_text())["joints"])
+    assert walks["numpy"].shape == walks["onnx-int8"].shape == (101, 32)
+    assert np.abs(walks["onnx"] - walks["numpy"]).max() < 1e-3
+    bad = tmp_path / "bad.json"
+    result = run("generate", "walk", *args[:5], str(bad), "--home", str(served_store.root), "--network", "tensorrt")
+    assert result.returncode != 0 and "onnx-int8" in result.stderr and "tensorrt" in result.stderr
+    assert not bad.exists()

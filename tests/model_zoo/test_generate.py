@@ -227,6 +227,39 @@ def test_the_input_is_the_history_in_the_local_frame_and_the_blended_future(walk
     assert np.isclose(x[X_SLICES["trajectory_length"]][0], trajectory_length(positions)[0])
 
 
+def test_the_feet_and_the_facing_are_pinocchio_fk_of_the_generated_joints(walker):
+    """The compiled placement (``kernels.place_feet``) against pinocchio and numpy: the footsteps' poses are the foot
+    frames in the world for the step's joints, yaw and base; the facing the unit bisector of the yaw's heading and
+    the chest's z axis on the ground."""
+    import pinocchio as pin
+
+    from hub.robots.icub import foot_vertices
+    from hub.rotations import quat_to_matrix
+    from model_zoo.mann.generator import WalkGenerator, yaw_quaternion
+
+    net, robot = walker
+    g, started = WalkGenerator(net, robot), 0
+    for _ in range(50):
+        r = g.step(WalkCommand((0.5, -1.0), (0.3, -1.0)))
+        root = robot.placements(np.zeros(32), [robot.base_id])[0]
+        rot = quat_to_matrix(yaw_quaternion(np.array([r.yaw]))[0]) @ root.rotation.T  # the URDF root in the world
+        origin = r.base_position - rot @ root.translation
+        pin.forwardKinematics(robot.model, robot.data, robot.to_q(r.joints))
+        frames = [pin.updateFramePlacement(robot.model, robot.data, f) for f in g._frames]
+        vertices = np.concatenate([(foot_vertices() @ f.rotation.T + f.translation) @ rot.T for f in frames[1:]])
+        vertices += origin  # the support vertex is the lowest, on the ground
+        assert r.support_vertex == np.argmin(vertices[:, 2]) and abs(vertices[r.support_vertex, 2]) < 1e-9
+        chest = rot[:2] @ frames[0].rotation[:, 2]
+        bisector = np.array([np.cos(r.yaw), np.sin(r.yaw)]) + chest / np.linalg.norm(chest)
+        assert np.allclose(r.facing, bisector / np.linalg.norm(bisector))
+        for step in r.footsteps:
+            foot = frames[1 + ("left", "right").index(step.foot)]
+            assert np.allclose(step.position, rot @ foot.translation + origin)
+            assert np.allclose(step.rotation, rot @ foot.rotation)
+        started += len(r.footsteps)
+    assert started > 0
+
+
 def test_the_start_rule_gives_a_standing_robot_the_start_velocities_when_the_stick_leaves_idle(walker):
     from model_zoo.mann.features import X_SLICES, Y_SLICES
     from model_zoo.mann.generator import WalkGenerator

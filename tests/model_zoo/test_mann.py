@@ -288,6 +288,33 @@ def test_the_numpy_and_onnx_steps_match_torch(tmp_path, residual):
         assert torch.equal(model.predict(x)[0], y)
 
 
+def test_the_onnx_runtime_steps_match_numpy_and_int8_stays_close():
+    """``OnnxMANN`` float32 gives numpy's numbers (one input and a batch); int8 weights move y by a small fraction of
+    its spread; a residual network, an unknown network and unknown weights are refused by name."""
+    from hub.errors import ConfigError, UnknownNameError
+    from model_zoo.mann.inference import NumpyMANN, OnnxMANN, step_network
+
+    torch.manual_seed(2)
+    model = MANN(preset("budget", **TINY).to_dict()).eval()
+    model.set_normalisation(torch.randn(137), torch.rand(137) + 0.5, torch.randn(103), torch.rand(103) + 0.5)
+    x = (torch.randn(8, 137) * model.x_std + model.x_mean).numpy()
+    reference = NumpyMANN(model).predict_batch(x)
+    onnx_step, int8 = step_network(model, "onnx"), step_network(model, "onnx-int8")
+    assert isinstance(onnx_step, OnnxMANN) and isinstance(step_network(model), NumpyMANN)
+    for got in (onnx_step.predict_batch(x), [np.stack(v) for v in zip(*(onnx_step.predict(row) for row in x))]):
+        assert np.allclose(got[0], reference[0], atol=1e-4) and np.allclose(got[1], reference[1], atol=1e-6)
+    y, omega = int8.predict_batch(x)
+    error = np.abs(y - reference[0]) / model.y_std.numpy()
+    assert 0 < error.max() < 0.05 and np.abs(omega - reference[1]).max() < 0.01
+    residual = MANN(preset("budget", **TINY, residual="positions").to_dict()).eval()
+    with pytest.raises(ConfigError, match="residual"):
+        OnnxMANN(residual)
+    with pytest.raises(UnknownNameError, match="onnx-int8"):
+        step_network(model, "tensorrt")
+    with pytest.raises(UnknownNameError, match="int8"):
+        OnnxMANN(model, "float16")
+
+
 def test_train_through_the_registry_and_run_the_suite(real_store, tmp_path):
     """``motionhub models train mann`` (tiny) into a copy of the store, then ``eval run mann``: its figures' structure."""
     from eval.suites.mann_recorded import JOINT_GROUPS, mann_suite
