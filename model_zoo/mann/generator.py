@@ -23,7 +23,8 @@ Each step (``WalkGenerator``):
    odometry on the feet boxes (``hub.robots.icub_retarget.LegOdometry``), the facing recomputed from the base and
    the chest (pinocchio FK of the new joints), the newest history velocity from y[100:102] turned by the yaw.
 
-``prepare`` (1-2) and ``apply`` (3) are separate so that live sessions run one network call for all of them.
+``prepare`` (1-2) and ``apply`` (3) are separate so that live sessions run one network call for all of them. The
+arithmetic of 1 and of the placement in 3 runs in compiled kernels (``kernels``); the rules stay here.
 
 Choices: the walk starts from the checkpoint's standing state (``training.choose_start``: the joints and joint
 velocities of a training sample about to walk off; it needs no dataset), with a still history at the start position,
