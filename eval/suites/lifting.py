@@ -173,16 +173,23 @@ PROTOCOLS = {
 }
 
 
-def protocol_figures(model, views: dict[str, list[View]]) -> dict:
-    """``lifting_figures`` per protocol, with the focal length given and left out (a checkpoint from before the
-    camera rays reads no focal length: only the latter)."""
-    out = {}
-    for protocol, vs in views.items():
-        for given in _focal_settings(model):
-            out[f"{protocol}_focal_{'given' if given else 'unknown'}"] = lifting_figures(
-                lift_views(model, vs, None, given), vs
-            )
-    return out
+def _setting(protocol: str, given: bool) -> str:
+    return f"{protocol}_focal_{'given' if given else 'unknown'}"
+
+
+def protocol_lifts(model, views: dict[str, list[View]]) -> dict[str, list]:
+    """The lifts of each protocol's views, with the focal length given and left out (a checkpoint from before the
+    camera rays reads no focal length: only the latter), by setting (``ours_focal_given``, ...)."""
+    return {
+        _setting(protocol, given): lift_views(model, vs, None, given)
+        for protocol, vs in views.items()
+        for given in _focal_settings(model)
+    }
+
+
+def protocol_figures(lifts: dict[str, list], views: dict[str, list[View]]) -> dict:
+    """``lifting_figures`` of each setting's lifts (``protocol_lifts``)."""
+    return {setting: lifting_figures(lifted, views[setting.split("_focal_")[0]]) for setting, lifted in lifts.items()}
 
 
 def off_axis_figures(lifted: list[tuple[np.ndarray, np.ndarray]], views: list[View], bins: int = 10) -> dict:
@@ -345,11 +352,12 @@ def lifting_suite(store: HubStore) -> SuiteResult:
     revisions = {DATASET_REPO_IDS["dog-mocap"]: content_revision(root), repo_id("stgnet"): main_revision}
     video = (shared_data_dir() or Path("/nonexistent")) / "video2d"
     models = {"stgnet": main, **_other_variants(store, revisions)}
-    protocols = {variant: protocol_figures(model, views) for variant, model in models.items()}
+    lifts = {variant: protocol_lifts(model, views) for variant, model in models.items()}
+    protocols = {variant: protocol_figures(lifts[variant], views) for variant in models}
     headline = "ours_focal_given" if main.rays else "ours_focal_unknown"
     lifted = {variant: figures.get(headline, figures["ours_focal_unknown"]) for variant, figures in protocols.items()}
     ours = views["ours"]
-    main_lifted = {given: lift_views(main, ours, None, given) for given in _focal_settings(main)}
+    main_lifted = {given: lifts["stgnet"][_setting("ours", given)] for given in _focal_settings(main)}
     view = ours[0]
     noisy = corrupt(view.pixels[::2], video_dog().mirror_pairs, np.random.default_rng(TRACKING_SEED))
     results = {
