@@ -19,7 +19,10 @@ from model_zoo.mann.features import PAST, WINDOW
 
 __all__ = ["local_past", "future_knots", "input_vector", "place_feet"]
 
-_HISTORY, _EVERY, _PAST = int(-WINDOW[0]) + 1, int(WINDOW[1] - WINDOW[0]), PAST  # 51 rows, every 10th: 6 samples
+# the window's layout as literals: numba freezes globals into its on-disk cache, which it renews when this file
+# changes, not when features.py does; the assertion ties them to features.py in every process
+_HISTORY, _EVERY, _PAST = 51, 10, 6  # history rows, every 10th of them a past sample: 6 samples
+assert (_HISTORY, _EVERY, _PAST) == (1 - WINDOW[0], WINDOW[1] - WINDOW[0], PAST), "kernels.py: the window changed"
 _FACINGS = 1  # the facings block of the window
 
 
