@@ -47,7 +47,8 @@ def main() -> None:
         f"checkpoint loaded and one step walked (the kernels compiled or read from cache): {time.perf_counter() - start:.2f} s"
     )
     script = course_script()
-    networks = {name: step_network(load_model(path), name) for name in ("numpy", "onnx", "onnx-int8")}
+    checkpoint = load_model(path)
+    networks = {name: step_network(checkpoint, name) for name in ("numpy", "onnx", "onnx-int8")}
     runs, walks = {name: [] for name in networks}, {}
     for _ in range(5):  # interleaved, so that the machine's drift falls on all alike
         for name, net in networks.items():

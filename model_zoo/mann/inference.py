@@ -87,7 +87,7 @@ class NumpyMANN:
         self.weights = FoldedWeights(model)
         self.experts = self.weights.experts
         state = {k: v.detach().numpy().astype(np.float32) for k, v in model.state_dict().items()}
-        self.x_mean, self.x_std, self.y_mean, self.y_std = (state[k] for k in ("x_mean", "x_std", "y_mean", "y_std"))
+        self.x_mean, self.x_std, self.y_mean = (state[k] for k in ("x_mean", "x_std", "y_mean"))
         self.residual = residual_blocks(model.config.get("residual", "none"))
         self.start_joints, self.start_joint_velocities = state["start_joints"], state["start_joint_velocities"]
 
