@@ -1,15 +1,20 @@
 """Choose the budget lifter's training settings on a validation split, never on the test set.
 
 Validation: four training clips (a walk, a run, a sit-stand, a step-up jump) with their mirrors, taken out of
-training for these runs, seen by cameras of the training sectors; the test clips (``LiftingConfig.test_clips``) and
-the held-out camera sectors are not touched. Each run trains the budget STGNet for a fixed wall-clock time from the
-config's seed (0; ``--set seed=N``) on what is left and prints the validation MPJPE (root-relative, mm). With
-``--steps N --every K`` a run trains N steps on the preset's own learning-rate schedule instead and prints the
-validation MPJPE every K steps (a learning curve; the 3,000-step point of ``budget`` is the preset's run, less the
-validation clips). ``--set FIELD=JSON`` overrides a config field of every run.
+training for these runs, seen as the test protocol sees its clips: by cameras of the held-out azimuth sectors (their
+own draws, ``VALIDATION_CAMERA_SEED``, not the test's), so that a run is ranked on cameras it never trained under;
+``training_sectors_mm`` is the same clips under training-sector cameras, without the mirrored-input average (the
+split's cameras before 2026-12-24, which did not rank seeds as the held-out sectors do). The test clips
+(``LiftingConfig.test_clips``) and the test's camera draws are not touched. Each run trains the budget STGNet for a
+fixed wall-clock time from the budget's seed (``configuration.BUDGET_SEEDS``, chosen by these runs; ``--set
+seed=N``) on what is left and prints the validation MPJPE (root-relative, mm). With ``--steps N --every K`` a run
+trains N steps on the preset's own learning-rate schedule instead and prints the validation MPJPE every K steps (a
+learning curve; the 3,000-step point of ``budget`` is the preset's run, less the validation clips). ``--set FIELD=JSON`` overrides a config field of every run; ``--bf16`` trains with the forward
+pass and the loss under CPU bfloat16 autocast (scored in float32).
 
     python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
     python benchmarks/tune_lifting.py --home STORE --runs budget,fps-60 --steps 3000 --every 500 [--set FIELD=JSON]
+    python benchmarks/tune_lifting.py --home STORE --runs budget --seconds 900 [--bf16]
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ from model_zoo.lifting.modeling import Lifter
 from model_zoo.lifting.training import loss_terms, views_mpjpe_mm, weighted_loss
 
 VALIDATION_CLIPS = ("D1_007_KAN01_001", "D1_010_KAN01_001", "D1_006_KAN01_001", "D1_ex04_KAN02_001")
+VALIDATION_CAMERA_SEED = 4321  # the test views draw theirs from held_out_views' default seed (1234)
 AT_60 = {"fps": 60}  # the budget of 2026-12-17 (lambda_t = 0.1, dense) ran at the mocap's 60 fps; runs tried on it too
 BEFORE = {**AT_60, "dropout": 0.25, "outputs": 1, "batch_size": 256, "weights": (1.0, 1.0, 1.0)}  # of 2026-12-16
 RUNS = {
@@ -47,7 +53,13 @@ RUNS = {
 
 
 def run(
-    overrides: dict, train_clips, views, seconds: float, steps: int | None = None, every: int = 500
+    overrides: dict,
+    train_clips,
+    views,
+    seconds: float,
+    steps: int | None = None,
+    every: int = 500,
+    bf16: bool = False,
 ) -> Iterator[dict]:
     """Train one budget run; yields the validation figure at the end (``seconds`` mode) or every ``every`` steps."""
     cfg = preset("budget", **overrides)
@@ -62,8 +74,9 @@ def run(
         for group in opt.param_groups:  # the preset's total decay over the run, or its decay per 1,000 steps
             group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * progress)
         t0 = time.perf_counter()
-        terms = loss_terms(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
-        loss = weighted_loss(cfg, terms)
+        batch = sample_batch(clips, rng, cfg, cfg.batch_size)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -79,8 +92,10 @@ def _score(model: Lifter, views, step: int, trained: float) -> dict:
     """The validation MPJPE of the plain prediction and of the one averaged with the mirrored input's; for a
     camera-aware lifter the latter also with the focal length left out."""
     model.eval()
-    plain, flip = (round(views_mpjpe_mm(model, views, flip), 1) for flip in (False, True))
-    unknown = {"focal_unknown_mm": round(views_mpjpe_mm(model, views, True, False), 1)} if model.rays else {}
+    held_out, training_sectors = views
+    plain, flip = (round(views_mpjpe_mm(model, held_out, flip), 1) for flip in (False, True))
+    unknown = {"focal_unknown_mm": round(views_mpjpe_mm(model, held_out, True, False), 1)} if model.rays else {}
+    seen = round(views_mpjpe_mm(model, training_sectors, False), 1)
     model.train()
     return {
         "steps": step,
@@ -88,6 +103,7 @@ def _score(model: Lifter, views, step: int, trained: float) -> dict:
         "validation_mpjpe_mm": plain,
         "with_flip_mm": flip,
         **unknown,
+        "training_sectors_mm": seen,
     }
 
 
@@ -98,6 +114,7 @@ def main() -> None:
     ap.add_argument("--runs", default=",".join(RUNS))
     ap.add_argument("--steps", type=int, help="train this many steps instead of --seconds")
     ap.add_argument("--every", type=int, default=500, help="with --steps: score every this many steps")
+    ap.add_argument("--bf16", action="store_true", help="train under CPU bfloat16 autocast")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=JSON", help="override a config field")
     args = ap.parse_args()
     extra = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.set)}
@@ -106,10 +123,13 @@ def main() -> None:
     keep = [c for c in train_clips if c.clip not in VALIDATION_CLIPS]
     validation = [c for c in train_clips if c.clip in VALIDATION_CLIPS]
     assert len({c.clip for c in validation}) == len(VALIDATION_CLIPS), "a validation clip is missing"
-    views = held_out_views(validation, cfg, held_out_cameras=False)
+    views = (
+        held_out_views(validation, cfg, VALIDATION_CAMERA_SEED),
+        held_out_views(validation, cfg, VALIDATION_CAMERA_SEED, held_out_cameras=False),
+    )
     for name in args.runs.split(","):
-        for figures in run({**RUNS[name], **extra}, keep, views, args.seconds, args.steps, args.every):
-            print(json.dumps({"run": name, **extra, **figures}), flush=True)
+        for figures in run({**RUNS[name], **extra}, keep, views, args.seconds, args.steps, args.every, args.bf16):
+            print(json.dumps({"run": name, **extra, "bf16": args.bf16, **figures}), flush=True)
 
 
 if __name__ == "__main__":

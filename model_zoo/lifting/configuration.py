@@ -159,7 +159,7 @@ PRESETS = {
     "demo": replace(BUDGET, steps=600),
     # what a user without a GPU trains in one sitting (<= 90 minutes on the 2-core machine: 20,000 steps at the 0.24 s
     # a step measured for the budget): the budget's network, the learning rate annealed to about 8 % by the end (the
-    # budget's ends at 46 %); not yet trained or tuned here (model_zoo/lifting/README.md)
+    # budget's ends at 46 %); STGNet trained once, not tuned (model_zoo/lifting/README.md, "cpu-long")
     "cpu-long": replace(BUDGET, steps=20_000, lr_decay=0.88),
 }
 
@@ -172,6 +172,17 @@ def _variant_fields(variant: str) -> dict:
     return {"model": "stgnet", "modules": 4 if variant == "stgnet" else int(variant[-1])}
 
 
+# the budget's seed of the two Table II lifters, chosen on the validation split (``benchmarks/tune_lifting.py --runs
+# budget --steps 3000 --set seed=S``: its clips under held-out-sector cameras, the mirrored-input average; seeds 0 / 1
+# / 2): STGNet 65.3 / 57.7 / 60.5 mm, VideoPose3D 50.2 / 43.5 / 59.7 (model_zoo/lifting/README.md, "Seeds"); the
+# ablations N = 1..3 keep 0, not chosen
+BUDGET_SEEDS = {"stgnet": 1, "videopose3d": 1}
+
+
 def preset(name: str, variant: str = "stgnet", **overrides) -> LiftingConfig:
-    """The ``name`` preset for ``variant``, with ``overrides`` (``--set``) applied."""
-    return from_preset(PRESETS, name, **{**_variant_fields(variant), **overrides})
+    """The ``name`` preset for ``variant``, with ``overrides`` (``--set``) applied; the budget's seed is the variant's
+    ``BUDGET_SEEDS`` one unless ``overrides`` give it."""
+    cfg = from_preset(PRESETS, name, **{**_variant_fields(variant), **overrides})
+    if name == "budget" and "seed" not in overrides:
+        cfg = replace(cfg, seed=BUDGET_SEEDS.get(cfg.variant, cfg.seed))
+    return cfg

@@ -296,6 +296,15 @@ def test_presets_receptive_field_and_parameter_count(variant):
     assert 15.5e6 < sum(p.numel() for p in Lifter(preset("paper", "stgnet").to_dict()).parameters()) < 16.1e6
 
 
+def test_the_budget_seed_is_the_one_chosen_per_variant_unless_given():
+    from model_zoo.lifting.configuration import BUDGET_SEEDS
+
+    assert {v: preset("budget", v).seed for v in BUDGET_SEEDS} == BUDGET_SEEDS
+    assert preset("budget", "stgnet-n1").seed == preset("paper", "stgnet").seed == preset("cpu-long").seed == 0
+    assert preset("budget", "stgnet", seed=7).seed == 7  # --seed / --set seed= win
+    assert preset("budget", modules=3).seed == 0  # N = 3 by override is the ablation's config, not STGNet's
+
+
 def _random_heads(model: Lifter) -> Lifter:
     """The heads start at zero (every output 0); random ones make the outputs depend on the body (the root's small
     enough for the exponential of its depth factor to stay finite)."""
