@@ -9,8 +9,9 @@ split's cameras before 2026-12-24, which did not rank seeds as the held-out sect
 fixed wall-clock time from the budget's seed (``configuration.BUDGET_SEEDS``, chosen by these runs; ``--set
 seed=N``) on what is left and prints the validation MPJPE (root-relative, mm). With ``--steps N --every K`` a run
 trains N steps on the preset's own learning-rate schedule instead and prints the validation MPJPE every K steps (a
-learning curve; the 3,000-step point of ``budget`` is the preset's run, less the validation clips). ``--set FIELD=JSON`` overrides a config field of every run; ``--bf16`` trains with the forward
-pass and the loss under CPU bfloat16 autocast (scored in float32).
+learning curve; the 3,000-step point of ``budget`` is the preset's run, less the validation clips). ``--set
+FIELD=JSON`` overrides a config field of every run; ``--bf16`` trains with the forward pass and the loss under CPU
+bfloat16 autocast (scored in float32).
 
     python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
     python benchmarks/tune_lifting.py --home STORE --runs budget,fps-60 --steps 3000 --every 500 [--set FIELD=JSON]
