@@ -10,12 +10,12 @@ fixed wall-clock time from the budget's seed (``configuration.BUDGET_SEEDS``, ch
 seed=N``) on what is left and prints the validation MPJPE (root-relative, mm). With ``--steps N --every K`` a run
 trains N steps on the preset's own learning-rate schedule instead and prints the validation MPJPE every K steps (a
 learning curve; the 3,000-step point of ``budget`` is the preset's run, less the validation clips). ``--set
-FIELD=JSON`` overrides a config field of every run; ``--bf16`` trains with the forward pass and the loss under CPU
-bfloat16 autocast (scored in float32).
+FIELD=JSON`` overrides a config field of every run (``--set bf16=true``: the training under bfloat16 autocast,
+``LiftingConfig.bf16``; scored in float32).
 
     python benchmarks/tune_lifting.py --home STORE [--seconds 240] [--runs base,dense,budget,decay-0.3,...]
     python benchmarks/tune_lifting.py --home STORE --runs budget,fps-60 --steps 3000 --every 500 [--set FIELD=JSON]
-    python benchmarks/tune_lifting.py --home STORE --runs budget --seconds 900 [--bf16]
+    python benchmarks/tune_lifting.py --home STORE --runs budget --steps 3000 --every 3000 --set seed=0 --set bf16=true
 """
 
 from __future__ import annotations
@@ -60,7 +60,6 @@ def run(
     seconds: float,
     steps: int | None = None,
     every: int = 500,
-    bf16: bool = False,
 ) -> Iterator[dict]:
     """Train one budget run; yields the validation figure at the end (``seconds`` mode) or every ``every`` steps."""
     cfg = preset("budget", **overrides)
@@ -76,7 +75,7 @@ def run(
             group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * progress)
         t0 = time.perf_counter()
         batch = sample_batch(clips, rng, cfg, cfg.batch_size)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
             loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
         opt.zero_grad(set_to_none=True)
         loss.backward()
@@ -115,7 +114,6 @@ def main() -> None:
     ap.add_argument("--runs", default=",".join(RUNS))
     ap.add_argument("--steps", type=int, help="train this many steps instead of --seconds")
     ap.add_argument("--every", type=int, default=500, help="with --steps: score every this many steps")
-    ap.add_argument("--bf16", action="store_true", help="train under CPU bfloat16 autocast")
     ap.add_argument("--set", action="append", default=[], metavar="FIELD=JSON", help="override a config field")
     args = ap.parse_args()
     extra = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.set)}
@@ -129,8 +127,8 @@ def main() -> None:
         held_out_views(validation, cfg, VALIDATION_CAMERA_SEED, held_out_cameras=False),
     )
     for name in args.runs.split(","):
-        for figures in run({**RUNS[name], **extra}, keep, views, args.seconds, args.steps, args.every, args.bf16):
-            print(json.dumps({"run": name, **extra, "bf16": args.bf16, **figures}), flush=True)
+        for figures in run({**RUNS[name], **extra}, keep, views, args.seconds, args.steps, args.every):
+            print(json.dumps({"run": name, **extra, **figures}), flush=True)
 
 
 if __name__ == "__main__":

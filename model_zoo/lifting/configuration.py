@@ -66,6 +66,9 @@ class LiftingConfig:
         quarter of it per point and frame (a low likelihood); points out of the image are lost as well.
     aim_offset: training cameras are turned by up to this share of their half field of view (the dog seen off
         the image's centre and, near the edge, partly out of it).
+    bf16: the training's forward pass and loss under bfloat16 autocast (the weights, Adam and inference stay
+        float32): 17 % less time a budget step on this CPU and no loss of accuracy measured on the validation split
+        (README, "bf16"); off in every preset, whose seeds were chosen for float32 training.
     """
 
     model: str = "stgnet"
@@ -97,6 +100,7 @@ class LiftingConfig:
     focal_unknown_rate: float = 0.25
     missing_rate: float = 0.1
     aim_offset: float = 0.3
+    bf16: bool = False
 
     def __post_init__(self) -> None:
         if self.model not in ("stgnet", "videopose3d"):

@@ -144,9 +144,11 @@ def train(
         done, running, before = _resumed(run.state, cfg, model, opt, sched, rng, log)
     t0 = saved = time.perf_counter()
     model.train()
+    autocast = torch.device(run.device if run else "cpu").type
     for step in range(done + 1, cfg.steps + 1):
-        terms = loss_terms(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg.squared_loss)
-        loss = weighted_loss(cfg, terms)
+        batch = sample_batch(clips, rng, cfg, cfg.batch_size)
+        with torch.autocast(autocast, dtype=torch.bfloat16, enabled=cfg.bf16):
+            loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

@@ -912,6 +912,18 @@ def test_a_stopped_run_resumes_to_the_weights_of_a_run_never_stopped(real_store,
               TrainingRun(three, resume=True))  # fmt: skip
 
 
+def test_bf16_training_runs_under_autocast_and_keeps_float32_weights(real_store):
+    from model_zoo.lifting.training import train
+
+    root = real_store.existing_dataset_dir(DATASET_REPO_IDS["dog-mocap"])
+    tiny = dict(steps=3, batch_size=8, joint_features=4, channels=32, test_clips=())
+    plain, plain_log, _ = train(preset("budget", **tiny), root)
+    half, half_log, _ = train(preset("budget", bf16=True, **tiny), root)
+    assert all(p.dtype == torch.float32 for p in half.parameters())
+    assert np.isfinite(half_log.loss).all() and half_log.loss != plain_log.loss  # the same batches, bfloat16 passes
+    assert abs(half_log.loss[-1] - plain_log.loss[-1]) < 0.05 * plain_log.loss[-1]
+
+
 def test_training_devices_and_resume_are_checked(lifting_store, capsys):
     """``--device cuda`` where torch sees no GPU, an unknown device, and ``--resume`` of a method that cannot: each a
     clear error before any training."""
