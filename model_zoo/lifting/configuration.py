@@ -19,7 +19,8 @@ Presets:
   without dropout, 108 mm with the dense 128-frame targets (a dense pass computes about 12 frame positions per
   supervised frame against 121 for a strided one), 83 mm with lambda_t = 0.1 (the root trajectory on the shared
   trunk took capacity from the pose); then along 2,000 steps of one thread each (``--steps``), 63.1 mm at 30 fps
-  against 73.7 at 60 fps (a step sees twice the motion at the same cost).
+  against 73.7 at 60 fps (a step sees twice the motion at the same cost). STGNet's and VideoPose3D's seed chosen
+  on the validation split under held-out-sector cameras (``BUDGET_SEEDS``).
 - ``cpu-long``: the budget's network for 20,000 steps (about 80 minutes here), for a user without a GPU.
 - ``demo``: the budget stopped at 600 steps, what ``motionhub demo`` trains.
 
@@ -178,8 +179,8 @@ def _variant_fields(variant: str) -> dict:
 
 # the budget's seed of the two Table II lifters, chosen on the validation split (``benchmarks/tune_lifting.py --runs
 # budget --steps 3000 --set seed=S``: its clips under held-out-sector cameras, the mirrored-input average; seeds 0 / 1
-# / 2): STGNet 65.3 / 57.7 / 60.5 mm, VideoPose3D 50.2 / 43.5 / 59.7 (model_zoo/lifting/README.md, "Seeds"); the
-# ablations N = 1..3 keep 0, not chosen
+# / 2): STGNet 65.3 / 57.7 / 60.5 mm, VideoPose3D 50.2 / 43.5 / 59.7 (model_zoo/lifting/README.md, "The seed chosen on
+# the validation split"); the ablations N = 1..3 keep 0, not chosen
 BUDGET_SEEDS = {"stgnet": 1, "videopose3d": 1}
 
 
