@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ import torch
 from model_zoo.lifting.configuration import preset
 from model_zoo.lifting.data import at_rate, load_clips, sample_batch, split
 from model_zoo.lifting.modeling import Lifter
-from model_zoo.lifting.training import loss_terms, weighted_loss
+from model_zoo.lifting.training import batch_loss
 
 
 def profile(cfg, clips, steps: int, warmup: int, bf16: bool = False) -> dict:
@@ -32,8 +33,7 @@ def profile(cfg, clips, steps: int, warmup: int, bf16: bool = False) -> dict:
         t0 = time.perf_counter()
         batch = sample_batch(clips, rng, cfg, cfg.batch_size)
         t1 = time.perf_counter()
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
+        loss = batch_loss(model, batch, replace(cfg, bf16=bf16))
         t2 = time.perf_counter()
         opt.zero_grad(set_to_none=True)
         loss.backward()

@@ -32,7 +32,7 @@ import torch
 from model_zoo.lifting.configuration import LEGACY, preset
 from model_zoo.lifting.data import at_rate, held_out_views, load_clips, sample_batch, split
 from model_zoo.lifting.modeling import Lifter
-from model_zoo.lifting.training import loss_terms, views_mpjpe_mm, weighted_loss
+from model_zoo.lifting.training import batch_loss, views_mpjpe_mm
 
 VALIDATION_CLIPS = ("D1_007_KAN01_001", "D1_010_KAN01_001", "D1_006_KAN01_001", "D1_ex04_KAN02_001")
 VALIDATION_CAMERA_SEED = 4321  # the test views draw theirs from held_out_views' default seed (1234)
@@ -74,9 +74,7 @@ def run(
         for group in opt.param_groups:  # the preset's total decay over the run, or its decay per 1,000 steps
             group["lr"] = cfg.learning_rate * cfg.lr_decay ** (cfg.steps / 1000 * progress)
         t0 = time.perf_counter()
-        batch = sample_batch(clips, rng, cfg, cfg.batch_size)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
-            loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
+        loss = batch_loss(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

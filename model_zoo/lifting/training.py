@@ -33,7 +33,7 @@ from model_zoo.lifting.inference import lift_views
 from model_zoo.lifting.keypoints import video_dog
 from model_zoo.lifting.modeling import Lifter
 
-__all__ = ["TrainingLog", "loss_terms", "weighted_loss", "views_mpjpe_mm", "train"]
+__all__ = ["TrainingLog", "loss_terms", "weighted_loss", "batch_loss", "views_mpjpe_mm", "train"]
 
 
 @dataclass
@@ -74,6 +74,13 @@ def weighted_loss(cfg: LiftingConfig, terms: dict[str, torch.Tensor]) -> torch.T
     """Eq. 23: lambda_p L_pose + lambda_t L_trj + lambda_b L_bone."""
     w_p, w_t, w_b = cfg.weights
     return w_p * terms["pose"] + w_t * terms["trajectory"] + w_b * terms["bone"]
+
+
+def batch_loss(model: Lifter, batch: Batch, cfg: LiftingConfig) -> torch.Tensor:
+    """Eq. 23 on one batch, under bfloat16 autocast on the model's device where ``cfg.bf16``."""
+    device = next(model.parameters()).device.type
+    with torch.autocast(device, dtype=torch.bfloat16, enabled=cfg.bf16):
+        return weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
 
 
 def views_mpjpe_mm(model: Lifter, views: list, flip: bool | None = None, focal_given: bool = True) -> float:
@@ -144,11 +151,8 @@ def train(
         done, running, before = _resumed(run.state, cfg, model, opt, sched, rng, log)
     t0 = saved = time.perf_counter()
     model.train()
-    autocast = torch.device(run.device if run else "cpu").type
     for step in range(done + 1, cfg.steps + 1):
-        batch = sample_batch(clips, rng, cfg, cfg.batch_size)
-        with torch.autocast(autocast, dtype=torch.bfloat16, enabled=cfg.bf16):
-            loss = weighted_loss(cfg, loss_terms(model, batch, cfg.squared_loss))
+        loss = batch_loss(model, sample_batch(clips, rng, cfg, cfg.batch_size), cfg)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
